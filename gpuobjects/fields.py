@@ -1,0 +1,193 @@
+"""Typed, strict reading of one TOML table.
+
+Every getter checks type and finiteness and records the key as used, so that
+``finish()`` can reject unknown keys. Errors name the file, the place in the
+file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+_MISSING = object()
+
+
+class Fields:
+    """Reader over one table of a scene file.
+
+    Parameters
+    ----------
+    table : dict
+        The parsed TOML table.
+    file : path-like or None
+        File it came from, for messages and for resolving relative paths.
+    where : str
+        Place inside the file, e.g. ``object[3] (sphere)``.
+    """
+
+    def __init__(self, table, *, file=None, where: str):
+        if not isinstance(table, dict):
+            raise InputError(f"must be a table, got {_kind(table)}", file=file, where=where)
+        self.table = table
+        self.file = file
+        self.where = where
+        self._used: set[str] = set()
+
+    # -- errors ---------------------------------------------------------------
+    def error(self, key: str | None, message: str) -> InputError:
+        return InputError(message, file=self.file, where=self.where, key=key)
+
+    def _get(self, key, default):
+        self._used.add(key)
+        if key in self.table:
+            return self.table[key]
+        if default is _MISSING:
+            raise self.error(key, "is required but missing")
+        return default
+
+    def has(self, key: str) -> bool:
+        return key in self.table
+
+    # -- scalars --------------------------------------------------------------
+    def number(self, key, default=_MISSING, *, minimum=None, exclusive_minimum=None,
+               maximum=None) -> float:
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        value = self._check_number(key, value)
+        if minimum is not None and value < minimum:
+            raise self.error(key, f"must be >= {minimum:g}, got {value:g}")
+        if exclusive_minimum is not None and value <= exclusive_minimum:
+            raise self.error(key, f"must be > {exclusive_minimum:g}, got {value:g}")
+        if maximum is not None and value > maximum:
+            raise self.error(key, f"must be <= {maximum:g}, got {value:g}")
+        return value
+
+    def positive(self, key, default=_MISSING) -> float:
+        return self.number(key, default, exclusive_minimum=0.0)
+
+    def integer(self, key, default=_MISSING, *, minimum=None) -> int:
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"must be an integer, got {_kind(value)}")
+        if minimum is not None and value < minimum:
+            raise self.error(key, f"must be >= {minimum}, got {value}")
+        return value
+
+    def string(self, key, default=_MISSING, *, choices=None) -> str:
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        if not isinstance(value, str):
+            raise self.error(key, f"must be a string, got {_kind(value)}")
+        if choices is not None and value not in choices:
+            raise self.error(key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        return value
+
+    def boolean(self, key, default=_MISSING) -> bool:
+        value = self._get(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, f"must be true or false, got {_kind(value)}")
+        return value
+
+    # -- arrays ---------------------------------------------------------------
+    def vector(self, key, n: int, default=_MISSING) -> np.ndarray:
+        """A list of ``n`` finite numbers, as float64 of shape (n,)."""
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return None if value is None else np.asarray(value, dtype=np.float64)
+        return self._array(key, value, (n,))
+
+    def matrix(self, key, shape, default=_MISSING) -> np.ndarray:
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return None if value is None else np.asarray(value, dtype=np.float64)
+        return self._array(key, value, shape)
+
+    def points(self, key, default=_MISSING) -> np.ndarray:
+        """A list of 3-vectors, as float64 of shape (n, 3)."""
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        if not isinstance(value, list) or not value:
+            raise self.error(key, f"must be a non-empty list of [x, y, z], got {_kind(value)}")
+        return self._array(key, value, (len(value), 3))
+
+    def _array(self, key, value, shape) -> np.ndarray:
+        def fail():
+            want = " x ".join(str(s) for s in shape)
+            return self.error(key, f"must be {_shape_words(shape)} ({want} numbers), got {_describe(value)}")
+
+        def walk(v, dims):
+            if not dims:
+                return self._check_number(key, v)
+            if not isinstance(v, list) or len(v) != dims[0]:
+                raise fail()
+            return [walk(x, dims[1:]) for x in v]
+
+        return np.asarray(walk(value, list(shape)), dtype=np.float64)
+
+    def _check_number(self, key, value) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, f"must be a number, got {_kind(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(key, f"must be finite, got {value}")
+        return value
+
+    # -- files ----------------------------------------------------------------
+    def path(self, key, default=_MISSING) -> Path | None:
+        """A file path relative to the scene file; must exist and be readable."""
+        value = self.string(key, default)
+        if value is None:
+            return None
+        base = Path(self.file).parent if self.file else Path.cwd()
+        path = (base / value).resolve()
+        if not path.is_file():
+            raise self.error(key, f"file not found: {path}")
+        try:
+            with open(path, "rb"):
+                pass
+        except OSError as exc:
+            raise self.error(key, f"cannot read {path}: {exc.strerror}") from None
+        return path
+
+    # -- end ------------------------------------------------------------------
+    def finish(self) -> None:
+        """Reject keys that no getter asked for."""
+        unknown = sorted(set(self.table) - self._used)
+        if unknown:
+            known = ", ".join(sorted(self._used))
+            raise self.error(unknown[0], f"unknown key (known keys here: {known})")
+
+
+def _kind(value) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return f"the number {value!r}"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    if isinstance(value, dict):
+        return "a table"
+    return type(value).__name__
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _shape_words(shape) -> str:
+    if len(shape) == 1:
+        return f"a list of {shape[0]} numbers"
+    return "a list of " + " x ".join(str(s) for s in shape[:-1]) + f" lists of {shape[-1]} numbers"

@@ -1,0 +1,1 @@
+"""OpenGL side: headless context, shader assembly, the frame, the passes."""

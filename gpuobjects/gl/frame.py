@@ -1,0 +1,91 @@
+"""The frame: the colour + depth (+ object id, + normal) attachments every
+pass draws into, and its read-back as numpy arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from ..camera import Camera
+from .context import RawGL
+
+
+@dataclass
+class Frame:
+    """One rendered frame (DESIGN.md's frame contract), top row first.
+
+    color : (H, W, 4) float32, linear RGBA; A = 1 where something was drawn
+    depth : (H, W) float64, camera-space depth (world units along the viewing
+        axis), +inf where nothing was drawn
+    object_id : (H, W) int32, 0 = nothing, k = ``scene.objects[k - 1]``
+    normal : (H, W, 3) float32 world-space outward normal, or None when the
+        frame was rendered without normals; NaN where nothing was drawn
+    window_depth : (H, W) float32, the raw reversed-Z depth buffer
+    """
+
+    color: np.ndarray
+    depth: np.ndarray
+    object_id: np.ndarray
+    normal: np.ndarray | None
+    window_depth: np.ndarray
+    camera: Camera
+
+    @property
+    def coverage(self) -> np.ndarray:
+        return self.object_id > 0
+
+
+class RenderTarget:
+    """The GL framebuffer of one frame size.
+
+    Attachments: 0 RGBA32F colour, 1 R32I object id, 2 RGBA32F normal
+    (optional), depth GL_DEPTH_COMPONENT32F (reversed Z, cleared to 0).
+    """
+
+    def __init__(self, ctx: moderngl.Context, raw: RawGL, width: int, height: int, normals: bool = False):
+        self.ctx = ctx
+        self.raw = raw
+        self.size = (width, height)
+        self.normals = normals
+        self.color = ctx.texture(self.size, 4, dtype="f4")
+        self.object_id = ctx.texture(self.size, 1, dtype="i4")
+        self.normal = ctx.texture(self.size, 4, dtype="f4") if normals else None
+        self.depth = ctx.depth_texture(self.size)
+        raw.make_depth_float32(self.depth)
+        attachments = [self.color, self.object_id] + ([self.normal] if normals else [])
+        self.fbo = ctx.framebuffer(color_attachments=attachments, depth_attachment=self.depth)
+
+    @property
+    def textures(self):
+        return [t for t in (self.color, self.object_id, self.normal, self.depth) if t is not None]
+
+    def memory_bytes(self) -> int:
+        w, h = self.size
+        per_pixel = 16 + 4 + 4 + (16 if self.normals else 0)
+        return w * h * per_pixel
+
+    def clear(self, background) -> None:
+        self.fbo.use()
+        r, g, b = background
+        self.fbo.clear(r, g, b, 0.0, depth=0.0)
+        self.raw.clear_int_attachment(1, 0)
+
+    def read(self, camera: Camera) -> Frame:
+        w, h = self.size
+        color = np.frombuffer(self.color.read(), dtype=np.float32).reshape(h, w, 4)[::-1].copy()
+        ids = np.frombuffer(self.object_id.read(), dtype=np.int32).reshape(h, w)[::-1].copy()
+        window = np.frombuffer(self.depth.read(), dtype=np.float32).reshape(h, w)[::-1].copy()
+        depth = camera.view_depth(window)
+        depth[ids == 0] = np.inf
+        normal = None
+        if self.normal is not None:
+            normal = np.frombuffer(self.normal.read(), dtype=np.float32).reshape(h, w, 4)[::-1, :, :3].copy()
+            normal[ids == 0] = np.nan
+        return Frame(color, depth, ids, normal, window, camera)
+
+    def release(self) -> None:
+        self.fbo.release()
+        for texture in self.textures:
+            texture.release()

@@ -1,0 +1,167 @@
+"""The draw passes. Each owns the GPU buffers of one scene object and draws
+it into the bound :class:`RenderTarget` with the depth test on.
+
+A pass is built once per scene upload (``prepare``) and drawn every frame
+with a :class:`View`: the camera's per-frame uniforms and shader defines.
+New object types add a pass class and register it in ``PASSES``.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..primitives import Mesh, SphereSet
+from .shaders import ProgramCache, gl_matrix
+
+
+def translate(offset) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = offset
+    return m
+
+
+class View:
+    """Per-frame state shared by all passes, computed in float64 on the CPU."""
+
+    def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool):
+        self.camera = camera
+        self.view_from_world = camera.view_from_world()
+        self.world_from_view = camera.world_from_view()
+        rotation = self.view_from_world[:3, :3]
+        colors, vectors, ambient = [], [], np.zeros(3)
+        for light in lights:
+            if light.type == "ambient":
+                ambient += light.radiance
+            elif light.type == "directional":
+                colors.append([*light.radiance, 0.0])
+                vectors.append([*(-(rotation @ np.asarray(light.vector))), 0.0])
+            else:
+                colors.append([*light.radiance, 0.0])
+                vectors.append([*(self.view_from_world @ np.array([*light.vector, 1.0]))[:3], 1.0])
+        self.defines = {"NUM_LIGHTS": len(colors)}
+        if camera.orthographic:
+            self.defines["ORTHOGRAPHIC"] = None
+        if normals:
+            self.defines["OUTPUT_NORMAL"] = None
+        self.mesh_defines = dict(self.defines)
+        if mesh_writes_depth:
+            self.mesh_defines["MESH_WRITES_DEPTH"] = None
+        self.uniforms = {
+            "u_half_extent": tuple(map(float, camera.half_extent)),
+            "u_resolution": (float(camera.width), float(camera.height)),
+            "u_near": float(camera.near),
+            "u_far": float(camera.far),
+            "u_clip_from_view": gl_matrix(camera.clip_from_view()),
+            "u_world_from_view": gl_matrix(self.world_from_view[:3, :3]),
+            "u_ambient": tuple(map(float, ambient)),
+        }
+        if colors:
+            self.uniforms["u_light_color"] = np.array(colors)
+            self.uniforms["u_light_vector"] = np.array(vectors)
+
+    def view_from(self, world_from_object) -> np.ndarray:
+        """Camera-relative ``view_from_object`` in float64 (cast once, at upload to GL)."""
+        return self.view_from_world @ world_from_object
+
+
+def _material_uniforms(material):
+    return {
+        "u_material_color": tuple(material.color),
+        "u_material_specular": float(material.specular),
+        "u_material_shininess": float(material.shininess),
+    }
+
+
+class Pass:
+    """Common bookkeeping: buffers allocated (for memory accounting) and the object id."""
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, obj, object_id: int):
+        self.ctx = ctx
+        self.programs = programs
+        self.obj = obj
+        self.object_id = object_id
+        self.buffers: list[moderngl.Buffer] = []
+        self.upload_bytes = 0
+
+    def buffer(self, data: np.ndarray) -> moderngl.Buffer:
+        buf = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
+        self.buffers.append(buf)
+        self.upload_bytes += buf.size
+        return buf
+
+    def memory_bytes(self) -> int:
+        return sum(b.size for b in self.buffers)
+
+    def release(self):
+        for b in self.buffers:
+            b.release()
+        self.buffers.clear()
+
+
+class SpherePass(Pass):
+    """Spheres as instanced quads, one ``vec4`` (16 bytes) per sphere."""
+
+    VERTEX = "passes/spheres.vert"
+    FRAGMENT = "passes/spheres.frag"
+
+    def __init__(self, ctx, programs, obj: SphereSet, object_id):
+        super().__init__(ctx, programs, obj, object_id)
+        self.instances = self.buffer(obj.pack())
+        self.count = len(obj)
+        self.world_from_object = translate(obj.anchor)
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def draw(self, view: View) -> None:
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, view.defines)
+        program.set(**view.uniforms, **_material_uniforms(self.obj.material),
+                    u_object_id=self.object_id,
+                    u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(
+                program.prog, [(self.instances, "4f/i", "a_sphere")])
+        vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
+
+    def release(self):
+        for vao in self._vaos.values():
+            vao.release()
+        super().release()
+
+
+class MeshPass(Pass):
+    """An indexed triangle mesh, interleaved position + normal (24 bytes per vertex)."""
+
+    VERTEX = "passes/mesh.vert"
+    FRAGMENT = "passes/mesh.frag"
+
+    def __init__(self, ctx, programs, obj: Mesh, object_id):
+        super().__init__(ctx, programs, obj, object_id)
+        vertices, indices = obj.pack()
+        self.vbo = self.buffer(vertices)
+        self.ibo = self.buffer(indices)
+        self.world_from_object = obj.world_from_object @ translate(obj.anchor)
+        self.normal_world_from_object = obj.normal_world_from_object
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def draw(self, view: View) -> None:
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, view.mesh_defines)
+        normal_view = view.view_from_world[:3, :3] @ self.normal_world_from_object
+        program.set(**view.uniforms, **_material_uniforms(self.obj.material),
+                    u_object_id=self.object_id,
+                    u_view_from_object=gl_matrix(view.view_from(self.world_from_object)),
+                    u_normal_view_from_object=gl_matrix(normal_view))
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(
+                program.prog, [(self.vbo, "3f 3f", "a_position", "a_normal")], index_buffer=self.ibo,
+                index_element_size=4)
+        vao.render(moderngl.TRIANGLES)
+
+    def release(self):
+        for vao in self._vaos.values():
+            vao.release()
+        super().release()
+
+
+PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass}

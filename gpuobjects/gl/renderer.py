@@ -1,0 +1,114 @@
+"""The renderer: uploads a scene once, draws frames of it into a
+:class:`RenderTarget`, and reads them back as :class:`Frame`."""
+
+from __future__ import annotations
+
+import moderngl
+
+from ..camera import Camera
+from .context import GL_CLIP_DISTANCE0, RawGL, get_context
+from .frame import Frame, RenderTarget
+from .passes import PASSES, View
+from .shaders import ProgramCache, ShaderLibrary
+
+DEPTH_MODES = ("auto", "clip_control", "frag_depth")
+
+
+class GpuScene:
+    """A scene's objects uploaded to the GPU: one pass per object, file order."""
+
+    def __init__(self, scene, passes):
+        self.scene = scene
+        self.passes = passes
+
+    def memory_bytes(self) -> int:
+        return sum(p.memory_bytes() for p in self.passes)
+
+    def upload_bytes(self) -> int:
+        return sum(p.upload_bytes for p in self.passes)
+
+    def release(self) -> None:
+        for p in self.passes:
+            p.release()
+
+
+class Renderer:
+    """Draws scenes headless.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context, optional
+        Defaults to the process-wide EGL context.
+    depth_mode : {"auto", "clip_control", "frag_depth"}
+        ``clip_control``: reversed-Z with ``glClipControl(LOWER_LEFT,
+        ZERO_TO_ONE)``; meshes keep fixed-function depth. ``frag_depth``: the
+        fallback for GL < 4.5 without ARB_clip_control; meshes write the same
+        reversed-Z mapping to ``gl_FragDepth``. ``auto`` picks the first the
+        context supports.
+    shader_root : path, optional
+        Folder of GLSL chunks (defaults to the shipped ``shaders/``).
+    """
+
+    def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None):
+        if depth_mode not in DEPTH_MODES:
+            raise ValueError(f"depth_mode must be one of {DEPTH_MODES}, got {depth_mode!r}")
+        self.ctx = ctx or get_context()
+        self.raw = RawGL(self.ctx)
+        if depth_mode == "auto":
+            depth_mode = "clip_control" if self.raw.has_clip_control else "frag_depth"
+        if depth_mode == "clip_control" and not self.raw.has_clip_control:
+            raise RuntimeError("this GL context has no glClipControl (GL 4.5 or ARB_clip_control)")
+        self.depth_mode = depth_mode
+        self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
+        self._targets: dict[tuple, RenderTarget] = {}
+
+    @property
+    def gl_renderer(self) -> str:
+        return self.ctx.info.get("GL_RENDERER", "unknown")
+
+    # -- resources --------------------------------------------------------------
+    def prepare(self, scene) -> GpuScene:
+        """Upload every object of ``scene``; returns the passes to draw."""
+        passes = [PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1) for i, obj in enumerate(scene.objects)]
+        return GpuScene(scene, passes)
+
+    def target(self, width: int, height: int, normals: bool = False) -> RenderTarget:
+        key = (width, height, normals)
+        target = self._targets.get(key)
+        if target is None:
+            target = self._targets[key] = RenderTarget(self.ctx, self.raw, width, height, normals)
+        return target
+
+    # -- drawing ----------------------------------------------------------------
+    def draw(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget) -> None:
+        """Clear ``target`` and draw every pass into it (no read-back)."""
+        scene = gpu_scene.scene
+        ctx = self.ctx
+        ctx.viewport = (0, 0, *target.size)
+        self.raw.clip_control(self.depth_mode == "clip_control")
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        ctx.depth_func = ">"
+        ctx.enable_direct(GL_CLIP_DISTANCE0)
+        target.clear(scene.background)
+        view = View(camera, scene.lights, normals=target.normals,
+                    mesh_writes_depth=self.depth_mode == "frag_depth")
+        for p in gpu_scene.passes:
+            p.draw(view)
+
+    def render(self, scene, camera: Camera | None = None, *, normals: bool = False) -> Frame:
+        """Upload, draw and read back one frame of ``scene``."""
+        camera = camera or scene.camera
+        gpu_scene = self.prepare(scene)
+        try:
+            target = self.target(camera.width, camera.height, normals)
+            self.draw(gpu_scene, camera, target)
+            return target.read(camera)
+        finally:
+            gpu_scene.release()
+
+    def release(self) -> None:
+        for t in self._targets.values():
+            t.release()
+        self._targets.clear()
+        self.programs.release()

@@ -1,0 +1,157 @@
+"""Shader assembly from GLSL chunks, and a program cache.
+
+``#include <dir/name.glsl>`` is resolved recursively against the shader
+root, each chunk included once, an unknown name raising
+:class:`ShaderError`. The source starts with ``#version`` and a generated
+``#define`` prefix holding only the features asked for. Every chunk gets a
+source-string number through ``#line``, so compiler messages are mapped
+back to ``chunk file:line``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from ..errors import ShaderError
+from ..resources import shader_dir
+
+GLSL_VERSION = "#version 330 core"
+_INCLUDE = re.compile(r'^\s*#\s*include\s+[<"]([^>"]+)[>"]\s*$')
+_DEFINE_NAME = re.compile(r"^[A-Z_][A-Z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Source:
+    """Assembled GLSL: the text and the chunk file of each source-string number."""
+
+    text: str
+    chunks: tuple[str, ...]
+
+    def explain(self, log: str) -> str:
+        """Rewrite compiler locations ``N:L(C)`` (Mesa) or ``N(L)`` (NVIDIA) as ``chunk:L``."""
+        def mesa(m):
+            return f"{self._chunk(m.group(1))}:{m.group(2)}:{m.group(3)}"
+
+        def nvidia(m):
+            return f"{self._chunk(m.group(1))}:{m.group(2)}"
+
+        log = re.sub(r"\b(\d+):(\d+)\((\d+)\)", mesa, log)
+        return re.sub(r"\b(\d+)\((\d+)\)(?= ?:)", nvidia, log)
+
+    def _chunk(self, number: str) -> str:
+        i = int(number)
+        return self.chunks[i] if 0 <= i < len(self.chunks) else f"<source {i}>"
+
+
+class ShaderLibrary:
+    """Chunks under one root folder (the shipped ``shaders/`` by default)."""
+
+    def __init__(self, root: Path | None = None):
+        self.root = Path(root) if root is not None else shader_dir()
+
+    def assemble(self, entry: str, defines: dict | None = None) -> Source:
+        defines = dict(defines or {})
+        prefix = [GLSL_VERSION]
+        for name in sorted(defines):
+            if not _DEFINE_NAME.match(name):
+                raise ShaderError(f"bad define name {name!r}")
+            value = defines[name]
+            prefix.append(f"#define {name}" if value is None or value is True else f"#define {name} {value}")
+        chunks: list[str] = []
+        body: list[str] = []
+        self._expand(entry, chunks, body, seen=set(), stack=())
+        return Source("\n".join(prefix + body) + "\n", tuple(chunks))
+
+    def _expand(self, name, chunks, out, seen, stack):
+        if name in stack:
+            raise ShaderError(f"include cycle: {' -> '.join(stack + (name,))}")
+        if name in seen:
+            return
+        path = (self.root / name).resolve()
+        if self.root.resolve() not in path.parents or not path.is_file():
+            where = f" (included from {stack[-1]})" if stack else ""
+            raise ShaderError(f"unknown shader chunk <{name}>{where}; looked in {self.root}")
+        seen.add(name)
+        number = len(chunks)
+        chunks.append(name)
+        out.append(f"#line 1 {number}")
+        for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            m = _INCLUDE.match(line)
+            if m:
+                self._expand(m.group(1), chunks, out, seen, stack + (name,))
+                out.append(f"#line {lineno + 1} {number}")
+            else:
+                out.append(line)
+
+
+class ProgramCache:
+    """Programs keyed by (vertex entry, fragment entry, sorted defines) for one context."""
+
+    def __init__(self, ctx: moderngl.Context, library: ShaderLibrary | None = None):
+        self.ctx = ctx
+        self.library = library or ShaderLibrary()
+        self._programs: dict[tuple, "Program"] = {}
+
+    def __len__(self):
+        return len(self._programs)
+
+    def get(self, vertex: str, fragment: str, defines: dict | None = None) -> "Program":
+        defines = dict(defines or {})
+        key = (vertex, fragment, tuple(sorted((k, str(v)) for k, v in defines.items())))
+        program = self._programs.get(key)
+        if program is None:
+            program = self._programs[key] = self._build(vertex, fragment, defines)
+        return program
+
+    def _build(self, vertex, fragment, defines) -> "Program":
+        vs = self.library.assemble(vertex, defines)
+        fs = self.library.assemble(fragment, defines)
+        try:
+            prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text)
+        except moderngl.Error as exc:
+            log = str(exc)
+            stage, source = (vertex, vs) if "vertex_shader" in log.split("=====")[0] else (fragment, fs)
+            raise ShaderError(f"shader {stage} failed to compile:\n{source.explain(log)}") from None
+        return Program(prog, vs.text + fs.text, key_defines=defines)
+
+    def release(self):
+        for program in self._programs.values():
+            program.prog.release()
+        self._programs.clear()
+
+
+class Program:
+    """A linked program whose uniform setter refuses misspelt names."""
+
+    def __init__(self, prog: moderngl.Program, source: str, key_defines: dict):
+        self.prog = prog
+        self.source = source
+        self.defines = key_defines
+
+    def set(self, **values) -> None:
+        """Set uniforms by name.
+
+        numpy arrays are written as float32 (int32 for integer arrays) in C
+        order: pass matrices through :func:`gl_matrix` (column-major). A name
+        the program lacks raises, unless the name is declared in the source
+        (then the compiler removed it as unused, which is fine).
+        """
+        for name, value in values.items():
+            if name in self.prog:
+                if hasattr(value, "dtype"):
+                    kind = "i4" if value.dtype.kind in "iub" else "f4"
+                    self.prog[name].write(np.ascontiguousarray(value, dtype=kind).tobytes())
+                else:
+                    self.prog[name].value = value
+            elif not re.search(rf"\buniform\s+\w+\s+{re.escape(name)}\b", self.source):
+                raise ShaderError(f"no uniform named {name!r} in the program")
+
+
+def gl_matrix(m) -> np.ndarray:
+    """A float64 (n, n) matrix as float32 in OpenGL's column-major order."""
+    return np.ascontiguousarray(np.asarray(m, dtype=np.float64).T, dtype=np.float32)

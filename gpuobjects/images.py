@@ -1,0 +1,116 @@
+"""Image files through OpenImageIO, written atomically.
+
+``.exr``: channels R, G, B, A (float32, linear) and Z (float32 camera-space
+depth, +inf where nothing was drawn). ``.png``/``.jpg``: sRGB-encoded 8-bit
+RGB. Every write goes to a temporary file beside the target and is renamed
+over it only once complete, so a failed run never leaves a partial file
+nor clobbers an existing one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+
+from .errors import InputError
+
+COLOR_FORMATS = (".png", ".jpg", ".jpeg")
+FORMATS = (".exr",) + COLOR_FORMATS
+
+
+def check_output_path(path) -> Path:
+    """Validate an output path before any work is done (format, folder)."""
+    path = Path(path)
+    if path.suffix.lower() not in FORMATS:
+        raise InputError(f"unsupported output format '{path.suffix}' (use one of {', '.join(FORMATS)})",
+                         file=path)
+    if not path.parent.resolve().is_dir():
+        raise InputError(f"output folder does not exist: {path.parent.resolve()}", file=path)
+    return path
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 transfer function on linear values clamped to [0, 1]."""
+    c = np.clip(c, 0.0, 1.0)
+    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path`` (same suffix); rename on success."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)      # mkstemp's 0600 is not what a user expects
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _write(path: Path, pixels: np.ndarray, spec: oiio.ImageSpec) -> None:
+    out = oiio.ImageOutput.create(str(path))
+    if out is None:
+        raise OSError(f"OpenImageIO cannot write {path.suffix}: {oiio.geterror()}")
+    try:
+        if not out.open(str(path), spec) or not out.write_image(pixels):
+            raise OSError(f"OpenImageIO failed writing {path}: {out.geterror()}")
+    finally:
+        out.close()
+
+
+def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
+    """Write a frame: EXR with RGBA + Z, or sRGB 8-bit PNG/JPEG.
+
+    Parameters
+    ----------
+    color : (H, W, 4) float, linear RGBA
+    depth : (H, W) float, camera-space depth (+inf = nothing)
+    """
+    path = check_output_path(path)
+    h, w = depth.shape
+    with atomic_path(path) as tmp:
+        if path.suffix.lower() == ".exr":
+            pixels = np.empty((h, w, 5), dtype=np.float32)
+            pixels[..., :4] = color
+            pixels[..., 4] = depth
+            spec = oiio.ImageSpec(w, h, 5, oiio.FLOAT)
+            spec.channelnames = ("R", "G", "B", "A", "Z")
+            spec.alpha_channel = 3
+            spec.z_channel = 4
+            spec.attribute("compression", "zip")
+        else:
+            pixels = np.round(linear_to_srgb(color[..., :3]) * 255.0).astype(np.uint8)
+            spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
+        _write(tmp, pixels, spec)
+    return path
+
+
+def read_image(path) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Read any image OpenImageIO reads: float32 (H, W, C) and the channel names."""
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise InputError(f"cannot read image: {oiio.geterror()}", file=path)
+    try:
+        spec = inp.spec()
+        pixels = inp.read_image(oiio.FLOAT)
+    finally:
+        inp.close()
+    if pixels is None:
+        raise InputError("cannot read image pixels", file=path)
+    return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), \
+        tuple(spec.channelnames)

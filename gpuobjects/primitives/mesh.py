@@ -1,0 +1,159 @@
+"""Polygon meshes: any file trimesh loads, with an optional ``transform``.
+
+GPU layout: interleaved float32 position (relative to the mesh's float64
+anchor, the centre of its object-space bounds) and normal, 24 bytes per
+vertex, plus uint32 indices. ``world_from_object`` and the anchor are folded
+into ``view_from_object`` on the CPU in float64.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..fields import Fields
+from ..lighting import Material
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A triangle mesh.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float64, object space
+    faces : (F, 3) int64, counter-clockwise seen from outside
+    normals : (V, 3) float64, object space, unit
+    world_from_object : (4, 4) float64
+    """
+
+    TYPE = "mesh"
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+    world_from_object: np.ndarray = field(default_factory=lambda: np.eye(4))
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        v = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
+        f = np.ascontiguousarray(self.faces, dtype=np.int64).reshape(-1, 3)
+        n = np.ascontiguousarray(self.normals, dtype=np.float64).reshape(-1, 3)
+        m = np.asarray(self.world_from_object, dtype=np.float64).reshape(4, 4)
+        if len(f) == 0:
+            raise InputError("mesh has no triangles", key="file")
+        if not np.all(np.isfinite(v)):
+            raise InputError("mesh has non-finite vertices", key="file")
+        if f.min() < 0 or f.max() >= len(v):
+            raise InputError("mesh faces index missing vertices", key="file")
+        if not np.allclose(m[3], [0, 0, 0, 1]) or abs(np.linalg.det(m[:3, :3])) < 1e-300:
+            raise InputError("must be an invertible affine 4x4 matrix with last row [0, 0, 0, 1]",
+                             key="transform")
+        for name, value in (("vertices", v), ("faces", f), ("normals", n), ("world_from_object", m)):
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def from_trimesh(cls, mesh, world_from_object=None, material=None, name=""):
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(mesh.vertex_normals),
+                   np.eye(4) if world_from_object is None else world_from_object,
+                   material or Material(), name)
+
+    # -- GPU ------------------------------------------------------------------
+    @property
+    def anchor(self) -> np.ndarray:
+        return 0.5 * (self.vertices.min(axis=0) + self.vertices.max(axis=0))
+
+    def pack(self) -> tuple[np.ndarray, np.ndarray]:
+        """Interleaved (V, 6) float32 position-anchor + normal, and (F, 3) uint32 indices."""
+        data = np.empty((len(self.vertices), 6), dtype=np.float32)
+        data[:, :3] = self.vertices - self.anchor
+        data[:, 3:] = self.normals
+        return data, self.faces.astype(np.uint32)
+
+    @property
+    def normal_world_from_object(self) -> np.ndarray:
+        return np.linalg.inv(self.world_from_object[:3, :3]).T
+
+    # -- twin -----------------------------------------------------------------
+    def world_triangles(self) -> np.ndarray:
+        """(F, 3, 3) float64 triangle corners in world space."""
+        m = self.world_from_object
+        world = self.vertices @ m[:3, :3].T + m[:3, 3]
+        return world[self.faces]
+
+    def bounds(self):
+        tri = self.world_triangles().reshape(-1, 3)
+        return tri.min(axis=0), tri.max(axis=0)
+
+    def first_hit(self, origins, dirs, t_min, t_max, chunk_pairs=4_000_000):
+        """Möller-Trumbore in float64 over all triangles.
+
+        Returns ``t`` (R,), the interpolated unit shading normal (R, 3) and
+        the unit geometric normal (R, 3), which decides the facing as
+        ``gl_FrontFacing`` does on the GPU.
+        """
+        tri = self.world_triangles()
+        wn = self.normals @ self.normal_world_from_object.T
+        vn = wn[self.faces]                                            # (F, 3, 3)
+        n_rays = len(origins)
+        best_t = np.full(n_rays, np.inf)
+        best_f = np.full(n_rays, -1, dtype=np.int64)
+        best_uv = np.zeros((n_rays, 2))
+        step = max(1, chunk_pairs // max(1, n_rays))
+        for start in range(0, len(tri), step):
+            p0, p1, p2 = (tri[start:start + step, k][None] for k in range(3))   # (1, T, 3)
+            e1, e2 = p1 - p0, p2 - p0
+            d = dirs[:, None, :]
+            pvec = np.cross(d, e2)
+            det = np.einsum("rtk,rtk->rt", np.broadcast_to(e1, pvec.shape), pvec)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = 1.0 / det
+                s = origins[:, None, :] - p0
+                u = np.einsum("rtk,rtk->rt", s, pvec) * inv
+                qvec = np.cross(s, e1)
+                v = np.einsum("rtk,rtk->rt", np.broadcast_to(d, qvec.shape), qvec) * inv
+                t = np.einsum("rtk,rtk->rt", np.broadcast_to(e2, qvec.shape), qvec) * inv
+            ok = (det != 0.0) & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0)
+            ok &= (t >= t_min[:, None]) & (t <= t_max[:, None])
+            t = np.where(ok, t, np.inf)
+            k = np.argmin(t, axis=1)
+            tk = t[np.arange(n_rays), k]
+            better = tk < best_t
+            best_t[better] = tk[better]
+            best_f[better] = start + k[better]
+            best_uv[better, 0] = u[better, k[better]]
+            best_uv[better, 1] = v[better, k[better]]
+        normal = np.full((n_rays, 3), np.nan)
+        geometric = np.full((n_rays, 3), np.nan)
+        hit = best_f >= 0
+        fi = best_f[hit]
+        u, v = best_uv[hit, 0], best_uv[hit, 1]
+        n = (1.0 - u - v)[:, None] * vn[fi, 0] + u[:, None] * vn[fi, 1] + v[:, None] * vn[fi, 2]
+        normal[hit] = n / np.linalg.norm(n, axis=-1, keepdims=True)
+        g = np.cross(tri[fi, 1] - tri[fi, 0], tri[fi, 2] - tri[fi, 0])
+        geometric[hit] = g / np.linalg.norm(g, axis=-1, keepdims=True)
+        return best_t, normal, geometric
+
+    # -- scene ----------------------------------------------------------------
+    @classmethod
+    def from_fields(cls, f: Fields, context) -> "Mesh":
+        import trimesh
+
+        material = context.material(f)
+        path = f.path("file")
+        transform = f.matrix("transform", (4, 4), default=None)
+        name = f.string("name", "")
+        f.finish()
+        try:
+            loaded = trimesh.load(path, force="mesh", process=True)
+        except Exception as exc:  # trimesh raises many types for unreadable files
+            raise f.error("file", f"trimesh cannot load {path}: {exc}") from None
+        if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+            raise f.error("file", f"{path} holds no triangles")
+        try:
+            return cls.from_trimesh(loaded, transform, material, name)
+        except InputError as exc:
+            raise exc.located(file=f.file, where=f.where) from None

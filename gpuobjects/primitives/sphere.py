@@ -1,0 +1,200 @@
+"""Spheres: one (``type = "sphere"``) or a large set (``type = "spheres"``).
+
+GPU layout: one ``vec4`` per sphere, 16 bytes: centre relative to the
+object's float64 anchor (xyz, float32) and radius (w). The anchor is folded
+into the camera-relative ``view_from_object`` matrix on the CPU in float64,
+so world offsets far from the origin cost no float32 precision.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..fields import Fields
+from ..lighting import Material
+from .. import loaders
+
+
+def intersect_spheres(origins, dirs, centers, radii):
+    """Both hits of rays with spheres, float64, in the stable forms.
+
+    Parameters
+    ----------
+    origins, dirs : (R, 3) float64
+        Rays; ``dirs`` must be unit length.
+    centers : (S, 3) float64
+    radii : (S,) float64
+
+    Returns
+    -------
+    t0, t1 : (R, S) float64
+        Entry and exit ``t`` (t0 <= t1); NaN where the ray misses.
+
+    Notes
+    -----
+    The discriminant comes from the closest-approach vector
+    ``v = f - (f.d) d`` (Ray Tracing Gems ch. 7, pbrt-v4) as
+    ``(r - |v|)(r + |v|)``, and the roots from the stable quadratic
+    ``q = -(b + sign(b) sqrt(D)); t0 = c / q, t1 = q`` (half-b form, a = 1).
+    """
+    f = origins[:, None, :] - centers[None, :, :]               # (R, S, 3)
+    b = np.einsum("rsk,rk->rs", f, dirs)                         # f . d
+    v = f - b[..., None] * dirs[:, None, :]
+    vlen = np.linalg.norm(v, axis=-1)
+    r = radii[None, :]
+    disc = (r - vlen) * (r + vlen)
+    flen = np.linalg.norm(f, axis=-1)
+    c = (flen - r) * (flen + r)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.sqrt(disc)
+        q = -(b + np.copysign(s, b))
+        ta = c / q
+        tb = q
+        # q == 0 only when b == 0 and the ray grazes: both roots are 0 there.
+        ta = np.where(q == 0.0, 0.0, ta)
+    t0 = np.minimum(ta, tb)
+    t1 = np.maximum(ta, tb)
+    miss = ~(disc >= 0.0)
+    t0[miss] = np.nan
+    t1[miss] = np.nan
+    return t0, t1
+
+
+def _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, chunk=64):
+    n = origins.shape[0]
+    best_t = np.full(n, np.inf)
+    best_s = np.full(n, -1, dtype=np.int64)
+    for start in range(0, len(centers), chunk):
+        c = centers[start:start + chunk]
+        t0, t1 = intersect_spheres(origins, dirs, c, radii[start:start + chunk])
+        lo = t_min[:, None]
+        hi = t_max[:, None]
+        with np.errstate(invalid="ignore"):
+            t = np.where(t0 >= lo, t0, np.where(t1 >= lo, t1, np.inf))
+            t = np.where(t <= hi, t, np.inf)
+        k = np.argmin(t, axis=1)
+        tk = t[np.arange(n), k]
+        better = tk < best_t
+        best_t[better] = tk[better]
+        best_s[better] = start + k[better]
+    normal = np.full((n, 3), np.nan)
+    hit = best_s >= 0
+    p = origins[hit] + best_t[hit, None] * dirs[hit]
+    normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
+    normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
+    return best_t, normal, normal
+
+
+@dataclass(frozen=True, eq=False)
+class SphereSet:
+    """A set of spheres drawn in one instanced call.
+
+    Parameters
+    ----------
+    centers : (N, 3) float64
+    radii : (N,) float64, all > 0
+    material : Material
+    """
+
+    TYPE = "spheres"
+
+    centers: np.ndarray
+    radii: np.ndarray
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        centers = np.ascontiguousarray(self.centers, dtype=np.float64).reshape(-1, 3)
+        radii = np.broadcast_to(np.asarray(self.radii, dtype=np.float64), (len(centers),)).copy()
+        if len(centers) == 0:
+            raise InputError("a sphere set needs at least one sphere", key="centers")
+        if not np.all(np.isfinite(centers)):
+            raise InputError(f"{int((~np.isfinite(centers)).any(axis=1).sum())} centre(s) are not finite",
+                             key="centers")
+        if not np.all(np.isfinite(radii)) or np.any(radii <= 0.0):
+            bad = int(np.argmax(~(np.isfinite(radii) & (radii > 0.0))))
+            raise InputError(f"radius must be finite and > 0 (sphere {bad} has {radii[bad]:g})", key="radius")
+        object.__setattr__(self, "centers", centers)
+        object.__setattr__(self, "radii", radii)
+
+    def __len__(self):
+        return len(self.centers)
+
+    @property
+    def anchor(self) -> np.ndarray:
+        """float64 origin of the float32 offsets uploaded to the GPU."""
+        lo, hi = self.bounds()
+        return 0.5 * (lo + hi)
+
+    def pack(self) -> np.ndarray:
+        """(N, 4) float32: centre - anchor, radius. 16 bytes per sphere."""
+        out = np.empty((len(self), 4), dtype=np.float32)
+        out[:, :3] = self.centers - self.anchor
+        out[:, 3] = self.radii
+        return out
+
+    def bounds(self):
+        return ((self.centers - self.radii[:, None]).min(axis=0),
+                (self.centers + self.radii[:, None]).max(axis=0))
+
+    def first_hit(self, origins, dirs, t_min, t_max):
+        return _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
+
+    @classmethod
+    def from_fields(cls, f: Fields, context) -> "SphereSet":
+        material = context.material(f)
+        if f.has("file"):
+            path = f.path("file")
+            if f.has("centers"):
+                raise f.error("centers", "give either 'file' or inline 'centers', not both")
+            centers, file_radii = loaders.load_points(path)
+        else:
+            centers, file_radii = f.points("centers"), None
+        if f.has("radius"):
+            value = f.table["radius"]
+            if isinstance(value, list):
+                radii = f.vector("radius", len(centers))
+            else:
+                radii = np.full(len(centers), f.positive("radius"))
+        elif file_radii is not None:
+            radii = file_radii
+        else:
+            raise f.error("radius", "is required (the point file has no per-sphere radii)")
+        name = f.string("name", "")
+        f.finish()
+        try:
+            return cls(centers, radii, material, name)
+        except InputError as exc:
+            raise exc.located(file=f.file, where=f.where) from None
+
+
+@dataclass(frozen=True, eq=False)
+class Sphere(SphereSet):
+    """One sphere: ``center`` (3,), ``radius`` > 0. Drawn as a set of one."""
+
+    TYPE = "sphere"
+
+    @classmethod
+    def make(cls, center, radius, material=None, name=""):
+        return cls(np.asarray(center, dtype=np.float64).reshape(1, 3), np.array([float(radius)]),
+                   material or Material(), name)
+
+    @property
+    def center(self) -> np.ndarray:
+        return self.centers[0]
+
+    @property
+    def radius(self) -> float:
+        return float(self.radii[0])
+
+    @classmethod
+    def from_fields(cls, f: Fields, context) -> "Sphere":
+        material = context.material(f)
+        center = f.vector("center", 3)
+        radius = f.positive("radius")
+        name = f.string("name", "")
+        f.finish()
+        return cls.make(center, radius, material, name)

@@ -1,0 +1,53 @@
+// Camera, rays and the depth mapping shared by every pass.
+// Must match gpuobjects/camera.py (Camera.window_depth, Camera.view_rays).
+//
+// View space: eye at the origin, looking down -z. View depth d = -z_view.
+// Window depth is reversed Z: perspective z = near / d (infinite far
+// projection; far is enforced by clip distances and by the ray casters),
+// orthographic z = (far - d) / (far - near).
+
+struct Camera {
+    vec2 half_extent;   // tan(half angles) (perspective) or half sizes (orthographic)
+    vec2 resolution;    // pixels
+    float near;
+    float far;
+};
+
+struct Ray {
+    vec3 origin;        // view space
+    vec3 dir;           // unit
+};
+
+// The primary ray through a fragment centre (gl_FragCoord.xy).
+Ray camera_ray(Camera cam, vec2 frag_coord) {
+    vec2 ndc = 2.0 * frag_coord / cam.resolution - 1.0;
+#ifdef ORTHOGRAPHIC
+    return Ray(vec3(ndc * cam.half_extent, 0.0), vec3(0.0, 0.0, -1.0));
+#else
+    return Ray(vec3(0.0), normalize(vec3(ndc * cam.half_extent, -1.0)));
+#endif
+}
+
+// The ray parameters at which the view depth equals near and far.
+vec2 depth_range_t(Camera cam, Ray r) {
+    float cos_axis = -r.dir.z;
+    return vec2(cam.near, cam.far) / cos_axis;
+}
+
+float window_depth(Camera cam, float view_depth) {
+#ifdef ORTHOGRAPHIC
+    return (cam.far - view_depth) / (cam.far - cam.near);
+#else
+    return cam.near / view_depth;
+#endif
+}
+
+// World length of half a pixel at distance `dist` from the eye (perspective)
+// or anywhere (orthographic); never smaller than half a pixel on screen.
+float half_pixel_at(Camera cam, float dist) {
+#ifdef ORTHOGRAPHIC
+    return cam.half_extent.y / cam.resolution.y;
+#else
+    return dist * cam.half_extent.y / cam.resolution.y;
+#endif
+}

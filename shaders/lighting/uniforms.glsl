@@ -1,0 +1,25 @@
+// The only place where lighting and material uniforms are read.
+#include <lighting/blinn_phong.glsl>
+
+uniform vec3 u_ambient;
+#if NUM_LIGHTS > 0
+uniform vec4 u_light_color[NUM_LIGHTS];
+uniform vec4 u_light_vector[NUM_LIGHTS];
+#endif
+uniform vec3 u_material_color;
+uniform float u_material_specular;
+uniform float u_material_shininess;
+
+Lighting scene_lighting() {
+    Lighting lights;
+    lights.ambient = u_ambient;
+#if NUM_LIGHTS > 0
+    lights.color = u_light_color;
+    lights.vector = u_light_vector;
+#endif
+    return lights;
+}
+
+Material object_material() {
+    return Material(u_material_color, u_material_specular, u_material_shininess);
+}
