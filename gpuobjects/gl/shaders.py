@@ -3,9 +3,10 @@
 ``#include <dir/name.glsl>`` is resolved recursively against the shader
 root, each chunk included once, an unknown name raising
 :class:`ShaderError`. The source starts with ``#version`` and a generated
-``#define`` prefix holding only the features asked for. Every chunk gets a
-source-string number through ``#line``, so compiler messages are mapped
-back to ``chunk file:line``.
+``#define`` prefix holding only the features asked for. The assembler keeps,
+for every line of the result, the chunk file and line it came from, so
+compiler messages are mapped back to ``chunk file:line`` (no ``#line``
+source numbers: Mesa ignores them in its messages).
 """
 
 from __future__ import annotations
@@ -27,25 +28,32 @@ _DEFINE_NAME = re.compile(r"^[A-Z_][A-Z0-9_]*$")
 
 @dataclass(frozen=True)
 class Source:
-    """Assembled GLSL: the text and the chunk file of each source-string number."""
+    """Assembled GLSL and, per line (1-based), the (chunk file, line) it came from."""
 
     text: str
-    chunks: tuple[str, ...]
+    origins: tuple[tuple[str, int], ...]
+
+    @property
+    def chunks(self) -> tuple[str, ...]:
+        """Chunk files in the order they were first included."""
+        return tuple(dict.fromkeys(name for name, _ in self.origins if name != "<prefix>"))
 
     def explain(self, log: str) -> str:
-        """Rewrite compiler locations ``N:L(C)`` (Mesa) or ``N(L)`` (NVIDIA) as ``chunk:L``."""
+        """Rewrite compiler locations ``S:L(C)`` (Mesa) or ``S(L)`` (NVIDIA) as ``chunk:line``."""
         def mesa(m):
-            return f"{self._chunk(m.group(1))}:{m.group(2)}:{m.group(3)}"
+            return f"{self._where(int(m.group(2)))}:{m.group(3)}"
 
         def nvidia(m):
-            return f"{self._chunk(m.group(1))}:{m.group(2)}"
+            return self._where(int(m.group(2)))
 
         log = re.sub(r"\b(\d+):(\d+)\((\d+)\)", mesa, log)
         return re.sub(r"\b(\d+)\((\d+)\)(?= ?:)", nvidia, log)
 
-    def _chunk(self, number: str) -> str:
-        i = int(number)
-        return self.chunks[i] if 0 <= i < len(self.chunks) else f"<source {i}>"
+    def _where(self, line: int) -> str:
+        if 1 <= line <= len(self.origins):
+            name, number = self.origins[line - 1]
+            return f"{name}:{number}"
+        return f"<line {line}>"
 
 
 class ShaderLibrary:
@@ -62,12 +70,12 @@ class ShaderLibrary:
                 raise ShaderError(f"bad define name {name!r}")
             value = defines[name]
             prefix.append(f"#define {name}" if value is None or value is True else f"#define {name} {value}")
-        chunks: list[str] = []
+        origins = [("<prefix>", i + 1) for i in range(len(prefix))]
         body: list[str] = []
-        self._expand(entry, chunks, body, seen=set(), stack=())
-        return Source("\n".join(prefix + body) + "\n", tuple(chunks))
+        self._expand(entry, body, origins, seen=set(), stack=())
+        return Source("\n".join(prefix + body) + "\n", tuple(origins))
 
-    def _expand(self, name, chunks, out, seen, stack):
+    def _expand(self, name, out, origins, seen, stack):
         if name in stack:
             raise ShaderError(f"include cycle: {' -> '.join(stack + (name,))}")
         if name in seen:
@@ -77,16 +85,13 @@ class ShaderLibrary:
             where = f" (included from {stack[-1]})" if stack else ""
             raise ShaderError(f"unknown shader chunk <{name}>{where}; looked in {self.root}")
         seen.add(name)
-        number = len(chunks)
-        chunks.append(name)
-        out.append(f"#line 1 {number}")
         for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
             m = _INCLUDE.match(line)
             if m:
-                self._expand(m.group(1), chunks, out, seen, stack + (name,))
-                out.append(f"#line {lineno + 1} {number}")
+                self._expand(m.group(1), out, origins, seen, stack + (name,))
             else:
                 out.append(line)
+                origins.append((name, lineno))
 
 
 class ProgramCache:

@@ -1,0 +1,93 @@
+"""The command line, run as a user would: a subprocess in another folder."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gpuobjects.images import read_image
+from gpuobjects.resources import default_scene_path
+
+pytestmark = pytest.mark.gl
+
+
+def run(*args, cwd, env=None):
+    return subprocess.run([sys.executable, "-m", "gpuobjects", *map(str, args)], cwd=cwd, capture_output=True,
+                          text=True, timeout=300, env={**os.environ, **(env or {})})
+
+
+def test_render_default_scene_png_from_any_folder(tmp_path, renderer):
+    r = run("render", "-o", "out.png", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    pixels, channels = read_image(tmp_path / "out.png")
+    assert pixels.shape == (400, 640, 3) and channels == ("R", "G", "B")
+    assert pixels.std() > 0.05, "the picture should not be flat"
+
+
+def test_render_exr_has_rgba_and_camera_depth(tmp_path, renderer):
+    from gpuobjects import load_scene
+
+    r = run("render", default_scene_path(), "-o", tmp_path / "out.exr", "--width", 160, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    pixels, channels = read_image(tmp_path / "out.exr")
+    assert channels == ("R", "G", "B", "A", "Z")
+    assert pixels.shape == (100, 160, 5), "--width alone keeps the scene's aspect ratio"
+    scene = load_scene(default_scene_path())
+    frame = renderer.render(scene, scene.camera.with_resolution(160, 100))
+    np.testing.assert_array_equal(np.isinf(pixels[..., 4]), pixels[..., 3] == 0.0)
+    covered = frame.coverage
+    np.testing.assert_allclose(pixels[covered, 4], frame.depth[covered], rtol=1e-7)
+    np.testing.assert_allclose(pixels[..., :4], frame.color, atol=1e-7)
+
+
+def test_bad_input_exits_2_with_located_message_and_writes_nothing(tmp_path):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(default_scene_path().read_text().replace("radius = 0.9", "radius = -0.9")
+                     .replace('"meshes/', f'"{default_scene_path().parent}/meshes/'))
+    out = tmp_path / "keep.png"
+    out.write_bytes(b"precious")
+    r = run("render", scene, "-o", out, cwd=tmp_path)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert "bad.toml" in lines[0] and "object[1] (sphere)" in lines[0] and "'radius'" in lines[0]
+    assert out.read_bytes() == b"precious", "a failed run must not clobber an existing output"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "keep.png"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["render", "-o", "x.tiff"], "unsupported output format"),
+    (["render", "-o", "nowhere/x.png"], "output folder does not exist"),
+    (["render", "missing.toml", "-o", "x.png"], "not found"),
+    (["render", "-o", "x.png", "--height", "0"], "--height must be at least 1"),
+    (["bench", "--frames", "0"], "--frames"),
+])
+def test_bad_options_exit_2(tmp_path, args, words):
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 2 and words in r.stderr, r.stderr
+    assert not any(tmp_path.iterdir())
+
+
+def test_bench_json(tmp_path, renderer):
+    r = run("bench", "--frames", 3, "--warmup", 1, "--json", "--width", 128, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    result = json.loads(r.stdout)
+    for key in ("scene", "width", "height", "frames", "median_ms", "min_ms", "max_ms", "renderer", "objects",
+                "programs", "first_frame_ms"):
+        assert key in result
+    assert result["objects"] == {"mesh": 3, "sphere": 3}
+    assert result["frames"] == 3 and result["min_ms"] <= result["median_ms"] <= result["max_ms"]
+    assert result["width"] == 128 and result["height"] == 80
+
+
+def test_no_gl_context_exit_1_with_install_hint(tmp_path):
+    env = {"GPUOBJECTS_GL_BACKEND": "x11", "DISPLAY": ":4242"}
+    r = run("render", "-o", "x.png", cwd=tmp_path, env=env)
+    assert r.returncode == 1, r.stderr
+    assert "apt-get install libegl1 libgl1-mesa-dri libegl-mesa0" in r.stderr
+    assert "Traceback" not in r.stderr and not any(tmp_path.iterdir())

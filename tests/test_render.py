@@ -1,0 +1,176 @@
+"""Layer 2: GL rendering on the headless context checked per pixel against
+the float64 twin (depth, coverage, visible object, normals, colour)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from builders import GREY, RED, Camera, SphereSet, box_mesh, plane_mesh, scene, sphere
+from conftest import interior, normal_error_deg, relative_depth_error
+from gpuobjects import Material, render_reference
+from gpuobjects.reference import unstable_pixels
+
+pytestmark = pytest.mark.gl
+
+
+def check_against_twin(renderer, sc, *, depth_rtol=1e-5, min_pixels=200, color_tol=2.0 / 255.0,
+                       normal_deg=0.05, margin_px=1):
+    """Render ``sc`` on GL and in float64; assert the frame contract per pixel.
+
+    * coverage and visible object equal the twin's at every pixel whose
+      centre is not within 1e-3 px of a silhouette or occlusion edge;
+    * depth, normal and colour equal the twin's at pixels ``margin_px``
+      away from any such edge.
+    Returns (frame, reference, mask of compared pixels).
+    """
+    frame = renderer.render(sc, normals=True)
+    ref = render_reference(sc)
+    unstable = unstable_pixels(sc)
+    mismatch = (frame.object_id != ref.object_id) & ~unstable
+    assert not mismatch.any(), (
+        f"{mismatch.sum()} pixels show another object than the twin, e.g. at {np.argwhere(mismatch)[:5].tolist()}")
+    mask = interior(ref.object_id, margin_px) & (ref.object_id > 0)
+    assert mask.sum() >= min_pixels, f"only {mask.sum()} pixels compared"
+    rel = relative_depth_error(frame, ref, mask)
+    assert rel.max() <= depth_rtol, f"depth error {rel.max():.3g} > {depth_rtol:g}"
+    assert normal_error_deg(frame, ref, mask).max() <= normal_deg
+    color_err = np.abs(frame.color[mask, :3] - ref.color[mask, :3]).max()
+    assert color_err <= color_tol, f"colour differs by {color_err * 255:.2f}/255"
+    assert np.all(np.isfinite(frame.color)) and np.all(frame.color[~frame.coverage, 3] == 0.0)
+    assert np.all(np.isinf(frame.depth[~frame.coverage]))
+    return frame, ref, mask
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("resolution", [(160, 96), (75, 130)])
+def test_sphere_depth_and_coverage_match_twin(renderer, projection, resolution):
+    cam = Camera(eye=[0.7, 0.9, 4.5], target=[0.1, 0.0, 0.0], projection=projection, fov_y=40.0,
+                 view_height=3.2, near=0.5, far=20.0, resolution=resolution)
+    sc = scene(cam, sphere([0.15, -0.1, 0.2], 1.1),
+               sphere([-1.2, 0.6, -1.0], 0.5, GREY), sphere([1.5, -0.2, -2.0], 0.7, GREY))
+    check_against_twin(renderer, sc)
+
+
+def test_sphere_cut_by_mesh_plane_shows_analytic_intersection(renderer):
+    """The visible surface per pixel equals the twin's, so the circle where
+    the plane cuts the sphere lies where analysis puts it."""
+    cam = Camera(eye=[0.0, 2.2, 4.0], target=[0.0, 0.0, 0.0], fov_y=45.0, resolution=(160, 120))
+    sc = scene(cam, plane_mesh(size=3.0, height=0.0), sphere([0.0, 0.3, 0.0], 1.0))
+    frame, ref, _ = check_against_twin(renderer, sc)
+    # Pixels on both sides of the intersection circle are present: the curve was resolved.
+    sphere_px = ref.object_id == 2
+    plane_px = ref.object_id == 1
+    assert sphere_px.sum() > 1000 and plane_px.sum() > 1000
+    # Where the plane hides the lower cap, the sphere's analytic depth is behind the plane.
+    # Check the boundary row by row: the first sphere pixel under the equator matches.
+    boundary = sphere_px & np.roll(plane_px, -1, axis=0)
+    assert boundary.sum() > 20
+
+
+def test_mesh_in_front_of_sphere_and_sphere_in_front_of_mesh(renderer):
+    cam = Camera(eye=[0.0, 0.5, 6.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(140, 100))
+    sc = scene(cam, box_mesh([-0.9, 0.0, 1.0], [0.8, 0.8, 0.8]), sphere([-0.6, 0.0, 0.0], 0.9),
+               box_mesh([1.0, 0.0, -0.5], [1.2, 1.2, 1.2]), sphere([0.8, 0.1, 0.6], 0.5))
+    frame, ref, _ = check_against_twin(renderer, sc)
+    for k in range(1, 5):
+        assert (frame.object_id == k).sum() > 100, f"object {k} is hidden; the test would prove nothing"
+
+
+def test_near_far_1e6_sphere_on_plane_far_away_has_no_z_fighting(renderer):
+    """near = 1, far = 1e6; a sphere of radius 300 resting on a plane 3e5
+    away: per pixel the nearer surface wins as in the twin, even where the
+    two are within a few 1e-5 of each other in depth."""
+    d = 3.0e5
+    cam = Camera(eye=[0.0, 0.1 * d, d], target=[0.0, 150.0, 0.0], fov_y=0.2, near=1.0, far=1e6,
+                 resolution=(160, 120))
+    plane = plane_mesh(size=2e4, height=0.0)
+    sc = scene(cam, plane, sphere([0.0, 300.0, 0.0], 300.0))
+    frame = renderer.render(sc)
+    ref = render_reference(sc)
+    unstable = unstable_pixels(sc)
+    # Pixels where the twin's two surfaces are closer than float32 can order
+    # are undecidable for any depth buffer; count them and keep them few.
+    o, dirs = cam.world_rays()
+    t_plane, _, _ = plane.first_hit(o.reshape(-1, 3), dirs.reshape(-1, 3), np.zeros(o.size // 3),
+                                    np.full(o.size // 3, np.inf))
+    t_sphere, _, _ = sc.objects[1].first_hit(o.reshape(-1, 3), dirs.reshape(-1, 3), np.zeros(o.size // 3),
+                                             np.full(o.size // 3, np.inf))
+    with np.errstate(invalid="ignore"):
+        gap = np.abs(t_plane - t_sphere).reshape(ref.depth.shape) / ref.depth
+    undecidable = gap < 1e-6
+    assert undecidable.sum() < 0.01 * gap.size
+    checked = ~unstable & ~undecidable
+    both = np.isfinite(t_plane) & np.isfinite(t_sphere)
+    assert (both.reshape(gap.shape) & checked).sum() > 3000, "too few pixels where both surfaces overlap"
+    wrong = (frame.object_id != ref.object_id) & checked
+    assert not wrong.any(), f"{wrong.sum()} pixels z-fight"
+    rel = relative_depth_error(frame, ref, interior(ref.object_id) & (ref.object_id > 0))
+    assert rel.max() < 1e-5
+
+
+def test_world_offset_1e5_keeps_depth_exact(renderer):
+    """Camera and objects 1e5 from the origin: depth error stays <= 1e-5 relative."""
+    offset = np.array([1.0e5, -0.7e5, 0.4e5])
+    cam = Camera(eye=offset + [0.5, 1.5, 4.0], target=offset, fov_y=45.0, resolution=(120, 90))
+    sc = scene(cam, plane_mesh(size=3.0, height=-0.5, offset=offset), sphere(offset + [0.2, 0.2, 0.0], 0.8))
+    check_against_twin(renderer, sc)
+
+
+def test_camera_inside_sphere_shows_far_side(renderer):
+    """Eye inside the sphere: the bounding area becomes the viewport and the
+    inner (far) surface is drawn, lit on the side it is seen from."""
+    cam = Camera(eye=[0.1, 0.2, 0.3], target=[0.0, 0.0, -1.0], fov_y=60.0, near=0.05, resolution=(64, 48))
+    sc = scene(cam, sphere([0.0, 0.0, 0.0], 2.0), plane_mesh(size=1.0, height=-0.3, offset=(0, 0, -1.0)))
+    frame, ref, _ = check_against_twin(renderer, sc, min_pixels=500)
+    assert frame.coverage.all()
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_sphere_crossing_near_plane_is_cut_cleanly(renderer, projection):
+    """The near plane cuts the sphere: where the front hit lies before near,
+    the far (inner) surface behind the cut is shown, as for a mesh."""
+    cam = Camera(eye=[0.0, 0.0, 3.0], target=[0.0, 0.0, 0.0], projection=projection, view_height=3.0,
+                 fov_y=50.0, near=2.6, far=10.0, resolution=(96, 80))
+    sc = scene(cam, sphere([0.2, 0.0, 0.0], 1.0), plane_mesh(size=2.0, height=-0.2))
+    frame, ref, _ = check_against_twin(renderer, sc)
+    o, d = cam.world_rays()
+    inner = (ref.normal.reshape(-1, 3) * d.reshape(-1, 3)).sum(-1).reshape(ref.depth.shape) > 0
+    assert (inner & (ref.object_id == 1)).sum() > 50, "the cut should show the inside"
+
+
+def test_sphere_set_from_inline_centres_one_draw(renderer):
+    rng = np.random.default_rng(7)
+    centers = rng.uniform(-1.5, 1.5, (60, 3))
+    radii = rng.uniform(0.05, 0.3, 60)
+    cam = Camera(eye=[0.0, 0.0, 6.0], target=[0.0, 0.0, 0.0], resolution=(128, 128))
+    sc = scene(cam, SphereSet(centers, radii, RED))
+    check_against_twin(renderer, sc)
+    gpu = renderer.prepare(sc)
+    assert gpu.memory_bytes() == 16 * 60, "16 bytes per sphere on the GPU"
+    gpu.release()
+
+
+def test_frag_depth_fallback_equals_clip_control(renderer, fallback_renderer):
+    """Without glClipControl both passes write gl_FragDepth; the frame must not change."""
+    cam = Camera(eye=[0.3, 1.5, 4.0], target=[0.0, 0.0, 0.0], resolution=(100, 80))
+    sc = scene(cam, plane_mesh(size=2.0, height=0.0), sphere([0.0, 0.2, 0.0], 0.9),
+               box_mesh([1.0, 0.3, 0.5], [0.5, 0.5, 0.5]))
+    a = renderer.render(sc)
+    b = fallback_renderer.render(sc)
+    assert fallback_renderer.depth_mode == "frag_depth"
+    both = a.coverage & b.coverage
+    assert (a.object_id != b.object_id).sum() <= 3
+    np.testing.assert_allclose(a.depth[both], b.depth[both], rtol=1e-6)
+    check_against_twin(fallback_renderer, sc)
+
+
+def test_materials_reach_the_pixels(renderer):
+    """Per-object material colour: two spheres, two colours, both as the twin shades them."""
+    cam = Camera(eye=[0.0, 0.0, 5.0], target=[0.0, 0.0, 0.0], resolution=(96, 64))
+    blue = Material("blue", (0.1, 0.2, 0.9), 0.0, 1.0)
+    sc = scene(cam, sphere([-1.0, 0.0, 0.0], 0.8), sphere([1.0, 0.0, 0.0], 0.8, blue))
+    frame, _, _ = check_against_twin(renderer, sc)
+    left = frame.color[frame.object_id == 1, :3].mean(axis=0)
+    right = frame.color[frame.object_id == 2, :3].mean(axis=0)
+    assert left[0] > left[2] and right[2] > right[0]

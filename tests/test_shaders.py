@@ -1,0 +1,73 @@
+"""Shader assembly (no GL) and compile-error reporting (GL)."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from gpuobjects.errors import ShaderError
+from gpuobjects.gl.shaders import ShaderLibrary
+from gpuobjects.resources import shader_dir
+
+
+def test_includes_resolve_once_with_line_mapping():
+    src = ShaderLibrary().assemble("passes/spheres.frag", {"NUM_LIGHTS": 2})
+    assert src.text.startswith("#version 330 core\n#define NUM_LIGHTS 2\n")
+    assert src.origins[2][0] == "common/camera.glsl"
+    assert "#include" not in src.text
+    assert src.chunks[-1] == "passes/spheres.frag" and "primitives/sphere.glsl" in src.chunks
+    assert src.chunks.count("common/camera.glsl") == 1
+    assert src.text.count("struct Camera {") == 1
+    assert "bool intersect_sphere(Ray r, Sphere s, vec2 t_range, out Hit h)" in src.text
+
+
+def test_prefix_holds_only_requested_defines():
+    plain = ShaderLibrary().assemble("passes/mesh.frag", {"NUM_LIGHTS": 1})
+    prefix = [line for line in plain.text.splitlines() if line.startswith("#define")]
+    assert prefix == ["#define NUM_LIGHTS 1"]
+    ortho = ShaderLibrary().assemble("passes/mesh.frag", {"NUM_LIGHTS": 1, "ORTHOGRAPHIC": None})
+    assert [line for line in ortho.text.splitlines() if line.startswith("#define")] == [
+        "#define NUM_LIGHTS 1", "#define ORTHOGRAPHIC"]
+
+
+def test_unknown_chunk_fails_loudly(tmp_path):
+    (tmp_path / "a.glsl").write_text("#include <common/nothing.glsl>\n")
+    with pytest.raises(ShaderError, match=r"unknown shader chunk <common/nothing.glsl> \(included from a.glsl\)"):
+        ShaderLibrary(tmp_path).assemble("a.glsl")
+
+
+def test_include_cycle_fails(tmp_path):
+    (tmp_path / "a.glsl").write_text("#include <b.glsl>\n")
+    (tmp_path / "b.glsl").write_text("#include <a.glsl>\n")
+    with pytest.raises(ShaderError, match="include cycle"):
+        ShaderLibrary(tmp_path).assemble("a.glsl")
+
+
+def test_compile_error_names_chunk_and_line(tmp_path, renderer):
+    from gpuobjects.gl.shaders import ProgramCache
+
+    root = tmp_path / "shaders"
+    shutil.copytree(shader_dir(), root)
+    chunk = root / "lighting" / "blinn_phong.glsl"
+    lines = chunk.read_text().splitlines()
+    bad_line = next(i for i, line in enumerate(lines, 1) if "vec3 color = m.color" in line)
+    lines[bad_line - 1] = "    vec3 color = m.colour * lights.ambient;"
+    chunk.write_text("\n".join(lines) + "\n")
+    cache = ProgramCache(renderer.ctx, ShaderLibrary(root))
+    with pytest.raises(ShaderError) as info:
+        cache.get("passes/mesh.vert", "passes/mesh.frag", {"NUM_LIGHTS": 1})
+    assert f"lighting/blinn_phong.glsl:{bad_line}:" in str(info.value), str(info.value)
+
+
+def test_program_cache_returns_same_program_for_same_key(renderer):
+    a = renderer.programs.get("passes/mesh.vert", "passes/mesh.frag", {"NUM_LIGHTS": 1})
+    b = renderer.programs.get("passes/mesh.vert", "passes/mesh.frag", {"NUM_LIGHTS": 1})
+    c = renderer.programs.get("passes/mesh.vert", "passes/mesh.frag", {"NUM_LIGHTS": 2})
+    assert a is b and a is not c
+
+
+def test_misspelt_uniform_raises(renderer):
+    program = renderer.programs.get("passes/mesh.vert", "passes/mesh.frag", {"NUM_LIGHTS": 1})
+    with pytest.raises(ShaderError, match="u_nera"):
+        program.set(u_nera=1.0)
