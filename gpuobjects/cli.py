@@ -65,16 +65,14 @@ def cmd_bench(args) -> int:
     for _ in range(args.warmup):
         renderer.draw(gpu_scene, camera, target)
     renderer.ctx.finish()
+    # Wall clock around draw + glFinish: on llvmpipe GL time queries end
+    # before the deferred rasterisation runs, so they would under-report.
     times = []
-    query = renderer.ctx.query(time=True)
-    gpu_times = []
     for _ in range(args.frames):
         start = time.perf_counter()
-        with query:
-            renderer.draw(gpu_scene, camera, target)
+        renderer.draw(gpu_scene, camera, target)
         renderer.ctx.finish()
         times.append((time.perf_counter() - start) * 1e3)
-        gpu_times.append(query.elapsed / 1e6)
     result = {
         "scene": str(scene.path),
         "width": camera.width,
@@ -84,7 +82,6 @@ def cmd_bench(args) -> int:
         "median_ms": statistics.median(times),
         "min_ms": min(times),
         "max_ms": max(times),
-        "gpu_median_ms": statistics.median(gpu_times),
         "fps": 1e3 / statistics.median(times),
         "first_frame_ms": first_frame_ms,
         "programs": len(renderer.programs),

@@ -116,8 +116,8 @@ class Mesh:
                 qvec = np.cross(s, e1)
                 v = np.einsum("rtk,rtk->rt", np.broadcast_to(d, qvec.shape), qvec) * inv
                 t = np.einsum("rtk,rtk->rt", np.broadcast_to(e2, qvec.shape), qvec) * inv
-            ok = (det != 0.0) & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0)
-            ok &= (t >= t_min[:, None]) & (t <= t_max[:, None])
+                ok = (det != 0.0) & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0)
+                ok &= (t >= t_min[:, None]) & (t <= t_max[:, None])
             t = np.where(ok, t, np.inf)
             k = np.argmin(t, axis=1)
             tk = t[np.arange(n_rays), k]
