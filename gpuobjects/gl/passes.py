@@ -83,6 +83,7 @@ class Pass:
         self.object_id = object_id
         self.buffers: list[moderngl.Buffer] = []
         self.upload_bytes = 0
+        self._vaos: dict[int, moderngl.VertexArray] = {}
 
     def buffer(self, data: np.ndarray) -> moderngl.Buffer:
         buf = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
@@ -93,7 +94,17 @@ class Pass:
     def memory_bytes(self) -> int:
         return sum(b.size for b in self.buffers)
 
+    def vertex_array(self, program, *args, **kwargs) -> moderngl.VertexArray:
+        """The vertex array binding this pass's buffers to ``program``, made once per program."""
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, *args, **kwargs)
+        return vao
+
     def release(self):
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
         for b in self.buffers:
             b.release()
         self.buffers.clear()
@@ -110,23 +121,14 @@ class SpherePass(Pass):
         self.instances = self.buffer(obj.pack())
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
-        self._vaos: dict[int, moderngl.VertexArray] = {}
 
     def draw(self, view: View) -> None:
         program = self.programs.get(self.VERTEX, self.FRAGMENT, view.defines)
         program.set(**view.uniforms, **_material_uniforms(self.obj.material),
                     u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
-        vao = self._vaos.get(id(program))
-        if vao is None:
-            vao = self._vaos[id(program)] = self.ctx.vertex_array(
-                program.prog, [(self.instances, "4f/i", "a_sphere")])
+        vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
-
-    def release(self):
-        for vao in self._vaos.values():
-            vao.release()
-        super().release()
 
 
 class MeshPass(Pass):
@@ -142,7 +144,6 @@ class MeshPass(Pass):
         self.ibo = self.buffer(indices)
         self.world_from_object = obj.world_from_object @ translate(obj.anchor)
         self.normal_world_from_object = obj.normal_world_from_object
-        self._vaos: dict[int, moderngl.VertexArray] = {}
 
     def draw(self, view: View) -> None:
         program = self.programs.get(self.VERTEX, self.FRAGMENT, view.mesh_defines)
@@ -151,17 +152,9 @@ class MeshPass(Pass):
                     u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)),
                     u_normal_view_from_object=gl_matrix(normal_view))
-        vao = self._vaos.get(id(program))
-        if vao is None:
-            vao = self._vaos[id(program)] = self.ctx.vertex_array(
-                program.prog, [(self.vbo, "3f 3f", "a_position", "a_normal")], index_buffer=self.ibo,
-                index_element_size=4)
+        vao = self.vertex_array(program, [(self.vbo, "3f 3f", "a_position", "a_normal")],
+                                index_buffer=self.ibo, index_element_size=4)
         vao.render(moderngl.TRIANGLES)
-
-    def release(self):
-        for vao in self._vaos.values():
-            vao.release()
-        super().release()
 
 
 PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass}
