@@ -73,6 +73,13 @@ def test_bad_options_exit_2(tmp_path, args, words):
     assert not any(tmp_path.iterdir())
 
 
+def test_resolution_beyond_gl_limit_exits_2(tmp_path, renderer):
+    limit = renderer.max_resolution()
+    r = run("render", "-o", "x.png", "--width", limit + 1, "--height", 8, cwd=tmp_path)
+    assert r.returncode == 2 and f"limit of {limit} x {limit}" in r.stderr and f"{limit + 1} x 8" in r.stderr
+    assert not any(tmp_path.iterdir())
+
+
 def test_bench_json(tmp_path, renderer):
     r = run("bench", "--frames", 3, "--warmup", 1, "--json", "--width", 128, cwd=tmp_path)
     assert r.returncode == 0, r.stderr

@@ -90,6 +90,17 @@ def test_bad_scene_names_place_and_key(text, where, key, words):
     assert str(err).startswith("bad.toml")
 
 
+@pytest.mark.parametrize("transform, words", [
+    ("[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]", "invertible"),
+    ("[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]", "4 x 4"),
+    ("[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, nan], [0, 0, 0, 1]]", "finite"),
+])
+def test_bad_mesh_transform(transform, words):
+    plane = (scene_dir() / "meshes" / "plane.obj").as_posix()
+    err = error_of(CAMERA + f'[[object]]\ntype = "mesh"\nfile = "{plane}"\ntransform = {transform}\n')
+    assert err.where == "object[0] (mesh)" and err.key == "transform" and words in err.message, str(err)
+
+
 def test_broken_toml():
     err = error_of(CAMERA + "[[object]\n")
     assert "invalid TOML" in err.message and err.file == "bad.toml"

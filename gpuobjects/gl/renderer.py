@@ -6,6 +6,7 @@ from __future__ import annotations
 import moderngl
 
 from ..camera import Camera
+from ..errors import InputError
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
 from .frame import Frame, RenderTarget
 from .passes import PASSES, View
@@ -72,7 +73,16 @@ class Renderer:
         passes = [PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1) for i, obj in enumerate(scene.objects)]
         return GpuScene(scene, passes)
 
+    def max_resolution(self) -> int:
+        """The largest frame side this context can render (texture and viewport limits)."""
+        info = self.ctx.info
+        return int(min(info["GL_MAX_TEXTURE_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
+
     def target(self, width: int, height: int, normals: bool = False) -> RenderTarget:
+        limit = self.max_resolution()
+        if width > limit or height > limit:
+            raise InputError(f"resolution {width} x {height} exceeds this GL context's limit of "
+                             f"{limit} x {limit} ({self.gl_renderer})", key="resolution")
         key = (width, height, normals)
         target = self._targets.get(key)
         if target is None:
