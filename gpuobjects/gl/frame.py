@@ -62,9 +62,12 @@ class RenderTarget:
         return [t for t in (self.color, self.object_id, self.normal, self.depth) if t is not None]
 
     def memory_bytes(self) -> int:
-        w, h = self.size
-        per_pixel = 16 + 4 + 4 + (16 if self.normals else 0)
-        return w * h * per_pixel
+        """Bytes of every attachment, read from the moderngl textures themselves."""
+        total = 0
+        for t in self.textures:
+            w, h = t.size
+            total += w * h * t.components * int(t.dtype[1:])
+        return total
 
     def clear(self, background) -> None:
         self.fbo.use()

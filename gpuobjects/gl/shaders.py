@@ -137,6 +137,9 @@ class Program:
         self.prog = prog
         self.source = source
         self.defines = key_defines
+        # Names declared in the source, read once: a uniform the compiler
+        # removed as unused is set silently, an undeclared one raises.
+        self.declared = frozenset(re.findall(r"\buniform\s+\w+\s+(\w+)", source))
 
     def set(self, **values) -> None:
         """Set uniforms by name.
@@ -153,7 +156,7 @@ class Program:
                     self.prog[name].write(np.ascontiguousarray(value, dtype=kind).tobytes())
                 else:
                     self.prog[name].value = value
-            elif not re.search(rf"\buniform\s+\w+\s+{re.escape(name)}\b", self.source):
+            elif name not in self.declared:
                 raise ShaderError(f"no uniform named {name!r} in the program")
 
 

@@ -8,6 +8,7 @@ into ``view_from_object`` on the CPU in float64.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -62,7 +63,7 @@ class Mesh:
                    material or Material(), name)
 
     # -- GPU ------------------------------------------------------------------
-    @property
+    @functools.cached_property
     def anchor(self) -> np.ndarray:
         return 0.5 * (self.vertices.min(axis=0) + self.vertices.max(axis=0))
 

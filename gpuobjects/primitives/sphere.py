@@ -8,6 +8,7 @@ so world offsets far from the origin cost no float32 precision.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -123,7 +124,7 @@ class SphereSet:
     def __len__(self):
         return len(self.centers)
 
-    @property
+    @functools.cached_property
     def anchor(self) -> np.ndarray:
         """float64 origin of the float32 offsets uploaded to the GPU."""
         lo, hi = self.bounds()
