@@ -11,7 +11,8 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..primitives import Mesh, SphereSet
+from ..primitives import PRIM_VEC4S, PRIMITIVES, Mesh, Primitive, SphereSet
+from ..primitives.base import ViewTransform
 from .shaders import ProgramCache, gl_matrix
 
 
@@ -39,6 +40,7 @@ class View:
             else:
                 colors.append([*light.radiance, 0.0])
                 vectors.append([*(self.view_from_world @ np.array([*light.vector, 1.0]))[:3], 1.0])
+        self.transform = ViewTransform(self.view_from_world)
         self.defines = {"NUM_LIGHTS": len(colors)}
         if camera.orthographic:
             self.defines["ORTHOGRAPHIC"] = None
@@ -157,4 +159,32 @@ class MeshPass(Pass):
         vao.render(moderngl.TRIANGLES)
 
 
-PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass}
+class PrimitivePass(Pass):
+    """One analytic primitive: its bounding area drawn without vertex
+    attributes, its parameters (``PRIM_VEC4S`` vec4, view space, formed in
+    float64 every frame) as a uniform array. Nothing is uploaded to buffers."""
+
+    VERTEX = "passes/primitive.vert"
+    FRAGMENT = "passes/primitive.frag"
+
+    def __init__(self, ctx, programs, obj: Primitive, object_id):
+        super().__init__(ctx, programs, obj, object_id)
+        self.chunks = (f"primitives/{obj.SHADER}.glsl",)
+        self.prim_defines = obj.shader_defines()
+        self.frame_bytes = PRIM_VEC4S * 16        # uniforms sent per frame, nothing stored
+
+    def program(self, view: View, **extra):
+        return self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **extra},
+                                 self.chunks)
+
+    def draw(self, view: View, **extra_defines) -> None:
+        program = self.program(view, **extra_defines)
+        params = self.obj.gpu_params(view.transform)
+        program.set(**view.uniforms, **_material_uniforms(self.obj.material),
+                    u_object_id=self.object_id, u_prim=params)
+        vao = self.vertex_array(program, [])
+        vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
+
+
+PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass,
+          **{cls.TYPE: PrimitivePass for cls in PRIMITIVES}}

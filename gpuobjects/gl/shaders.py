@@ -62,7 +62,8 @@ class ShaderLibrary:
     def __init__(self, root: Path | None = None):
         self.root = Path(root) if root is not None else shader_dir()
 
-    def assemble(self, entry: str, defines: dict | None = None) -> Source:
+    def assemble(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = ()) -> Source:
+        """``#version``, the define prefix, then ``chunks`` and ``entry`` with their includes."""
         defines = dict(defines or {})
         prefix = [GLSL_VERSION]
         for name in sorted(defines):
@@ -72,7 +73,9 @@ class ShaderLibrary:
             prefix.append(f"#define {name}" if value is None or value is True else f"#define {name} {value}")
         origins = [("<prefix>", i + 1) for i in range(len(prefix))]
         body: list[str] = []
-        self._expand(entry, body, origins, seen=set(), stack=())
+        seen: set[str] = set()
+        for name in (*chunks, entry):
+            self._expand(name, body, origins, seen=seen, stack=())
         return Source("\n".join(prefix + body) + "\n", tuple(origins))
 
     def _expand(self, name, out, origins, seen, stack):
@@ -95,7 +98,12 @@ class ShaderLibrary:
 
 
 class ProgramCache:
-    """Programs keyed by (vertex entry, fragment entry, sorted defines) for one context."""
+    """Programs keyed by (vertex entry, fragment entry, leading chunks, sorted defines) for one context.
+
+    ``chunks`` are included before each entry: a generic pass (e.g.
+    ``passes/primitive.frag``) gets the one primitive it draws that way, so a
+    program holds only the code its object needs.
+    """
 
     def __init__(self, ctx: moderngl.Context, library: ShaderLibrary | None = None):
         self.ctx = ctx
@@ -105,17 +113,18 @@ class ProgramCache:
     def __len__(self):
         return len(self._programs)
 
-    def get(self, vertex: str, fragment: str, defines: dict | None = None) -> "Program":
+    def get(self, vertex: str, fragment: str, defines: dict | None = None,
+            chunks: tuple[str, ...] = ()) -> "Program":
         defines = dict(defines or {})
-        key = (vertex, fragment, tuple(sorted((k, str(v)) for k, v in defines.items())))
+        key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())))
         program = self._programs.get(key)
         if program is None:
-            program = self._programs[key] = self._build(vertex, fragment, defines)
+            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks))
         return program
 
-    def _build(self, vertex, fragment, defines) -> "Program":
-        vs = self.library.assemble(vertex, defines)
-        fs = self.library.assemble(fragment, defines)
+    def _build(self, vertex, fragment, defines, chunks=()) -> "Program":
+        vs = self.library.assemble(vertex, defines, chunks)
+        fs = self.library.assemble(fragment, defines, chunks)
         try:
             prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text)
         except moderngl.Error as exc:
@@ -153,7 +162,11 @@ class Program:
             if name in self.prog:
                 if hasattr(value, "dtype"):
                     kind = "i4" if value.dtype.kind in "iub" else "f4"
-                    self.prog[name].write(np.ascontiguousarray(value, dtype=kind).tobytes())
+                    uniform = self.prog[name]
+                    if value.ndim == 2 and value.shape[1] == uniform.dimension and uniform.array_length < len(value):
+                        # the linker trims an array to the elements the code reads
+                        value = value[:uniform.array_length]
+                    uniform.write(np.ascontiguousarray(value, dtype=kind).tobytes())
                 else:
                     self.prog[name].value = value
             elif name not in self.declared:

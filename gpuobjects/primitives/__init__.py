@@ -10,13 +10,25 @@ A class provides:
   a miss, ``normal`` (R, 3) the outward unit shading normal at the hit and
   ``geometric`` (R, 3) the normal that decides which side is seen;
 * ``bounds() -> (lo, hi)``: world-space axis-aligned bounds, float64.
+
+The analytic primitives (:class:`~gpuobjects.primitives.base.Primitive`)
+also give ``hits`` (every crossing along the line) and, when closed,
+``spans`` (entry/exit pairs for CSG).
 """
 
 from __future__ import annotations
 
+from .axial import Cone, Cylinder
+from .base import PRIM_VEC4S, Primitive
 from .mesh import Mesh
+from .planar import Circle, Conic, Parallelogram, Triangle
+from .polytope import Box, Parallelepiped, Tetrahedron
+from .quadric import Quadric
 from .sphere import Sphere, SphereSet
 
-OBJECT_TYPES = {cls.TYPE: cls for cls in (Sphere, SphereSet, Mesh)}
+PRIMITIVES = (Circle, Conic, Triangle, Parallelogram, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron)
+OBJECT_TYPES = {cls.TYPE: cls for cls in (Sphere, SphereSet, Mesh, *PRIMITIVES)}
 
-__all__ = ["Mesh", "OBJECT_TYPES", "Sphere", "SphereSet"]
+__all__ = ["Box", "Circle", "Cone", "Conic", "Cylinder", "Mesh", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S",
+           "Parallelepiped", "Parallelogram", "Primitive", "Quadric", "Sphere", "SphereSet", "Tetrahedron",
+           "Triangle"]

@@ -1,0 +1,364 @@
+"""Planar GPU Objects: circle (disk), triangle, parallelogram and conic.
+
+Each is one-sided in geometry but lit on the side it is seen from; its
+outward normal (the ``normal`` attachment) is the plane normal it defines:
+``normal`` for a circle, ``(v1 - v0) x (v2 - v0)`` for a triangle,
+``edge1 x edge2`` for a parallelogram and ``u x v`` for a conic. Their
+bounding area is the shape's own outline in its plane, widened outward by
+half a pixel (the paper's "one pixel wider triangle", an octagon around a
+circle, a rectangle around a conic's region).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..lighting import Material
+from .base import Primitive, ViewTransform, basis, dot, pack, unit, vec3
+
+
+def _plane_t(origins, dirs, point, normal):
+    """Line parameter where ``origins + t dirs`` meets the plane through ``point``; inf if parallel."""
+    den = dirs @ normal
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = ((point - origins) @ normal) / den
+    return np.where(den == 0.0, np.nan, t)
+
+
+def _one_hit(t, inside, normal):
+    t = np.where(inside & np.isfinite(t), t, np.inf)
+    n = np.where(np.isfinite(t)[:, None], normal, np.nan)
+    return t[:, None], n[:, None, :]
+
+
+def _dual(u, v):
+    """Vectors u*, v* in the plane of u, v with u*.u = v*.v = 1, u*.v = v*.u = 0."""
+    g = np.array([[u @ u, u @ v], [u @ v, v @ v]])
+    gi = np.linalg.inv(g)
+    return gi[0, 0] * u + gi[0, 1] * v, gi[1, 0] * u + gi[1, 1] * v
+
+
+@dataclass(frozen=True, eq=False)
+class Circle(Primitive):
+    """A disk: ``center`` (3,), ``radius`` > 0, ``normal`` (3,) (any length, not zero).
+
+    GPU: ``(center, radius), (normal, 0)``. Bound: the circumscribed octagon.
+    """
+
+    TYPE = "circle"
+    SHADER = "circle"
+    STRUCT = "Circle"
+    bound_vertices = 18
+
+    center: np.ndarray
+    radius: float
+    normal: np.ndarray
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", vec3(self.center, "center"))
+        object.__setattr__(self, "normal", unit(self.normal, "normal", "normal"))
+        if not (np.isfinite(self.radius) and self.radius > 0.0):
+            raise InputError(f"must be finite and > 0, got {self.radius:g}", key="radius")
+        object.__setattr__(self, "radius", float(self.radius))
+
+    @classmethod
+    def _read(cls, f):
+        return dict(center=f.vector("center", 3), radius=f.positive("radius"), normal=f.vector("normal", 3))
+
+    def hits(self, origins, dirs):
+        t = _plane_t(origins, dirs, self.center, self.normal)
+        with np.errstate(invalid="ignore"):
+            rel = (origins - self.center) + t[:, None] * dirs
+            inside = dot(rel, rel) <= self.radius * self.radius
+        return _one_hit(t, inside, self.normal)
+
+    def bounds(self):
+        half = self.radius * np.sqrt(np.maximum(0.0, 1.0 - self.normal ** 2))
+        return self.center - half, self.center + half
+
+    def gpu_params(self, view: ViewTransform):
+        return pack([*view.point(self.center), self.radius], view.vector(self.normal))
+
+
+@dataclass(frozen=True, eq=False)
+class Triangle(Primitive):
+    """A triangle ``vertices`` (3, 3). Watertight ray test (Woop, Benthin, Wald 2013).
+
+    GPU: the three vertices. Bound: the triangle, each edge moved out by half a pixel.
+    """
+
+    TYPE = "triangle"
+    SHADER = "triangle"
+    STRUCT = "Triangle"
+    bound_vertices = 3
+
+    vertices: np.ndarray
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        v = np.asarray(self.vertices, dtype=np.float64).reshape(3, 3)
+        if not np.all(np.isfinite(v)):
+            raise InputError("vertices must be finite", key="vertices")
+        e1, e2 = v[1] - v[0], v[2] - v[0]
+        longest = max(np.linalg.norm(e1), np.linalg.norm(e2), np.linalg.norm(v[2] - v[1]))
+        if not np.linalg.norm(np.cross(e1, e2)) > 1e-12 * longest * longest:
+            raise InputError(f"the three vertices are collinear (a degenerate triangle): {v.tolist()}",
+                             key="vertices")
+        object.__setattr__(self, "vertices", v)
+
+    @classmethod
+    def _read(cls, f):
+        return dict(vertices=f.matrix("vertices", (3, 3)))
+
+    @property
+    def normal(self):
+        v = self.vertices
+        n = np.cross(v[1] - v[0], v[2] - v[0])
+        return n / np.linalg.norm(n)
+
+    def hits(self, origins, dirs):
+        t = watertight_triangle(origins, dirs, *self.vertices)
+        return _one_hit(t, np.isfinite(t), self.normal)
+
+    def bounds(self):
+        return self.vertices.min(axis=0), self.vertices.max(axis=0)
+
+    def gpu_params(self, view: ViewTransform):
+        return pack(*(view.point(p) for p in self.vertices))
+
+
+def watertight_triangle(origins, dirs, p0, p1, p2):
+    """Woop et al. 2013, float64, both sides: ``t`` (R,) of the hit or NaN.
+
+    The ray is permuted so its largest direction component is z, sheared to
+    +z, and the three 2D edge functions are evaluated on the vertices
+    relative to the origin; a hit needs all three of one sign. Edges shared
+    by two triangles are never missed by both.
+    """
+    kz = np.argmax(np.abs(dirs), axis=1)
+    kx = (kz + 1) % 3
+    ky = (kx + 1) % 3
+    rows = np.arange(len(dirs))
+    flip = dirs[rows, kz] < 0.0
+    kx, ky = np.where(flip, ky, kx), np.where(flip, kx, ky)
+    dz = dirs[rows, kz]
+    sx, sy, sz = dirs[rows, kx] / dz, dirs[rows, ky] / dz, 1.0 / dz
+    pts = []
+    for p in (p0, p1, p2):
+        a = p - origins
+        az = a[rows, kz]
+        pts.append((a[rows, kx] - sx * az, a[rows, ky] - sy * az, sz * az))
+    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = pts
+    u = cx * by - cy * bx
+    v = ax * cy - ay * cx
+    w = bx * ay - by * ax
+    miss = ((u < 0) | (v < 0) | (w < 0)) & ((u > 0) | (v > 0) | (w > 0))
+    det = u + v + w
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = (u * az + v * bz + w * cz) / det
+    return np.where(miss | (det == 0.0), np.nan, t)
+
+
+@dataclass(frozen=True, eq=False)
+class Parallelogram(Primitive):
+    """``corner`` (3,) and two edge vectors ``edge1``, ``edge2`` (3,), not parallel.
+
+    GPU: ``corner, edge1, edge2, dual1, dual2`` (the dual vectors give the
+    edge coordinates of a point). Bound: the parallelogram widened by half a pixel.
+    """
+
+    TYPE = "parallelogram"
+    SHADER = "parallelogram"
+    STRUCT = "Parallelogram"
+    bound_vertices = 6
+
+    corner: np.ndarray
+    edge1: np.ndarray
+    edge2: np.ndarray
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        for key in ("corner", "edge1", "edge2"):
+            object.__setattr__(self, key, vec3(getattr(self, key), key))
+        a, b = np.linalg.norm(self.edge1), np.linalg.norm(self.edge2)
+        if not np.linalg.norm(np.cross(self.edge1, self.edge2)) > 1e-12 * a * b or a == 0.0 or b == 0.0:
+            raise InputError("edge1 and edge2 are zero or parallel (a degenerate parallelogram)", key="edge2")
+
+    @classmethod
+    def _read(cls, f):
+        return dict(corner=f.vector("corner", 3), edge1=f.vector("edge1", 3), edge2=f.vector("edge2", 3))
+
+    @property
+    def normal(self):
+        n = np.cross(self.edge1, self.edge2)
+        return n / np.linalg.norm(n)
+
+    def hits(self, origins, dirs):
+        n = self.normal
+        t = _plane_t(origins, dirs, self.corner, n)
+        d1, d2 = _dual(self.edge1, self.edge2)
+        with np.errstate(invalid="ignore"):
+            rel = (origins - self.corner) + t[:, None] * dirs
+            a, b = rel @ d1, rel @ d2
+            inside = (a >= 0.0) & (a <= 1.0) & (b >= 0.0) & (b <= 1.0)
+        return _one_hit(t, inside, n)
+
+    def bounds(self):
+        c = self.corner + np.array([[0, 0], [1, 0], [0, 1], [1, 1]]) @ np.stack([self.edge1, self.edge2])
+        return c.min(axis=0), c.max(axis=0)
+
+    def gpu_params(self, view: ViewTransform):
+        d1, d2 = _dual(self.edge1, self.edge2)
+        return pack(view.point(self.corner), view.vector(self.edge1), view.vector(self.edge2),
+                    view.vector(d1), view.vector(d2))
+
+
+@dataclass(frozen=True, eq=False)
+class Conic(Primitive):
+    """The region ``[x y 1] C [x y 1]^T <= 0`` of a plane, where a point is
+    ``origin + x u + y v``; clipped to ``|x| <= extent[0], |y| <= extent[1]``.
+
+    ``matrix`` C is 3 x 3 symmetric and non-singular. An ellipse (the 2 x 2
+    part positive definite) is bounded and needs no ``extent``; a parabola
+    or hyperbola region, or the outside of an ellipse, is unbounded and must
+    give one. GPU: ``(origin, ex), (u*, ey), (v*, clipped), C (6 numbers),
+    and the bounding rectangle (centre, two half axes)``.
+    """
+
+    TYPE = "conic"
+    SHADER = "conic"
+    STRUCT = "Conic"
+    bound_vertices = 6
+
+    origin: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    matrix: np.ndarray
+    extent: np.ndarray | None = None
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        for key in ("origin", "u", "v"):
+            object.__setattr__(self, key, vec3(getattr(self, key), key))
+        if not np.linalg.norm(np.cross(self.u, self.v)) > 1e-12 * np.linalg.norm(self.u) * np.linalg.norm(self.v):
+            raise InputError("u and v are zero or parallel: they must span the conic's plane", key="v")
+        c = np.asarray(self.matrix, dtype=np.float64).reshape(3, 3)
+        scale = np.abs(c).max()
+        if not np.all(np.isfinite(c)) or scale == 0.0:
+            raise InputError("must be a finite, non-zero 3 x 3 matrix", key="matrix")
+        if not np.allclose(c, c.T, rtol=0.0, atol=1e-9 * scale):
+            raise InputError("must be symmetric", key="matrix")
+        c = 0.5 * (c + c.T) / scale
+        if np.abs(c[:2, :2]).max() < 1e-12:
+            raise InputError("its quadratic part (upper-left 2 x 2) is zero: a line, not a conic", key="matrix")
+        if abs(np.linalg.det(c)) < 1e-12:
+            raise InputError("is singular: a degenerate conic (a point, a line or a pair of lines)", key="matrix")
+        object.__setattr__(self, "matrix", c)
+        if self.extent is not None:
+            e = np.asarray(self.extent, dtype=np.float64).reshape(2)
+            if not (np.all(np.isfinite(e)) and np.all(e > 0.0)):
+                raise InputError(f"must be two numbers > 0, got {e.tolist()}", key="extent")
+            object.__setattr__(self, "extent", e)
+        elif not self.is_ellipse:
+            raise InputError("the region is unbounded (a parabola, a hyperbola or the outside of an ellipse): "
+                             "give extent = [half width, half height] in the plane's x, y", key="extent")
+        object.__setattr__(self, "_rect", self._bounding_rect())
+
+    @classmethod
+    def _read(cls, f):
+        return dict(origin=f.vector("origin", 3), u=f.vector("u", 3), v=f.vector("v", 3),
+                    matrix=f.matrix("matrix", (3, 3)), extent=f.vector("extent", 2, default=None))
+
+    @property
+    def is_ellipse(self) -> bool:
+        return bool(np.all(np.linalg.eigvalsh(self.matrix[:2, :2]) > 0.0))
+
+    @property
+    def kind(self) -> str:
+        det2 = np.linalg.det(self.matrix[:2, :2])
+        if self.is_ellipse:
+            return "ellipse"
+        if abs(det2) < 1e-12:
+            return "parabola"
+        return "hyperbola" if det2 < 0 else "ellipse (outside)"
+
+    def f(self, x, y):
+        c = self.matrix
+        return c[0, 0] * x * x + 2 * c[0, 1] * x * y + c[1, 1] * y * y + 2 * (c[0, 2] * x + c[1, 2] * y) + c[2, 2]
+
+    def _bounding_rect(self):
+        """(centre (2,), half axis a (2,), half axis b (2,)) in plane coordinates."""
+        c = self.matrix
+        candidates = []
+        if self.is_ellipse:
+            a2 = c[:2, :2]
+            x0 = -np.linalg.solve(a2, c[:2, 2])
+            k = c[2, 2] + c[:2, 2] @ x0
+            if not k < 0.0:
+                raise InputError("the ellipse is empty (no real points)", key="matrix")
+            lam, vecs = np.linalg.eigh(a2)
+            s = np.sqrt(-k / lam)
+            candidates.append((x0, vecs[:, 0] * s[0], vecs[:, 1] * s[1]))
+            half = np.sqrt(-k * np.diag(np.linalg.inv(a2)))
+            lo, hi = x0 - half, x0 + half
+        else:
+            lo, hi = np.full(2, -np.inf), np.full(2, np.inf)
+        if self.extent is not None:
+            lo, hi = np.maximum(lo, -self.extent), np.minimum(hi, self.extent)
+            if np.any(lo >= hi):
+                raise InputError("the region lies wholly outside extent", key="extent")
+            g = np.linspace(0.0, 1.0, 65)
+            x, y = np.meshgrid(lo[0] + g * (hi[0] - lo[0]), lo[1] + g * (hi[1] - lo[1]))
+            if not np.any(self.f(x, y) <= 0.0):
+                raise InputError("the region [x y 1] C [x y 1]^T <= 0 is empty within extent", key="extent")
+            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            candidates.append((mid, np.array([half[0], 0.0]), np.array([0.0, half[1]])))
+        return min(candidates, key=lambda r: abs(r[1][0] * r[2][1] - r[1][1] * r[2][0]))
+
+    @property
+    def normal(self):
+        n = np.cross(self.u, self.v)
+        return n / np.linalg.norm(n)
+
+    def plane_point(self, xy):
+        xy = np.asarray(xy, dtype=np.float64)
+        return self.origin + xy[..., :1] * self.u + xy[..., 1:2] * self.v
+
+    def hits(self, origins, dirs):
+        n = self.normal
+        t = _plane_t(origins, dirs, self.origin, n)
+        us, vs = _dual(self.u, self.v)
+        with np.errstate(invalid="ignore"):
+            rel = (origins - self.origin) + t[:, None] * dirs
+            x, y = rel @ us, rel @ vs
+            inside = self.f(x, y) <= 0.0
+            if self.extent is not None:
+                inside &= (np.abs(x) <= self.extent[0]) & (np.abs(y) <= self.extent[1])
+        return _one_hit(t, inside, n)
+
+    def bounds(self):
+        center, a, b = self._rect
+        corners = self.plane_point(center + np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]]) @ np.stack([a, b]))
+        return corners.min(axis=0), corners.max(axis=0)
+
+    def gpu_params(self, view: ViewTransform):
+        us, vs = _dual(self.u, self.v)
+        c = self.matrix
+        ex, ey = self.extent if self.extent is not None else (0.0, 0.0)
+        center, a, b = self._rect
+        return pack([*view.point(self.origin), ex], [*view.vector(us), ey],
+                    [*view.vector(vs), float(self.extent is not None)],
+                    [c[0, 0], c[0, 1], c[0, 2], c[1, 1]], [c[1, 2], c[2, 2]],
+                    view.point(self.plane_point(center)),
+                    view.vector(a[0] * self.u + a[1] * self.v), view.vector(b[0] * self.u + b[1] * self.v))
+
+
+__all__ = ["Circle", "Conic", "Parallelogram", "Triangle", "basis", "watertight_triangle"]

@@ -1,0 +1,191 @@
+"""General quadrics: the solid ``[x 1] Q [x 1]^T <= 0`` for a symmetric 4 x 4 ``Q``.
+
+Two kinds, chosen from ``Q`` and ``bounds``:
+
+* an **ellipsoid** (the upper-left 3 x 3 block positive definite) without
+  ``bounds``: written as ``center + M u`` with ``|u| <= 1``; rays are cast in
+  the unit-sphere frame with the sphere's stable forms, and the bounding
+  area is the octagon around the silhouette ellipse (the paper's tangent
+  circle of Algorithm 3, carried through ``M``).
+* any other quadric (hyperboloids, paraboloids, cylinders, cones, the
+  outside of an ellipsoid) **clipped to** ``bounds`` (a world-space box,
+  required when the solid is unbounded): the quadratic is solved relative
+  to the box centre, after moving the ray origin to its closest approach to
+  that centre; the bounding area is the box's back faces. Capped by default
+  (the solid ``Q <= 0`` inside the box, closed); ``capped = false`` shows
+  only the quadric surface inside the box.
+
+The outward normal is the gradient ``Q [x 1]^T`` (xyz part): ``Q <= 0`` is
+inside. GPU layout, ellipsoid: ``(center, 1), M columns``; clipped:
+``(anchor, 0), (A_xx, A_yy, A_zz, k), (A_xy, A_xz, A_yz, capped), (q, 0),
+box half axes`` with ``f(anchor + y) = y.A y + 2 q.y + k``.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..lighting import Material
+from .base import (Primitive, ViewTransform, box_interval, clipped_region_hits, dot, normalized, pack,
+                   quadratic_region, sort_hits)
+from .sphere import intersect_spheres
+
+
+@dataclass(frozen=True, eq=False)
+class Quadric(Primitive):
+    """``matrix`` (4, 4) symmetric; ``bounds`` (2, 3) world box ``[lo, hi]`` or None; ``capped``."""
+
+    TYPE = "quadric"
+    SHADER = "quadric"
+    STRUCT = "Quadric"
+
+    matrix: np.ndarray
+    bounds_box: np.ndarray | None = None
+    capped: bool = True
+    material: Material = field(default_factory=Material)
+    name: str = ""
+
+    def __post_init__(self):
+        q = np.asarray(self.matrix, dtype=np.float64)
+        if q.shape != (4, 4) or not np.all(np.isfinite(q)) or not np.abs(q).max() > 0.0:
+            raise InputError("must be a finite, non-zero 4 x 4 matrix", key="matrix")
+        scale = np.abs(q).max()
+        if not np.allclose(q, q.T, rtol=0.0, atol=1e-9 * scale):
+            raise InputError("must be symmetric", key="matrix")
+        q = 0.5 * (q + q.T) / scale
+        a = q[:3, :3]
+        if np.abs(a).max() < 1e-12:
+            raise InputError("its quadratic part (upper-left 3 x 3) is zero: a plane, not a quadric", key="matrix")
+        sv = np.linalg.svd(q, compute_uv=False)
+        if np.sum(sv > 1e-12 * sv[0]) < 3:
+            raise InputError("has rank < 3: a degenerate quadric (a pair of planes, a line or a point)",
+                             key="matrix")
+        object.__setattr__(self, "matrix", q)
+        if self.bounds_box is not None:
+            b = np.asarray(self.bounds_box, dtype=np.float64).reshape(2, 3)
+            if not (np.all(np.isfinite(b)) and np.all(b[0] < b[1])):
+                raise InputError(f"must be [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max, got {b.tolist()}",
+                                 key="bounds")
+            object.__setattr__(self, "bounds_box", b)
+            g = np.linspace(0.0, 1.0, 17)
+            pts = b[0] + (b[1] - b[0]) * np.stack(np.meshgrid(g, g, g), axis=-1).reshape(-1, 3)
+            if not np.any(self.f(pts) <= 0.0):
+                raise InputError("the solid [x 1] Q [x 1]^T <= 0 is empty inside bounds", key="bounds")
+        else:
+            if not self.definite:
+                raise InputError("the solid is unbounded (not an ellipsoid): give bounds = "
+                                 "[[xmin, ymin, zmin], [xmax, ymax, zmax]]", key="bounds")
+            if not self.capped:
+                raise InputError("capped = false needs bounds (an ellipsoid is always closed)", key="capped")
+            center = -np.linalg.solve(a, q[:3, 3])
+            k = self.f(center[None])[0]
+            if not k < 0.0:
+                raise InputError("the ellipsoid is empty or a single point", key="matrix")
+
+    @classmethod
+    def _read(cls, f):
+        return dict(matrix=f.matrix("matrix", (4, 4)), bounds_box=f.matrix("bounds", (2, 3), default=None),
+                    capped=f.boolean("capped", True))
+
+    # -- shape ----------------------------------------------------------------
+    @property
+    def definite(self) -> bool:
+        return bool(np.all(np.linalg.eigvalsh(self.matrix[:3, :3]) > 0.0))
+
+    @property
+    def is_ellipsoid(self) -> bool:
+        """Drawn as an ellipsoid (unit-sphere frame), not clipped to a box."""
+        return self.bounds_box is None
+
+    @property
+    def closed(self) -> bool:
+        return self.is_ellipsoid or self.capped
+
+    @property
+    def bound_vertices(self) -> int:
+        return 18 if self.is_ellipsoid else 36
+
+    def f(self, points):
+        """(N,) values of the normalised quadric at world points (N, 3)."""
+        a, q, k = self.matrix[:3, :3], self.matrix[:3, 3], self.matrix[3, 3]
+        return dot(points @ a, points) + 2.0 * points @ q + k
+
+    @functools.cached_property
+    def ellipsoid(self):
+        """(center (3,), M (3, 3)): the solid is ``center + M u``, ``|u| <= 1``; M's columns orthogonal."""
+        a, q = self.matrix[:3, :3], self.matrix[:3, 3]
+        center = -np.linalg.solve(a, q)
+        k = self.f(center[None])[0]
+        lam, vecs = np.linalg.eigh(a)
+        return center, vecs * np.sqrt(-k / lam)
+
+    @functools.cached_property
+    def local(self):
+        """(anchor (3,), A (3, 3), q (3,), k): ``f(anchor + y) = y.A y + 2 q.y + k``, max|A| = 1."""
+        anchor = self.bounds_box.mean(axis=0)
+        a, q, k = self.matrix[:3, :3], self.matrix[:3, 3], self.matrix[3, 3]
+        ql = a @ anchor + q
+        kl = anchor @ a @ anchor + 2.0 * q @ anchor + k
+        s = np.abs(a).max()
+        return anchor, a / s, ql / s, kl / s
+
+    # -- twin -----------------------------------------------------------------
+    def hits(self, origins, dirs):
+        if self.is_ellipsoid:
+            return self._ellipsoid_hits(origins, dirs)
+        anchor, a, q, k = self.local
+        f = origins - anchor
+        tc = -dot(f, dirs)
+        fs = f + tc[:, None] * dirs
+        qa = dot(dirs @ a, dirs)
+        qb = dot(dirs, fs @ a + q)
+        qc = dot(fs @ a, fs) + 2.0 * fs @ q + k
+        lo0, hi0, lo1, hi1 = quadratic_region(qa, qb, qc)
+        half = 0.5 * (self.bounds_box[1] - self.bounds_box[0])
+        clip = box_interval(fs, dirs, np.zeros(3), np.eye(3), half)
+
+        def gradient(t):
+            with np.errstate(invalid="ignore"):
+                return normalized((fs + t[:, None] * dirs) @ a + q)
+
+        t, n = clipped_region_hits([(lo0, hi0), (lo1, hi1)], clip, gradient, self.capped)
+        return t + tc[:, None], n
+
+    def _ellipsoid_hits(self, origins, dirs):
+        center, m = self.ellipsoid
+        inv = np.linalg.inv(m)
+        ou = (origins - center) @ inv.T
+        du = dirs @ inv.T
+        scale = np.linalg.norm(du, axis=1)
+        t0, t1 = intersect_spheres(ou, du / scale[:, None], np.zeros((1, 3)), np.ones(1))
+        t = np.stack([t0[:, 0], t1[:, 0]], axis=1) / scale[:, None]
+        with np.errstate(invalid="ignore"):
+            u = ou[:, None, :] + (t * scale[:, None])[..., None] * (du / scale[:, None])[:, None, :]
+            n = normalized(u @ inv)                 # M^-T u: the gradient in world space
+        return sort_hits(t, n)
+
+    def bounds(self):
+        if self.is_ellipsoid:
+            center, m = self.ellipsoid
+            half = np.linalg.norm(m, axis=1)
+            return center - half, center + half
+        return self.bounds_box[0].copy(), self.bounds_box[1].copy()
+
+    def gpu_params(self, view: ViewTransform):
+        if self.is_ellipsoid:
+            center, m = self.ellipsoid
+            return pack([*view.point(center), 1.0], *(view.vector(m[:, i]) for i in range(3)))
+        anchor, a, q, k = self.local
+        r = view.rotation
+        av = r @ a @ r.T
+        half = 0.5 * (self.bounds_box[1] - self.bounds_box[0])
+        return pack([*view.point(anchor), 0.0], [av[0, 0], av[1, 1], av[2, 2], k],
+                    [av[0, 1], av[0, 2], av[1, 2], float(self.capped)], r @ q,
+                    *(r[:, i] * half[i] for i in range(3)))
+
+
+__all__ = ["Quadric"]

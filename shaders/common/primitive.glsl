@@ -1,0 +1,167 @@
+// What every analytic primitive shares: the packed parameter block, the
+// sorted list of crossings along a line, spans for CSG, and the robust
+// helpers (stable quadratic regions, slabs). Twin: gpuobjects/primitives/base.py.
+#include <common/camera.glsl>
+#include <common/hit.glsl>
+
+#define PRIM_VEC4S 8            // vec4 per primitive; = PRIM_VEC4S in base.py
+#define MAX_HITS 4
+const float T_INF = 3.0e38;     // an end of a line (GLSL 3.30 has no inf literal)
+const vec2 EMPTY_PIECE = vec2(T_INF, -T_INF);
+
+// Every crossing of a surface along the whole line, sorted by t, with the
+// outward unit normal at each. For a closed solid they alternate entry, exit.
+struct Hits {
+    int count;
+    float t[MAX_HITS];
+    vec3 n[MAX_HITS];
+};
+
+// One span of a closed solid along a ray: entry t0 and exit t1 with normals.
+struct Span {
+    float t0;
+    float t1;
+    vec3 n0;
+    vec3 n1;
+};
+
+Hits no_hits() {
+    Hits hs;
+    hs.count = 0;
+    for (int i = 0; i < MAX_HITS; ++i) {
+        hs.t[i] = T_INF;
+        hs.n[i] = vec3(0.0);
+    }
+    return hs;
+}
+
+void hits_add(inout Hits hs, float t, vec3 n) {
+    if (hs.count >= MAX_HITS) return;
+    int i = hs.count;
+    while (i > 0 && hs.t[i - 1] > t) {
+        hs.t[i] = hs.t[i - 1];
+        hs.n[i] = hs.n[i - 1];
+        --i;
+    }
+    hs.t[i] = t;
+    hs.n[i] = n;
+    hs.count += 1;
+}
+
+void hits_shift(inout Hits hs, float dt) {
+    for (int i = 0; i < MAX_HITS; ++i) {
+        if (i < hs.count) hs.t[i] += dt;
+    }
+}
+
+// The first crossing with t in [range.x, range.y].
+bool hits_first(Hits hs, vec2 range, out Hit h) {
+    h = Hit(0.0, vec3(0.0));
+    for (int i = 0; i < MAX_HITS; ++i) {
+        if (i < hs.count && hs.t[i] >= range.x && hs.t[i] <= range.y) {
+            h = Hit(hs.t[i], hs.n[i]);
+            return true;
+        }
+    }
+    return false;
+}
+
+// Consecutive (entry, exit) pairs of a closed solid's crossings.
+int hits_spans(Hits hs, out Span s[2]) {
+    int n = hs.count / 2;
+    for (int i = 0; i < 2; ++i) {
+        int a = min(2 * i, MAX_HITS - 2);
+        s[i] = Span(hs.t[a], hs.t[a + 1], hs.n[a], hs.n[a + 1]);
+    }
+    return n;
+}
+
+// Where a t^2 + 2 bh t + c <= 0 along a line: the pieces p0 U p1 (each
+// [lo, hi], EMPTY_PIECE when absent, +-T_INF for unbounded ends). Roots from
+// the stable quadratic q = -(bh + sign(bh) sqrt(bh^2 - a c)): t = q / a, c / q.
+void quadratic_region(float a, float bh, float c, out vec2 p0, out vec2 p1) {
+    p0 = EMPTY_PIECE;
+    p1 = EMPTY_PIECE;
+    if (a == 0.0) {
+        if (bh == 0.0) {
+            if (c <= 0.0) p0 = vec2(-T_INF, T_INF);
+        } else {
+            float r = -c / (2.0 * bh);
+            p0 = bh > 0.0 ? vec2(-T_INF, r) : vec2(r, T_INF);
+        }
+        return;
+    }
+    float disc = bh * bh - a * c;
+    if (disc < 0.0) {
+        if (a < 0.0) p0 = vec2(-T_INF, T_INF);
+        return;
+    }
+    float s = sqrt(disc);
+    float q = -(bh + (bh >= 0.0 ? s : -s));
+    float ra = q == 0.0 ? 0.0 : c / q;
+    float rb = q / a;
+    float t0 = min(ra, rb);
+    float t1 = max(ra, rb);
+    if (a > 0.0) {
+        p0 = vec2(t0, t1);
+    } else {
+        p0 = vec2(-T_INF, t0);
+        p1 = vec2(t1, T_INF);
+    }
+}
+
+// t range where lo <= t * den <= hi (one slab); false if the line misses it.
+// `entry_upper` tells whether the entry is through the upper (+) plane.
+bool slab(float lo, float hi, float den, out vec2 range, out bool entry_upper) {
+    entry_upper = den < 0.0;
+    if (den == 0.0) {
+        range = vec2(-T_INF, T_INF);
+        return lo <= 0.0 && hi >= 0.0;
+    }
+    float ta = lo / den;
+    float tb = hi / den;
+    range = vec2(min(ta, tb), max(ta, tb));
+    return true;
+}
+
+// Where o + t d lies in |dot(n[i], x)| <= w[i] for three slabs (x relative to
+// their common centre): the span and the outward normals where it enters and leaves.
+bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 w, out vec2 span, out vec3 n_lo, out vec3 n_hi) {
+    span = vec2(-T_INF, T_INF);
+    n_lo = vec3(0.0);
+    n_hi = vec3(0.0);
+    for (int i = 0; i < 3; ++i) {
+        float oi = dot(o, n[i]);
+        vec2 r;
+        bool upper;
+        if (!slab(-w[i] - oi, w[i] - oi, dot(d, n[i]), r, upper)) return false;
+        vec3 entry_n = upper ? n[i] : -n[i];
+        if (r.x > span.x) {
+            span.x = r.x;
+            n_lo = entry_n;
+        }
+        if (r.y < span.y) {
+            span.y = r.y;
+            n_hi = -entry_n;
+        }
+    }
+    return span.x <= span.y;
+}
+
+// Add the crossings of (a lateral region piece) clipped to `clip`. Capped:
+// the boundary of the solid (lateral surface inside the clip, clip faces
+// inside the region); open: only the lateral surface inside the clip.
+void add_clipped_piece(inout Hits hs, vec2 piece, vec3 n_lo, vec3 n_hi,
+                       vec2 clip, vec3 clip_lo, vec3 clip_hi, bool capped) {
+    if (piece.x > piece.y) return;
+    if (capped) {
+        float a = max(piece.x, clip.x);
+        float b = min(piece.y, clip.y);
+        if (a > b) return;
+        hits_add(hs, a, piece.x >= clip.x ? n_lo : clip_lo);
+        hits_add(hs, b, piece.y <= clip.y ? n_hi : clip_hi);
+    } else {
+        if (abs(piece.x) < T_INF && piece.x >= clip.x && piece.x <= clip.y) hits_add(hs, piece.x, n_lo);
+        if (abs(piece.y) < T_INF && piece.y >= clip.x && piece.y <= clip.y) hits_add(hs, piece.y, n_hi);
+    }
+}

@@ -1,0 +1,32 @@
+// Ray cast one analytic primitive per fragment of its bounding area.
+//   BOUND_ONLY:   count fragments (additive blending): the bound's tightness;
+//   OUTPUT_SPANS: write the first two spans (entry, exit t) instead of colour.
+#include <common/camera.glsl>
+#include <common/uniforms.glsl>
+#include <common/primitive.glsl>
+#include <lighting/shade_hit.glsl>
+
+uniform vec4 u_prim[PRIM_VEC4S];
+
+void main() {
+#if defined(BOUND_ONLY)
+    f_color = vec4(1.0);
+    f_object = u_object_id;
+#else
+    Camera cam = scene_camera();
+    Ray ray = camera_ray(cam, gl_FragCoord.xy);
+    PRIM_TYPE prim = PRIM_UNPACK(u_prim);
+#if defined(OUTPUT_SPANS)
+    Span s[2];
+    int n = PRIM_SPANS(ray, prim, s);
+    if (n == 0) discard;
+    f_color = vec4(s[0].t0, s[0].t1, n > 1 ? s[1].t0 : -1.0, n > 1 ? s[1].t1 : -1.0);
+    f_object = u_object_id;
+    gl_FragDepth = 0.5;
+#else
+    Hit hit;
+    if (!PRIM_INTERSECT(ray, prim, depth_range_t(cam, ray), hit)) discard;
+    shade_and_write(cam, ray, hit);
+#endif
+#endif
+}

@@ -1,0 +1,97 @@
+// Truncated cones (cylinders when both radii agree): the solid
+// |p_perp| <= r(s) between the end planes. Twin axial_hits in
+// gpuobjects/primitives/axial.py; cylinder.glsl and cone.glsl wrap it.
+#include <common/primitive.glsl>
+#include <common/bounds.glsl>
+
+struct Axial {
+    vec3 mid;           // view space, midpoint of the axis segment
+    float half_length;
+    vec3 axis;          // unit, start -> end
+    bool capped;
+    float r0;           // radius at start (mid - half_length axis)
+    float r1;           // radius at end
+};
+
+Axial unpack_axial(vec4 p[PRIM_VEC4S]) {
+    return Axial(p[0].xyz, p[0].w, p[1].xyz, p[1].w != 0.0, p[2].x, p[2].y);
+}
+
+// The quadratic is set up after moving the origin to the ray's closest
+// approach to the midpoint, so its coefficients have the object's scale.
+Hits axial_hits(Ray r, Axial c) {
+    Hits hs = no_hits();
+    vec3 a = c.axis;
+    float k = (c.r1 - c.r0) / (2.0 * c.half_length);
+    float rm = 0.5 * (c.r0 + c.r1);
+    vec3 f = r.origin - c.mid;
+    float tc = -dot(f, r.dir);
+    vec3 fs = f + tc * r.dir;
+    float fa = dot(fs, a);
+    float da = dot(r.dir, a);
+    vec3 fp = fs - fa * a;
+    vec3 dp = r.dir - da * a;
+    float rho = rm + k * fa;
+    vec2 p0, p1;
+    quadratic_region(dot(dp, dp) - k * k * da * da, dot(fp, dp) - k * da * rho, dot(fp, fp) - rho * rho, p0, p1);
+    vec2 clip;
+    bool upper;
+    if (!slab(-c.half_length - fa, c.half_length - fa, da, clip, upper)) return hs;
+    vec3 n_in = upper ? a : -a;
+    vec2 pieces[2] = vec2[2](p0, p1);
+    for (int i = 0; i < 2; ++i) {
+        vec3 n[2];
+        for (int e = 0; e < 2; ++e) {
+            vec3 p = fs + pieces[i][e] * r.dir;
+            float s = dot(p, a);
+            n[e] = normalize(p - s * a - k * (rm + k * s) * a);
+        }
+        add_clipped_piece(hs, pieces[i], n[0], n[1], clip, n_in, -n_in, c.capped);
+    }
+    hits_shift(hs, tc);
+    return hs;
+}
+
+// Bound: the screen rectangle along the projected axis holding the
+// octagons around both caps; the whole screen when a cap corner is not in
+// front of the eye.
+BoundVertex axial_bound_vertex(Axial c, Camera cam, int vertex) {
+    vec2 q = quad_xy(quad_corner(vertex));
+    vec3 e1, e2;
+    plane_basis(c.axis, e1, e2);
+    vec3 ends[2] = vec3[2](c.mid - c.half_length * c.axis, c.mid + c.half_length * c.axis);
+    float radii[2] = float[2](c.r0, c.r1);
+    float d_min = T_INF, d_max = -T_INF;
+    for (int i = 0; i < 2; ++i) {
+        for (int k = 0; k < 8; ++k) {
+            float ang = (float(k) + 0.5) * PI / 4.0;
+            float d = -(ends[i] + radii[i] / cos(PI / 8.0) * (cos(ang) * e1 + sin(ang) * e2)).z;
+            d_min = min(d_min, d);
+            d_max = max(d_max, d);
+        }
+    }
+    if (d_max < cam.near || d_min > cam.far) return bound_culled();
+#ifndef ORTHOGRAPHIC
+    if (d_min <= 1e-6 * d_max) return bound_screen(2.0 * q);
+#endif
+    vec2 s0 = to_pixels(ends[0], cam);
+    vec2 s1 = to_pixels(ends[1], cam);
+    vec2 u = s1 - s0;
+    u = dot(u, u) > 1e-12 ? normalize(u) : vec2(1.0, 0.0);
+    vec2 w = vec2(-u.y, u.x);
+    vec2 lo = vec2(T_INF), hi = vec2(-T_INF);
+    for (int i = 0; i < 2; ++i) {
+        for (int k = 0; k < 8; ++k) {
+            float ang = (float(k) + 0.5) * PI / 4.0;
+            vec2 px = to_pixels(ends[i] + radii[i] / cos(PI / 8.0) * (cos(ang) * e1 + sin(ang) * e2), cam);
+            vec2 uw = vec2(dot(px, u), dot(px, w));
+            lo = min(lo, uw);
+            hi = max(hi, uw);
+        }
+    }
+    if (max(max(abs(lo.x), abs(lo.y)), max(abs(hi.x), abs(hi.y))) > 1e7) return bound_screen(2.0 * q);
+    lo -= 1.0;          // one pixel of margin
+    hi += 1.0;
+    vec2 uw = mix(lo, hi, 0.5 * q + 0.5);
+    return bound_screen(pixels_to_ndc(uw.x * u + uw.y * w, cam));
+}

@@ -1,0 +1,40 @@
+// Box: centre, unit axes and half extents; the slab test in the box's own
+// frame (Majercik et al. 2018, pbrt), twin Box in gpuobjects/primitives/polytope.py.
+// Bound: the back faces (front faces culled in the vertex stage).
+#include <common/primitive.glsl>
+#include <common/bounds.glsl>
+
+struct Box {
+    vec3 center;        // view space
+    vec3 axis[3];       // unit
+    vec3 half_extents;
+};
+
+Box unpack_box(vec4 p[PRIM_VEC4S]) {
+    return Box(p[0].xyz, vec3[3](p[1].xyz, p[2].xyz, p[3].xyz), vec3(p[1].w, p[2].w, p[3].w));
+}
+
+Hits hits_box(Ray r, Box b) {
+    Hits hs = no_hits();
+    vec2 span;
+    vec3 n0, n1;
+    if (slabs3(r.origin - b.center, r.dir, b.axis, b.half_extents, span, n0, n1)) {
+        hits_add(hs, span.x, n0);
+        hits_add(hs, span.y, n1);
+    }
+    return hs;
+}
+
+bool intersect_box(Ray r, Box b, vec2 t_range, out Hit h) {
+    return hits_first(hits_box(r, b), t_range, h);
+}
+
+int spans_box(Ray r, Box b, out Span s[2]) {
+    return hits_spans(hits_box(r, b), s);
+}
+
+BoundVertex box_bound_vertex(Box b, Camera cam, mat4 clip_from_view, int vertex) {
+    vec3 h[3] = vec3[3](b.axis[0] * b.half_extents.x, b.axis[1] * b.half_extents.y,
+                        b.axis[2] * b.half_extents.z);
+    return back_face_vertex(b.center, h, cam, clip_from_view, vertex);
+}

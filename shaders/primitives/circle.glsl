@@ -1,0 +1,36 @@
+// Circle (disk): twin Circle in gpuobjects/primitives/planar.py.
+// Bound: the circumscribed octagon in the disk's plane, widened by half a pixel.
+#include <common/primitive.glsl>
+#include <common/bounds.glsl>
+
+struct Circle {
+    vec3 center;        // view space
+    float radius;
+    vec3 normal;        // unit, outward
+};
+
+Circle unpack_circle(vec4 p[PRIM_VEC4S]) {
+    return Circle(p[0].xyz, p[0].w, p[1].xyz);
+}
+
+bool intersect_circle(Ray r, Circle c, vec2 t_range, out Hit h) {
+    h = Hit(0.0, c.normal);
+    float den = dot(r.dir, c.normal);
+    if (den == 0.0) return false;
+    vec3 f = c.center - r.origin;
+    float t = dot(f, c.normal) / den;
+    vec3 rel = t * r.dir - f;
+    if (dot(rel, rel) > c.radius * c.radius || t < t_range.x || t > t_range.y) return false;
+    h.t = t;
+    return true;
+}
+
+BoundVertex circle_bound_vertex(Circle c, Camera cam, mat4 clip_from_view, int vertex) {
+    vec3 e1, e2;
+    plane_basis(c.normal, e1, e2);
+    float a = (float(fan_corner(vertex)) + 0.5) * PI / 4.0;
+    vec3 dir = cos(a) * e1 + sin(a) * e2;
+    vec3 p = c.center + dir * (c.radius / cos(PI / 8.0));
+    p += dir * (half_pixel_at(cam, length(p)) / cos(PI / 8.0));
+    return bound_at(p, cam, clip_from_view);
+}

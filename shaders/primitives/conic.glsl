@@ -1,0 +1,57 @@
+// Conic region [x y 1] C [x y 1]^T <= 0 of a plane (ellipse, parabola,
+// hyperbola), clipped to |x| <= extent.x, |y| <= extent.y when unbounded;
+// twin Conic in gpuobjects/primitives/planar.py. Bound: the rectangle around
+// the region (the ellipse's principal rectangle, or the extent), widened by
+// half a pixel.
+#include <common/primitive.glsl>
+#include <common/bounds.glsl>
+
+struct Conic {
+    vec3 origin;        // view space: point (x, y) is origin + x u + y v
+    vec2 extent;
+    vec3 dual_u;        // x = dot(p - origin, dual_u)
+    vec3 dual_v;
+    bool clipped;
+    vec3 c0;            // C00, C01, C02 (C normalised to max |C| = 1)
+    vec3 c1;            // C11, C12, C22
+    vec3 rect_center;   // bounding rectangle, view space
+    vec3 rect_a;
+    vec3 rect_b;
+};
+
+Conic unpack_conic(vec4 p[PRIM_VEC4S]) {
+    return Conic(p[0].xyz, vec2(p[0].w, p[1].w), p[1].xyz, p[2].xyz, p[2].w != 0.0,
+                 p[3].xyz, vec3(p[3].w, p[4].xy), p[5].xyz, p[6].xyz, p[7].xyz);
+}
+
+float conic_value(Conic q, float x, float y) {
+    return q.c0.x * x * x + 2.0 * q.c0.y * x * y + q.c1.x * y * y
+         + 2.0 * (q.c0.z * x + q.c1.y * y) + q.c1.z;
+}
+
+bool intersect_conic(Ray r, Conic q, vec2 t_range, out Hit h) {
+    vec3 n = normalize(cross(q.dual_u, q.dual_v));
+    h = Hit(0.0, n);
+    float den = dot(r.dir, n);
+    if (den == 0.0) return false;
+    vec3 f = q.origin - r.origin;
+    float t = dot(f, n) / den;
+    vec3 rel = t * r.dir - f;
+    float x = dot(rel, q.dual_u);
+    float y = dot(rel, q.dual_v);
+    if (conic_value(q, x, y) > 0.0 || t < t_range.x || t > t_range.y) return false;
+    if (q.clipped && (abs(x) > q.extent.x || abs(y) > q.extent.y)) return false;
+    h.t = t;
+    return true;
+}
+
+BoundVertex conic_bound_vertex(Conic q, Camera cam, mat4 clip_from_view, int vertex) {
+    vec3 c[4];
+    for (int k = 0; k < 4; ++k) {
+        vec2 s = quad_xy(k);
+        c[k] = q.rect_center + s.x * q.rect_a + s.y * q.rect_b;
+    }
+    int i = quad_corner(vertex);
+    vec3 p = polygon_push(c[(i + 3) % 4], c[i], c[(i + 1) % 4], half_pixel_at(cam, length(c[i])));
+    return bound_at(p, cam, clip_from_view);
+}

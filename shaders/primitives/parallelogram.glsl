@@ -1,0 +1,38 @@
+// Parallelogram: twin Parallelogram in gpuobjects/primitives/planar.py.
+// Bound: the parallelogram widened by half a pixel.
+#include <common/primitive.glsl>
+#include <common/bounds.glsl>
+
+struct Parallelogram {
+    vec3 corner;        // view space
+    vec3 edge1;
+    vec3 edge2;
+    vec3 dual1;         // dot(p - corner, dual_i) = edge coordinate i of p
+    vec3 dual2;
+};
+
+Parallelogram unpack_parallelogram(vec4 p[PRIM_VEC4S]) {
+    return Parallelogram(p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz, p[4].xyz);
+}
+
+bool intersect_parallelogram(Ray r, Parallelogram q, vec2 t_range, out Hit h) {
+    vec3 n = normalize(cross(q.edge1, q.edge2));
+    h = Hit(0.0, n);
+    float den = dot(r.dir, n);
+    if (den == 0.0) return false;
+    vec3 f = q.corner - r.origin;
+    float t = dot(f, n) / den;
+    vec3 rel = t * r.dir - f;
+    float a = dot(rel, q.dual1);
+    float b = dot(rel, q.dual2);
+    if (a < 0.0 || a > 1.0 || b < 0.0 || b > 1.0 || t < t_range.x || t > t_range.y) return false;
+    h.t = t;
+    return true;
+}
+
+BoundVertex parallelogram_bound_vertex(Parallelogram q, Camera cam, mat4 clip_from_view, int vertex) {
+    vec3 c[4] = vec3[4](q.corner, q.corner + q.edge1, q.corner + q.edge1 + q.edge2, q.corner + q.edge2);
+    int i = quad_corner(vertex);
+    vec3 p = polygon_push(c[(i + 3) % 4], c[i], c[(i + 1) % 4], half_pixel_at(cam, length(c[i])));
+    return bound_at(p, cam, clip_from_view);
+}
