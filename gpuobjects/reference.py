@@ -92,7 +92,8 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0)) -> 
     )
 
 
-def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3) -> np.ndarray:
+def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3,
+                    raster_eps_px: float | None = None) -> np.ndarray:
     """(H, W) bool: pixels whose visible object changes within ``eps_px`` of the centre.
 
     The visible object id is re-cast at 8 offsets on a circle of radius
@@ -100,12 +101,27 @@ def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3) -
     occlusion edge (a straight line at this scale) closer than ``eps_px`` to
     the centre is crossed by at least one of them. These pixels are where
     GPU and twin may disagree on coverage by rounding alone.
+
+    ``raster_eps_px``: a wider band for edges of *rasterised* meshes, whose
+    vertices GL snaps to ``2**-GL_SUBPIXEL_BITS`` of a pixel (1/256 on
+    llvmpipe); only changes that involve a mesh count there. Ray-cast
+    objects are held to ``eps_px``.
     """
     camera = camera or scene.camera
     base = trace(scene, camera)[1]
     unstable = np.zeros(base.shape, dtype=bool)
-    radius = eps_px / np.cos(np.pi / 8)
-    for a in np.arange(8) * (np.pi / 4):
-        k = trace(scene, camera, (radius * np.cos(a), radius * np.sin(a)))[1]
-        unstable |= k != base
+    bands = [(eps_px, None)]
+    if raster_eps_px:
+        is_mesh = np.array([obj.TYPE == "mesh" for obj in scene.objects] + [False])   # index -1: nothing
+        bands.append((raster_eps_px, is_mesh))
+    for eps, only in bands:
+        if only is not None and not only.any():
+            continue
+        radius = eps / np.cos(np.pi / 8)
+        for a in np.arange(8) * (np.pi / 4):
+            k = trace(scene, camera, (radius * np.cos(a), radius * np.sin(a)))[1]
+            changed = k != base
+            if only is not None:
+                changed &= only[k] | only[base]
+            unstable |= changed
     return unstable.reshape(camera.height, camera.width)

@@ -14,6 +14,11 @@ from gpuobjects.reference import unstable_pixels
 pytestmark = pytest.mark.gl
 
 
+def raster_band(renderer) -> float:
+    """Pixels a rasterised mesh edge may move: GL snaps vertices to 2**-GL_SUBPIXEL_BITS px."""
+    return 2.0 ** -int(renderer.ctx.info.get("GL_SUBPIXEL_BITS", 4))
+
+
 def check_against_twin(renderer, sc, *, depth_rtol=1e-5, min_pixels=200, color_tol=2.0 / 255.0,
                        normal_deg=0.05, margin_px=1):
     """Render ``sc`` on GL and in float64; assert the frame contract per pixel.
@@ -26,7 +31,7 @@ def check_against_twin(renderer, sc, *, depth_rtol=1e-5, min_pixels=200, color_t
     """
     frame = renderer.render(sc, normals=True)
     ref = render_reference(sc)
-    unstable = unstable_pixels(sc)
+    unstable = unstable_pixels(sc, raster_eps_px=raster_band(renderer))
     mismatch = (frame.object_id != ref.object_id) & ~unstable
     assert not mismatch.any(), (
         f"{mismatch.sum()} pixels show another object than the twin, e.g. at {np.argwhere(mismatch)[:5].tolist()}")
@@ -174,3 +179,14 @@ def test_materials_reach_the_pixels(renderer):
     left = frame.color[frame.object_id == 1, :3].mean(axis=0)
     right = frame.color[frame.object_id == 2, :3].mean(axis=0)
     assert left[0] > left[2] and right[2] > right[0]
+
+
+def test_frames_of_different_sizes_do_not_leak_viewports(renderer):
+    """Regression: moderngl stores the viewport on the bound framebuffer, so
+    a frame of another size in between must not clip the next frame."""
+    sc = scene(Camera(eye=[0.0, 0.0, 0.5], target=[0.0, 0.0, 0.0], fov_y=60.0, near=0.05, resolution=(64, 48)),
+               sphere([0.0, 0.0, 0.0], 2.0))
+    small = sc.with_camera(sc.camera.with_resolution(40, 30))
+    assert renderer.render(sc).coverage.all()
+    assert renderer.render(small).coverage.all()
+    assert renderer.render(sc).coverage.all()

@@ -124,13 +124,16 @@ class SpherePass(Pass):
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
 
-    def draw(self, view: View) -> None:
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, view.defines)
+    def draw(self, view: View, **extra_defines) -> None:
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **extra_defines})
         program.set(**view.uniforms, **_material_uniforms(self.obj.material),
                     u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
+
+    def bound_only(self, view: View) -> None:
+        self.draw(view, BOUND_ONLY=None)
 
 
 class MeshPass(Pass):
@@ -184,6 +187,9 @@ class PrimitivePass(Pass):
                     u_object_id=self.object_id, u_prim=params)
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
+
+    def bound_only(self, view: View) -> None:
+        self.draw(view, BOUND_ONLY=None)
 
 
 PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass,

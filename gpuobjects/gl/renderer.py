@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 
 from ..camera import Camera
 from ..errors import InputError
@@ -90,21 +91,29 @@ class Renderer:
         return target
 
     # -- drawing ----------------------------------------------------------------
-    def draw(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget) -> None:
-        """Clear ``target`` and draw every pass into it (no read-back)."""
+    def draw(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, **extra_defines) -> None:
+        """Clear ``target`` and draw every pass into it (no read-back).
+
+        ``extra_defines`` go to the analytic primitives' programs (tests and
+        measurements: ``OUTPUT_SPANS``)."""
         scene = gpu_scene.scene
         ctx = self.ctx
+        # Bind the target before setting the viewport: moderngl stores the
+        # viewport on the framebuffer bound at the time of assignment.
+        target.clear(scene.background)
         ctx.viewport = (0, 0, *target.size)
         self.raw.clip_control(self.depth_mode == "clip_control")
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
         ctx.depth_func = ">"
         ctx.enable_direct(GL_CLIP_DISTANCE0)
-        target.clear(scene.background)
         view = View(camera, scene.lights, normals=target.normals,
                     mesh_writes_depth=self.depth_mode == "frag_depth")
         for p in gpu_scene.passes:
-            p.draw(view)
+            if extra_defines and hasattr(p, "bound_only"):      # ray-cast passes only
+                p.draw(view, **extra_defines)
+            else:
+                p.draw(view)
 
     def render(self, scene, camera: Camera | None = None, *, normals: bool = False) -> Frame:
         """Upload, draw and read back one frame of ``scene``."""
@@ -116,6 +125,60 @@ class Renderer:
             return target.read(camera)
         finally:
             gpu_scene.release()
+
+    # -- measurement ------------------------------------------------------------
+    def bound_fragments(self, scene, camera: Camera | None = None) -> dict[int, int]:
+        """Fragments each object's bounding area invokes, by object id (1-based).
+
+        Each pass is drawn alone with ``BOUND_ONLY`` (the fragment stage
+        counts itself with additive blending, no depth test, nothing
+        discarded). Divided by the pixels the object covers this is the
+        bound's tightness (1 = exact). Meshes are skipped.
+        """
+        camera = camera or scene.camera
+        gpu_scene = self.prepare(scene)
+        ctx = self.ctx
+        counts = {}
+        try:
+            target = self.target(camera.width, camera.height)
+            view = View(camera, scene.lights, normals=False, mesh_writes_depth=False)
+            for p in gpu_scene.passes:
+                if not hasattr(p, "bound_only"):
+                    continue
+                target.clear((0.0, 0.0, 0.0))
+                ctx.viewport = (0, 0, *target.size)
+                self.raw.clip_control(self.depth_mode == "clip_control")
+                ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+                ctx.enable(moderngl.BLEND)
+                ctx.blend_func = moderngl.ONE, moderngl.ONE
+                ctx.enable_direct(GL_CLIP_DISTANCE0)
+                p.bound_only(view)
+                ctx.disable(moderngl.BLEND)
+                counts[p.object_id] = int(round(float(target.read(camera).color[..., 3].sum())))
+        finally:
+            ctx.disable(moderngl.BLEND)
+            gpu_scene.release()
+        return counts
+
+    def spans(self, scene, camera: Camera | None = None) -> np.ndarray:
+        """(H, W, 2, 2) entry and exit ``t`` of the first two spans of the
+        scene's single closed primitive, per pixel, NaN where none (``OUTPUT_SPANS``).
+        ``t`` is the distance along the pixel's unit view ray."""
+        camera = camera or scene.camera
+        objs = [o for o in scene.objects if getattr(o, "closed", False)]
+        if len(scene.objects) != 1 or not objs:
+            raise ValueError("spans() needs a scene of exactly one closed primitive")
+        gpu_scene = self.prepare(scene)
+        try:
+            target = self.target(camera.width, camera.height)
+            self.draw(gpu_scene, camera, target, OUTPUT_SPANS=None)
+            frame = target.read(camera)
+        finally:
+            gpu_scene.release()
+        out = frame.color.astype(np.float64).reshape(camera.height, camera.width, 2, 2)
+        out[~frame.coverage] = np.nan
+        out[out[..., 0] == -1.0] = np.nan
+        return out
 
     def release(self) -> None:
         for t in self._targets.values():

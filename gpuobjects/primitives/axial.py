@@ -110,6 +110,17 @@ class Cone(Primitive):
     def hits(self, origins, dirs):
         return axial_hits(origins, dirs, self.start, self.end, *self.radii, self.capped)
 
+    def contains(self, points):
+        """(N,) bool: points inside the solid (capped or not, the tube's solid)."""
+        axis = self.end - self.start
+        length = np.linalg.norm(axis)
+        a = axis / length
+        rel = points - 0.5 * (self.start + self.end)
+        s = rel @ a
+        perp = np.linalg.norm(rel - s[:, None] * a, axis=1)
+        r0, r1 = self.radii
+        return (np.abs(s) <= 0.5 * length) & (perp <= 0.5 * (r0 + r1) + (r1 - r0) / length * s)
+
     def bounds(self):
         a = (self.end - self.start) / np.linalg.norm(self.end - self.start)
         spread = np.sqrt(np.maximum(0.0, 1.0 - a * a))

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import InputError
 
-PRIM_VEC4S = 8          # must equal PRIM_VEC4S in shaders/common/primitive.glsl
+PRIM_VEC4S = 12         # must equal PRIM_VEC4S in shaders/common/primitive.glsl
 
 
 # -- small float64 helpers ------------------------------------------------------

@@ -228,14 +228,15 @@ class Conic(Primitive):
     ``matrix`` C is 3 x 3 symmetric and non-singular. An ellipse (the 2 x 2
     part positive definite) is bounded and needs no ``extent``; a parabola
     or hyperbola region, or the outside of an ellipse, is unbounded and must
-    give one. GPU: ``(origin, ex), (u*, ey), (v*, clipped), C (6 numbers),
-    and the bounding rectangle (centre, two half axes)``.
+    give one. GPU: ``(origin, ex), (u*, ey), (v*, clipped), C (6 numbers)
+    and the number of bounding rectangles, then each rectangle (centre, two
+    half axes)``: one, or two for the two branches of a hyperbola.
     """
 
     TYPE = "conic"
     SHADER = "conic"
     STRUCT = "Conic"
-    bound_vertices = 6
+    bound_vertices = 12
 
     origin: np.ndarray
     u: np.ndarray
@@ -295,7 +296,7 @@ class Conic(Primitive):
         return c[0, 0] * x * x + 2 * c[0, 1] * x * y + c[1, 1] * y * y + 2 * (c[0, 2] * x + c[1, 2] * y) + c[2, 2]
 
     def _bounding_rect(self):
-        """(centre (2,), half axis a (2,), half axis b (2,)) in plane coordinates."""
+        """[(centre (2,), half axis a (2,), half axis b (2,)), ...]: one or two rectangles in plane coordinates."""
         c = self.matrix
         candidates = []
         if self.is_ellipse:
@@ -306,7 +307,7 @@ class Conic(Primitive):
                 raise InputError("the ellipse is empty (no real points)", key="matrix")
             lam, vecs = np.linalg.eigh(a2)
             s = np.sqrt(-k / lam)
-            candidates.append((x0, vecs[:, 0] * s[0], vecs[:, 1] * s[1]))
+            candidates.append([(x0, vecs[:, 0] * s[0], vecs[:, 1] * s[1])])
             half = np.sqrt(-k * np.diag(np.linalg.inv(a2)))
             lo, hi = x0 - half, x0 + half
         else:
@@ -315,13 +316,79 @@ class Conic(Primitive):
             lo, hi = np.maximum(lo, -self.extent), np.minimum(hi, self.extent)
             if np.any(lo >= hi):
                 raise InputError("the region lies wholly outside extent", key="extent")
-            g = np.linspace(0.0, 1.0, 65)
-            x, y = np.meshgrid(lo[0] + g * (hi[0] - lo[0]), lo[1] + g * (hi[1] - lo[1]))
-            if not np.any(self.f(x, y) <= 0.0):
+            box = self._region_box(lo, hi)
+            if box is None:
                 raise InputError("the region [x y 1] C [x y 1]^T <= 0 is empty within extent", key="extent")
-            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-            candidates.append((mid, np.array([half[0], 0.0]), np.array([0.0, half[1]])))
-        return min(candidates, key=lambda r: abs(r[1][0] * r[2][1] - r[1][1] * r[2][0]))
+            candidates.append(self._split_rects(*box))
+        return min(candidates, key=lambda rects: sum(abs(a[0] * b[1] - a[1] * b[0]) for _, a, b in rects))
+
+    def _split_rects(self, lo, hi):
+        """One or two rectangles covering the region in [lo, hi]: the whole
+        box, or its halves split at the conic's centre or the box's middle
+        (two branches of a hyperbola need two), whichever has less area."""
+        def rect(a, b):
+            mid, half = 0.5 * (a + b), 0.5 * (b - a)
+            return (mid, np.array([half[0], 0.0]), np.array([0.0, half[1]]))
+
+        options = [[rect(lo, hi)]]
+        splits = [0.5 * (lo + hi)]
+        a2 = self.matrix[:2, :2]
+        if abs(np.linalg.det(a2)) > 1e-12:
+            splits.append(-np.linalg.solve(a2, self.matrix[:2, 2]))
+        for point in splits:
+            for axis in (0, 1):
+                if not lo[axis] < point[axis] < hi[axis]:
+                    continue
+                upper_lo, lower_hi = lo.copy(), hi.copy()
+                upper_lo[axis] = lower_hi[axis] = point[axis]
+                halves = [self._region_box(lo, lower_hi), self._region_box(upper_lo, hi)]
+                options.append([rect(*h) for h in halves if h is not None])
+        return min(options, key=lambda rects: sum(4 * a[0] * b[1] for _, a, b in rects))
+
+    def _region_box(self, lo, hi):
+        """Exact (lo, hi) bounds of the region inside the box [lo, hi], or None if empty.
+
+        The region's outline is made of conic arcs and box edges, so its
+        extremes lie among: box corners inside it, conic-edge crossings, and
+        the conic's own x- and y-extreme points inside the box.
+        """
+        c = self.matrix
+        pts = [np.array([x, y]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])]
+        pts = [p for p in pts if self.f(*p) <= 0.0]
+
+        def roots(a, b, cc):                      # a t^2 + 2 b t + cc = 0
+            if a == 0.0:
+                return [] if b == 0.0 else [-cc / (2.0 * b)]
+            d = b * b - a * cc
+            return [] if d < 0.0 else [(-b - np.sqrt(d)) / a, (-b + np.sqrt(d)) / a]
+
+        for x in (lo[0], hi[0]):                  # crossings with vertical edges
+            pts += [np.array([x, y]) for y in roots(c[1, 1], c[0, 1] * x + c[1, 2],
+                                                    c[0, 0] * x * x + 2 * c[0, 2] * x + c[2, 2])]
+        for y in (lo[1], hi[1]):                  # with horizontal edges
+            pts += [np.array([x, y]) for x in roots(c[0, 0], c[0, 1] * y + c[0, 2],
+                                                    c[1, 1] * y * y + 2 * c[1, 2] * y + c[2, 2])]
+        # x-extremes: df/dy = 0, y = -(c01 x + c12) / c11; y-extremes: df/dx = 0
+        for i, j in ((0, 1), (1, 0)):
+            if c[j, j] != 0.0:
+                # the other coordinate as  o = m * s + e  along the line df/d(other) = 0
+                m, e = -c[i, j] / c[j, j], -c[j, 2] / c[j, j]
+                a = c[i, i] + 2 * c[i, j] * m + c[j, j] * m * m
+                b = c[i, j] * e + c[j, j] * m * e + c[i, 2] + c[j, 2] * m
+                cc = c[j, j] * e * e + 2 * c[j, 2] * e + c[2, 2]
+                for t in roots(a, b, cc):
+                    p = np.empty(2)
+                    p[i], p[j] = t, m * t + e
+                    pts.append(p)
+        tol = 1e-9 * max(1.0, np.abs(lo).max(), np.abs(hi).max())
+        pts = [p for p in pts if np.all(p >= lo - tol) and np.all(p <= hi + tol)]
+        if not pts:
+            g = np.linspace(0.0, 1.0, 65)       # a region wholly inside, touching nothing
+            x, y = np.meshgrid(lo[0] + g * (hi[0] - lo[0]), lo[1] + g * (hi[1] - lo[1]))
+            return None if not np.any(self.f(x, y) <= 0.0) else (lo, hi)
+        pts = np.array(pts)
+        pad = 1e-9 * (hi - lo)
+        return np.maximum(pts.min(axis=0) - pad, lo), np.minimum(pts.max(axis=0) + pad, hi)
 
     @property
     def normal(self):
@@ -345,20 +412,21 @@ class Conic(Primitive):
         return _one_hit(t, inside, n)
 
     def bounds(self):
-        center, a, b = self._rect
-        corners = self.plane_point(center + np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]]) @ np.stack([a, b]))
+        corners = np.concatenate([self.plane_point(center + np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]])
+                                                   @ np.stack([a, b])) for center, a, b in self._rect])
         return corners.min(axis=0), corners.max(axis=0)
 
     def gpu_params(self, view: ViewTransform):
         us, vs = _dual(self.u, self.v)
         c = self.matrix
         ex, ey = self.extent if self.extent is not None else (0.0, 0.0)
-        center, a, b = self._rect
+        rects = []
+        for center, a, b in self._rect:
+            rects += [view.point(self.plane_point(center)), view.vector(a[0] * self.u + a[1] * self.v),
+                      view.vector(b[0] * self.u + b[1] * self.v)]
         return pack([*view.point(self.origin), ex], [*view.vector(us), ey],
                     [*view.vector(vs), float(self.extent is not None)],
-                    [c[0, 0], c[0, 1], c[0, 2], c[1, 1]], [c[1, 2], c[2, 2]],
-                    view.point(self.plane_point(center)),
-                    view.vector(a[0] * self.u + a[1] * self.v), view.vector(b[0] * self.u + b[1] * self.v))
+                    [c[0, 0], c[0, 1], c[0, 2], c[1, 1]], [c[1, 2], c[2, 2], float(len(self._rect))], *rects)
 
 
 __all__ = ["Circle", "Conic", "Parallelogram", "Triangle", "basis", "watertight_triangle"]

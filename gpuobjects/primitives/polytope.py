@@ -70,6 +70,10 @@ class Box(Primitive):
     def hits(self, origins, dirs):
         return _span_hits(*box_interval(origins, dirs, self.center, self.axes, self.half_extents))
 
+    def contains(self, points):
+        local = (points - self.center) @ self.axes.T
+        return np.all(np.abs(local) <= self.half_extents, axis=1)
+
     def corners(self) -> np.ndarray:
         return self.center + (_CORNERS * self.half_extents) @ self.axes
 
@@ -135,6 +139,10 @@ class Parallelepiped(Primitive):
         normals, widths = self.slabs()
         return _span_hits(*box_interval(origins, dirs, self.center, normals, widths))
 
+    def contains(self, points):
+        normals, widths = self.slabs()
+        return np.all(np.abs((points - self.center) @ normals.T) <= widths, axis=1)
+
     def corners(self) -> np.ndarray:
         return self.center + 0.5 * _CORNERS @ self.edges
 
@@ -155,8 +163,9 @@ class Tetrahedron(Primitive):
     opposite face) and ``side``. The first base vertex lies along the first
     axis of :func:`gpuobjects.primitives.base.basis` of the direction.
 
-    GPU: the four vertices (positively oriented) and the four outward face
-    planes ``(n, w)``: inside where ``n . x <= w``.
+    GPU: the four vertices (positively oriented; their w holds the incentre
+    and inradius) and the four outward face planes ``(n, w)``: inside where
+    ``n . x <= w``.
     """
 
     TYPE = "tetrahedron"
@@ -229,14 +238,29 @@ class Tetrahedron(Primitive):
         anchor = self.vertices.mean(axis=0)
         return _span_hits(*planes_interval(origins - anchor, dirs, n, w - n @ anchor))
 
+    def contains(self, points):
+        n, w = self.planes()
+        return np.all(points @ n.T <= w, axis=1)
+
     def bounds(self):
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
+
+    def insphere(self):
+        """(centre (3,), radius) of the inscribed sphere."""
+        v = self.vertices
+        areas = np.array([0.5 * np.linalg.norm(np.cross(v[b] - v[a], v[c] - v[a])) for a, b, c in self.FACES])
+        center = (areas[:, None] * v).sum(axis=0) / areas.sum()      # face i is opposite vertex i
+        volume = abs(np.linalg.det(v[1:] - v[0])) / 6.0
+        return center, 3.0 * volume / areas.sum()
 
     def gpu_params(self, view: ViewTransform):
         n, w = self.planes()
         pts = [view.point(p) for p in self.vertices]
         nv = [view.vector(x) for x in n]
-        return pack(*pts, *([*nv[i], nv[i] @ pts[self.FACES[i][0]]] for i in range(4)))
+        center, radius = self.insphere()
+        c = view.point(center)
+        return pack(*([*pts[i], (*c, radius)[i]] for i in range(4)),
+                    *([*nv[i], nv[i] @ pts[self.FACES[i][0]]] for i in range(4)))
 
 
 __all__ = ["Box", "Parallelepiped", "Tetrahedron"]

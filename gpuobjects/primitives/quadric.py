@@ -168,6 +168,13 @@ class Quadric(Primitive):
             n = normalized(u @ inv)                 # M^-T u: the gradient in world space
         return sort_hits(t, n)
 
+    def contains(self, points):
+        """(N,) bool: inside the solid ``f <= 0`` (and the bounds box)."""
+        inside = self.f(points) <= 0.0
+        if self.bounds_box is not None:
+            inside &= np.all((points >= self.bounds_box[0]) & (points <= self.bounds_box[1]), axis=1)
+        return inside
+
     def bounds(self):
         if self.is_ellipsoid:
             center, m = self.ellipsoid

@@ -90,7 +90,9 @@ vec2 pixels_to_ndc(vec2 px, Camera cam) {
 
 // One of the 36 vertices of a parallelepiped's faces (centre + sum of +-h[i]),
 // or culled when its face is seen from the front: the back faces remain,
-// which cover the solid's outline and, from inside, the whole screen.
+// which cover the solid's outline and, from inside, the whole screen. Each
+// face is moved out by half a pixel (at its vertex), so the rasteriser's
+// sub-pixel snapping cannot lose a covered pixel centre.
 BoundVertex back_face_vertex(vec3 center, vec3 h[3], Camera cam, mat4 clip_from_view, int vertex) {
     int face = vertex / 6;
     int axis = face / 2;
@@ -101,5 +103,12 @@ BoundVertex back_face_vertex(vec3 center, vec3 h[3], Camera cam, mat4 clip_from_
     vec3 n = cross(h[j], h[k]);
     n *= side * sign(dot(n, h[axis]));
     if (faces_viewer(n, center + side * h[axis])) return bound_culled();
-    return bound_at(center + side * h[axis] + q.x * h[j] + q.y * h[k], cam, clip_from_view);
+    vec3 p = center + side * h[axis] + q.x * h[j] + q.y * h[k];
+    float margin = half_pixel_at(cam, length(p));
+    vec3 grown[3];
+    for (int i = 0; i < 3; ++i) {       // slab i's half width w grows to w + margin
+        vec3 ni = normalize(cross(h[(i + 1) % 3], h[(i + 2) % 3]));
+        grown[i] = h[i] * (1.0 + margin / abs(dot(ni, h[i])));
+    }
+    return bound_at(center + side * grown[axis] + q.x * grown[j] + q.y * grown[k], cam, clip_from_view);
 }

@@ -4,7 +4,7 @@
 #include <common/camera.glsl>
 #include <common/hit.glsl>
 
-#define PRIM_VEC4S 8            // vec4 per primitive; = PRIM_VEC4S in base.py
+#define PRIM_VEC4S 12           // vec4 per primitive; = PRIM_VEC4S in base.py
 #define MAX_HITS 4
 const float T_INF = 3.0e38;     // an end of a line (GLSL 3.30 has no inf literal)
 const vec2 EMPTY_PIECE = vec2(T_INF, -T_INF);

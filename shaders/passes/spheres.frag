@@ -6,6 +6,10 @@
 flat in vec4 v_sphere;
 
 void main() {
+#ifdef BOUND_ONLY
+    f_color = vec4(1.0);                // count fragments (tightness of the bound)
+    f_object = u_object_id;
+#else
     Camera cam = scene_camera();
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
     Hit hit;
@@ -13,4 +17,5 @@ void main() {
         discard;
     }
     shade_and_write(cam, ray, hit);
+#endif
 }

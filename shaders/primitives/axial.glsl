@@ -52,9 +52,17 @@ Hits axial_hits(Ray r, Axial c) {
     return hs;
 }
 
-// Bound: the screen rectangle along the projected axis holding the
-// octagons around both caps; the whole screen when a cap corner is not in
-// front of the eye.
+// The line w = a + b u through two points.
+vec2 line_through(vec2 p, vec2 q) {
+    float b = (q.y - p.y) / (q.x - p.x);
+    return vec2(p.y - b * p.x, b);
+}
+
+// Bound: in screen space, along the projected axis (u) and across it (w),
+// the quadrilateral between the u-extent of both caps' octagons whose top
+// and bottom edges are lines above and below the two caps' (u, w) boxes.
+// The solid is the convex hull of its caps, so this holds its outline.
+// The whole screen when a cap corner is not in front of the eye.
 BoundVertex axial_bound_vertex(Axial c, Camera cam, int vertex) {
     vec2 q = quad_xy(quad_corner(vertex));
     vec3 e1, e2;
@@ -79,19 +87,40 @@ BoundVertex axial_bound_vertex(Axial c, Camera cam, int vertex) {
     vec2 u = s1 - s0;
     u = dot(u, u) > 1e-12 ? normalize(u) : vec2(1.0, 0.0);
     vec2 w = vec2(-u.y, u.x);
-    vec2 lo = vec2(T_INF), hi = vec2(-T_INF);
+    vec2 lo[2], hi[2];          // per cap: (u, w) box
     for (int i = 0; i < 2; ++i) {
+        lo[i] = vec2(T_INF);
+        hi[i] = vec2(-T_INF);
         for (int k = 0; k < 8; ++k) {
             float ang = (float(k) + 0.5) * PI / 4.0;
             vec2 px = to_pixels(ends[i] + radii[i] / cos(PI / 8.0) * (cos(ang) * e1 + sin(ang) * e2), cam);
             vec2 uw = vec2(dot(px, u), dot(px, w));
-            lo = min(lo, uw);
-            hi = max(hi, uw);
+            lo[i] = min(lo[i], uw);
+            hi[i] = max(hi[i], uw);
         }
     }
-    if (max(max(abs(lo.x), abs(lo.y)), max(abs(hi.x), abs(hi.y))) > 1e7) return bound_screen(2.0 * q);
-    lo -= 1.0;          // one pixel of margin
-    hi += 1.0;
-    vec2 uw = mix(lo, hi, 0.5 * q + 0.5);
-    return bound_screen(pixels_to_ndc(uw.x * u + uw.y * w, cam));
+    vec2 all_lo = min(lo[0], lo[1]) - 1.0;      // one pixel of margin
+    vec2 all_hi = max(hi[0], hi[1]) + 1.0;
+    if (max(max(abs(all_lo.x), abs(all_lo.y)), max(abs(all_hi.x), abs(all_hi.y))) > 1e7) {
+        return bound_screen(2.0 * q);
+    }
+    // cap a has the smaller u; edges through the box corners that decide each line
+    int a = lo[0].x + hi[0].x <= lo[1].x + hi[1].x ? 0 : 1;
+    int b = 1 - a;
+    vec2 top = vec2(all_hi.y, 0.0);
+    vec2 bottom = vec2(all_lo.y, 0.0);
+    bool top_rises = hi[b].y > hi[a].y;
+    vec2 ta = vec2(top_rises ? lo[a].x : hi[a].x, hi[a].y);
+    vec2 tb = vec2(top_rises ? lo[b].x : hi[b].x, hi[b].y);
+    bool bottom_rises = lo[b].y > lo[a].y;
+    vec2 ba = vec2(bottom_rises ? hi[a].x : lo[a].x, lo[a].y);
+    vec2 bb = vec2(bottom_rises ? hi[b].x : lo[b].x, lo[b].y);
+    if (tb.x - ta.x > 1.0) top = line_through(ta, tb);
+    if (bb.x - ba.x > 1.0) bottom = line_through(ba, bb);
+    top.x += sqrt(1.0 + top.y * top.y);         // the edges move out by one pixel
+    bottom.x -= sqrt(1.0 + bottom.y * bottom.y);
+    float uu = q.x < 0.0 ? all_lo.x : all_hi.x;
+    vec2 line = q.y < 0.0 ? bottom : top;
+    float ww = line.x + line.y * uu;
+    return bound_screen(pixels_to_ndc(uu * u + ww * w, cam));
 }

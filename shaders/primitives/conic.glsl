@@ -14,14 +14,16 @@ struct Conic {
     bool clipped;
     vec3 c0;            // C00, C01, C02 (C normalised to max |C| = 1)
     vec3 c1;            // C11, C12, C22
-    vec3 rect_center;   // bounding rectangle, view space
-    vec3 rect_a;
-    vec3 rect_b;
+    int rects;          // bounding rectangles: 1, or 2 for a hyperbola's branches
+    vec3 rect_center[2];// view space
+    vec3 rect_a[2];
+    vec3 rect_b[2];
 };
 
 Conic unpack_conic(vec4 p[PRIM_VEC4S]) {
     return Conic(p[0].xyz, vec2(p[0].w, p[1].w), p[1].xyz, p[2].xyz, p[2].w != 0.0,
-                 p[3].xyz, vec3(p[3].w, p[4].xy), p[5].xyz, p[6].xyz, p[7].xyz);
+                 p[3].xyz, vec3(p[3].w, p[4].xy), int(p[4].z), vec3[2](p[5].xyz, p[8].xyz),
+                 vec3[2](p[6].xyz, p[9].xyz), vec3[2](p[7].xyz, p[10].xyz));
 }
 
 float conic_value(Conic q, float x, float y) {
@@ -46,10 +48,12 @@ bool intersect_conic(Ray r, Conic q, vec2 t_range, out Hit h) {
 }
 
 BoundVertex conic_bound_vertex(Conic q, Camera cam, mat4 clip_from_view, int vertex) {
+    int r = vertex / 6;
+    if (r >= q.rects) return bound_culled();
     vec3 c[4];
     for (int k = 0; k < 4; ++k) {
         vec2 s = quad_xy(k);
-        c[k] = q.rect_center + s.x * q.rect_a + s.y * q.rect_b;
+        c[k] = q.rect_center[r] + s.x * q.rect_a[r] + s.y * q.rect_b[r];
     }
     int i = quad_corner(vertex);
     vec3 p = polygon_push(c[(i + 3) % 4], c[i], c[(i + 1) % 4], half_pixel_at(cam, length(c[i])));

@@ -6,10 +6,13 @@
 struct Tetrahedron {
     vec3 vertex[4];     // view space, positively oriented
     vec4 plane[4];      // outward unit normal, offset: inside where dot(n, x) <= w
+    vec3 incenter;      // centre of the inscribed sphere (for the bound's margin)
+    float inradius;
 };
 
 Tetrahedron unpack_tetrahedron(vec4 p[PRIM_VEC4S]) {
-    return Tetrahedron(vec3[4](p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz), vec4[4](p[4], p[5], p[6], p[7]));
+    return Tetrahedron(vec3[4](p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz), vec4[4](p[4], p[5], p[6], p[7]),
+                       vec3(p[0].w, p[1].w, p[2].w), p[3].w);
 }
 
 Hits hits_tetrahedron(Ray r, Tetrahedron q) {
@@ -49,11 +52,14 @@ int spans_tetrahedron(Ray r, Tetrahedron q, out Span s[2]) {
     return hits_spans(hits_tetrahedron(r, q), s);
 }
 
-// Faces as in Tetrahedron.FACES: face i is opposite vertex i.
+// Faces as in Tetrahedron.FACES: face i is opposite vertex i. Scaling about
+// the incentre by 1 + m / inradius moves every face out by m (half a pixel).
 BoundVertex tetrahedron_bound_vertex(Tetrahedron q, Camera cam, mat4 clip_from_view, int vertex) {
     const int faces[12] = int[12](1, 2, 3, 0, 3, 2, 0, 1, 3, 0, 2, 1);
     int face = vertex / 3;
     vec3 corner = q.vertex[faces[face * 3]];
     if (faces_viewer(q.plane[face].xyz, corner)) return bound_culled();
-    return bound_at(q.vertex[faces[vertex]], cam, clip_from_view);
+    vec3 p = q.vertex[faces[vertex]];
+    float margin = half_pixel_at(cam, length(p));
+    return bound_at(q.incenter + (p - q.incenter) * (1.0 + margin / q.inradius), cam, clip_from_view);
 }
