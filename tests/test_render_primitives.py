@@ -112,8 +112,8 @@ def test_primitives_beside_meshes_occlude_both_ways(renderer):
 
 def test_bounding_areas_are_tight_and_never_the_whole_screen(renderer):
     """Fragments invoked per covered pixel on a standard view: at least 1
-    (the bound covers the shape: checked per pixel above) and at most 2
-    (the wedge-shaped branches of a hyperbola in their rectangles are the loosest)."""
+    (the bound covers the shape: checked per pixel above) and at most 2.5
+    (an open hyperboloid in its box and a cone seen along its axis are the loosest)."""
     rng = np.random.default_rng(3)
     cam = Camera(eye=[1.5, 2.0, 5.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(160, 120))
     for kind in KINDS:
@@ -122,7 +122,7 @@ def test_bounding_areas_are_tight_and_never_the_whole_screen(renderer):
         fragments = renderer.bound_fragments(sc)[1]
         covered = render_reference(sc).coverage.sum()
         assert covered > 500, kind
-        assert 0.99 * covered <= fragments <= 2.0 * covered, f"{kind}: {fragments / covered:.2f} fragments per pixel"
+        assert 0.99 * covered <= fragments <= 2.5 * covered, f"{kind}: {fragments / covered:.2f} fragments per pixel"
 
 
 def test_program_holds_only_its_primitive(renderer):

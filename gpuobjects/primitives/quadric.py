@@ -35,6 +35,30 @@ from .base import (Primitive, ViewTransform, box_interval, clipped_region_hits, 
 from .sphere import intersect_spheres
 
 
+def _canonical(q, box):
+    """``q`` seen from its own frame x = anchor + length * y, normalised to max |entry| = 1.
+
+    The anchor is the box centre (length its half diagonal) or, when the
+    quadratic part is invertible, the quadric's centre (length from its
+    semi-axes); otherwise the origin and unit length.
+    """
+    a, lin = q[:3, :3], q[:3, 3]
+    anchor, length = np.zeros(3), 1.0
+    if box is not None:
+        b = np.asarray(box, dtype=np.float64).reshape(2, 3)
+        anchor, length = b.mean(axis=0), 0.5 * np.linalg.norm(b[1] - b[0])
+    elif abs(np.linalg.det(a)) > 1e-300:
+        anchor = -np.linalg.solve(a, lin)
+        k = anchor @ a @ anchor + 2.0 * lin @ anchor + q[3, 3]
+        lam = np.abs(np.linalg.eigvalsh(a)).max()
+        length = np.sqrt(abs(k) / lam) if k != 0.0 else 1.0
+    t = np.eye(4)
+    t[:3, :3] *= length
+    t[:3, 3] = anchor
+    c = t.T @ q @ t
+    return c / np.abs(c).max()
+
+
 @dataclass(frozen=True, eq=False)
 class Quadric(Primitive):
     """``matrix`` (4, 4) symmetric; ``bounds`` (2, 3) world box ``[lo, hi]`` or None; ``capped``."""
@@ -57,10 +81,15 @@ class Quadric(Primitive):
         if not np.allclose(q, q.T, rtol=0.0, atol=1e-9 * scale):
             raise InputError("must be symmetric", key="matrix")
         q = 0.5 * (q + q.T) / scale
-        a = q[:3, :3]
-        if np.abs(a).max() < 1e-12:
+        if not np.abs(q[:3, :3]).max() > 0.0:
             raise InputError("its quadratic part (upper-left 3 x 3) is zero: a plane, not a quadric", key="matrix")
-        sv = np.linalg.svd(q, compute_uv=False)
+        # Judge degeneracy in the quadric's own frame (its centre or box, its
+        # size): Q's entries have units 1/L^2, 1/L and 1, so comparing them
+        # in world units would call a far or huge ellipsoid degenerate.
+        c = _canonical(q, self.bounds_box)
+        if np.abs(c[:3, :3]).max() < 1e-12:
+            raise InputError("its quadratic part (upper-left 3 x 3) is zero: a plane, not a quadric", key="matrix")
+        sv = np.linalg.svd(c, compute_uv=False)
         if np.sum(sv > 1e-12 * sv[0]) < 3:
             raise InputError("has rank < 3: a degenerate quadric (a pair of planes, a line or a point)",
                              key="matrix")
@@ -81,7 +110,7 @@ class Quadric(Primitive):
                                  "[[xmin, ymin, zmin], [xmax, ymax, zmax]]", key="bounds")
             if not self.capped:
                 raise InputError("capped = false needs bounds (an ellipsoid is always closed)", key="capped")
-            center = -np.linalg.solve(a, q[:3, 3])
+            center = -np.linalg.solve(q[:3, :3], q[:3, 3])
             k = self.f(center[None])[0]
             if not k < 0.0:
                 raise InputError("the ellipsoid is empty or a single point", key="matrix")
