@@ -135,3 +135,18 @@ def test_program_holds_only_its_primitive(renderer):
     gpu.release()
     assert "hits_box" in program.source
     assert "hits_quadric" not in program.source and "axial_hits" not in program.source
+
+
+def test_gallery_scene_matches_twin(renderer):
+    """The shipped gallery (every primitive beside the ground mesh) against the
+    twin, at a reduced size; the torus is left out (its brute-force mesh twin is slow)."""
+    from dataclasses import replace
+
+    from gpuobjects import load_scene
+    from gpuobjects.resources import scene_dir
+
+    sc = load_scene(scene_dir() / "gallery.toml")
+    sc = replace(sc, objects=tuple(o for o in sc.objects if o.name != "torus"))
+    sc = sc.with_camera(sc.camera.with_resolution(128, 72))
+    frame, ref, _ = check_against_twin(renderer, sc, min_pixels=2000)
+    assert len(np.unique(frame.object_id)) == len(sc.objects) + 1, "every object must be visible"
