@@ -30,17 +30,23 @@ def _rays_at(obj, rng, scale, offset, n=64):
     return origins, dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
 
 
+def _posed(kind, seed, log_scale):
+    """(object, scale, origins, dirs): the kind at a seeded pose and size 10**log_scale, with rays at it."""
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** log_scale
+    offset = scale * rng.uniform(-10.0, 10.0, 3)
+    obj = make(kind, rng, scale, offset)
+    o, d = _rays_at(obj, rng, scale, offset)
+    return obj, scale, o, d
+
+
 @settings(max_examples=120, deadline=None)
 @given(kind=st.sampled_from(CONVEX), seed=st.integers(0, 2 ** 32 - 1), log_scale=st.floats(-6.0, 6.0))
 def test_convex_spans_enter_and_leave_the_solid(kind, seed, log_scale):
     """Each span's midpoint is inside, points just outside its ends are
     outside, normals are unit and face against the ray at the entry and
     along it at the exit, and a ray spawned past the exit never hits again."""
-    rng = np.random.default_rng(seed)
-    scale = 10.0 ** log_scale
-    offset = scale * rng.uniform(-10.0, 10.0, 3)
-    obj = make(kind, rng, scale, offset)
-    o, d = _rays_at(obj, rng, scale, offset)
+    obj, scale, o, d = _posed(kind, seed, log_scale)
     t, n = obj.hits(o, d)
     spans = obj.spans(o, d)
     hit = np.isfinite(spans[:, 0, 0])
@@ -65,11 +71,7 @@ def test_convex_spans_enter_and_leave_the_solid(kind, seed, log_scale):
 @settings(max_examples=80, deadline=None)
 @given(kind=st.sampled_from(PLANAR), seed=st.integers(0, 2 ** 32 - 1), log_scale=st.floats(-6.0, 6.0))
 def test_planar_hits_lie_in_the_plane_and_inside_the_outline(kind, seed, log_scale):
-    rng = np.random.default_rng(seed)
-    scale = 10.0 ** log_scale
-    offset = scale * rng.uniform(-10.0, 10.0, 3)
-    obj = make(kind, rng, scale, offset)
-    o, d = _rays_at(obj, rng, scale, offset)
+    obj, scale, o, d = _posed(kind, seed, log_scale)
     t, n = obj.hits(o, d)
     hit = np.isfinite(t[:, 0])
     assert hit.sum() >= 4

@@ -11,7 +11,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..primitives import PRIM_VEC4S, PRIMITIVES, Mesh, Primitive, SphereSet
+from ..primitives import PRIMITIVES, Mesh, Primitive, SphereSet
 from ..primitives.base import ViewTransform
 from .shaders import ProgramCache, gl_matrix
 
@@ -76,7 +76,13 @@ def _material_uniforms(material):
 
 
 class Pass:
-    """Common bookkeeping: buffers allocated (for memory accounting) and the object id."""
+    """Common bookkeeping: buffers allocated (for memory accounting) and the object id.
+
+    ``RAY_CAST`` passes take extra shader defines in ``draw`` (``OUTPUT_SPANS``,
+    ``BOUND_ONLY``: tests and measurements); rasterised meshes do not.
+    """
+
+    RAY_CAST = False
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramCache, obj, object_id: int):
         self.ctx = ctx
@@ -103,6 +109,10 @@ class Pass:
             vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, *args, **kwargs)
         return vao
 
+    def bound_only(self, view: "View") -> None:
+        """Draw only the bounding area, each fragment counting itself (ray-cast passes)."""
+        self.draw(view, BOUND_ONLY=None)
+
     def release(self):
         for vao in self._vaos.values():
             vao.release()
@@ -117,6 +127,7 @@ class SpherePass(Pass):
 
     VERTEX = "passes/spheres.vert"
     FRAGMENT = "passes/spheres.frag"
+    RAY_CAST = True
 
     def __init__(self, ctx, programs, obj: SphereSet, object_id):
         super().__init__(ctx, programs, obj, object_id)
@@ -131,9 +142,6 @@ class SpherePass(Pass):
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
-
-    def bound_only(self, view: View) -> None:
-        self.draw(view, BOUND_ONLY=None)
 
 
 class MeshPass(Pass):
@@ -169,12 +177,12 @@ class PrimitivePass(Pass):
 
     VERTEX = "passes/primitive.vert"
     FRAGMENT = "passes/primitive.frag"
+    RAY_CAST = True
 
     def __init__(self, ctx, programs, obj: Primitive, object_id):
         super().__init__(ctx, programs, obj, object_id)
         self.chunks = (f"primitives/{obj.SHADER}.glsl",)
         self.prim_defines = obj.shader_defines()
-        self.frame_bytes = PRIM_VEC4S * 16        # uniforms sent per frame, nothing stored
 
     def program(self, view: View, **extra):
         return self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **extra},
@@ -187,9 +195,6 @@ class PrimitivePass(Pass):
                     u_object_id=self.object_id, u_prim=params)
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
-
-    def bound_only(self, view: View) -> None:
-        self.draw(view, BOUND_ONLY=None)
 
 
 PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass,

@@ -97,23 +97,30 @@ class Renderer:
         ``extra_defines`` go to the analytic primitives' programs (tests and
         measurements: ``OUTPUT_SPANS``)."""
         scene = gpu_scene.scene
-        ctx = self.ctx
-        # Bind the target before setting the viewport: moderngl stores the
-        # viewport on the framebuffer bound at the time of assignment.
-        target.clear(scene.background)
-        ctx.viewport = (0, 0, *target.size)
-        self.raw.clip_control(self.depth_mode == "clip_control")
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
-        ctx.depth_func = ">"
-        ctx.enable_direct(GL_CLIP_DISTANCE0)
+        self._begin(target, scene.background)
         view = View(camera, scene.lights, normals=target.normals,
                     mesh_writes_depth=self.depth_mode == "frag_depth")
         for p in gpu_scene.passes:
-            if extra_defines and hasattr(p, "bound_only"):      # ray-cast passes only
+            if p.RAY_CAST:
                 p.draw(view, **extra_defines)
             else:
                 p.draw(view)
+
+    def _begin(self, target: RenderTarget, background, *, depth_test: bool = True) -> None:
+        """Bind and clear ``target`` and set the GL state every frame starts from."""
+        ctx = self.ctx
+        # Bind the target before setting the viewport: moderngl stores the
+        # viewport on the framebuffer bound at the time of assignment.
+        target.clear(background)
+        ctx.viewport = (0, 0, *target.size)
+        self.raw.clip_control(self.depth_mode == "clip_control")
+        ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
+        if depth_test:
+            ctx.enable(moderngl.DEPTH_TEST)
+            ctx.depth_func = ">"
+        else:
+            ctx.disable(moderngl.DEPTH_TEST)
+        ctx.enable_direct(GL_CLIP_DISTANCE0)
 
     def render(self, scene, camera: Camera | None = None, *, normals: bool = False) -> Frame:
         """Upload, draw and read back one frame of ``scene``."""
@@ -142,16 +149,10 @@ class Renderer:
         try:
             target = self.target(camera.width, camera.height)
             view = View(camera, scene.lights, normals=False, mesh_writes_depth=False)
-            for p in gpu_scene.passes:
-                if not hasattr(p, "bound_only"):
-                    continue
-                target.clear((0.0, 0.0, 0.0))
-                ctx.viewport = (0, 0, *target.size)
-                self.raw.clip_control(self.depth_mode == "clip_control")
-                ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            for p in (p for p in gpu_scene.passes if p.RAY_CAST):
+                self._begin(target, (0.0, 0.0, 0.0), depth_test=False)
                 ctx.enable(moderngl.BLEND)
                 ctx.blend_func = moderngl.ONE, moderngl.ONE
-                ctx.enable_direct(GL_CLIP_DISTANCE0)
                 p.bound_only(view)
                 ctx.disable(moderngl.BLEND)
                 counts[p.object_id] = int(round(float(target.read(camera).color[..., 3].sum())))

@@ -159,16 +159,13 @@ class Cylinder(Cone):
         return self.start_radius
 
     @classmethod
-    def from_fields(cls, f, context):
-        material = context.material(f)
-        name = f.string("name", "")
-        kwargs = dict(start=f.vector("start", 3), end=f.vector("end", 3), radius=f.positive("radius"),
-                      capped=f.boolean("capped", True))
-        f.finish()
-        try:
-            return cls.make(material=material, name=name, **kwargs)
-        except InputError as exc:
-            raise exc.located(file=f.file, where=f.where) from None
+    def _read(cls, f):
+        return dict(start=f.vector("start", 3), end=f.vector("end", 3), radius=f.positive("radius"),
+                    capped=f.boolean("capped", True))
+
+    @classmethod
+    def _build(cls, **kwargs):
+        return cls.make(**kwargs)
 
 
 __all__ = ["Cone", "Cylinder", "axial_hits"]

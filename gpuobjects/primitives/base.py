@@ -16,8 +16,6 @@ spans later CSG combines (:meth:`Primitive.spans`).
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from ..errors import InputError
@@ -209,21 +207,23 @@ class Primitive:
             defines["PRIM_SPANS"] = f"spans_{name}"
         return defines
 
-    def with_material(self, material):
-        return replace(self, material=material)
-
     # -- scene files --------------------------------------------------------------
     @classmethod
     def from_fields(cls, f, context):
-        """Read an ``[[object]]`` table: the subclass's ``_read(f)`` keys plus material and name."""
+        """Read an ``[[object]]`` table: the subclass's ``_read(f)`` keys plus
+        material and name, then ``_build`` (by default the constructor)."""
         material = context.material(f)
         name = f.string("name", "")
-        kwargs = cls._read(f)
-        f.finish()
         try:
-            return cls(**kwargs, material=material, name=name)
+            kwargs = cls._read(f)
+            f.finish()
+            return cls._build(material=material, name=name, **kwargs)
         except InputError as exc:
             raise located(exc, f) from None
+
+    @classmethod
+    def _build(cls, **kwargs):
+        return cls(**kwargs)
 
 
 def located(exc: InputError, f) -> InputError:

@@ -20,12 +20,15 @@ from ..lighting import Material
 from .base import Primitive, ViewTransform, basis, dot, pack, unit, vec3
 
 
-def _plane_t(origins, dirs, point, normal):
-    """Line parameter where ``origins + t dirs`` meets the plane through ``point``; inf if parallel."""
+def _plane_hit(origins, dirs, point, normal):
+    """Where lines meet the plane through ``point``: ``t`` (R,), NaN if parallel,
+    and the hit relative to ``point`` (R, 3) (what the GLSL ``plane_hit`` gives)."""
     den = dirs @ normal
     with np.errstate(invalid="ignore", divide="ignore"):
         t = ((point - origins) @ normal) / den
-    return np.where(den == 0.0, np.nan, t)
+        t = np.where(den == 0.0, np.nan, t)
+        rel = (origins - point) + t[:, None] * dirs
+    return t, rel
 
 
 def _one_hit(t, inside, normal):
@@ -71,9 +74,8 @@ class Circle(Primitive):
         return dict(center=f.vector("center", 3), radius=f.positive("radius"), normal=f.vector("normal", 3))
 
     def hits(self, origins, dirs):
-        t = _plane_t(origins, dirs, self.center, self.normal)
+        t, rel = _plane_hit(origins, dirs, self.center, self.normal)
         with np.errstate(invalid="ignore"):
-            rel = (origins - self.center) + t[:, None] * dirs
             inside = dot(rel, rel) <= self.radius * self.radius
         return _one_hit(t, inside, self.normal)
 
@@ -188,7 +190,7 @@ class Parallelogram(Primitive):
         for key in ("corner", "edge1", "edge2"):
             object.__setattr__(self, key, vec3(getattr(self, key), key))
         a, b = np.linalg.norm(self.edge1), np.linalg.norm(self.edge2)
-        if not np.linalg.norm(np.cross(self.edge1, self.edge2)) > 1e-12 * a * b or a == 0.0 or b == 0.0:
+        if not np.linalg.norm(np.cross(self.edge1, self.edge2)) > 1e-12 * a * b:
             raise InputError("edge1 and edge2 are zero or parallel (a degenerate parallelogram)", key="edge2")
 
     @classmethod
@@ -202,10 +204,9 @@ class Parallelogram(Primitive):
 
     def hits(self, origins, dirs):
         n = self.normal
-        t = _plane_t(origins, dirs, self.corner, n)
+        t, rel = _plane_hit(origins, dirs, self.corner, n)
         d1, d2 = _dual(self.edge1, self.edge2)
         with np.errstate(invalid="ignore"):
-            rel = (origins - self.corner) + t[:, None] * dirs
             a, b = rel @ d1, rel @ d2
             inside = (a >= 0.0) & (a <= 1.0) & (b >= 0.0) & (b <= 1.0)
         return _one_hit(t, inside, n)
@@ -401,10 +402,9 @@ class Conic(Primitive):
 
     def hits(self, origins, dirs):
         n = self.normal
-        t = _plane_t(origins, dirs, self.origin, n)
+        t, rel = _plane_hit(origins, dirs, self.origin, n)
         us, vs = _dual(self.u, self.v)
         with np.errstate(invalid="ignore"):
-            rel = (origins - self.origin) + t[:, None] * dirs
             x, y = rel @ us, rel @ vs
             inside = self.f(x, y) <= 0.0
             if self.extent is not None:

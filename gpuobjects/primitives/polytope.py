@@ -205,23 +205,17 @@ class Tetrahedron(Primitive):
         return cls(np.vstack([apex, ring]), material or Material(), name)
 
     @classmethod
-    def from_fields(cls, f, context):
-        material = context.material(f)
-        name = f.string("name", "")
-        try:
-            if f.has("vertices"):
-                for key in ("apex", "direction", "side"):
-                    if f.has(key):
-                        raise f.error(key, "give either 'vertices' or the regular form "
-                                           "(apex, direction, side), not both")
-                vertices = f.matrix("vertices", (4, 3))
-                f.finish()
-                return cls(vertices, material, name)
-            apex, direction, side = f.vector("apex", 3), f.vector("direction", 3), f.positive("side")
-            f.finish()
-            return cls.regular(apex, direction, side, material, name)
-        except InputError as exc:
-            raise exc.located(file=f.file, where=f.where) from None
+    def _read(cls, f):
+        if f.has("vertices"):
+            for key in ("apex", "direction", "side"):
+                if f.has(key):
+                    raise f.error(key, "give either 'vertices' or the regular form (apex, direction, side), not both")
+            return dict(vertices=f.matrix("vertices", (4, 3)))
+        return dict(apex=f.vector("apex", 3), direction=f.vector("direction", 3), side=f.positive("side"))
+
+    @classmethod
+    def _build(cls, **kwargs):
+        return cls(**kwargs) if "vertices" in kwargs else cls.regular(**kwargs)
 
     FACES = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))      # outward, counter-clockwise
 

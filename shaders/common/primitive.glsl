@@ -148,6 +148,28 @@ bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 w, out vec2 span, out vec3 n_lo, out
     return span.x <= span.y;
 }
 
+// The crossings of a line with three slabs (box, parallelepiped): entry, exit.
+Hits slab_hits(Ray r, vec3 center, vec3 n[3], vec3 w) {
+    Hits hs = no_hits();
+    vec2 span;
+    vec3 n0, n1;
+    if (slabs3(r.origin - center, r.dir, n, w, span, n0, n1)) {
+        hits_add(hs, span.x, n0);
+        hits_add(hs, span.y, n1);
+    }
+    return hs;
+}
+
+// Where a ray meets the plane through `point` with unit normal `n`: its t and
+// the hit relative to `point`; false when the ray is parallel to the plane.
+bool plane_hit(Ray r, vec3 point, vec3 n, out float t, out vec3 rel) {
+    float den = dot(r.dir, n);
+    vec3 f = point - r.origin;
+    t = den == 0.0 ? 0.0 : dot(f, n) / den;
+    rel = t * r.dir - f;
+    return den != 0.0;
+}
+
 // Add the crossings of (a lateral region piece) clipped to `clip`. Capped:
 // the boundary of the solid (lateral surface inside the clip, clip faces
 // inside the region); open: only the lateral surface inside the clip.

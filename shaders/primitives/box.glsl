@@ -15,14 +15,7 @@ Box unpack_box(vec4 p[PRIM_VEC4S]) {
 }
 
 Hits hits_box(Ray r, Box b) {
-    Hits hs = no_hits();
-    vec2 span;
-    vec3 n0, n1;
-    if (slabs3(r.origin - b.center, r.dir, b.axis, b.half_extents, span, n0, n1)) {
-        hits_add(hs, span.x, n0);
-        hits_add(hs, span.y, n1);
-    }
-    return hs;
+    return slab_hits(r, b.center, b.axis, b.half_extents);
 }
 
 bool intersect_box(Ray r, Box b, vec2 t_range, out Hit h) {

@@ -15,11 +15,9 @@ Circle unpack_circle(vec4 p[PRIM_VEC4S]) {
 
 bool intersect_circle(Ray r, Circle c, vec2 t_range, out Hit h) {
     h = Hit(0.0, c.normal);
-    float den = dot(r.dir, c.normal);
-    if (den == 0.0) return false;
-    vec3 f = c.center - r.origin;
-    float t = dot(f, c.normal) / den;
-    vec3 rel = t * r.dir - f;
+    float t;
+    vec3 rel;
+    if (!plane_hit(r, c.center, c.normal, t, rel)) return false;
     if (dot(rel, rel) > c.radius * c.radius || t < t_range.x || t > t_range.y) return false;
     h.t = t;
     return true;

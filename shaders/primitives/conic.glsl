@@ -34,11 +34,9 @@ float conic_value(Conic q, float x, float y) {
 bool intersect_conic(Ray r, Conic q, vec2 t_range, out Hit h) {
     vec3 n = normalize(cross(q.dual_u, q.dual_v));
     h = Hit(0.0, n);
-    float den = dot(r.dir, n);
-    if (den == 0.0) return false;
-    vec3 f = q.origin - r.origin;
-    float t = dot(f, n) / den;
-    vec3 rel = t * r.dir - f;
+    float t;
+    vec3 rel;
+    if (!plane_hit(r, q.origin, n, t, rel)) return false;
     float x = dot(rel, q.dual_u);
     float y = dot(rel, q.dual_v);
     if (conic_value(q, x, y) > 0.0 || t < t_range.x || t > t_range.y) return false;

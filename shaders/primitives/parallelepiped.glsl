@@ -16,14 +16,7 @@ Parallelepiped unpack_parallelepiped(vec4 p[PRIM_VEC4S]) {
 }
 
 Hits hits_parallelepiped(Ray r, Parallelepiped q) {
-    Hits hs = no_hits();
-    vec2 span;
-    vec3 n0, n1;
-    if (slabs3(r.origin - q.center, r.dir, q.normal, q.width, span, n0, n1)) {
-        hits_add(hs, span.x, n0);
-        hits_add(hs, span.y, n1);
-    }
-    return hs;
+    return slab_hits(r, q.center, q.normal, q.width);
 }
 
 bool intersect_parallelepiped(Ray r, Parallelepiped q, vec2 t_range, out Hit h) {

@@ -18,11 +18,9 @@ Parallelogram unpack_parallelogram(vec4 p[PRIM_VEC4S]) {
 bool intersect_parallelogram(Ray r, Parallelogram q, vec2 t_range, out Hit h) {
     vec3 n = normalize(cross(q.edge1, q.edge2));
     h = Hit(0.0, n);
-    float den = dot(r.dir, n);
-    if (den == 0.0) return false;
-    vec3 f = q.corner - r.origin;
-    float t = dot(f, n) / den;
-    vec3 rel = t * r.dir - f;
+    float t;
+    vec3 rel;
+    if (!plane_hit(r, q.corner, n, t, rel)) return false;
     float a = dot(rel, q.dual1);
     float b = dot(rel, q.dual2);
     if (a < 0.0 || a > 1.0 || b < 0.0 || b > 1.0 || t < t_range.x || t > t_range.y) return false;
