@@ -114,3 +114,46 @@ def read_image(path) -> tuple[np.ndarray, tuple[str, ...]]:
         raise InputError("cannot read image pixels", file=path)
     return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), \
         tuple(spec.channelnames)
+
+
+def read_environment(path) -> np.ndarray:
+    """An equirectangular environment image as (H, W, 3) float32 linear RGB.
+
+    EXR and HDR hold linear values; 8- and 16-bit integer files (PNG, JPEG,
+    TIFF) are taken as sRGB-encoded and decoded. A grey image is repeated to
+    RGB; channels past the third (alpha) are dropped.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("environment image not found", file=path)
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise InputError(f"cannot read environment image: {oiio.geterror().strip()}", file=path)
+    try:
+        spec = inp.spec()
+        integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
+        pixels = inp.read_image(oiio.FLOAT)
+    finally:
+        inp.close()
+    if pixels is None:
+        raise InputError("cannot read the environment image's pixels", file=path)
+    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    if spec.nchannels == 1 or spec.nchannels == 2:
+        pixels = np.repeat(pixels[..., :1], 3, axis=2)
+    pixels = pixels[..., :3]
+    if integer:
+        pixels = srgb_to_linear(pixels).astype(np.float32)
+    if not np.all(np.isfinite(pixels)):
+        raise InputError("environment image holds NaN or infinite pixels", file=path)
+    return np.maximum(pixels, 0.0)
+
+
+def write_environment(path, pixels: np.ndarray) -> Path:
+    """Write a linear (H, W, 3) environment as half-float EXR, atomically."""
+    path = Path(path)
+    h, w = pixels.shape[:2]
+    with atomic_path(path) as tmp:
+        spec = oiio.ImageSpec(w, h, 3, oiio.HALF)
+        spec.attribute("compression", "zip")
+        _write(tmp, np.ascontiguousarray(pixels, dtype=np.float32), spec)
+    return path

@@ -1,16 +1,29 @@
-"""Materials and lights (the Blinn-Phong model shared by every pass).
+"""Materials and lights: the shading model shared by every pass.
 
-The shading model, identical in ``shaders/lighting/blinn_phong.glsl`` and in
-:func:`gpuobjects.shading.blinn_phong`::
+The model is identical in ``shaders/lighting/`` (``blinn_phong.glsl``,
+``shade.glsl``) and in its float64 twin :func:`gpuobjects.shading.shade`.
+With ``n`` the unit normal turned to face the eye, ``v`` the unit vector
+towards the eye, ``d = -v`` the incoming ray, ``c = n.v``::
 
-    colour = albedo * ambient
-           + sum over lights of  L * (albedo * max(n.l, 0)
-                                      + specular * max(n.h, 0) ** shininess * [n.l > 0])
+    diffuse  = albedo * ambient + sum over lights of L * albedo * max(n.l, 0)
+    specular = sum over lights of L * specular * max(n.h, 0) ** shininess * [n.l > 0]
 
-with ``L = color * intensity`` of the light, ``l`` the unit vector towards
-the light, ``h = normalize(l + v)``, ``v`` towards the eye and ``n`` the unit
-normal turned to face the eye (surfaces are lit on the side they are seen
-from). Point lights do not fall off with distance.
+    colour = diffuse
+    colour = mix(colour, E(reflect(d, n)), schlick(c, reflect))           if reflect > 0
+    colour = mix(colour, mix(E(T), E(reflect(d, n)), F), refract)         if refract > 0
+    colour = colour + specular
+
+``L = color * intensity`` of a light, ``l`` the unit vector towards it,
+``h = normalize(l + v)``; point lights do not fall off with distance.
+``E(w)`` is the environment's radiance in direction ``w`` (its image, or the
+background colour when the scene has none). ``schlick(c, f0) = f0 + (1 - f0)
+(1 - c)**5``: ``reflect`` is the mirror's reflectance at normal incidence
+(1 = a perfect mirror). ``F`` is the dielectric Fresnel weight by Schlick
+with ``f0 = ((ior - 1) / (ior + 1))**2``, taken with the cosine on the
+optically thinner side and 1 under total internal reflection. ``T`` is the
+direction in which the refracted light leaves the object (see
+:mod:`gpuobjects.shading`: two interfaces for closed solids, straight through
+for surfaces without inside, one interface for meshes).
 """
 
 from __future__ import annotations
@@ -30,6 +43,21 @@ class Material:
     color: tuple[float, float, float] = (0.8, 0.8, 0.8)
     specular: float = 0.3
     shininess: float = 32.0
+    reflect: float = 0.0        # mirror reflectance at normal incidence, in [0, 1]
+    refract: float = 0.0        # share of the colour seen through the object, in [0, 1]
+    ior: float = 1.5            # index of refraction inside (outside is 1)
+
+    @property
+    def uses_reflection(self) -> bool:
+        return self.reflect > 0.0
+
+    @property
+    def uses_refraction(self) -> bool:
+        return self.refract > 0.0
+
+    @property
+    def uses_environment(self) -> bool:
+        return self.uses_reflection or self.uses_refraction
 
     @classmethod
     def from_fields(cls, f: Fields) -> "Material":
@@ -39,8 +67,12 @@ class Material:
             raise f.error("color", f"components must be >= 0, got {color.tolist()}")
         specular = f.number("specular", cls.specular, minimum=0.0)
         shininess = f.number("shininess", cls.shininess, minimum=0.0)
+        reflect = f.number("reflect", cls.reflect, minimum=0.0, maximum=1.0)
+        refract = f.number("refract", cls.refract, minimum=0.0, maximum=1.0)
+        ior = f.positive("ior", cls.ior)
         f.finish()
-        return cls(name, tuple(float(c) for c in color), float(specular), float(shininess))
+        return cls(name, tuple(float(c) for c in color), float(specular), float(shininess),
+                   float(reflect), float(refract), float(ior))
 
 
 DEFAULT_MATERIAL = Material()

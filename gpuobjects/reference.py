@@ -5,7 +5,9 @@ centres, DESIGN.md) in float64 world space through every object's twin,
 keeps per pixel the nearest hit whose view depth lies in [near, far] (the
 rule the GPU passes follow: a surface cut by the near plane shows what lies
 behind the cut, as a rasterised mesh does), and shades it with the twin of
-the Blinn-Phong model.
+the shading model (:func:`gpuobjects.shading.shade`: Blinn-Phong, mirror
+reflection and refraction into the environment). Pixels without a hit show
+the environment image, or the background colour.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera
-from .shading import blinn_phong
+from .primitives import SphereSet
+from .shading import interior_exit, refract, shade
 
 
 @dataclass
@@ -72,24 +75,57 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0)) -> 
     depth = np.where(hit, t * cos, np.inf)
 
     color = np.zeros((len(t), 4))
-    color[:, :3] = scene.background
-    if hit.any():
-        p = origins[hit] + t[hit, None] * dirs[hit]
-        n = normal[hit]
-        facing = np.einsum("rk,rk->r", geometric[hit], dirs[hit]) > 0.0
-        n = np.where(facing[:, None], -n, n)
-        materials = [scene.objects[i].material for i in k[hit]]
-        albedo = np.array([m.color for m in materials])
-        specular = np.array([m.specular for m in materials])
-        shininess = np.array([m.shininess for m in materials])
-        color[hit, :3] = blinn_phong(p, n, -dirs[hit], albedo, specular, shininess, scene.lights)
-        color[hit, 3] = 1.0
+    if scene.shows_environment:
+        color[~hit, :3] = scene.environment.radiance(dirs[~hit])
+    else:
+        color[:, :3] = scene.background
+    for index in np.unique(k[hit]):
+        rows = np.flatnonzero(k == index)
+        obj = scene.objects[index]
+        d = dirs[rows]
+        p = origins[rows] + t[rows, None] * d
+        entering = np.einsum("rk,rk->r", geometric[rows], d) <= 0.0
+        n = np.where(entering[:, None], normal[rows], -normal[rows])
+        transmitted = None
+        if obj.material.uses_refraction:
+            transmitted = _transmitted(obj, origins[rows], p, d, n, entering, obj.material.ior, camera)
+        color[rows, :3] = shade(p, n, d, obj.material, scene.lights, scene.environment_radiance,
+                                transmitted, entering)
+        color[rows, 3] = 1.0
     return ReferenceFrame(
         color=color.reshape(h, w, 4),
         depth=depth.reshape(h, w),
         object_id=(k + 1).astype(np.int32).reshape(h, w),
         normal=normal.reshape(h, w, 3),
     )
+
+
+def _transmitted(obj, origins, points, dirs, facing, entering, ior, camera):
+    """Where refracted light leaves ``obj`` (see :mod:`gpuobjects.shading`)."""
+    out = np.zeros_like(dirs)
+    exiting = ~entering
+    if exiting.any():                                   # the eye inside: one interface out
+        out[exiting] = refract(dirs[exiting], facing[exiting], ior)[0]
+    if not entering.any():
+        return out
+    inward, total = refract(dirs[entering], facing[entering], 1.0 / ior)
+    rows = np.flatnonzero(entering)
+    if obj.TYPE == "mesh":
+        out[rows] = inward
+        return out
+    if not getattr(obj, "closed", False) and not isinstance(obj, SphereSet):
+        out[rows] = dirs[rows]                          # a thin sheet: straight through
+        return out
+    rows, inward = rows[~total], inward[~total]
+    if isinstance(obj, SphereSet):
+        cos = dirs[rows] @ camera.forward
+        _, _, which = obj.first_hit_index(origins[rows], dirs[rows], camera.near / cos, camera.far / cos)
+        hits = obj.hits_of(which)
+    else:
+        def hits(o, d, _):
+            return obj.hits(o, d)
+    out[rows] = interior_exit(hits, points[rows], inward, ior)[0]
+    return out
 
 
 def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3,

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .camera import Camera
+from .environment import Environment
 from .errors import InputError
 from .fields import Fields
 from .lighting import DEFAULT_MATERIAL, Light, Material, default_lights
@@ -37,6 +38,32 @@ class Scene:
     lights: tuple[Light, ...] = field(default_factory=default_lights)
     background: tuple[float, float, float] = DEFAULT_BACKGROUND
     path: Path | None = None
+    environment: Environment | None = None
+
+    def environment_radiance(self, dirs) -> np.ndarray:
+        """(R, 3) radiance arriving from unit world directions: the
+        environment image, or the background colour where there is none."""
+        if self.environment is None:
+            return np.broadcast_to(np.asarray(self.background, dtype=np.float64), (len(dirs), 3)).copy()
+        return self.environment.radiance(dirs)
+
+    @property
+    def shows_environment(self) -> bool:
+        """The environment image is drawn behind the objects."""
+        return self.environment is not None and self.environment.background
+
+    @property
+    def features(self) -> frozenset[str]:
+        """Shading features some object uses: ``reflect``, ``refract``, ``envmap``."""
+        out = set()
+        for obj in self.objects:
+            if obj.material.uses_reflection:
+                out.add("reflect")
+            if obj.material.uses_refraction:
+                out.add("refract")
+        if self.environment is not None and (out or self.environment.background):
+            out.add("envmap")
+        return frozenset(out)
 
     def with_camera(self, camera: Camera) -> "Scene":
         return replace(self, camera=camera)
@@ -96,13 +123,21 @@ def parse_scene(text: str, path=None) -> Scene:
         raise InputError("the [camera] table is required", file=path)
     camera = _camera(Fields(data["camera"], file=path, where="camera"))
 
-    background = DEFAULT_BACKGROUND
+    background, environment = DEFAULT_BACKGROUND, None
     if "environment" in data:
+        if not isinstance(data["environment"], dict):
+            raise InputError("must be a table ([environment])", file=path, key="environment")
         env = Fields(data["environment"], file=path, where="environment")
-        color = env.vector("color", 3)
-        if np.any(color < 0.0):
-            raise env.error("color", f"components must be >= 0, got {color.tolist()}")
-        background = tuple(map(float, color))
+        if env.has("color"):
+            color = env.vector("color", 3)
+            if np.any(color < 0.0):
+                raise env.error("color", f"components must be >= 0, got {color.tolist()}")
+            background = tuple(map(float, color))
+        if env.has("file"):
+            environment = Environment.from_fields(env)
+        elif env.has("intensity") or env.has("background"):
+            key = "intensity" if env.has("intensity") else "background"
+            raise env.error(key, "applies to an environment image: give 'file' too")
         env.finish()
 
     materials: dict[str, Material] = {}
@@ -126,7 +161,7 @@ def parse_scene(text: str, path=None) -> Scene:
         kind = f.string("type", choices=tuple(OBJECT_TYPES))
         f.where = f"{where} ({kind})"
         objects.append(OBJECT_TYPES[kind].from_fields(f, context))
-    return Scene(camera, tuple(objects), lights, background, None if path is None else Path(path))
+    return Scene(camera, tuple(objects), lights, background, None if path is None else Path(path), environment)
 
 
 def _array_of_tables(data, key, path):

@@ -16,7 +16,7 @@ def test_includes_resolve_once_with_line_mapping():
     assert src.text.startswith("#version 330 core\n#define NUM_LIGHTS 2\n")
     assert src.origins[2][0] == "common/camera.glsl"
     assert "#include" not in src.text
-    assert src.chunks[-1] == "passes/spheres.frag" and "primitives/sphere.glsl" in src.chunks
+    assert src.origins[-1][0] == "passes/spheres.frag" and "primitives/sphere.glsl" in src.chunks
     assert src.chunks.count("common/camera.glsl") == 1
     assert src.text.count("struct Camera {") == 1
     assert "bool intersect_sphere(Ray r, Sphere s, vec2 t_range, out Hit h)" in src.text
@@ -51,8 +51,8 @@ def test_compile_error_names_chunk_and_line(tmp_path, renderer):
     shutil.copytree(shader_dir(), root)
     chunk = root / "lighting" / "blinn_phong.glsl"
     lines = chunk.read_text().splitlines()
-    bad_line = next(i for i, line in enumerate(lines, 1) if "vec3 color = m.color" in line)
-    lines[bad_line - 1] = "    vec3 color = m.colour * lights.ambient;"
+    bad_line = next(i for i, line in enumerate(lines, 1) if "vec3 diffuse = m.color" in line)
+    lines[bad_line - 1] = "    vec3 diffuse = m.colour * lights.ambient;"
     chunk.write_text("\n".join(lines) + "\n")
     cache = ProgramCache(renderer.ctx, ShaderLibrary(root))
     with pytest.raises(ShaderError) as info:

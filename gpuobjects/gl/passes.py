@@ -25,7 +25,8 @@ def translate(offset) -> np.ndarray:
 class View:
     """Per-frame state shared by all passes, computed in float64 on the CPU."""
 
-    def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool):
+    def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
+                 background=(0.0, 0.0, 0.0), environment: "EnvironmentPass | None" = None):
         self.camera = camera
         self.view_from_world = camera.view_from_world()
         self.world_from_view = camera.world_from_view()
@@ -61,18 +62,42 @@ class View:
         if colors:
             self.uniforms["u_light_color"] = np.array(colors)
             self.uniforms["u_light_vector"] = np.array(vectors)
+        # What environment lookups need: the image (bound to its unit by the
+        # renderer each frame) or the background colour.
+        if environment is not None:
+            self.environment_defines = {"HAS_ENVMAP": None}
+            self.environment_uniforms = {"u_env_map": EnvironmentPass.UNIT,
+                                         "u_env_intensity": float(environment.env.intensity)}
+        else:
+            self.environment_defines = {}
+            self.environment_uniforms = {"u_env_color": tuple(map(float, background))}
 
     def view_from(self, world_from_object) -> np.ndarray:
         """Camera-relative ``view_from_object`` in float64 (cast once, at upload to GL)."""
         return self.view_from_world @ world_from_object
 
 
-def _material_uniforms(material):
-    return {
+def material_setup(view: View, material) -> tuple[dict, dict]:
+    """The shader defines and uniforms of ``material``: only the features it
+    uses (``USE_REFLECTION``, ``USE_REFRACTION`` and, with either, the
+    environment), so a plain material compiles none of that code."""
+    defines = {}
+    uniforms = {
         "u_material_color": tuple(material.color),
         "u_material_specular": float(material.specular),
         "u_material_shininess": float(material.shininess),
     }
+    if material.uses_reflection:
+        defines["USE_REFLECTION"] = None
+        uniforms["u_material_reflect"] = float(material.reflect)
+    if material.uses_refraction:
+        defines["USE_REFRACTION"] = None
+        uniforms["u_material_refract"] = float(material.refract)
+        uniforms["u_material_ior"] = float(material.ior)
+    if material.uses_environment:
+        defines.update(view.environment_defines)
+        uniforms.update(view.environment_uniforms)
+    return defines, uniforms
 
 
 class Pass:
@@ -136,9 +161,9 @@ class SpherePass(Pass):
         self.world_from_object = translate(obj.anchor)
 
     def draw(self, view: View, **extra_defines) -> None:
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **extra_defines})
-        program.set(**view.uniforms, **_material_uniforms(self.obj.material),
-                    u_object_id=self.object_id,
+        defines, uniforms = material_setup(view, self.obj.material)
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines})
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
@@ -159,10 +184,10 @@ class MeshPass(Pass):
         self.normal_world_from_object = obj.normal_world_from_object
 
     def draw(self, view: View) -> None:
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, view.mesh_defines)
+        defines, uniforms = material_setup(view, self.obj.material)
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.mesh_defines, **defines})
         normal_view = view.view_from_world[:3, :3] @ self.normal_world_from_object
-        program.set(**view.uniforms, **_material_uniforms(self.obj.material),
-                    u_object_id=self.object_id,
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)),
                     u_normal_view_from_object=gl_matrix(normal_view))
         vao = self.vertex_array(program, [(self.vbo, "3f 3f", "a_position", "a_normal")],
@@ -184,17 +209,64 @@ class PrimitivePass(Pass):
         self.chunks = (f"primitives/{obj.SHADER}.glsl",)
         self.prim_defines = obj.shader_defines()
 
-    def program(self, view: View, **extra):
-        return self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **extra},
-                                 self.chunks)
+    def program(self, view: View, material_defines=None, **extra):
+        if material_defines is None:
+            material_defines = material_setup(view, self.obj.material)[0]
+        return self.programs.get(self.VERTEX, self.FRAGMENT,
+                                 {**view.defines, **self.prim_defines, **material_defines, **extra}, self.chunks)
 
     def draw(self, view: View, **extra_defines) -> None:
-        program = self.program(view, **extra_defines)
+        defines, uniforms = material_setup(view, self.obj.material)
+        program = self.program(view, defines, **extra_defines)
         params = self.obj.gpu_params(view.transform)
-        program.set(**view.uniforms, **_material_uniforms(self.obj.material),
-                    u_object_id=self.object_id, u_prim=params)
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_prim=params)
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
+
+
+class EnvironmentPass:
+    """The environment image as a float32 texture, bound to texture unit
+    ``UNIT`` for every pass that looks it up (the shader filters it itself,
+    see ``lighting/environment.glsl``), and drawn behind the objects when the
+    scene shows it."""
+
+    VERTEX = "passes/background.vert"
+    FRAGMENT = "passes/background.frag"
+    UNIT = 0
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, env):
+        self.ctx = ctx
+        self.programs = programs
+        self.env = env
+        w, h = env.size
+        self.texture = ctx.texture((w, h), 3, np.ascontiguousarray(env.pixels).tobytes(), dtype="f4")
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.upload_bytes = w * h * 3 * 4
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def memory_bytes(self) -> int:
+        w, h = self.texture.size
+        return w * h * self.texture.components * int(self.texture.dtype[1:])
+
+    def bind(self) -> None:
+        self.texture.use(self.UNIT)
+
+    def draw_background(self, view: View) -> None:
+        """Fill the frame with the environment seen along each primary ray
+        (no depth test, no depth write; object id 0, alpha 0)."""
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **view.environment_defines})
+        program.set(**{k: v for k, v in view.uniforms.items() if k in program.prog or k in program.declared},
+                    **view.environment_uniforms)
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, [])
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        self.texture.release()
 
 
 PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass,

@@ -10,7 +10,7 @@ from ..camera import Camera
 from ..errors import InputError
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
 from .frame import Frame, RenderTarget
-from .passes import PASSES, View
+from .passes import PASSES, EnvironmentPass, View
 from .shaders import ProgramCache, ShaderLibrary
 
 DEPTH_MODES = ("auto", "clip_control", "frag_depth")
@@ -19,18 +19,27 @@ DEPTH_MODES = ("auto", "clip_control", "frag_depth")
 class GpuScene:
     """A scene's objects uploaded to the GPU: one pass per object, file order."""
 
-    def __init__(self, scene, passes):
+    def __init__(self, scene, passes, environment: EnvironmentPass | None = None):
         self.scene = scene
         self.passes = passes
+        self.environment = environment
+
+    def _all(self):
+        return [*self.passes, *([self.environment] if self.environment else [])]
 
     def memory_bytes(self) -> int:
-        return sum(p.memory_bytes() for p in self.passes)
+        return sum(p.memory_bytes() for p in self._all())
 
     def upload_bytes(self) -> int:
-        return sum(p.upload_bytes for p in self.passes)
+        return sum(p.upload_bytes for p in self._all())
+
+    def view(self, camera: Camera, *, normals: bool, mesh_writes_depth: bool) -> View:
+        """The per-frame state of this scene seen by ``camera``."""
+        return View(camera, self.scene.lights, normals=normals, mesh_writes_depth=mesh_writes_depth,
+                    background=self.scene.background, environment=self.environment)
 
     def release(self) -> None:
-        for p in self.passes:
+        for p in self._all():
             p.release()
 
 
@@ -71,8 +80,16 @@ class Renderer:
     # -- resources --------------------------------------------------------------
     def prepare(self, scene) -> GpuScene:
         """Upload every object of ``scene``; returns the passes to draw."""
+        environment = None
+        if scene.environment is not None and "envmap" in scene.features:
+            w, h = scene.environment.size
+            limit = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+            if w > limit or h > limit:
+                raise InputError(f"environment image {w} x {h} exceeds this GL context's texture limit "
+                                 f"of {limit} ({self.gl_renderer})", file=scene.environment.path, key="file")
+            environment = EnvironmentPass(self.ctx, self.programs, scene.environment)
         passes = [PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1) for i, obj in enumerate(scene.objects)]
-        return GpuScene(scene, passes)
+        return GpuScene(scene, passes, environment)
 
     def max_resolution(self) -> int:
         """The largest frame side this context can render (texture and viewport limits)."""
@@ -97,9 +114,16 @@ class Renderer:
         ``extra_defines`` go to the analytic primitives' programs (tests and
         measurements: ``OUTPUT_SPANS``)."""
         scene = gpu_scene.scene
+        view = gpu_scene.view(camera, normals=target.normals, mesh_writes_depth=self.depth_mode == "frag_depth")
+        env = gpu_scene.environment
+        if env is not None:
+            env.bind()
         self._begin(target, scene.background)
-        view = View(camera, scene.lights, normals=target.normals,
-                    mesh_writes_depth=self.depth_mode == "frag_depth")
+        if scene.shows_environment:
+            # Behind everything: no depth test, and the depth buffer stays cleared.
+            self.ctx.disable(moderngl.DEPTH_TEST)
+            env.draw_background(view)
+            self.ctx.enable(moderngl.DEPTH_TEST)
         for p in gpu_scene.passes:
             if p.RAY_CAST:
                 p.draw(view, **extra_defines)
@@ -148,7 +172,9 @@ class Renderer:
         counts = {}
         try:
             target = self.target(camera.width, camera.height)
-            view = View(camera, scene.lights, normals=False, mesh_writes_depth=False)
+            view = gpu_scene.view(camera, normals=False, mesh_writes_depth=False)
+            if gpu_scene.environment is not None:
+                gpu_scene.environment.bind()
             for p in (p for p in gpu_scene.passes if p.RAY_CAST):
                 self._begin(target, (0.0, 0.0, 0.0), depth_test=False)
                 ctx.enable(moderngl.BLEND)

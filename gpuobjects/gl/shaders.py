@@ -3,7 +3,15 @@
 ``#include <dir/name.glsl>`` is resolved recursively against the shader
 root, each chunk included once, an unknown name raising
 :class:`ShaderError`. The source starts with ``#version`` and a generated
-``#define`` prefix holding only the features asked for. The assembler keeps,
+``#define`` prefix holding only the features asked for.
+
+Feature tests are resolved by the assembler, so a program's source holds
+only the code of the features it uses: ``#ifdef X``, ``#ifndef X`` and
+``#if`` over ``defined(X)`` joined by ``||`` or ``&&`` (each optionally
+negated) are decided from the prefix and the ``#define`` lines seen so far;
+the lines of a branch not taken, and the chunks it includes, are left out.
+Any other ``#if`` (``#if NUM_LIGHTS > 0``) is left to the GLSL preprocessor
+with everything inside it. The assembler keeps,
 for every line of the result, the chunk file and line it came from, so
 compiler messages are mapped back to ``chunk file:line`` (no ``#line``
 source numbers: Mesa ignores them in its messages).
@@ -24,6 +32,26 @@ from ..resources import shader_dir
 GLSL_VERSION = "#version 330 core"
 _INCLUDE = re.compile(r'^\s*#\s*include\s+[<"]([^>"]+)[>"]\s*$')
 _DEFINE_NAME = re.compile(r"^[A-Z_][A-Z0-9_]*$")
+_DIRECTIVE = re.compile(r"^\s*#\s*(ifdef|ifndef|if|elif|else|endif|define|undef)\b\s*(.*?)\s*(//.*)?$")
+_DEFINED = re.compile(r"^(!?)\s*defined\s*(?:\(\s*(\w+)\s*\)|\s(\w+))$")
+
+
+def _feature_test(expr: str, defined: set[str]):
+    """Value of an ``#if`` expression over ``defined(X)`` terms, or None
+    when it is anything else (then GLSL decides)."""
+    for op, join in (("||", any), ("&&", all)):
+        other = "&&" if op == "||" else "||"
+        if other in expr:
+            continue
+        values = []
+        for term in expr.split(op):
+            m = _DEFINED.match(term.strip())
+            if not m:
+                return None
+            name = m.group(2) or m.group(3)
+            values.append((name in defined) != bool(m.group(1)))
+        return join(values)
+    return None
 
 
 @dataclass(frozen=True)
@@ -74,11 +102,12 @@ class ShaderLibrary:
         origins = [("<prefix>", i + 1) for i in range(len(prefix))]
         body: list[str] = []
         seen: set[str] = set()
+        defined = set(defines)
         for name in (*chunks, entry):
-            self._expand(name, body, origins, seen=seen, stack=())
+            self._expand(name, body, origins, seen=seen, stack=(), defined=defined)
         return Source("\n".join(prefix + body) + "\n", tuple(origins))
 
-    def _expand(self, name, out, origins, seen, stack):
+    def _expand(self, name, out, origins, seen, stack, defined):
         if name in stack:
             raise ShaderError(f"include cycle: {' -> '.join(stack + (name,))}")
         if name in seen:
@@ -88,13 +117,52 @@ class ShaderLibrary:
             where = f" (included from {stack[-1]})" if stack else ""
             raise ShaderError(f"unknown shader chunk <{name}>{where}; looked in {self.root}")
         seen.add(name)
+        # One entry per open conditional: True/False (decided here: taken or
+        # not, its directives dropped) or None (left to GLSL, kept verbatim).
+        conditions: list[bool | None] = []
         for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            active = all(c is not False for c in conditions)
+            d = _DIRECTIVE.match(line)
+            if d:
+                kind, arg = d.group(1), d.group(2)
+                if kind in ("ifdef", "ifndef", "if"):
+                    if not active:
+                        conditions.append(False)
+                        continue
+                    if kind == "if":
+                        value = _feature_test(arg, defined)
+                    else:
+                        value = (arg.split()[0] in defined) == (kind == "ifdef") if arg else None
+                    conditions.append(value)
+                    if value is not None:
+                        continue
+                elif kind in ("else", "elif", "endif"):
+                    if not conditions:
+                        raise ShaderError(f"{name}:{lineno}: #{kind} without #if")
+                    decided = conditions[-1]
+                    outer_active = all(c is not False for c in conditions[:-1])
+                    if kind == "endif":
+                        conditions.pop()
+                    elif decided is not None and kind == "elif":
+                        raise ShaderError(f"{name}:{lineno}: #elif after a feature test; use #else and #if")
+                    elif decided is not None:
+                        conditions[-1] = (not decided) if outer_active else False
+                    if decided is not None or not outer_active:
+                        continue
+                elif active and kind == "define" and arg:
+                    defined.add(arg.split()[0].split("(")[0])
+                elif active and kind == "undef" and arg:
+                    defined.discard(arg.split()[0])
+            if not active:
+                continue
             m = _INCLUDE.match(line)
             if m:
-                self._expand(m.group(1), out, origins, seen, stack + (name,))
+                self._expand(m.group(1), out, origins, seen, stack + (name,), defined)
             else:
                 out.append(line)
                 origins.append((name, lineno))
+        if conditions:
+            raise ShaderError(f"{name}: #if without #endif")
 
 
 class ProgramCache:

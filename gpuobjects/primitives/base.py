@@ -205,6 +205,7 @@ class Primitive:
                    "PRIM_INTERSECT": f"intersect_{name}", "PRIM_BOUND": f"{name}_bound_vertex"}
         if self.closed:
             defines["PRIM_SPANS"] = f"spans_{name}"
+            defines["PRIM_HITS"] = f"hits_{name}"
         return defines
 
     # -- scene files --------------------------------------------------------------

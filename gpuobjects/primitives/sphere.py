@@ -86,7 +86,29 @@ def _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, chunk=64):
     p = origins[hit] + best_t[hit, None] * dirs[hit]
     normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
     normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
-    return best_t, normal, normal
+    return best_t, normal, best_s
+
+
+def paired_sphere_hits(origins, dirs, centers, radii):
+    """Both crossings of ray ``i`` with sphere ``i``: ``t`` (R, 2), +inf on a
+    miss, and outward unit normals (R, 2, 3) (the ``Primitive.hits`` layout)."""
+    f = origins - centers
+    b = np.einsum("rk,rk->r", f, dirs)
+    v = f - b[:, None] * dirs
+    vlen = np.linalg.norm(v, axis=-1)
+    disc = (radii - vlen) * (radii + vlen)
+    flen = np.linalg.norm(f, axis=-1)
+    c = (flen - radii) * (flen + radii)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = -(b + np.copysign(np.sqrt(disc), b))
+        ta = np.where(q == 0.0, 0.0, c / q)
+    t = np.sort(np.stack([ta, q], axis=1), axis=1)
+    t[~(disc >= 0.0)] = np.inf
+    with np.errstate(invalid="ignore"):
+        n = origins[:, None, :] + t[..., None] * dirs[:, None, :] - centers[:, None, :]
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    n[~np.isfinite(t)] = 0.0
+    return t, n
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,7 +164,21 @@ class SphereSet:
                 (self.centers + self.radii[:, None]).max(axis=0))
 
     def first_hit(self, origins, dirs, t_min, t_max):
+        t, normal, _ = _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
+        return t, normal, normal
+
+    def first_hit_index(self, origins, dirs, t_min, t_max):
+        """``first_hit``'s ``t`` and normal, and the index of the sphere hit (-1 on a miss)."""
         return _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
+
+    def hits_of(self, index):
+        """A ``hits(origins, dirs, rows)`` callable: the crossings of each ray
+        with sphere ``index[rows]`` (see :func:`gpuobjects.shading.interior_exit`)."""
+        centers, radii = self.centers[index], self.radii[index]
+
+        def hits(origins, dirs, rows):
+            return paired_sphere_hits(origins, dirs, centers[rows], radii[rows])
+        return hits
 
     @classmethod
     def from_fields(cls, f: Fields, context) -> "SphereSet":

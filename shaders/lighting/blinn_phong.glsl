@@ -9,8 +9,16 @@ struct Lighting {
 #endif
 };
 
-vec3 blinn_phong(Surface s, Material m, Lighting lights) {
-    vec3 color = m.color * lights.ambient;
+// The diffuse (with ambient) and the specular terms, apart: the specular
+// highlight is added after the environment terms are mixed in.
+struct Lit {
+    vec3 diffuse;
+    vec3 specular;
+};
+
+Lit blinn_phong(Surface s, Material m, Lighting lights) {
+    vec3 diffuse = m.color * lights.ambient;
+    vec3 specular = vec3(0.0);
 #if NUM_LIGHTS > 0
     for (int i = 0; i < NUM_LIGHTS; ++i) {
         vec4 lv = lights.vector[i];
@@ -20,8 +28,9 @@ vec3 blinn_phong(Surface s, Material m, Lighting lights) {
         // pow(0, 0) is undefined in GLSL; the twin takes it as 1.
         float lobe = m.shininess > 0.0 ? pow(max(dot(s.normal, h), 0.0), m.shininess) : 1.0;
         float spec = n_dot_l > 0.0 ? m.specular * lobe : 0.0;
-        color += (m.color * max(n_dot_l, 0.0) + spec) * lights.color[i].rgb;
+        diffuse += m.color * max(n_dot_l, 0.0) * lights.color[i].rgb;
+        specular += spec * lights.color[i].rgb;
     }
 #endif
-    return color;
+    return Lit(diffuse, specular);
 }

@@ -1,13 +1,16 @@
 // Shade a ray-cast hit and write the frame: colour, id, normal, exact depth.
+// A pass that refracts includes lighting/refraction.glsl for its primitive
+// and passes `transmitted` from transmitted_direction().
 #include <common/camera.glsl>
 #include <common/hit.glsl>
 #include <common/output.glsl>
 #include <lighting/uniforms.glsl>
 
-void shade_and_write(Camera cam, Ray ray, Hit hit) {
+void shade_and_write(Camera cam, Ray ray, Hit hit, vec3 transmitted) {
     vec3 p = ray.origin + hit.t * ray.dir;
-    vec3 facing = dot(hit.normal, ray.dir) > 0.0 ? -hit.normal : hit.normal;
-    vec3 color = blinn_phong(Surface(p, facing, -ray.dir), object_material(), scene_lighting());
+    bool entering = dot(hit.normal, ray.dir) <= 0.0;
+    vec3 facing = entering ? hit.normal : -hit.normal;
+    vec3 color = shade(Surface(p, facing, -ray.dir), object_material(), scene_lighting(), entering, transmitted);
     write_outputs(color, hit.normal);
     gl_FragDepth = window_depth(cam, -p.z);
 }

@@ -2,6 +2,9 @@ struct Material {
     vec3 color;         // linear albedo
     float specular;
     float shininess;
+    float reflect;      // mirror reflectance at normal incidence (USE_REFLECTION)
+    float refract;      // share seen through the object (USE_REFRACTION)
+    float ior;          // index of refraction inside (USE_REFRACTION)
 };
 
 struct Surface {

@@ -1,5 +1,5 @@
 // The only place where lighting and material uniforms are read.
-#include <lighting/blinn_phong.glsl>
+#include <lighting/shade.glsl>
 
 uniform vec3 u_ambient;
 #if NUM_LIGHTS > 0
@@ -9,6 +9,13 @@ uniform vec4 u_light_vector[NUM_LIGHTS];
 uniform vec3 u_material_color;
 uniform float u_material_specular;
 uniform float u_material_shininess;
+#ifdef USE_REFLECTION
+uniform float u_material_reflect;
+#endif
+#ifdef USE_REFRACTION
+uniform float u_material_refract;
+uniform float u_material_ior;
+#endif
 
 Lighting scene_lighting() {
     Lighting lights;
@@ -21,5 +28,13 @@ Lighting scene_lighting() {
 }
 
 Material object_material() {
-    return Material(u_material_color, u_material_specular, u_material_shininess);
+    Material m = Material(u_material_color, u_material_specular, u_material_shininess, 0.0, 0.0, 1.0);
+#ifdef USE_REFLECTION
+    m.reflect = u_material_reflect;
+#endif
+#ifdef USE_REFRACTION
+    m.refract = u_material_refract;
+    m.ior = u_material_ior;
+#endif
+    return m;
 }

@@ -10,8 +10,15 @@ void main() {
     Camera cam = scene_camera();
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
     vec3 n = normalize(v_normal);
-    vec3 color = blinn_phong(Surface(v_position, gl_FrontFacing ? n : -n, -ray.dir),
-                             object_material(), scene_lighting());
+    vec3 facing = gl_FrontFacing ? n : -n;
+    Material m = object_material();
+#ifdef USE_REFRACTION
+    // One interface: the fragment stage does not see the mesh's far side.
+    vec3 transmitted = refract(ray.dir, facing, gl_FrontFacing ? 1.0 / m.ior : m.ior);
+#else
+    vec3 transmitted = vec3(0.0);
+#endif
+    vec3 color = shade(Surface(v_position, facing, -ray.dir), m, scene_lighting(), gl_FrontFacing, transmitted);
     write_outputs(color, n);
 #ifdef MESH_WRITES_DEPTH
     // Fallback without glClipControl: the same reversed-Z mapping as GPU Objects.

@@ -5,6 +5,9 @@
 #include <common/uniforms.glsl>
 #include <common/primitive.glsl>
 #include <lighting/shade_hit.glsl>
+#ifdef USE_REFRACTION
+#include <lighting/refraction.glsl>
+#endif
 
 uniform vec4 u_prim[PRIM_VEC4S];
 
@@ -26,7 +29,12 @@ void main() {
 #else
     Hit hit;
     if (!PRIM_INTERSECT(ray, prim, depth_range_t(cam, ray), hit)) discard;
-    shade_and_write(cam, ray, hit);
+#ifdef USE_REFRACTION
+    vec3 transmitted = transmitted_direction(ray, hit, object_material().ior, prim);
+#else
+    vec3 transmitted = vec3(0.0);
+#endif
+    shade_and_write(cam, ray, hit, transmitted);
 #endif
 #endif
 }

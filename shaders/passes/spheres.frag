@@ -2,6 +2,12 @@
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
 #include <lighting/shade_hit.glsl>
+#ifdef USE_REFRACTION
+// Each sphere of a set refracts on its own (its neighbours are not seen through it).
+#define PRIM_TYPE Sphere
+#define PRIM_HITS hits_sphere
+#include <lighting/refraction.glsl>
+#endif
 
 flat in vec4 v_sphere;
 
@@ -12,10 +18,14 @@ void main() {
 #else
     Camera cam = scene_camera();
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
+    Sphere sphere = Sphere(v_sphere.xyz, v_sphere.w);
     Hit hit;
-    if (!intersect_sphere(ray, Sphere(v_sphere.xyz, v_sphere.w), depth_range_t(cam, ray), hit)) {
-        discard;
-    }
-    shade_and_write(cam, ray, hit);
+    if (!intersect_sphere(ray, sphere, depth_range_t(cam, ray), hit)) discard;
+#ifdef USE_REFRACTION
+    vec3 transmitted = transmitted_direction(ray, hit, object_material().ior, sphere);
+#else
+    vec3 transmitted = vec3(0.0);
+#endif
+    shade_and_write(cam, ray, hit, transmitted);
 #endif
 }

@@ -10,6 +10,10 @@ Cone unpack_cone(vec4 p[PRIM_VEC4S]) {
     return Cone(unpack_axial(p));
 }
 
+Hits hits_cone(Ray r, Cone c) {
+    return axial_hits(r, c.shape);
+}
+
 bool intersect_cone(Ray r, Cone c, vec2 t_range, out Hit h) {
     return hits_first(axial_hits(r, c.shape), t_range, h);
 }

@@ -9,6 +9,10 @@ Cylinder unpack_cylinder(vec4 p[PRIM_VEC4S]) {
     return Cylinder(unpack_axial(p));
 }
 
+Hits hits_cylinder(Ray r, Cylinder c) {
+    return axial_hits(r, c.shape);
+}
+
 bool intersect_cylinder(Ray r, Cylinder c, vec2 t_range, out Hit h) {
     return hits_first(axial_hits(r, c.shape), t_range, h);
 }

@@ -3,6 +3,7 @@
 // gpuobjects/primitives/sphere.py.
 #include <common/camera.glsl>
 #include <common/hit.glsl>
+#include <common/primitive.glsl>
 
 struct Sphere {
     vec3 center;        // view space
@@ -29,6 +30,18 @@ bool intersect_sphere_all(Ray r, Sphere s, out float t0, out float t1) {
     t0 = min(ta, q);
     t1 = max(ta, q);
     return true;
+}
+
+// Both crossings along the whole line with outward normals (refraction's
+// exit).
+Hits hits_sphere(Ray r, Sphere s) {
+    Hits hs = no_hits();
+    float t0, t1;
+    if (intersect_sphere_all(r, s, t0, t1)) {
+        hits_add(hs, t0, normalize(r.origin + t0 * r.dir - s.center));
+        hits_add(hs, t1, normalize(r.origin + t1 * r.dir - s.center));
+    }
+    return hs;
 }
 
 // The nearest hit with t in [t_range.x, t_range.y].
