@@ -18,9 +18,10 @@ towards the eye, ``d = -v`` the incoming ray, ``c = n.v``::
 ``E(w)`` is the environment's radiance in direction ``w`` (its image, or the
 background colour when the scene has none). ``schlick(c, f0) = f0 + (1 - f0)
 (1 - c)**5``: ``reflect`` is the mirror's reflectance at normal incidence
-(1 = a perfect mirror). ``F`` is the dielectric Fresnel weight by Schlick
-with ``f0 = ((ior - 1) / (ior + 1))**2``, taken with the cosine on the
-optically thinner side and 1 under total internal reflection. ``T`` is the
+(1 = a perfect mirror). ``F`` is the dielectric Fresnel weight from
+Fresnel's equations for unpolarised light (``((ior - 1) / (ior + 1))**2`` at
+normal incidence, 0 for ``ior = 1``, 1 under total internal reflection;
+:func:`gpuobjects.shading.dielectric_fresnel`). ``T`` is the
 direction in which the refracted light leaves the object (see
 :mod:`gpuobjects.shading`: two interfaces for closed solids, straight through
 for surfaces without inside, one interface for meshes).

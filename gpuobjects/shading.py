@@ -81,19 +81,25 @@ def schlick(cos, f0):
 
 
 def dielectric_fresnel(cos_i, eta_i, eta_t):
-    """Reflected share of light meeting a dielectric interface (Schlick).
+    """Reflected share of unpolarised light at a dielectric interface met
+    from the side of index ``eta_i`` at incidence cosine ``cos_i``.
 
-    ``cos_i``: cosine of the incidence angle on the side of index ``eta_i``.
-    The cosine is taken on the optically thinner side (the transmitted angle
-    when ``eta_i > eta_t``), and total internal reflection gives 1.
+    Fresnel's equations (not Schlick's fit, which is not 0 at grazing when
+    both indices are equal): ``((n_i c_i - n_t c_t)^2 / (n_i c_i + n_t c_t)^2
+    + (n_t c_i - n_i c_t)^2 / (n_t c_i + n_i c_t)^2) / 2``; 1 under total
+    internal reflection; ``((n - 1) / (n + 1))^2`` at normal incidence.
     """
     cos_i = np.clip(cos_i, 0.0, 1.0)
-    eta_i, eta_t = np.broadcast_arrays(np.asarray(eta_i, dtype=np.float64), np.asarray(eta_t, dtype=np.float64))
-    f0 = ((eta_t - eta_i) / (eta_t + eta_i)) ** 2
+    eta_i, eta_t, cos_i = np.broadcast_arrays(np.asarray(eta_i, dtype=np.float64),
+                                              np.asarray(eta_t, dtype=np.float64), cos_i)
     sin2_t = (eta_i / eta_t) ** 2 * (1.0 - cos_i ** 2)
     cos_t = np.sqrt(np.maximum(1.0 - sin2_t, 0.0))
-    cos = np.where(eta_i > eta_t, cos_t, cos_i)
-    return np.where(sin2_t >= 1.0, 1.0, schlick(cos, f0))
+    ds = eta_i * cos_i + eta_t * cos_t
+    dp = eta_t * cos_i + eta_i * cos_t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rs = np.where(ds > 0.0, (eta_i * cos_i - eta_t * cos_t) / ds, 1.0)
+        rp = np.where(dp > 0.0, (eta_t * cos_i - eta_i * cos_t) / dp, 1.0)
+    return np.where(sin2_t >= 1.0, 1.0, 0.5 * (rs ** 2 + rp ** 2))
 
 
 def reflect(d, n):

@@ -92,6 +92,18 @@ def test_bench_json(tmp_path, renderer):
     assert result["width"] == 128 and result["height"] == 80
 
 
+def test_bench_json_counts_the_shader_variants_of_the_figure_5_scene(tmp_path, renderer):
+    """Background, refracting sphere, refracting and reflecting ellipsoid: three variants."""
+    from gpuobjects.resources import scene_dir
+
+    r = run("bench", scene_dir() / "paper_fig5.toml", "--frames", 2, "--warmup", 0, "--json", "--width", 64,
+            cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    result = json.loads(r.stdout)
+    assert result["programs"] == 3 and result["first_frame_ms"] > 0.0
+    assert result["objects"] == {"sphere": 1, "quadric": 1}
+
+
 def test_no_gl_context_exit_1_with_install_hint(tmp_path):
     env = {"GPUOBJECTS_GL_BACKEND": "x11", "DISPLAY": ":4242"}
     r = run("render", "-o", "x.png", cwd=tmp_path, env=env)

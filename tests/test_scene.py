@@ -80,6 +80,14 @@ def test_minimal_scene_and_defaults():
     (CAMERA + '[[object]]\ntype = "spheres"\ncenters = [[0, 0, 0], [1, 1, 1]]\nradius = [1.0, -2.0]\n',
      "object[0] (spheres)", "radius", "sphere 1"),
     (CAMERA + SPHERE + "[extra]\nx = 1\n", "", "extra", "unknown key"),
+    (CAMERA + '[[material]]\nname = "m"\nreflect = 1.5\n' + SPHERE, "material[0]", "reflect", "<= 1"),
+    (CAMERA + '[[material]]\nname = "m"\nrefract = -0.1\n' + SPHERE, "material[0]", "refract", ">= 0"),
+    (CAMERA + '[[material]]\nname = "m"\nior = 0.0\n' + SPHERE, "material[0]", "ior", "> 0"),
+    (CAMERA + '[[material]]\nname = "m"\nior = "glass"\n' + SPHERE, "material[0]", "ior", "number"),
+    (CAMERA + '[environment]\nfile = "nowhere.exr"\n' + SPHERE, "environment", "file", "not found"),
+    (CAMERA + '[environment]\nintensity = 2.0\n' + SPHERE, "environment", "intensity", "give 'file'"),
+    (CAMERA + '[environment]\ncolour = [0, 0, 0]\n' + SPHERE, "environment", "colour", "unknown key"),
+    ('environment = 3\n' + CAMERA + SPHERE, "", "environment", "table"),
 ])
 def test_bad_scene_names_place_and_key(text, where, key, words):
     err = error_of(text)
@@ -99,6 +107,35 @@ def test_bad_mesh_transform(transform, words):
     plane = (scene_dir() / "meshes" / "plane.obj").as_posix()
     err = error_of(CAMERA + f'[[object]]\ntype = "mesh"\nfile = "{plane}"\ntransform = {transform}\n')
     assert err.where == "object[0] (mesh)" and err.key == "transform" and words in err.message, str(err)
+
+
+def test_environment_and_materials_are_read(tmp_path):
+    from gpuobjects.environment import studio
+    from gpuobjects.images import write_environment
+
+    write_environment(tmp_path / "sky.exr", studio(16, 8))
+    (tmp_path / "s.toml").write_text(CAMERA + '[environment]\nfile = "sky.exr"\nintensity = 2.0\nbackground = false\n'
+                                     'color = [0.1, 0.2, 0.3]\n[[material]]\nname = "glass"\nrefract = 0.9\n'
+                                     'ior = 1.33\nreflect = 0.1\n' + SPHERE + 'material = "glass"\n')
+    sc = load_scene(tmp_path / "s.toml")
+    assert sc.environment.size == (16, 8) and sc.environment.intensity == 2.0 and not sc.shows_environment
+    assert sc.background == (0.1, 0.2, 0.3)
+    m = sc.objects[0].material
+    assert (m.reflect, m.refract, m.ior) == (0.1, 0.9, 1.33)
+    assert sc.features == {"reflect", "refract", "envmap"}
+
+
+def test_unreadable_environment_image(tmp_path):
+    (tmp_path / "sky.exr").write_bytes(b"not an image")
+    (tmp_path / "s.toml").write_text(CAMERA + '[environment]\nfile = "sky.exr"\n' + SPHERE)
+    err = error_of_file(tmp_path / "s.toml")
+    assert err.where == "environment" and err.key == "file" and "sky.exr" in err.message
+
+
+def error_of_file(path) -> InputError:
+    with pytest.raises(InputError) as info:
+        load_scene(path)
+    return info.value
 
 
 def test_broken_toml():

@@ -181,6 +181,10 @@ class ProgramCache:
     def __len__(self):
         return len(self._programs)
 
+    def __iter__(self):
+        """The programs built so far (each variant once)."""
+        return iter(list(self._programs.values()))
+
     def get(self, vertex: str, fragment: str, defines: dict | None = None,
             chunks: tuple[str, ...] = ()) -> "Program":
         defines = dict(defines or {})

@@ -1,0 +1,69 @@
+"""Print the README's shading-cost table: scenes/paper_fig5.toml with its
+shading features switched on one by one, benchmarked side by side in one run.
+
+Each variant is written to a temporary scene file and timed by
+``gpuobjects bench --json`` in its own process (512 x 512, 20 frames after
+3 warm-up frames), with Mesa's shader cache off so that the time to the
+first frame includes compiling every variant. Run: python docs/shading_cost.py
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from gpuobjects.resources import scene_dir
+
+VARIANTS = {
+    "Blinn-Phong only, background colour": dict(reflect=False, refract=False, env=False),
+    "+ environment background": dict(reflect=False, refract=False, env=True),
+    "+ mirror reflection": dict(reflect=True, refract=False, env=True),
+    "+ refraction (paper_fig5.toml)": dict(reflect=True, refract=True, env=True),
+}
+
+
+def variant_text(text: str, reflect: bool, refract: bool, env: bool) -> str:
+    env_dir = (scene_dir() / "env").as_posix()
+    text = text.replace('file = "env/', f'file = "{env_dir}/')
+    if not reflect:
+        text = re.sub(r"^reflect = .*$", "", text, flags=re.M)
+    if not refract:
+        text = re.sub(r"^(refract|ior) = .*$", "", text, flags=re.M)
+    if not env:
+        text = re.sub(r"^file = .*$", "color = [0.55, 0.65, 0.8]", text, flags=re.M)
+    return text
+
+
+def bench(path: Path) -> dict:
+    env = {**os.environ, "MESA_SHADER_CACHE_DISABLE": "true"}
+    out = subprocess.run([sys.executable, "-m", "gpuobjects", "bench", str(path), "--width", "512", "--height", "512",
+                          "--frames", "20", "--warmup", "3", "--json"], env=env, capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout)
+
+
+def main() -> None:
+    text = (scene_dir() / "paper_fig5.toml").read_text()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, flags in VARIANTS.items():
+            path = Path(tmp) / "variant.toml"
+            path.write_text(variant_text(text, **flags))
+            rows.append((name, bench(path)))
+    base = rows[0][1]["median_ms"]
+    print(f"GL_RENDERER: {rows[0][1]['renderer']}; {datetime.date.today()}; 512 x 512, median of 20 frames\n")
+    print("| shading | programs | first frame (ms) | frame (ms) | fps | frame time / first row |")
+    print("|---|---|---|---|---|---|")
+    for name, r in rows:
+        print(f"| {name} | {r['programs']} | {r['first_frame_ms']:.0f} | {r['median_ms']:.2f} | {r['fps']:.1f} | "
+              f"{r['median_ms'] / base:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
