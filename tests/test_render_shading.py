@@ -281,3 +281,15 @@ def test_program_cache_holds_one_program_per_variant(renderer):
         assert len(fresh.programs) == 2 and {id(p) for p in fresh.programs} == first
     finally:
         fresh.release()
+
+
+def test_hidden_environment_with_intensity_still_lights_the_mirror(renderer):
+    """``background = false``: the background colour shows behind the
+    objects while the mirror sees the image, scaled by ``intensity``."""
+    cam = Camera(eye=[0.0, 0.5, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(64, 48))
+    env = Environment(studio(128, 64), intensity=2.0, background=False)
+    sc = replace(with_environment(scene(cam, sphere([0.0, 0.0, 0.0], 1.0, MIRROR), lights=()), env),
+                 background=(0.2, 0.1, 0.05))
+    frame, ref, compared = compare_colour(renderer, sc)
+    assert np.allclose(frame.color[frame.object_id == 0, :3], (0.2, 0.1, 0.05))
+    assert ref.color[ref.object_id == 1, :3].max() > 2.0          # HDR soft boxes, doubled
