@@ -91,6 +91,14 @@ class Fields:
             raise self.error(key, f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
         return value
 
+    def string_list(self, key, default=_MISSING) -> list[str]:
+        value = self._get(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            raise self.error(key, f"must be a list of strings, got {_kind(value)}")
+        return value
+
     def boolean(self, key, default=_MISSING) -> bool:
         value = self._get(key, default)
         if not isinstance(value, bool):

@@ -79,18 +79,15 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0)) -> 
         color[~hit, :3] = scene.environment.radiance(dirs[~hit])
     else:
         color[:, :3] = scene.background
-    for index in np.unique(k[hit]):
-        rows = np.flatnonzero(k == index)
-        obj = scene.objects[index]
+    for rows, obj, material in _shading_groups(scene, camera, k, hit, origins, dirs):
         d = dirs[rows]
         p = origins[rows] + t[rows, None] * d
         entering = np.einsum("rk,rk->r", geometric[rows], d) <= 0.0
         n = np.where(entering[:, None], normal[rows], -normal[rows])
         transmitted = None
-        if obj.material.uses_refraction:
-            transmitted = _transmitted(obj, origins[rows], p, d, n, entering, obj.material.ior, camera)
-        color[rows, :3] = shade(p, n, d, obj.material, scene.lights, scene.environment_radiance,
-                                transmitted, entering)
+        if material.uses_refraction:
+            transmitted = _transmitted(obj, origins[rows], p, d, n, entering, material.ior, camera)
+        color[rows, :3] = shade(p, n, d, material, scene.lights, scene.environment_radiance, transmitted, entering)
         color[rows, 3] = 1.0
     return ReferenceFrame(
         color=color.reshape(h, w, 4),
@@ -98,6 +95,21 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0)) -> 
         object_id=(k + 1).astype(np.int32).reshape(h, w),
         normal=normal.reshape(h, w, 3),
     )
+
+
+def _shading_groups(scene, camera, k, hit, origins, dirs):
+    """(rows, object, material) per object, and per visible leaf of a CSG object."""
+    for index in np.unique(k[hit]):
+        rows = np.flatnonzero(k == index)
+        obj = scene.objects[index]
+        if obj.TYPE != "csg":
+            yield rows, obj, obj.material
+            continue
+        cos = dirs[rows] @ camera.forward
+        _, _, leaf = obj.first_hit_leaf(origins[rows], dirs[rows], camera.near / cos, camera.far / cos)
+        for i in np.unique(leaf):
+            if i >= 0:
+                yield rows[leaf == i], obj, obj.leaves[i].material
 
 
 def _transmitted(obj, origins, points, dirs, facing, entering, ior, camera):

@@ -11,7 +11,10 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..primitives import PRIMITIVES, Mesh, Primitive, SphereSet
+from ..lighting import Material
+
+from ..primitives import PRIMITIVES, Csg, Mesh, Primitive, SphereSet
+from ..primitives.csg import TEXELS
 from ..primitives.base import ViewTransform
 from .shaders import ProgramCache, gl_matrix
 
@@ -224,6 +227,58 @@ class PrimitivePass(Pass):
         vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
 
 
+class CsgPass(Pass):
+    """A CSG object: its leaves' parameters (view space, every frame), their
+    materials and the tree's postfix program in an RGBA32F texture; its
+    bounding area the back faces of the tree's box."""
+
+    VERTEX = "passes/csg.vert"
+    FRAGMENT = "passes/csg.frag"
+    RAY_CAST = True
+    UNIT = 1                            # texture unit (the environment has 0)
+
+    def __init__(self, ctx, programs, obj: Csg, object_id):
+        super().__init__(ctx, programs, obj, object_id)
+        rows = obj.texture_rows(ViewTransform(np.eye(4)))
+        self.texture = ctx.texture((TEXELS, rows.shape[0]), 4, rows.tobytes(), dtype="f4")
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.upload_bytes = rows.nbytes
+        self.defines = obj.shader_defines()
+        self.chunks = obj.shader_chunks
+        self.box = obj.bound_box()
+        features = {"reflect": False, "refract": False}
+        for leaf in obj.leaves:
+            features["reflect"] |= leaf.material.uses_reflection
+            features["refract"] |= leaf.material.uses_refraction
+        # One material per leaf, read from the texture: the program holds a
+        # feature when some leaf uses it.
+        self.material_features = Material("leaves", reflect=float(features["reflect"]),
+                                          refract=float(features["refract"]))
+
+    def memory_bytes(self) -> int:
+        w, h = self.texture.size
+        return w * h * self.texture.components * int(self.texture.dtype[1:])
+
+    def draw(self, view: View, **extra_defines) -> None:
+        if self.obj.empty:
+            return
+        defines, uniforms = material_setup(view, self.material_features)
+        program = self.programs.get(self.VERTEX, self.FRAGMENT,
+                                    {**view.defines, **self.defines, **defines, **extra_defines}, self.chunks)
+        rows = self.obj.texture_rows(view.transform)
+        self.texture.write(rows.tobytes())
+        self.upload_bytes += rows.nbytes
+        self.texture.use(self.UNIT)
+        program.set(**view.uniforms, **{k: v for k, v in uniforms.items() if not k.startswith("u_material")},
+                    u_object_id=self.object_id, u_prim=self.box.gpu_params(view.transform), u_csg=self.UNIT)
+        vao = self.vertex_array(program, [])
+        vao.render(moderngl.TRIANGLES, vertices=self.box.bound_vertices)
+
+    def release(self):
+        super().release()
+        self.texture.release()
+
+
 class EnvironmentPass:
     """The environment image as a float32 texture, bound to texture unit
     ``UNIT`` for every pass that looks it up (the shader filters it itself,
@@ -269,5 +324,5 @@ class EnvironmentPass:
         self.texture.release()
 
 
-PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass,
+PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass,
           **{cls.TYPE: PrimitivePass for cls in PRIMITIVES}}

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from .axial import Cone, Cylinder
 from .base import PRIM_VEC4S, Primitive
+from .csg import Csg
 from .mesh import Mesh
 from .planar import Circle, Conic, Parallelogram, Triangle
 from .polytope import Box, Parallelepiped, Tetrahedron
@@ -27,8 +28,8 @@ from .quadric import Quadric
 from .sphere import Sphere, SphereSet
 
 PRIMITIVES = (Circle, Conic, Triangle, Parallelogram, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron)
-OBJECT_TYPES = {cls.TYPE: cls for cls in (Sphere, SphereSet, Mesh, *PRIMITIVES)}
+OBJECT_TYPES = {cls.TYPE: cls for cls in (Sphere, SphereSet, Mesh, *PRIMITIVES, Csg)}
 
-__all__ = ["Box", "Circle", "Cone", "Conic", "Cylinder", "Mesh", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S",
+__all__ = ["Box", "Circle", "Cone", "Conic", "Csg", "Cylinder", "Mesh", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S",
            "Parallelepiped", "Parallelogram", "Primitive", "Quadric", "Sphere", "SphereSet", "Tetrahedron",
            "Triangle"]

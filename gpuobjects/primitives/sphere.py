@@ -213,6 +213,23 @@ class Sphere(SphereSet):
     """One sphere: ``center`` (3,), ``radius`` > 0. Drawn as a set of one."""
 
     TYPE = "sphere"
+    SHADER = "sphere"           # as a CSG leaf: shaders/primitives/sphere.glsl
+    STRUCT = "Sphere"
+    closed = True
+
+    def hits(self, origins, dirs):
+        """Both crossings of each line (the ``Primitive.hits`` layout: t (R, 2), normals (R, 2, 3))."""
+        return paired_sphere_hits(origins, dirs, np.broadcast_to(self.center, origins.shape),
+                                  np.full(len(origins), self.radius))
+
+    def contains(self, points):
+        return np.linalg.norm(points - self.center, axis=-1) <= self.radius
+
+    def gpu_params(self, view):
+        """The generic ``PRIM_VEC4S`` layout (a CSG leaf): (centre in view space, radius)."""
+        from .base import pack
+
+        return pack([*view.point(self.center), self.radius])
 
     @classmethod
     def make(cls, center, radius, material=None, name=""):

@@ -66,6 +66,18 @@ bool hits_first(Hits hs, vec2 range, out Hit h) {
     return false;
 }
 
+// The first crossing with t > 0 that leaves the solid along direction d.
+bool hits_exit(Hits hs, vec3 d, out Hit h) {
+    h = Hit(0.0, vec3(0.0));
+    for (int i = 0; i < MAX_HITS; ++i) {
+        if (i < hs.count && hs.t[i] > 0.0 && dot(hs.n[i], d) > 0.0) {
+            h = Hit(hs.t[i], hs.n[i]);
+            return true;
+        }
+    }
+    return false;
+}
+
 // Consecutive (entry, exit) pairs of a closed solid's crossings.
 int hits_spans(Hits hs, out Span s[2]) {
     int n = hs.count / 2;

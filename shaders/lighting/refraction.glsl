@@ -1,7 +1,7 @@
 // Where light refracted at a hit leaves the object, for the primitive the
 // pass draws (PRIM_TYPE). Twin: gpuobjects/shading.py (interior_exit) and
 // gpuobjects/reference.py (_transmitted).
-//   PRIM_HITS defined (a closed solid): the paper's two interfaces. Refract
+//   PRIM_HITS or PRIM_EXIT defined (a closed solid): the paper's two interfaces. Refract
 //     in, meet the solid again from inside at its first crossing that leaves
 //     it, refract out; under total internal reflection reflect and go on, at
 //     most MAX_INTERNAL crossings.
@@ -12,24 +12,25 @@
 vec3 transmitted_direction(Ray ray, Hit hit, float ior, PRIM_TYPE prim) {
     bool entering = dot(hit.normal, ray.dir) <= 0.0;
     if (!entering) return refract(ray.dir, -hit.normal, ior);
-#ifdef PRIM_HITS
+#if defined(PRIM_HITS) || defined(PRIM_EXIT)
     vec3 d = refract(ray.dir, hit.normal, 1.0 / ior);
     if (d == vec3(0.0)) return d;
     vec3 o = ray.origin + hit.t * ray.dir;
     for (int i = 0; i < MAX_INTERNAL; ++i) {
-        Hits hs = PRIM_HITS(Ray(o, d), prim);
-        int k = -1;
-        for (int j = 0; j < MAX_HITS; ++j) {
-            if (k < 0 && j < hs.count && hs.t[j] > 0.0 && dot(hs.n[j], d) > 0.0) k = j;
-        }
-        if (k < 0) break;           // no exit found (rounding at a grazing edge): keep the direction
-        o += hs.t[k] * d;
-        vec3 out_dir = refract(d, -hs.n[k], ior);
+        Hit e;
+#ifdef PRIM_EXIT
+        bool found = PRIM_EXIT(Ray(o, d), prim, e);
+#else
+        bool found = hits_exit(PRIM_HITS(Ray(o, d), prim), d, e);
+#endif
+        if (!found) break;          // no exit found (rounding at a grazing edge): keep the direction
+        o += e.t * d;
+        vec3 out_dir = refract(d, -e.normal, ior);
         if (out_dir != vec3(0.0)) {
             d = out_dir;
             break;
         }
-        d = reflect(d, -hs.n[k]);   // total internal reflection
+        d = reflect(d, -e.normal);  // total internal reflection
     }
     return normalize(d);
 #else

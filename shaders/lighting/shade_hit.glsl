@@ -6,11 +6,16 @@
 #include <common/output.glsl>
 #include <lighting/uniforms.glsl>
 
-void shade_and_write(Camera cam, Ray ray, Hit hit, vec3 transmitted) {
+void shade_material_and_write(Camera cam, Ray ray, Hit hit, Material m, vec3 transmitted) {
     vec3 p = ray.origin + hit.t * ray.dir;
     bool entering = dot(hit.normal, ray.dir) <= 0.0;
     vec3 facing = entering ? hit.normal : -hit.normal;
-    vec3 color = shade(Surface(p, facing, -ray.dir), object_material(), scene_lighting(), entering, transmitted);
+    vec3 color = shade(Surface(p, facing, -ray.dir), m, scene_lighting(), entering, transmitted);
     write_outputs(color, hit.normal);
     gl_FragDepth = window_depth(cam, -p.z);
+}
+
+// With the object's material (one material per pass).
+void shade_and_write(Camera cam, Ray ray, Hit hit, vec3 transmitted) {
+    shade_material_and_write(cam, ray, hit, object_material(), transmitted);
 }

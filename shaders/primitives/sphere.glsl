@@ -10,6 +10,11 @@ struct Sphere {
     float radius;
 };
 
+// The generic parameter layout (a CSG leaf): (centre, radius).
+Sphere unpack_sphere(vec4 p[PRIM_VEC4S]) {
+    return Sphere(p[0].xyz, p[0].w);
+}
+
 // Both roots of |o + t d - c| = r, t0 <= t1. False on a miss.
 // Discriminant from the closest-approach vector (Ray Tracing Gems ch. 7),
 // roots from the stable quadratic (half-b form, |d| = 1).

@@ -1,0 +1,15 @@
+// The bounding area of a CSG object: the back faces of the box around its
+// tree's extent (unions join leaf boxes, intersections meet them).
+#include <common/camera.glsl>
+#include <common/uniforms.glsl>
+#include <common/primitive.glsl>
+#include <common/bounds.glsl>
+#include <primitives/box.glsl>
+
+uniform vec4 u_prim[PRIM_VEC4S];                // the box, view space
+
+void main() {
+    BoundVertex b = box_bound_vertex(unpack_box(u_prim), scene_camera(), u_clip_from_view, gl_VertexID);
+    gl_Position = b.position;
+    gl_ClipDistance[0] = b.near_distance;
+}
