@@ -14,7 +14,6 @@ import numpy as np
 from ..lighting import Material
 
 from ..primitives import PRIMITIVES, Csg, Mesh, Primitive, SphereSet
-from ..primitives.csg import TEXELS
 from ..primitives.base import ViewTransform
 from .shaders import ProgramCache, gl_matrix
 
@@ -229,20 +228,18 @@ class PrimitivePass(Pass):
 
 class CsgPass(Pass):
     """A CSG object: its leaves' parameters (view space, every frame), their
-    materials and the tree's postfix program in an RGBA32F texture; its
-    bounding area the back faces of the tree's box."""
+    materials and the tree's postfix program in a uniform buffer (std140
+    vec4 rows, ``Csg.texture_rows``); its bounding area the back faces of the
+    tree's box."""
 
     VERTEX = "passes/csg.vert"
     FRAGMENT = "passes/csg.frag"
     RAY_CAST = True
-    UNIT = 1                            # texture unit (the environment has 0)
+    BINDING = 0                         # uniform block binding point
 
     def __init__(self, ctx, programs, obj: Csg, object_id):
         super().__init__(ctx, programs, obj, object_id)
-        rows = obj.texture_rows(ViewTransform(np.eye(4)))
-        self.texture = ctx.texture((TEXELS, rows.shape[0]), 4, rows.tobytes(), dtype="f4")
-        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self.upload_bytes = rows.nbytes
+        self.data = self.buffer(obj.texture_rows(ViewTransform(np.eye(4))))
         self.defines = obj.shader_defines()
         self.chunks = obj.shader_chunks
         self.box = obj.bound_box()
@@ -255,10 +252,6 @@ class CsgPass(Pass):
         self.material_features = Material("leaves", reflect=float(features["reflect"]),
                                           refract=float(features["refract"]))
 
-    def memory_bytes(self) -> int:
-        w, h = self.texture.size
-        return w * h * self.texture.components * int(self.texture.dtype[1:])
-
     def draw(self, view: View, **extra_defines) -> None:
         if self.obj.empty:
             return
@@ -266,17 +259,14 @@ class CsgPass(Pass):
         program = self.programs.get(self.VERTEX, self.FRAGMENT,
                                     {**view.defines, **self.defines, **defines, **extra_defines}, self.chunks)
         rows = self.obj.texture_rows(view.transform)
-        self.texture.write(rows.tobytes())
+        self.data.write(rows.tobytes())
         self.upload_bytes += rows.nbytes
-        self.texture.use(self.UNIT)
+        self.data.bind_to_uniform_block(self.BINDING)
+        program.prog["CsgData"].binding = self.BINDING
         program.set(**view.uniforms, **{k: v for k, v in uniforms.items() if not k.startswith("u_material")},
-                    u_object_id=self.object_id, u_prim=self.box.gpu_params(view.transform), u_csg=self.UNIT)
+                    u_object_id=self.object_id, u_prim=self.box.gpu_params(view.transform))
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.box.bound_vertices)
-
-    def release(self):
-        super().release()
-        self.texture.release()
 
 
 class EnvironmentPass:

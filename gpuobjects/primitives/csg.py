@@ -59,9 +59,12 @@ LEAF_TYPES = {"sphere": 1, "quadric": 2, "cylinder": 3, "cone": 4, "box": 5, "pa
 """Leaf type ids in the parameter texture (= CSG_* in csg.glsl)."""
 
 TEXELS = 16
-"""Texels per row of the CSG texture: header, two of material, PRIM_VEC4S of parameters."""
+"""vec4 per row of the CSG data: header, two of material, PRIM_VEC4S of parameters."""
 PARAMS_AT = 3
 CODES_PER_ROW = 4 * TEXELS
+TABLE_MAX_LEAVES = 10
+"""Up to this many leaves the tree is also given as its truth table (2**leaves bits,
+one lookup per event instead of running the postfix program)."""
 
 
 # -- the tree ---------------------------------------------------------------------
@@ -200,6 +203,10 @@ class Csg:
                 raise InputError(f"shape '{name}' is {what}; CSG takes closed solids: "
                                  f"{', '.join(LEAF_TYPES)} (quadrics bounded and capped, axial solids capped)",
                                  key="shapes")
+        # Leaves in type order: the shader runs one loop per type (csg.glsl).
+        order = sorted(range(len(self.leaves)), key=lambda i: LEAF_TYPES.get(self.leaves[i].TYPE, 0))
+        object.__setattr__(self, "leaves", tuple(self.leaves[i] for i in order))
+        object.__setattr__(self, "names", tuple(self.names[i] for i in order))
         used = _names(self.tree)
         index = {n: i for i, n in enumerate(self.names)}
         missing = sorted(used - set(index))
@@ -388,13 +395,28 @@ class Csg:
         return evaluate(self.codes, state)
 
     # -- GPU --------------------------------------------------------------------
+    @functools.cached_property
+    def truth_table(self) -> np.ndarray | None:
+        """The tree's inside state for every leaf state, as uint32 words of
+        bits (bit s of the table = inside for state s); None above TABLE_MAX_LEAVES."""
+        n = len(self.leaves)
+        if n > TABLE_MAX_LEAVES:
+            return None
+        inside = evaluate(self.codes, np.arange(2 ** n, dtype=np.uint64))
+        bits = np.zeros(max(32, 2 ** n), dtype=bool)
+        bits[:2 ** n] = inside
+        return np.packbits(bits.reshape(-1, 32)[:, ::-1], axis=1).view(">u4").ravel().astype(np.uint32)
+
     def texture_rows(self, view: ViewTransform) -> np.ndarray:
         """(rows, TEXELS, 4) float32: per leaf a header (type id, sign for the
         flat form), its material and its view-space parameters; then the
-        postfix program, four codes per texel."""
+        postfix program, four codes per vec4; then the truth table (raw
+        uint32 bits) when there is one."""
         n = len(self.leaves)
         code_rows = -(-len(self.codes) // CODES_PER_ROW)
-        out = np.zeros((n + code_rows, TEXELS, 4), dtype=np.float32)
+        table = self.truth_table
+        table_rows = 0 if table is None else -(-len(table) // CODES_PER_ROW)
+        out = np.zeros((n + code_rows + table_rows, TEXELS, 4), dtype=np.float32)
         negative = _negatives(self.tree) if self.flat else set()
         for i, (leaf, name) in enumerate(zip(self.leaves, self.names)):
             m = leaf.material
@@ -404,7 +426,11 @@ class Csg:
             out[i, PARAMS_AT:PARAMS_AT + 12] = leaf.gpu_params(view)
         codes = np.zeros(code_rows * CODES_PER_ROW, dtype=np.float32)
         codes[:len(self.codes)] = self.codes
-        out[n:] = codes.reshape(code_rows, TEXELS, 4)
+        out[n:n + code_rows] = codes.reshape(code_rows, TEXELS, 4)
+        if table is not None:
+            words = np.zeros(table_rows * CODES_PER_ROW, dtype=np.uint32)
+            words[:len(table)] = table
+            out[n + code_rows:] = words.view(np.float32).reshape(table_rows, TEXELS, 4)
         return out
 
     def bound_box(self):
@@ -416,10 +442,16 @@ class Csg:
 
     def shader_defines(self) -> dict:
         defines = {"CSG_LEAVES": len(self.leaves), "CSG_NODES": len(self.codes)}
+        types = [leaf.TYPE for leaf in self.leaves]
         for kind in self.leaf_types:
+            begin = types.index(kind)
             defines[f"CSG_HAS_{kind.upper()}"] = None
+            defines[f"CSG_{kind.upper()}_BEGIN"] = begin
+            defines[f"CSG_{kind.upper()}_END"] = begin + types.count(kind)
         if self.flat:
             defines["CSG_FLAT"] = None
+        elif self.truth_table is not None:
+            defines["CSG_TABLE"] = None
         return defines
 
     @property

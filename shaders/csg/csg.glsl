@@ -2,10 +2,12 @@
 // Needs CSG_LEAVES and CSG_NODES, a CSG_HAS_<TYPE> define for each leaf type
 // present, and those primitives' chunks included before this one.
 //
-// u_csg holds one row per leaf (texel 0: type id, flat-form sign; 1, 2:
-// material; 3..14: the leaf's PRIM_VEC4S parameters in view space), then the
-// postfix program, four codes per texel: a code below 32 pushes that
-// leaf's inside bit, 32/33/34 combine the top two (union/intersection/difference).
+// The uniform buffer CsgData holds one row of 16 vec4 per leaf (0: type id,
+// flat-form sign; 1, 2: material; 3..14: the leaf's PRIM_VEC4S parameters in
+// view space), then the postfix program, four codes per vec4: a code below
+// 32 pushes that leaf's inside bit, 32/33/34 combine the top two
+// (union/intersection/difference). A buffer rather than a texture: uniform
+// reads cost far less than texelFetch (3x the frame rate on llvmpipe).
 #include <common/primitive.glsl>
 #include <lighting/surface.glsl>
 
@@ -13,14 +15,26 @@
 #define CSG_CROSSINGS (MAX_HITS * CSG_LEAVES)
 const float CSG_MERGE = 1.0e-5;     // = MERGE_REL: crossings this close (relative) are one event
 
-uniform sampler2D u_csg;
+#define CSG_ROW 16
+#define CSG_CODE_ROWS ((CSG_NODES + 4 * CSG_ROW - 1) / (4 * CSG_ROW))
+#ifdef CSG_TABLE
+// The tree's truth table after the program: bit s is the inside state for leaf state s.
+#define CSG_TABLE_WORDS (((1 << CSG_LEAVES) + 31) / 32)
+#define CSG_TABLE_ROWS ((CSG_TABLE_WORDS + 4 * CSG_ROW - 1) / (4 * CSG_ROW))
+#else
+#define CSG_TABLE_ROWS 0
+#endif
+#define CSG_VEC4S (CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS + CSG_TABLE_ROWS))
+layout(std140) uniform CsgData {
+    vec4 csg_data[CSG_VEC4S];
+};
 
 struct Csg {
     int codes[CSG_NODES];
 };
 
 vec4 csg_texel(int x, int y) {
-    return texelFetch(u_csg, ivec2(x, y), 0);
+    return csg_data[y * CSG_ROW + x];
 }
 
 Csg load_csg() {
@@ -39,31 +53,61 @@ Material csg_leaf_material(int leaf) {
     return Material(a.rgb, a.w, b.x, b.y, b.z, b.w);
 }
 
-Hits csg_leaf_hits(int leaf, Ray r) {
-    int type = int(csg_texel(0, leaf).x);
+vec4[PRIM_VEC4S] csg_params(int leaf) {
     vec4 p[PRIM_VEC4S];
     for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = csg_texel(CSG_PARAMS_AT + i, leaf);
+    return p;
+}
+
+// Leaves are ordered by type: CSG_<TYPE>_BEGIN <= leaf < CSG_<TYPE>_END.
+// One loop per type present calls that type's code alone; a per-leaf
+// dispatch on the type would run every type's code masked on SIMD lanes.
+#define CSG_FOR_EACH_TYPE(RUN) \
+    RUN_SPHERE(RUN) RUN_QUADRIC(RUN) RUN_CYLINDER(RUN) RUN_CONE(RUN) RUN_BOX(RUN) RUN_PARALLELEPIPED(RUN) \
+    RUN_TETRAHEDRON(RUN)
 #ifdef CSG_HAS_SPHERE
-    if (type == 1) return hits_sphere(r, unpack_sphere(p));
+#define RUN_SPHERE(RUN) RUN(CSG_SPHERE_BEGIN, CSG_SPHERE_END, hits_sphere, unpack_sphere)
+#else
+#define RUN_SPHERE(RUN)
 #endif
 #ifdef CSG_HAS_QUADRIC
-    if (type == 2) return hits_quadric(r, unpack_quadric(p));
+#define RUN_QUADRIC(RUN) RUN(CSG_QUADRIC_BEGIN, CSG_QUADRIC_END, hits_quadric, unpack_quadric)
+#else
+#define RUN_QUADRIC(RUN)
 #endif
 #ifdef CSG_HAS_CYLINDER
-    if (type == 3) return hits_cylinder(r, unpack_cylinder(p));
+#define RUN_CYLINDER(RUN) RUN(CSG_CYLINDER_BEGIN, CSG_CYLINDER_END, hits_cylinder, unpack_cylinder)
+#else
+#define RUN_CYLINDER(RUN)
 #endif
 #ifdef CSG_HAS_CONE
-    if (type == 4) return hits_cone(r, unpack_cone(p));
+#define RUN_CONE(RUN) RUN(CSG_CONE_BEGIN, CSG_CONE_END, hits_cone, unpack_cone)
+#else
+#define RUN_CONE(RUN)
 #endif
 #ifdef CSG_HAS_BOX
-    if (type == 5) return hits_box(r, unpack_box(p));
+#define RUN_BOX(RUN) RUN(CSG_BOX_BEGIN, CSG_BOX_END, hits_box, unpack_box)
+#else
+#define RUN_BOX(RUN)
 #endif
 #ifdef CSG_HAS_PARALLELEPIPED
-    if (type == 6) return hits_parallelepiped(r, unpack_parallelepiped(p));
+#define RUN_PARALLELEPIPED(RUN) RUN(CSG_PARALLELEPIPED_BEGIN, CSG_PARALLELEPIPED_END, hits_parallelepiped, \
+                                    unpack_parallelepiped)
+#else
+#define RUN_PARALLELEPIPED(RUN)
 #endif
 #ifdef CSG_HAS_TETRAHEDRON
-    if (type == 7) return hits_tetrahedron(r, unpack_tetrahedron(p));
+#define RUN_TETRAHEDRON(RUN) RUN(CSG_TETRAHEDRON_BEGIN, CSG_TETRAHEDRON_END, hits_tetrahedron, unpack_tetrahedron)
+#else
+#define RUN_TETRAHEDRON(RUN)
 #endif
+
+// The crossings of one leaf (once per visible pixel, for its normal).
+#define CSG_LEAF_HITS(BEGIN, END, HITS, UNPACK) \
+    if (leaf >= BEGIN && leaf < END) return HITS(r, UNPACK(csg_params(leaf)));
+
+Hits csg_leaf_hits(int leaf, Ray r) {
+    CSG_FOR_EACH_TYPE(CSG_LEAF_HITS)
     return no_hits();
 }
 
@@ -79,8 +123,16 @@ uint csg_negative_mask() {
 }
 #endif
 
-// The tree's inside state for the leaves' inside bits (postfix, a stack of bits).
+// The tree's inside state for the leaves' inside bits: one lookup in the
+// truth table (CSG_TABLE), or the postfix program on a stack of bits.
 bool csg_tree(Csg c, uint state) {
+#ifdef CSG_TABLE
+    int word = int(state >> 5u);
+    vec4 v = csg_data[CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS) + word / 4];
+    int lane = word % 4;
+    uint bits = floatBitsToUint(lane == 0 ? v.x : lane == 1 ? v.y : lane == 2 ? v.z : v.w);
+    return ((bits >> (state & 31u)) & 1u) != 0u;
+#else
     uint stack = 0u;
     for (int j = 0; j < CSG_NODES; ++j) {
         int code = c.codes[j];
@@ -95,6 +147,7 @@ bool csg_tree(Csg c, uint state) {
         }
     }
     return (stack & 1u) != 0u;
+#endif
 }
 
 // The first crossing of the solid's boundary along r with t in t_range
@@ -107,26 +160,28 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
     int ids[CSG_CROSSINGS];
     int n = 0;
     uint state = 0u;
-    for (int l = 0; l < CSG_LEAVES; ++l) {
-        Hits hs = csg_leaf_hits(l, r);
-        for (int k = 0; k < MAX_HITS; ++k) {
-            if (k >= hs.count) break;
-            float t = hs.t[k];
-            if (t < t_range.x) {
-                state ^= 1u << uint(l);
-            } else if (t <= t_range.y) {
-                int i = n;
-                while (i > 0 && ts[i - 1] > t) {
-                    ts[i] = ts[i - 1];
-                    ids[i] = ids[i - 1];
-                    --i;
-                }
-                ts[i] = t;
-                ids[i] = l * MAX_HITS + k;
-                ++n;
-            }
-        }
+#define CSG_GATHER(BEGIN, END, HITS, UNPACK) \
+    for (int l = BEGIN; l < END; ++l) { \
+        Hits hs = HITS(r, UNPACK(csg_params(l))); \
+        for (int k = 0; k < MAX_HITS; ++k) { \
+            if (k >= hs.count) break; \
+            float t = hs.t[k]; \
+            if (t < t_range.x) { \
+                state ^= 1u << uint(l); \
+            } else if (t <= t_range.y) { \
+                int i = n; \
+                while (i > 0 && ts[i - 1] > t) { \
+                    ts[i] = ts[i - 1]; \
+                    ids[i] = ids[i - 1]; \
+                    --i; \
+                } \
+                ts[i] = t; \
+                ids[i] = l * MAX_HITS + k; \
+                ++n; \
+            } \
+        } \
     }
+    CSG_FOR_EACH_TYPE(CSG_GATHER)
 #ifdef CSG_FLAT
     uint negative = csg_negative_mask();
 #define CSG_INSIDE(s) (((s) & ~negative) != 0u && ((s) & negative) == 0u)
@@ -134,36 +189,47 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
 #define CSG_INSIDE(s) csg_tree(c, s)
 #endif
     bool inside = CSG_INSIDE(state);
-    int j = 0;
-    while (j < n) {
-        float window = ts[j] + CSG_MERGE * abs(ts[j]);
-        uint after = state;
-        int g = j;
-        while (g < n && ts[g] <= window) {
-            after ^= 1u << uint(ids[g] / MAX_HITS);
-            ++g;
-        }
-        bool inside_after = CSG_INSIDE(after);
-        if (inside_after != inside && (!exit_only || inside)) {
-            int pick = j;
-            for (int q = j; q < g; ++q) {
-                if (CSG_INSIDE(state ^ (1u << uint(ids[q] / MAX_HITS))) != inside) {
-                    pick = q;
-                    break;
-                }
+    // The walk visits the sorted crossings with one index for all SIMD
+    // lanes; a group of near-equal crossings is closed (and judged) at the
+    // first crossing beyond its window.
+    uint after = state;
+    float window = -T_INF;
+    int first = -1;                     // the open group is [first, end)
+    int end = -1;
+    for (int j = 0; j <= CSG_CROSSINGS; ++j) {
+        float t = j < n ? ts[min(j, CSG_CROSSINGS - 1)] : T_INF;
+        if (first >= 0 && t > window) {
+            bool inside_after = CSG_INSIDE(after);
+            if (inside_after != inside && (!exit_only || inside)) {
+                end = j;
+                break;
             }
-            leaf = ids[pick] / MAX_HITS;
-            Hits hs = csg_leaf_hits(leaf, r);
-            vec3 n_leaf = hs.n[ids[pick] % MAX_HITS];
-            bool leaf_entering = dot(n_leaf, r.dir) < 0.0;
-            h = Hit(ts[pick], leaf_entering == !inside ? n_leaf : -n_leaf);
-            return true;
+            state = after;
+            inside = inside_after;
+            first = -1;
         }
-        state = after;
-        inside = inside_after;
-        j = g;
+        if (j >= n) break;
+        if (first < 0) {
+            first = j;
+            window = t + CSG_MERGE * abs(t);
+        }
+        after ^= 1u << uint(ids[j] / MAX_HITS);
     }
-    return false;
+    if (end < 0) return false;
+    // The surface is the group's first crossing whose leaf alone changes
+    // the state; else the group's first.
+    int pick = -1;
+    for (int j = 0; j < CSG_CROSSINGS; ++j) {
+        if (pick < 0 && j >= first && j < end
+            && CSG_INSIDE(state ^ (1u << uint(ids[j] / MAX_HITS))) != inside) pick = j;
+    }
+    if (pick < 0) pick = first;
+    leaf = ids[pick] / MAX_HITS;
+    Hits hs = csg_leaf_hits(leaf, r);
+    vec3 n_leaf = hs.n[ids[pick] % MAX_HITS];
+    bool leaf_entering = dot(n_leaf, r.dir) < 0.0;
+    h = Hit(ts[pick], leaf_entering == !inside ? n_leaf : -n_leaf);
+    return true;
 }
 
 // Where a ray inside the solid leaves it (refraction's exit, PRIM_EXIT).

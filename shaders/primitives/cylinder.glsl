@@ -9,16 +9,54 @@ Cylinder unpack_cylinder(vec4 p[PRIM_VEC4S]) {
     return Cylinder(unpack_axial(p));
 }
 
+// axial_hits with equal radii, written out: the same closest-approach
+// quadratic (with k = 0 its coefficients are identical), one lateral piece
+// only, and the crossings stored at fixed places instead of inserted. This
+// is the form CSG leans on: three bores cost what one did before.
 Hits hits_cylinder(Ray r, Cylinder c) {
-    return axial_hits(r, c.shape);
+    Axial s = c.shape;
+    Hits hs = no_hits();
+    vec3 a = s.axis;
+    vec3 f = r.origin - s.mid;
+    float tc = -dot(f, r.dir);
+    vec3 fs = f + tc * r.dir;
+    float fa = dot(fs, a);
+    float da = dot(r.dir, a);
+    vec3 fp = fs - fa * a;
+    vec3 dp = r.dir - da * a;
+    vec2 p0, p1;
+    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.r0 * s.r0, p0, p1);
+    if (p0.x > p0.y) return hs;                 // a = |dp|^2 >= 0: one piece at most
+    vec2 clip;
+    bool upper;
+    if (!slab(-s.half_length - fa, s.half_length - fa, da, clip, upper)) return hs;
+    vec3 n_in = upper ? a : -a;
+    vec3 n_lo = normalize(fp + p0.x * dp);      // the lateral normal: the offset from the axis
+    vec3 n_hi = normalize(fp + p0.y * dp);
+    if (s.capped) {
+        float t0 = max(p0.x, clip.x);
+        float t1 = min(p0.y, clip.y);
+        if (t0 > t1) return hs;
+        hs.count = 2;
+        hs.t[0] = t0 + tc;
+        hs.n[0] = p0.x >= clip.x ? n_lo : n_in;
+        hs.t[1] = t1 + tc;
+        hs.n[1] = p0.y <= clip.y ? n_hi : -n_in;
+        return hs;
+    }
+    bool lo_in = abs(p0.x) < T_INF && p0.x >= clip.x && p0.x <= clip.y;
+    bool hi_in = abs(p0.y) < T_INF && p0.y >= clip.x && p0.y <= clip.y;
+    if (lo_in) hits_add(hs, p0.x + tc, n_lo);
+    if (hi_in) hits_add(hs, p0.y + tc, n_hi);
+    return hs;
 }
 
 bool intersect_cylinder(Ray r, Cylinder c, vec2 t_range, out Hit h) {
-    return hits_first(axial_hits(r, c.shape), t_range, h);
+    return hits_first(hits_cylinder(r, c), t_range, h);
 }
 
 int spans_cylinder(Ray r, Cylinder c, out Span s[2]) {
-    return hits_spans(axial_hits(r, c.shape), s);
+    return hits_spans(hits_cylinder(r, c), s);
 }
 
 BoundVertex cylinder_bound_vertex(Cylinder c, Camera cam, mat4 clip_from_view, int vertex) {
