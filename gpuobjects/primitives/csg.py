@@ -28,7 +28,8 @@ over those bits) follow the crossings; the first crossing beyond ``near``
 where the tree's state changes is the visible surface. Crossings closer
 than ``MERGE_REL`` (relative to ``t``) are one event, so coplanar faces
 (a box minus a box sharing a face) and tangent contacts change the state
-once, with no speckle. The surface's outward normal is the leaf's, reversed
+once, with no speckle; the event's surface is the lowest leaf whose
+crossing alone changes the state (a rule that rounding cannot reorder). The surface's outward normal is the leaf's, reversed
 where the leaf is left while the solid is entered or the other way round
 (subtracted surfaces).
 """
@@ -345,17 +346,30 @@ class Csg:
             inside_after = evaluate(self.codes, after)
             changed = inside_after != inside[idx]
             if changed.any():
+                # Of the members whose leaf alone changes the state, the
+                # lowest leaf (first in t among its own); else the lowest leaf.
                 pick = jj.copy()
-                chosen = np.zeros(len(idx), dtype=bool)
+                best = np.full(len(idx), np.iinfo(np.int64).max)
+                fallback = jj.copy()
+                fallback_leaf = np.full(len(idx), np.iinfo(np.int64).max)
                 for go, at in members:
-                    cand = go & changed & ~chosen
+                    rows_go = np.flatnonzero(go)
+                    leaf_at = ids[idx[rows_go], at[rows_go]]
+                    lower = leaf_at < fallback_leaf[rows_go]
+                    fallback[rows_go[lower]] = at[rows_go[lower]]
+                    fallback_leaf[rows_go[lower]] = leaf_at[lower]
+                    cand = go & changed
                     if not cand.any():
                         continue
-                    bit = np.left_shift(np.uint64(1), ids[idx[cand], at[cand]].astype(np.uint64))
-                    flips = evaluate(self.codes, state[idx[cand]] ^ bit) != inside[idx[cand]]
-                    sel = np.flatnonzero(cand)[flips]
-                    pick[sel] = at[sel]
-                    chosen[sel] = True
+                    rows_c = np.flatnonzero(cand)
+                    leaf_c = ids[idx[rows_c], at[rows_c]]
+                    bit = np.left_shift(np.uint64(1), leaf_c.astype(np.uint64))
+                    flips = evaluate(self.codes, state[idx[rows_c]] ^ bit) != inside[idx[rows_c]]
+                    better = flips & (leaf_c < best[rows_c])
+                    pick[rows_c[better]] = at[rows_c[better]]
+                    best[rows_c[better]] = leaf_c[better]
+                none = best == np.iinfo(np.int64).max
+                pick[none] = fallback[none]
                 c = np.flatnonzero(changed)
                 ri, pj = idx[c], pick[c]
                 leaf_n = n[ri, pj]

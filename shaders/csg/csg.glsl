@@ -216,14 +216,21 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
         after ^= 1u << uint(ids[j] / MAX_HITS);
     }
     if (end < 0) return false;
-    // The surface is the group's first crossing whose leaf alone changes
-    // the state; else the group's first.
+    // The surface is, of the group's crossings whose leaf alone changes the
+    // state, the one of the lowest leaf (not the nearest: coplanar faces
+    // round to a different order in float32 and float64); else the group's
+    // lowest leaf.
     int pick = -1;
+    int fallback = -1;
     for (int j = 0; j < CSG_CROSSINGS; ++j) {
-        if (pick < 0 && j >= first && j < end
-            && CSG_INSIDE(state ^ (1u << uint(ids[j] / MAX_HITS))) != inside) pick = j;
+        if (j >= first && j < end) {
+            if (fallback < 0 || ids[j] < ids[fallback]) fallback = j;
+            if (CSG_INSIDE(state ^ (1u << uint(ids[j] / MAX_HITS))) != inside && (pick < 0 || ids[j] < ids[pick])) {
+                pick = j;
+            }
+        }
     }
-    if (pick < 0) pick = first;
+    if (pick < 0) pick = fallback;
     leaf = ids[pick] / MAX_HITS;
     Hits hs = csg_leaf_hits(leaf, r);
     vec3 n_leaf = hs.n[ids[pick] % MAX_HITS];

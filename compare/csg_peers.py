@@ -1,0 +1,276 @@
+"""A CSG object three ways, side by side in one run: gpuobjects' ray cast,
+OpenSCAD's preview (OpenCSG) and the mesh path (manifold3d booleans on
+tessellated leaves, drawn by gpuobjects' mesh pass).
+
+    python -m gpuobjects.compare.csg_peers SCENE [--size 512] [--segments 64] [--repeats 9]
+
+Each CSG object of SCENE is measured alone, seen by the scene's camera at
+``size`` x ``size``. Frame time is the median wall clock of draw + glFinish
+over 30 frames after warm-up (gpuobjects and the mesh path). OpenSCAD has no
+frame loop to time from outside, so for all three the *image* cost is also
+measured the same way: the median time to produce a PNG at ``size`` minus
+the median at 16 x 16, which leaves out start-up, parsing and tree building
+and keeps rasterisation, read-back and encoding (OpenSCAD: ``openscad
+--preview -o x.png`` under ``xvfb-run``, on the same Mesa llvmpipe through
+GLX). Accuracy is against the float64 twin: the largest relative depth
+error where both show the same surface (off the twin's depth edges), and
+the pixels covered by one and not the other (off a 1e-3 px band around the
+twin's edges). OpenSCAD draws the same
+facets as the mesh path (``$fn = segments``, icospheres there and polygons
+here aside), so its error is of the mesh path's order; its pixels are not
+read back (its camera's field of view is fixed at 22.5 degrees and the eye is
+moved back to frame the same view).
+
+Needs the optional peers: Debian's ``openscad`` and ``xvfb`` (skipped with a
+note when missing) and PyPI's ``manifold3d`` (``pip install
+'gpuobjects[peers]'``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..gl.renderer import Renderer
+from ..images import write_frame
+from ..primitives import Box, Cone, Cylinder, Mesh, Parallelepiped, Quadric, Sphere, Tetrahedron
+from ..reference import render_reference, unstable_pixels
+from ..scene import load_scene
+from .tessellate import csg_mesh
+
+OPENSCAD_FOV = 22.5
+Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+# -- OpenSCAD --------------------------------------------------------------------
+def _matrix(m3, t) -> str:
+    rows = [[*m3[i], t[i]] for i in range(3)] + [[0, 0, 0, 1]]
+    return "[" + ", ".join("[" + ", ".join(f"{v:.9g}" for v in r) + "]" for r in rows) + "]"
+
+
+def _frame_along(start, end):
+    z = (end - start) / np.linalg.norm(end - start)
+    x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def scad_leaf(leaf, segments: int) -> str:
+    fn = f"$fn = {segments}"
+    if isinstance(leaf, Sphere):
+        return f"translate([{', '.join(f'{v:.9g}' for v in leaf.center)}]) sphere(r = {leaf.radius:.9g}, {fn});"
+    if isinstance(leaf, Box):
+        return (f"multmatrix({_matrix(leaf.rotation, leaf.center)}) "
+                f"cube([{', '.join(f'{2 * h:.9g}' for h in leaf.half_extents)}], center = true);")
+    if isinstance(leaf, Parallelepiped):
+        return f"multmatrix({_matrix(leaf.edges.T, leaf.center)}) cube(1, center = true);"
+    if isinstance(leaf, Tetrahedron):
+        pts = ", ".join("[" + ", ".join(f"{v:.9g}" for v in p) + "]" for p in np.asarray(leaf.vertices))
+        return f"polyhedron(points = [{pts}], faces = [[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]]);"
+    if isinstance(leaf, (Cylinder, Cone)):
+        length = float(np.linalg.norm(leaf.end - leaf.start))
+        return (f"multmatrix({_matrix(_frame_along(leaf.start, leaf.end), leaf.start)}) "
+                f"cylinder(h = {length:.9g}, r1 = {leaf.start_radius:.9g}, r2 = {leaf.end_radius:.9g}, {fn});")
+    if isinstance(leaf, Quadric) and leaf.is_ellipsoid:
+        center, axes = leaf.ellipsoid
+        return f"multmatrix({_matrix(axes, center)}) sphere(r = 1, {fn});"
+    raise NotImplementedError(f"OpenSCAD has no {leaf.TYPE} clipped to a box")
+
+
+def scad_source(csg, segments: int) -> str:
+    leaves = {name: scad_leaf(leaf, segments) for name, leaf in zip(csg.names, csg.leaves)}
+
+    def node(n, indent):
+        pad = "    " * indent
+        if not n.args:
+            return pad + leaves[n.op]
+        inner = "\n".join(node(a, indent + 1) for a in n.args)
+        return f"{pad}{n.op}() {{\n{inner}\n{pad}}}"
+
+    return f"// {csg.name}: y-up scene coordinates turned to OpenSCAD's z-up\n" \
+           f"multmatrix({_matrix(Y_UP_TO_Z_UP, np.zeros(3))})\n{node(csg.tree, 1)}\n"
+
+
+def openscad_camera(camera) -> str:
+    """``--camera`` eye and centre in z-up coordinates, the eye moved back so
+    that OpenSCAD's fixed 22.5 degree field of view frames the same view."""
+    target = camera.eye + camera.forward * np.linalg.norm(camera.target - camera.eye)
+    scale = np.tan(np.radians(camera.fov_y) / 2.0) / np.tan(np.radians(OPENSCAD_FOV) / 2.0)
+    eye = target + (camera.eye - target) * scale
+    e, c = Y_UP_TO_Z_UP @ eye, Y_UP_TO_Z_UP @ target
+    return ",".join(f"{v:.6g}" for v in (*e, *c))
+
+
+def _median_run(cmd, repeats) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def openscad_image_ms(csg, camera, size, segments, repeats) -> float | None:
+    if not (shutil.which("openscad") and shutil.which("xvfb-run")):
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        scad = Path(tmp) / "object.scad"
+        scad.write_text(scad_source(csg, segments))
+        cam = openscad_camera(camera)
+
+        def cmd(px):
+            return ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "openscad", "--preview", "-o",
+                    str(Path(tmp) / f"x{px}.png"), f"--imgsize={px},{px}", f"--camera={cam}", str(scad)]
+
+        subprocess.run(cmd(16), check=True, capture_output=True)          # warm the caches
+        return 1e3 * (_median_run(cmd(size), repeats) - _median_run(cmd(16), repeats))
+
+
+# -- gpuobjects ------------------------------------------------------------------
+def frame_ms(renderer, scene, camera, frames=30, warmup=5) -> float:
+    gpu = renderer.prepare(scene)
+    try:
+        target = renderer.target(camera.width, camera.height)
+        for _ in range(warmup):
+            renderer.draw(gpu, camera, target)
+        renderer.ctx.finish()
+        times = []
+        for _ in range(frames):
+            start = time.perf_counter()
+            renderer.draw(gpu, camera, target)
+            renderer.ctx.finish()
+            times.append(time.perf_counter() - start)
+        return 1e3 * statistics.median(times)
+    finally:
+        gpu.release()
+
+
+def image_ms(renderer, scene, camera, size, repeats) -> float:
+    """Median time to draw, read back the colour and write it as PNG at
+    ``size`` minus the same at 16 x 16 (what OpenSCAD's export does)."""
+    def one(px):
+        cam = camera.with_resolution(px, px)
+        gpu = renderer.prepare(scene)
+        target = renderer.target(px, px)
+        times = []
+        with tempfile.TemporaryDirectory() as tmp:
+            for _ in range(repeats):
+                start = time.perf_counter()
+                renderer.draw(gpu, cam, target)
+                color = np.frombuffer(target.color.read(), dtype=np.float32).reshape(px, px, 4)[::-1]
+                write_frame(Path(tmp) / "x.png", color, np.zeros((px, px)))
+                times.append(time.perf_counter() - start)
+        gpu.release()
+        return statistics.median(times)
+
+    one(16)
+    return 1e3 * (one(size) - one(16))
+
+
+def depth_edges(depth) -> np.ndarray:
+    """Pixels next to a jump of the twin's depth (over 2 %) or to its silhouette."""
+    d = np.where(np.isfinite(depth), depth, 1e30)
+    edge = np.zeros(d.shape, dtype=bool)
+    for axis in (0, 1):
+        a, b = np.take(d, range(d.shape[axis] - 1), axis), np.take(d, range(1, d.shape[axis]), axis)
+        jump = np.abs(a - b) > 0.02 * np.minimum(a, b)
+        lo = [slice(None)] * 2
+        hi = [slice(None)] * 2
+        lo[axis] = slice(0, -1)
+        hi[axis] = slice(1, None)
+        edge[tuple(lo)] |= jump
+        edge[tuple(hi)] |= jump
+    return edge
+
+
+def accuracy(renderer, scene, twin_scene, camera):
+    """(max relative depth error where both cover the same surface, i.e. off
+    the twin's depth edges; coverage mismatches off the 1e-3 px band)."""
+    frame = renderer.render(scene, camera)
+    ref = render_reference(twin_scene, camera)
+    both = frame.coverage & ref.coverage & ~depth_edges(ref.depth)
+    rel = np.abs(frame.depth[both] - ref.depth[both]) / ref.depth[both]
+    band = unstable_pixels(twin_scene, camera)
+    mismatch = (frame.coverage != ref.coverage) & ~band
+    return float(rel.max()) if rel.size else float("nan"), int(mismatch.sum())
+
+
+def measure(scene, csg, size, segments, repeats, renderer) -> list[dict]:
+    camera = scene.camera.with_resolution(size, size)
+    alone = replace(scene, objects=(csg,), camera=camera)
+    rows = []
+    depth, miss = accuracy(renderer, alone, alone, camera)
+    rows.append(dict(path="gpuobjects (ray cast)", detail=f"{len(csg.leaves)} leaves, {len(csg.codes)} codes",
+                     triangles=0, setup_ms=0.0, frame_ms=frame_ms(renderer, alone, camera),
+                     image_ms=image_ms(renderer, alone, camera, size, repeats), depth=depth, miss=miss))
+    start = time.perf_counter()
+    try:
+        mesh = csg_mesh(csg, segments)
+    except NotImplementedError as exc:
+        rows.append(dict(path="mesh path (manifold3d + mesh pass)", detail=str(exc), triangles=None, setup_ms=None,
+                         frame_ms=None, image_ms=None, depth=None, miss=None))
+    else:
+        setup = 1e3 * (time.perf_counter() - start)
+        obj = Mesh.from_trimesh(mesh, material=csg.leaves[0].material, name=f"{csg.name} mesh")
+        as_mesh = replace(alone, objects=(obj,))
+        depth, miss = accuracy(renderer, as_mesh, alone, camera)
+        rows.append(dict(path="mesh path (manifold3d + mesh pass)", detail=f"{segments} segments",
+                         triangles=len(mesh.faces), setup_ms=setup, frame_ms=frame_ms(renderer, as_mesh, camera),
+                         image_ms=image_ms(renderer, as_mesh, camera, size, repeats), depth=depth, miss=miss))
+    try:
+        scad = openscad_image_ms(csg, camera, size, segments, repeats)
+    except NotImplementedError as exc:
+        scad, note = None, str(exc)
+    else:
+        note = "not installed" if scad is None else f"$fn = {segments}"
+    rows.append(dict(path="OpenSCAD preview (OpenCSG)", detail=note, triangles=None, setup_ms=None,
+                     frame_ms=None, image_ms=scad, depth=None, miss=None))
+    return rows
+
+
+def table(scene_path, size=512, segments=64, repeats=9) -> str:
+    scene = load_scene(scene_path)
+    renderer = Renderer()
+    out = io.StringIO()
+    out.write(f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}; {Path(scene_path).name}, "
+              f"{size} x {size}\n\n")
+    out.write("| object | path | detail | triangles | booleans (ms) | frame (ms) | fps | image (ms) | "
+              "max rel. depth err. | coverage off twin (px) |\n|---|---|---|---|---|---|---|---|---|---|\n")
+
+    def f(v, fmt):
+        return "–" if v is None else format(v, fmt)
+
+    for csg in (o for o in scene.objects if o.TYPE == "csg"):
+        for r in measure(scene, csg, size, segments, repeats, renderer):
+            fps = None if r["frame_ms"] is None else 1e3 / r["frame_ms"]
+            out.write(f"| {csg.name} | {r['path']} | {r['detail']} | {f(r['triangles'], 'd')} | "
+                      f"{f(r['setup_ms'], '.0f')} | {f(r['frame_ms'], '.1f')} | {f(fps, '.1f')} | "
+                      f"{f(r['image_ms'], '.0f')} | {f(r['depth'], '.1e')} | {f(r['miss'], 'd')} |\n")
+    renderer.release()
+    return out.getvalue()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scene")
+    parser.add_argument("--size", type=int, default=512)
+    parser.add_argument("--segments", type=int, default=64)
+    parser.add_argument("--repeats", type=int, default=9)
+    args = parser.parse_args(argv)
+    print(table(args.scene, args.size, args.segments, args.repeats))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
