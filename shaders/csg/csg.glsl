@@ -6,8 +6,8 @@
 // flat-form sign; 1, 2: material; 3..14: the leaf's PRIM_VEC4S parameters in
 // view space), then the postfix program, four codes per vec4: a code below
 // 32 pushes that leaf's inside bit, 32/33/34 combine the top two
-// (union/intersection/difference). A buffer rather than a texture: uniform
-// reads cost far less than texelFetch (3x the frame rate on llvmpipe).
+// (union/intersection/difference). A uniform buffer (GL 3.1 core, 16 KB
+// guaranteed: 32 leaves take 8 KB) measured as fast as a texture here.
 #include <common/primitive.glsl>
 #include <lighting/surface.glsl>
 
