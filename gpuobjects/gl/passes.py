@@ -12,7 +12,6 @@ import moderngl
 import numpy as np
 
 from ..lighting import Material
-
 from ..primitives import PRIMITIVES, Csg, Mesh, Primitive, SphereSet
 from ..primitives.base import ViewTransform
 from .shaders import ProgramCache, gl_matrix
@@ -229,7 +228,7 @@ class PrimitivePass(Pass):
 class CsgPass(Pass):
     """A CSG object: its leaves' parameters (view space, every frame), their
     materials and the tree's postfix program in a uniform buffer (std140
-    vec4 rows, ``Csg.texture_rows``); its bounding area the back faces of the
+    vec4 rows, ``Csg.gpu_rows``); its bounding area the back faces of the
     tree's box."""
 
     VERTEX = "passes/csg.vert"
@@ -239,7 +238,7 @@ class CsgPass(Pass):
 
     def __init__(self, ctx, programs, obj: Csg, object_id):
         super().__init__(ctx, programs, obj, object_id)
-        self.data = self.buffer(obj.texture_rows(ViewTransform(np.eye(4))))
+        self.data = self.buffer(obj.gpu_rows(ViewTransform(np.eye(4))))
         self.defines = obj.shader_defines()
         self.chunks = obj.shader_chunks
         self.box = obj.bound_box()
@@ -247,8 +246,8 @@ class CsgPass(Pass):
         for leaf in obj.leaves:
             features["reflect"] |= leaf.material.uses_reflection
             features["refract"] |= leaf.material.uses_refraction
-        # One material per leaf, read from the texture: the program holds a
-        # feature when some leaf uses it.
+        # Each leaf's material is read from the buffer; the program holds a
+        # shading feature when some leaf uses it.
         self.material_features = Material("leaves", reflect=float(features["reflect"]),
                                           refract=float(features["refract"]))
 
@@ -258,13 +257,11 @@ class CsgPass(Pass):
         defines, uniforms = material_setup(view, self.material_features)
         program = self.programs.get(self.VERTEX, self.FRAGMENT,
                                     {**view.defines, **self.defines, **defines, **extra_defines}, self.chunks)
-        rows = self.obj.texture_rows(view.transform)
-        self.data.write(rows.tobytes())
-        self.upload_bytes += rows.nbytes
+        self.data.write(self.obj.gpu_rows(view.transform).tobytes())
         self.data.bind_to_uniform_block(self.BINDING)
         program.prog["CsgData"].binding = self.BINDING
-        program.set(**view.uniforms, **{k: v for k, v in uniforms.items() if not k.startswith("u_material")},
-                    u_object_id=self.object_id, u_prim=self.box.gpu_params(view.transform))
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
+                    u_prim=self.box.gpu_params(view.transform))
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.box.bound_vertices)
 

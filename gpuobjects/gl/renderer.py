@@ -8,6 +8,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..errors import InputError
+from ..primitives import Primitive
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
 from .frame import Frame, RenderTarget
 from .passes import PASSES, EnvironmentPass, View
@@ -192,7 +193,7 @@ class Renderer:
         scene's single closed primitive, per pixel, NaN where none (``OUTPUT_SPANS``).
         ``t`` is the distance along the pixel's unit view ray."""
         camera = camera or scene.camera
-        objs = [o for o in scene.objects if getattr(o, "closed", False)]
+        objs = [o for o in scene.objects if isinstance(o, Primitive) and o.closed]
         if len(scene.objects) != 1 or not objs:
             raise ValueError("spans() needs a scene of exactly one closed primitive")
         gpu_scene = self.prepare(scene)

@@ -57,10 +57,10 @@ MERGE_REL = 1e-5
 OPS = {"union": 32, "intersection": 33, "difference": 34}
 """Postfix codes: below 32 push the state of that leaf, these combine the top two."""
 LEAF_TYPES = {"sphere": 1, "quadric": 2, "cylinder": 3, "cone": 4, "box": 5, "parallelepiped": 6, "tetrahedron": 7}
-"""Leaf type ids in the parameter texture (= CSG_* in csg.glsl)."""
+"""Leaf type ids in the CSG uniform buffer (row header)."""
 
 TEXELS = 16
-"""vec4 per row of the CSG data: header, two of material, PRIM_VEC4S of parameters."""
+"""vec4 per row of the CSG uniform buffer: header, two of material, PRIM_VEC4S of parameters."""
 PARAMS_AT = 3
 CODES_PER_ROW = 4 * TEXELS
 TABLE_MAX_LEAVES = 10
@@ -421,7 +421,7 @@ class Csg:
         bits[:2 ** n] = inside
         return np.packbits(bits.reshape(-1, 32)[:, ::-1], axis=1).view(">u4").ravel().astype(np.uint32)
 
-    def texture_rows(self, view: ViewTransform) -> np.ndarray:
+    def gpu_rows(self, view: ViewTransform) -> np.ndarray:
         """(rows, TEXELS, 4) float32: per leaf a header (type id, sign for the
         flat form), its material and its view-space parameters; then the
         postfix program, four codes per vec4; then the truth table (raw
