@@ -104,6 +104,18 @@ def test_bench_json_counts_the_shader_variants_of_the_figure_5_scene(tmp_path, r
     assert result["objects"] == {"sphere": 1, "quadric": 1}
 
 
+def test_malformed_csg_tree_exits_2_and_writes_nothing(tmp_path):
+    scene = tmp_path / "bad.toml"
+    scene.write_text('[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[[object]]\ntype = "csg"\n'
+                     'tree = "difference(ball, union(ball, cube)"\n[object.shapes.ball]\ntype = "sphere"\n'
+                     'center = [0, 0, 0]\nradius = 1\n[object.shapes.cube]\ntype = "box"\ncenter = [0, 0, 0]\n'
+                     'half_extents = [1, 1, 1]\n')
+    r = run("render", scene, "-o", "x.png", cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert "object[0] (csg): key 'tree': expected ',' or ')' at column 35" in r.stderr, r.stderr
+    assert not (tmp_path / "x.png").exists()
+
+
 def test_no_gl_context_exit_1_with_install_hint(tmp_path):
     env = {"GPUOBJECTS_GL_BACKEND": "x11", "DISPLAY": ":4242"}
     r = run("render", "-o", "x.png", cwd=tmp_path, env=env)

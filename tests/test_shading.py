@@ -224,3 +224,19 @@ def test_environment_rejects_bad_images():
         Environment(np.full((4, 8, 3), np.nan, dtype=np.float32))
     with pytest.raises(InputError, match="W >= 2"):
         Environment(np.zeros((4, 1, 3), dtype=np.float32))
+
+
+def test_radiance_hdr_files_read_linear(tmp_path):
+    """Radiance .hdr (RGBE) is linear like EXR: values above 1 survive."""
+    import OpenImageIO as oiio
+
+    pixels = studio(32, 16)
+    path = tmp_path / "env.hdr"
+    out = oiio.ImageOutput.create(str(path))
+    assert out is not None, oiio.geterror()
+    out.open(str(path), oiio.ImageSpec(32, 16, 3, oiio.FLOAT))
+    out.write_image(pixels)
+    out.close()
+    back = read_environment(path)
+    assert back.max() > 4.0
+    assert np.allclose(back, pixels, rtol=0.02, atol=1e-3)      # RGBE keeps 8 bits of mantissa
