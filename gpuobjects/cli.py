@@ -101,6 +101,57 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    import datetime
+
+    from .compare.report import write_all
+    from .compare.sweep import Settings, cheapest, object_rows
+    from .compare.levels import subdivision_levels, uv_sphere_levels
+    from .gl.renderer import Renderer
+
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a folder", file=out)
+    if not out.parent.resolve().is_dir():
+        raise InputError(f"parent folder does not exist: {out.parent.resolve()}", file=out)
+    try:
+        zooms = tuple(float(z) for z in args.zooms.split(","))
+    except ValueError:
+        raise InputError(f"--zooms must be numbers separated by commas, got {args.zooms!r}") from None
+    if not zooms or any(not (z >= 1.0) or z != z for z in zooms):
+        raise InputError(f"--zooms must all be >= 1, got {args.zooms!r}")
+    if args.target_error is not None and not args.target_error > 0.0:
+        raise InputError(f"--target-error must be > 0 pixels, got {args.target_error:g}")
+    scene, camera = _scene_and_camera(args)
+    objects = [o for o in scene.objects if o.TYPE not in ("mesh", "spheres")]
+    if not objects:
+        raise InputError("the scene has no GPU Object to compare (meshes and sphere sets are left out)",
+                         file=scene.path)
+    settings = Settings(resolution=camera.resolution, zooms=zooms, frames=args.frames,
+                        decimation=not args.no_decimation, max_triangles=args.max_triangles)
+    renderer = Renderer()
+    rows = []
+    from tqdm import tqdm
+
+    counts = [sum(len(m.faces) <= settings.max_triangles for _, m in subdivision_levels(o)) for o in objects]
+    total = sum(c * (2 if settings.decimation and o.TYPE != "csg" else 1) - (1 if settings.decimation and
+                                                                             o.TYPE != "csg" else 0)
+                + sum(len(m.faces) <= settings.max_triangles for _, m in uv_sphere_levels(o))
+                for c, o in zip(counts, objects))
+    with tqdm(total=total * len(zooms), desc="compare", unit="render", file=sys.stderr,
+              disable=not sys.stderr.isatty() and not args.progress) as bar:
+        for obj in objects:
+            bar.set_postfix_str(obj.name or obj.TYPE)
+            rows += object_rows(renderer, scene.with_camera(camera), obj, settings, progress=lambda: bar.update(1))
+    out.mkdir(exist_ok=True)
+    header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, zooms {', '.join(f'{z:g}' for z in zooms)}; "
+              f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}.")
+    target = cheapest(rows, args.target_error) if args.target_error is not None else None
+    written = write_all(rows, out, header, target)
+    print(f"wrote {len(written)} files to {out} ({len(rows)} rows)", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gpuobjects", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -121,6 +172,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--warmup", type=int, default=3)
     bench.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     bench.set_defaults(func=cmd_bench)
+
+    compare = sub.add_parser("compare", help="the tessellation sweep: procedural vs mesh levels, error and cost")
+    scene_args(compare)
+    compare.add_argument("-o", "--output", required=True, help="output folder (created if missing)")
+    compare.add_argument("--zooms", default="1,10,100,1000,10000",
+                         help="magnifications into a silhouette point, comma-separated (default 1,10,100,1000,10000)")
+    compare.add_argument("--target-error", type=float, help="pixels: report the cheapest mesh level meeting it")
+    compare.add_argument("--frames", type=int, default=10, help="timed frames per measurement (median)")
+    compare.add_argument("--max-triangles", type=int, default=1_400_000, help="skip mesh levels above this")
+    compare.add_argument("--no-decimation", action="store_true", help="leave out the fast-simplification family")
+    compare.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
+    compare.set_defaults(func=cmd_compare)
     return parser
 
 

@@ -1,0 +1,158 @@
+"""``gpuobjects compare``'s outputs: results.csv, results.json, summary.md and
+the plots, each written to a temporary name in the output folder and
+renamed when complete."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from .sweep import COLUMNS
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def csv_bytes(rows) -> bytes:
+    out = io.StringIO()
+    w = csv.DictWriter(out, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: r.get(k, "") for k in COLUMNS})
+    return out.getvalue().encode()
+
+
+def _fmt(v, spec):
+    return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
+
+
+def summary(rows, header: str, target=None) -> str:
+    out = io.StringIO()
+    out.write(f"# gpuobjects compare\n\n{header}\n\n")
+    out.write("At zoom 1, each object's procedural path and every mesh level: silhouette error (px, max / "
+              "mean), max relative depth error, max normal error, colour RMSE, geometric error relative to the "
+              "object's bounding radius, GPU memory, vertices and fragments per frame, frame time, and the frame "
+              "time relative to the procedural path.\n\n")
+    out.write("| object | path | level | triangles | silhouette px (max / mean) | depth rel. | normal deg | "
+              "colour RMSE | geom. rel. | memory B | vertices | fragments | frame ms | × procedural |\n")
+    out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    for obj in dict.fromkeys(r["object"] for r in rows):
+        here = [r for r in rows if r["object"] == obj and r["zoom"] == 1.0]
+        proc = next(r for r in here if r["path"] == "procedural")
+        for r in here:
+            out.write(f"| {obj} | {r['path']} | {r['level']} | {r['triangles']} | "
+                      f"{r['silhouette_err_px']:.2f} / {r['silhouette_err_px_mean']:.2f} | "
+                      f"{r['depth_err_rel_max']:.1e} | {r['normal_err_deg_max']:.2f} | {r['color_rmse']:.4f} | "
+                      f"{r['geom_err_rel']:.1e} | {r['memory_bytes']} | {r['vertices']} | {r['fragments']} | "
+                      f"{r['frame_ms']:.2f} | {r['frame_ms'] / proc['frame_ms']:.2f} |\n")
+    zooms = sorted({r["zoom"] for r in rows})
+    out.write("\nSilhouette error (px, max) against zoom into a silhouette point:\n\n")
+    out.write("| object | path | level | triangles | " + " | ".join(f"{z:g}x" for z in zooms) + " |\n")
+    out.write("|---|---|---|---|" + "---|" * len(zooms) + "\n")
+    for obj in dict.fromkeys(r["object"] for r in rows):
+        levels = dict.fromkeys((r["path"], r["level"], r["triangles"]) for r in rows if r["object"] == obj)
+        for path, level, tris in levels:
+            errs = {r["zoom"]: r["silhouette_err_px"] for r in rows
+                    if r["object"] == obj and r["level"] == level and r["path"] == path}
+            out.write(f"| {obj} | {path} | {level} | {tris} | "
+                      + " | ".join(_fmt(errs.get(z), ".2f") for z in zooms) + " |\n")
+    if target:
+        out.write(f"\nCheapest mesh level meeting a silhouette error of {target[0]['target_px']:g} px "
+                  "(`--target-error`), against the procedural path:\n\n")
+        out.write("| object | zoom | level | triangles | memory B (mesh / procedural) | frame ms (mesh / procedural) |"
+                  "\n|---|---|---|---|---|---|\n")
+        for t in target:
+            m, p = t["mesh"], t["procedural"]
+            if m is None:
+                out.write(f"| {t['object']} | {t['zoom']:g}x | none meets it | – | – / {p['memory_bytes']} | "
+                          f"– / {p['frame_ms']:.2f} |\n")
+            else:
+                out.write(f"| {t['object']} | {t['zoom']:g}x | {m['level']} | {m['triangles']} | "
+                          f"{m['memory_bytes']} / {p['memory_bytes']} | {m['frame_ms']:.2f} / {p['frame_ms']:.2f} |\n")
+    return out.getvalue()
+
+
+def plots(rows, folder: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    objects = list(dict.fromkeys(r["object"] for r in rows))
+
+    def save(fig, name):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        path = folder / name
+        _atomic_write(path, buf.getvalue())
+        written.append(path)
+
+    def floor(v):
+        return max(v, 1e-3)
+
+    for name, x_key, x_label in (("pareto_error_vs_time.png", "frame_ms", "frame time (ms)"),
+                                 ("memory_vs_error.png", "memory_bytes", "GPU memory (bytes)")):
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for obj in objects:
+            mesh = [r for r in rows if r["object"] == obj and r["zoom"] == 1.0 and r["path"] == "mesh"
+                    and r["family"] == "subdivision"]
+            proc = [r for r in rows if r["object"] == obj and r["zoom"] == 1.0 and r["path"] == "procedural"]
+            line, = ax.plot([max(r[x_key], 1) for r in mesh], [floor(r["silhouette_err_px"]) for r in mesh],
+                            "o-", ms=3, label=f"{obj} (mesh levels)")
+            ax.plot([max(r[x_key], 1) for r in proc], [floor(r["silhouette_err_px"]) for r in proc], "*",
+                    ms=12, color=line.get_color(), label=f"{obj} (procedural)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(x_label)
+        ax.set_ylabel("silhouette error (px, max; 1e-3 = none)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+        save(fig, name)
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for obj in objects[:1] if len(objects) > 3 else objects:
+        levels = dict.fromkeys((r["path"], r["level"]) for r in rows if r["object"] == obj
+                               and r["family"] in ("", "subdivision"))
+        for path, level in levels:
+            here = sorted((r for r in rows if r["object"] == obj and r["level"] == level and r["path"] == path),
+                          key=lambda r: r["zoom"])
+            style = dict(marker="*", ms=10, lw=2) if path == "procedural" else dict(marker="o", ms=3)
+            ax.plot([r["zoom"] for r in here], [floor(r["silhouette_err_px"]) for r in here],
+                    label=f"{obj}: {level}", **style)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("zoom")
+    ax.set_ylabel("silhouette error (px, max; 1e-3 = none)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+    save(fig, "silhouette_error_vs_zoom.png")
+    return written
+
+
+def write_all(rows, folder, header: str, target=None) -> list[Path]:
+    folder = Path(folder)
+    _atomic_write(folder / "results.csv", csv_bytes(rows))
+    _atomic_write(folder / "results.json", json.dumps(
+        {"header": header, "rows": [{k: r.get(k) for k in COLUMNS} for r in rows],
+         "target": [{"object": t["object"], "zoom": t["zoom"], "target_px": t["target_px"],
+                     "level": None if t["mesh"] is None else t["mesh"]["level"],
+                     "triangles": None if t["mesh"] is None else t["mesh"]["triangles"]} for t in target or []]},
+        indent=1).encode())
+    _atomic_write(folder / "summary.md", summary(rows, header, target).encode())
+    return [folder / "results.csv", folder / "results.json", folder / "summary.md", *plots(rows, folder)]

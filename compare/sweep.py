@@ -1,0 +1,420 @@
+"""The tessellation sweep: each GPU Object of a scene, alone, drawn by the
+procedural path and by every mesh level, at every zoom, measured against
+the float64 twin, with what each path costs.
+
+Rows (one per object, path, level, zoom) hold DESIGN.md's columns:
+
+* ``silhouette_err_px`` (max) and ``silhouette_err_px_mean``: over the pixels
+  whose coverage differs from the twin's, the distance from the pixel's
+  centre to the true silhouette, found by bisecting the twin's coverage to
+  1e-4 px (``silhouette_error``); 0 where coverage agrees.
+* ``depth_err_rel_max``, ``normal_err_deg_max``: where both show the object,
+  away from the twin's silhouette and depth edges.
+* ``color_rmse``: over the pixels either covers, linear RGB.
+* ``geom_err_max``, ``geom_err_mean`` (mesh levels, zoom 1 rows): two-sided
+  distance between the mesh and the true surface, in world units, relative
+  to the object's bounding radius in ``geom_err_rel``: mesh vertices and face
+  centres to the surface by the primitive's distance (``surface_distance``),
+  and twin hits of 4096 random rays to the mesh (``distance_to_mesh``).
+* ``memory_bytes``, ``upload_bytes``: the GL buffers the pass allocated, read
+  back from the moderngl objects (192 bytes of uniforms per frame for a
+  primitive are not a buffer: ``upload_bytes`` counts them as per-frame).
+* ``vertices``, ``fragments``: GL queries around one frame (primitives
+  generated x 3, samples passed).
+* ``frame_ms``: median wall clock of draw + glFinish over ``frames`` frames
+  after warm-up; ``gl_ms``: the GL time query (on llvmpipe it ends before
+  the deferred rasterisation runs, so it under-reports there).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import ndimage
+
+from ..camera import Camera
+from ..primitives import Mesh
+from ..reference import render_reference
+from .levels import decimation_levels, subdivision_levels, uv_sphere_levels
+
+COLUMNS = ("object", "type", "path", "family", "level", "triangles", "zoom", "silhouette_err_px",
+           "silhouette_err_px_mean", "depth_err_rel_max", "normal_err_deg_max", "color_rmse", "geom_err_max",
+           "geom_err_mean", "geom_err_rel", "memory_bytes", "upload_bytes", "vertices", "fragments", "frame_ms",
+           "gl_ms")
+ZOOMS = (1.0, 10.0, 100.0, 1000.0, 10000.0)
+
+
+@dataclass
+class Settings:
+    resolution: tuple[int, int] = (512, 512)
+    zooms: tuple[float, ...] = ZOOMS
+    frames: int = 10
+    warmup: int = 2
+    decimation: bool = True
+    max_triangles: int = 1_400_000
+
+
+# -- image metrics ------------------------------------------------------------------
+def rays_at(camera, col, row):
+    """World-space primary rays through window points (``col``, ``row`` in
+    pixels from the top-left corner; pixel centres are at .5)."""
+    w, h = camera.resolution
+    x = 2.0 * np.asarray(col, dtype=np.float64) / w - 1.0
+    y = 1.0 - 2.0 * np.asarray(row, dtype=np.float64) / h
+    hx, hy = camera.half_extent
+    r = camera.world_from_view()[:3, :3]
+    if camera.orthographic:
+        origins = np.stack([x * hx, y * hy, np.zeros_like(x)], axis=-1) @ r.T + camera.eye
+        dirs = np.broadcast_to(-r[:, 2], origins.shape).copy()
+    else:
+        dirs = np.stack([x * hx, y * hy, -np.ones_like(x)], axis=-1)
+        dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
+        dirs = dirs @ r.T
+        origins = np.broadcast_to(camera.eye, dirs.shape).copy()
+    return origins, dirs
+
+
+def covered(scene, camera, col, row) -> np.ndarray:
+    """Whether the twin sees any object through window points (col, row)."""
+    o, d = rays_at(camera, col, row)
+    cos = d @ camera.forward
+    hit = np.zeros(len(o), dtype=bool)
+    for obj in scene.objects:
+        t, _, _ = obj.first_hit(o, d, camera.near / cos, camera.far / cos)
+        hit |= np.isfinite(t)
+    return hit
+
+
+def silhouette_error(coverage, truth, scene=None, camera=None, directions=16, steps=14, cap=4000, seed=0):
+    """(max, mean) over the pixels whose coverage differs from the twin's of
+    the distance in pixels from the pixel centre to the true silhouette.
+
+    With ``scene`` and ``camera`` the distance is found to 1e-4 px by
+    bisecting the twin's coverage along ``directions`` directions from each
+    such pixel (at most ``cap`` of them, sampled); without them it is the
+    whole-pixel distance to the nearest pixel centre the twin classes
+    otherwise, less half a pixel."""
+    wrong = coverage != truth
+    if not wrong.any():
+        return 0.0, 0.0
+    to_outside = ndimage.distance_transform_edt(truth)
+    to_inside = ndimage.distance_transform_edt(~truth)
+    whole = np.where(truth, to_outside, to_inside)
+    rows, cols = np.nonzero(wrong)
+    if scene is None:
+        depth = whole[rows, cols] - 0.5
+        return float(depth.max()), float(depth.mean())
+    if len(rows) > cap:
+        pick = np.random.default_rng(seed).choice(len(rows), cap, replace=False)
+        rows, cols = rows[pick], cols[pick]
+    inside = truth[rows, cols]
+    reach = whole[rows, cols] + 1.0
+    best = np.full(len(rows), np.inf)
+    for a in np.arange(directions) * (2.0 * np.pi / directions):
+        lo = np.zeros(len(rows))
+        hi = reach.copy()
+        far_side = covered(scene, camera, cols + 0.5 + hi * np.cos(a), rows + 0.5 + hi * np.sin(a)) != inside
+        for _ in range(steps):
+            mid = 0.5 * (lo + hi)
+            flip = covered(scene, camera, cols + 0.5 + mid * np.cos(a), rows + 0.5 + mid * np.sin(a)) != inside
+            hi = np.where(flip, mid, hi)
+            lo = np.where(flip, lo, mid)
+        best = np.minimum(best, np.where(far_side, hi, np.inf))
+    best = np.where(np.isfinite(best), best, reach)
+    return float(best.max()), float(best.mean())
+
+
+def _edges(ids, depth):
+    d = np.where(np.isfinite(depth), depth, 1e30)
+    edge = np.zeros(ids.shape, dtype=bool)
+    for axis in (0, 1):
+        a = np.take(d, range(d.shape[axis] - 1), axis)
+        b = np.take(d, range(1, d.shape[axis]), axis)
+        ia = np.take(ids, range(ids.shape[axis] - 1), axis)
+        ib = np.take(ids, range(1, ids.shape[axis]), axis)
+        jump = (np.abs(a - b) > 0.02 * np.minimum(a, b)) | (ia != ib)
+        lo = [slice(None)] * 2
+        hi = [slice(None)] * 2
+        lo[axis] = slice(0, -1)
+        hi[axis] = slice(1, None)
+        edge[tuple(lo)] |= jump
+        edge[tuple(hi)] |= jump
+    return ndimage.binary_dilation(edge)
+
+
+def image_metrics(frame, ref, scene=None, camera=None) -> dict:
+    truth = ref.coverage
+    s_max, s_mean = silhouette_error(frame.coverage, truth, scene, camera)
+    same = frame.coverage & truth & ~_edges(ref.object_id, ref.depth)
+    out = dict(silhouette_err_px=s_max, silhouette_err_px_mean=s_mean, depth_err_rel_max=0.0,
+               normal_err_deg_max=0.0)
+    if same.any():
+        out["depth_err_rel_max"] = float((np.abs(frame.depth[same] - ref.depth[same]) / ref.depth[same]).max())
+        a = frame.normal[same].astype(np.float64)
+        a /= np.linalg.norm(a, axis=-1, keepdims=True)
+        cos = np.clip(np.einsum("rk,rk->r", a, ref.normal[same]), -1.0, 1.0)
+        out["normal_err_deg_max"] = float(np.degrees(np.arccos(cos)).max())
+    either = frame.coverage | truth
+    diff = frame.color[either, :3] - ref.color[either, :3]
+    out["color_rmse"] = float(np.sqrt(np.mean(diff ** 2))) if either.any() else 0.0
+    return out
+
+
+# -- geometric metrics ------------------------------------------------------------
+def surface_distance(obj, points) -> np.ndarray:
+    """Unsigned distance from points to the primitive's surface: exact for
+    spheres, boxes and planar shapes' planes within them; elsewhere the
+    first-order |f| / |grad f| of the implicit form (exact on the surface's
+    tangent plane, which is where tessellation error lives)."""
+    from ..primitives import Box, Circle, Parallelogram, Quadric, Sphere, Triangle
+
+    p = np.asarray(points, dtype=np.float64)
+    if isinstance(obj, Sphere):
+        return np.abs(np.linalg.norm(p - obj.center, axis=1) - obj.radius)
+    if isinstance(obj, Box):
+        local = np.abs((p - obj.center) @ obj.axes.T) - obj.half_extents
+        outside = np.linalg.norm(np.maximum(local, 0.0), axis=1)
+        return np.where(np.all(local <= 0.0, axis=1), -local.max(axis=1), outside)
+    if isinstance(obj, (Circle, Triangle, Parallelogram)):
+        n = obj.normal / np.linalg.norm(obj.normal)
+        origin = obj.center if isinstance(obj, Circle) else np.asarray(
+            obj.vertices[0] if isinstance(obj, Triangle) else obj.corner)
+        return np.abs((p - origin) @ n)
+    if isinstance(obj, Quadric):
+        a, b = obj.matrix[:3, :3], obj.matrix[:3, 3]
+        g = np.linalg.norm(2.0 * (p @ a + b), axis=1)
+        d = np.abs(obj.f(p)) / np.maximum(g, 1e-300)
+        if obj.bounds_box is not None:
+            lo, hi = obj.bounds_box
+            box = np.max(np.maximum(lo - p, p - hi), axis=1)
+            d = np.where(np.abs(box) < d, np.abs(box), d) if obj.capped else d
+        return d
+    from ..primitives import Cone
+
+    if isinstance(obj, Cone):
+        return _axial_distance(obj, p)
+    return _distance_by_hits(obj, p)
+
+
+def _segment_distance(q, a, b):
+    """Distance from 2D points q (N, 2) to the segment a-b."""
+    ab = b - a
+    t = np.clip(((q - a) @ ab) / max(ab @ ab, 1e-300), 0.0, 1.0)
+    return np.linalg.norm(q - (a + t[:, None] * ab), axis=1)
+
+
+def _axial_distance(obj, p):
+    """Exact distance to a capped (or open) truncated cone or cylinder: in
+    the half-plane of (distance along the axis, distance from it) the surface
+    is the trapezoid's outline, its segments' distances are exact."""
+    axis = obj.end - obj.start
+    length = np.linalg.norm(axis)
+    a = axis / length
+    rel = p - obj.start
+    s = rel @ a
+    radial = np.linalg.norm(rel - s[:, None] * a, axis=1)
+    q = np.stack([s, radial], axis=1)
+    r0, r1 = obj.radii
+    d = _segment_distance(q, np.array([0.0, r0]), np.array([length, r1]))
+    if obj.capped:
+        d = np.minimum(d, _segment_distance(q, np.array([0.0, 0.0]), np.array([0.0, r0])))
+        d = np.minimum(d, _segment_distance(q, np.array([length, 0.0]), np.array([length, r1])))
+    return d
+
+
+def _distance_by_hits(obj, p):
+    """Distance to the surface from points near it: the nearest crossing of
+    six axis lines through each point (an upper bound, tight near the surface)."""
+    best = np.full(len(p), np.inf)
+    for axis in np.vstack([np.eye(3), -np.eye(3)]):
+        d = np.broadcast_to(axis, p.shape).copy()
+        t, _ = obj.hits(p, d)
+        t = np.where(t >= 0.0, t, np.inf)
+        best = np.minimum(best, t.min(axis=1))
+    return best
+
+
+def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
+    rng = np.random.default_rng(seed)
+    pts = np.vstack([mesh.vertices, mesh.triangles_center])
+    if len(pts) > samples:
+        pts = pts[rng.choice(len(pts), samples, replace=False)]
+    d_mesh = surface_distance(obj, pts)
+    lo, hi = obj.bounds()
+    center, radius = 0.5 * (lo + hi), 0.5 * np.linalg.norm(hi - lo)
+    d = rng.normal(size=(4096, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    o = center - 3.0 * radius * d + 0.6 * radius * rng.uniform(-1, 1, (4096, 3))
+    t, _, _ = obj.first_hit(o, d, np.zeros(len(o)), np.full(len(o), 10.0 * radius))
+    hit = np.isfinite(t)
+    d_true = np.zeros(0)
+    if hit.any():
+        d_true = distance_to_mesh(mesh, (o[hit] + t[hit, None] * d[hit])[:2000])
+    both = np.concatenate([d_mesh[np.isfinite(d_mesh)], d_true])
+    return float(both.max()), float(both.mean())
+
+
+def distance_to_mesh(mesh, points, k=24, samples=200_000, seed=0) -> np.ndarray:
+    """Distance from points to a triangle mesh: the exact point-triangle
+    distance to the candidate triangles under the k nearest of ``samples``
+    (at least 40 per triangle) area-weighted surface samples, their edge
+    neighbours, and under the k nearest triangle centres
+    (scipy's KD-tree; long thin triangles such as a cylinder's sides and a
+    fan's spokes are found by their samples, not their centres)."""
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    samples = int(min(max(samples, 40 * len(mesh.faces)), 4_000_000))
+    pts, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
+    k1 = min(k, len(pts))
+    k2 = min(k, len(mesh.faces))
+    _, a = cKDTree(pts).query(points, k=k1)
+    _, b = cKDTree(mesh.triangles_center).query(points, k=k2)
+    cand = np.hstack([np.asarray(faces)[np.asarray(a).reshape(len(points), k1)],
+                      np.asarray(b).reshape(len(points), k2)])
+    # and the faces sharing an edge with a candidate (a point over a quad's
+    # diagonal has its samples on the other half)
+    pairs = np.asarray(mesh.face_adjacency)
+    if len(pairs):
+        both = np.vstack([pairs, pairs[:, ::-1]])
+        both = both[np.argsort(both[:, 0], kind="stable")]
+        first = np.searchsorted(both[:, 0], both[:, 0])
+        slot = np.arange(len(both)) - first
+        keep = slot < 3
+        neighbours = np.tile(np.arange(len(mesh.faces))[:, None], (1, 3))
+        neighbours[both[keep, 0], slot[keep]] = both[keep, 1]
+        cand = np.hstack([cand, neighbours[cand].reshape(len(points), -1)])
+    tri = mesh.triangles[cand].reshape(-1, 3, 3)
+    rep = np.repeat(points, cand.shape[1], axis=0)
+    closest = trimesh.triangles.closest_point(tri, rep)
+    return np.linalg.norm(closest - rep, axis=1).reshape(len(points), -1).min(axis=1)
+
+
+# -- cost ----------------------------------------------------------------------------
+def measure_frame(renderer, scene, camera, settings) -> dict:
+    gpu = renderer.prepare(scene)
+    try:
+        target = renderer.target(camera.width, camera.height, normals=True)
+        for _ in range(settings.warmup):
+            renderer.draw(gpu, camera, target)
+        renderer.ctx.finish()
+        query = renderer.ctx.query(samples=True, primitives=True, time=True)
+        with query:
+            renderer.draw(gpu, camera, target)
+        renderer.ctx.finish()
+        times = []
+        for _ in range(settings.frames):
+            start = time.perf_counter()
+            renderer.draw(gpu, camera, target)
+            renderer.ctx.finish()
+            times.append(time.perf_counter() - start)
+        frame = target.read(camera)
+        per_frame = sum(192 for p in gpu.passes if p.RAY_CAST and not p.buffers)
+        return dict(frame=frame, memory_bytes=gpu.memory_bytes(), upload_bytes=gpu.upload_bytes() + per_frame,
+                    vertices=3 * query.primitives, fragments=query.samples,
+                    frame_ms=1e3 * statistics.median(times), gl_ms=query.elapsed * 1e-6)
+    finally:
+        gpu.release()
+
+
+# -- zoom ------------------------------------------------------------------------
+def silhouette_point(scene, camera) -> np.ndarray:
+    """A world point on the object's silhouette: between the covered pixel
+    next to an uncovered one closest to the image centre and that neighbour,
+    the twin's coverage is bisected to 1e-12 px, and the last covered ray's
+    hit is returned (zooming 1e4x into it keeps the silhouette in view)."""
+    ref = render_reference(scene, camera)
+    cov = ref.coverage
+    edge = cov & ~ndimage.binary_erosion(cov, border_value=1)
+    rows, cols = np.nonzero(edge)
+    if len(rows) == 0:
+        raise ValueError("the object shows no silhouette in the camera's view")
+    h, w = cov.shape
+    k = np.argmin((rows - h / 2) ** 2 + (cols - w / 2) ** 2)
+    i, j = rows[k], cols[k]
+    for di, dj in ((0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (-1, -1), (1, -1), (-1, 1)):
+        if 0 <= i + di < h and 0 <= j + dj < w and not cov[i + di, j + dj]:
+            break
+    inside = np.array([j + 0.5, i + 0.5])
+    outside = np.array([j + dj + 0.5, i + di + 0.5])
+    for _ in range(45):
+        mid = 0.5 * (inside + outside)
+        if covered(scene, camera, mid[:1], mid[1:])[0]:
+            inside = mid
+        else:
+            outside = mid
+    o, d = rays_at(camera, inside[:1], inside[1:])
+    cos = d @ camera.forward
+    t = min(obj.first_hit(o, d, camera.near / cos, camera.far / cos)[0][0] for obj in scene.objects)
+    return o[0] + t * d[0]
+
+
+def zoomed(camera: Camera, point, zoom: float) -> Camera:
+    """The camera turned to ``point`` with its view narrowed ``zoom`` times."""
+    if camera.orthographic:
+        return replace(camera, target=np.asarray(point), view_height=camera.view_height / zoom)
+    fov = 2.0 * np.degrees(np.arctan(np.tan(np.radians(camera.fov_y) / 2.0) / zoom))
+    return replace(camera, target=np.asarray(point), fov_y=fov)
+
+
+# -- the sweep ---------------------------------------------------------------------
+def object_rows(renderer, scene, obj, settings: Settings, progress=None) -> list[dict]:
+    camera = scene.camera.with_resolution(*settings.resolution)
+    alone = replace(scene, objects=(obj,), camera=camera)
+    point = silhouette_point(alone, camera)
+    levels = [("subdivision", name, mesh) for name, mesh in subdivision_levels(obj)
+              if len(mesh.faces) <= settings.max_triangles]
+    if settings.decimation and obj.TYPE != "csg":
+        levels += [("decimation", name, mesh) for name, mesh in decimation_levels(obj, [(n, m) for _, n, m in levels])
+                   if "source" not in name]
+    levels += [("uv sphere", name, mesh) for name, mesh in uv_sphere_levels(obj)
+               if len(mesh.faces) <= settings.max_triangles]
+    base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
+    rows = []
+    meshes = [(fam, name, mesh, Mesh.from_trimesh(mesh, material=_material_of(obj), name=name))
+              for fam, name, mesh in levels]
+    geometry = {}
+    for fam, name, mesh, _ in meshes:
+        geometry[(fam, name)] = geometric_error(obj, mesh)
+    lo, hi = obj.bounds()
+    radius = 0.5 * np.linalg.norm(hi - lo)
+    for zoom in settings.zooms:
+        cam = zoomed(camera, point, zoom)
+        view = alone.with_camera(cam)
+        ref = render_reference(view, cam)
+        cost = measure_frame(renderer, view, cam, settings)
+        rows.append({**base, "path": "procedural", "family": "", "level": "exact", "triangles": 0, "zoom": zoom,
+                     **image_metrics(cost.pop("frame"), ref, view, cam), "geom_err_max": 0.0,
+                     "geom_err_mean": 0.0,
+                     "geom_err_rel": 0.0, **cost})
+        for fam, name, mesh, as_mesh in meshes:
+            cost = measure_frame(renderer, replace(view, objects=(as_mesh,)), cam, settings)
+            g_max, g_mean = geometry[(fam, name)]
+            rows.append({**base, "path": "mesh", "family": fam, "level": name, "triangles": len(mesh.faces),
+                         "zoom": zoom, **image_metrics(cost.pop("frame"), ref, view, cam), "geom_err_max": g_max,
+                         "geom_err_mean": g_mean, "geom_err_rel": g_max / radius, **cost})
+            if progress:
+                progress()
+    return rows
+
+
+def _material_of(obj):
+    return obj.leaves[0].material if obj.TYPE == "csg" else obj.material
+
+
+def cheapest(rows, target_px: float) -> list[dict]:
+    """Per object and zoom, the mesh level with the fewest triangles whose
+    silhouette error meets ``target_px`` (None where none does), beside the
+    procedural row: the answer to "how many triangles would I need"."""
+    out = []
+    keys = sorted({(r["object"], r["zoom"]) for r in rows}, key=lambda k: (k[0], k[1]))
+    for obj, zoom in keys:
+        here = [r for r in rows if r["object"] == obj and r["zoom"] == zoom]
+        proc = next(r for r in here if r["path"] == "procedural")
+        ok = [r for r in here if r["path"] == "mesh" and r["silhouette_err_px"] <= target_px]
+        best = min(ok, key=lambda r: (r["triangles"], r["frame_ms"])) if ok else None
+        out.append(dict(object=obj, zoom=zoom, target_px=target_px, procedural=proc, mesh=best))
+    return out

@@ -1,0 +1,152 @@
+"""compare: tessellation levels, their measured error against analysis, the
+sweep's claims (error falls with triangles, procedural below every mesh
+level at every zoom), memory accounting, the outputs and the command line."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from builders import Camera, scene
+from gpuobjects import Material, Mesh
+from gpuobjects.compare.levels import decimation_levels, subdivision_levels, uv_sphere_levels
+from gpuobjects.compare.sweep import (Settings, cheapest, distance_to_mesh, geometric_error, object_rows,
+                                      silhouette_error, surface_distance)
+from gpuobjects.primitives import Box, Cylinder, Sphere
+from gpuobjects.resources import scene_dir
+
+
+def sagitta(mesh, radius=1.0):
+    """The analytic chord error of a mesh inscribed in a sphere: over its
+    faces, the sphere's height above the face plane at the circumcentre,
+    r - sqrt(r^2 - R_c^2) with R_c the face's circumradius."""
+    a, b, c = (np.linalg.norm(mesh.triangles[:, i] - mesh.triangles[:, (i + 1) % 3], axis=1) for i in range(3))
+    area = mesh.area_faces
+    circum = a * b * c / (4.0 * area)
+    return float((radius - np.sqrt(radius ** 2 - circum ** 2)).max())
+
+
+@pytest.mark.parametrize("family", ["icosphere", "uv"])
+def test_sphere_chord_error_matches_the_analytic_formula(family):
+    ball = Sphere.make([0.0, 0.0, 0.0], 1.0)
+    levels = subdivision_levels(ball) if family == "icosphere" else uv_sphere_levels(ball)
+    for name, mesh in levels[:6]:
+        assert np.allclose(np.linalg.norm(mesh.vertices, axis=1), 1.0)        # inscribed
+        measured = geometric_error(ball, mesh, samples=200000)[0]
+        expected = sagitta(mesh)
+        # vertices and face centres are sampled, not circumcentres: within 10 %, never above
+        assert expected * 0.9 <= measured <= expected * (1 + 1e-9), (name, measured, expected)
+    ico0 = subdivision_levels(ball)[0][1]
+    r_in = np.sqrt(3.0) * (3.0 + np.sqrt(5.0)) / (3.0 * np.sqrt(10.0 + 2.0 * np.sqrt(5.0)))
+    assert geometric_error(ball, ico0)[0] == pytest.approx(1.0 - r_in, rel=1e-9)   # icosahedron: 1 - inradius
+
+
+def test_levels_span_six_decades_and_error_falls():
+    for obj in (Sphere.make([0.0, 0.0, 0.0], 1.0), Cylinder.make([0, -1, 0], [0, 1, 0], 0.5),
+                Box([0.0, 0.0, 0.0], [0.5, 0.4, 0.3])):
+        levels = subdivision_levels(obj)
+        tris = [len(m.faces) for _, m in levels]
+        assert len(levels) >= 6 and tris[0] <= 20 and tris[-1] >= 5e5 and tris == sorted(tris)
+        errs = [geometric_error(obj, m)[0] for _, m in levels[:5]]
+        if obj.TYPE == "box":
+            assert max(errs) < 1e-12                     # exact at every level
+        else:
+            assert all(b < a for a, b in zip(errs, errs[1:])), errs
+    # a cylinder of n sections: the chord error r (1 - cos(pi / n)), exactly
+    rod = Cylinder.make([0, -1, 0], [0, 1, 0], 0.5)
+    for name, mesh in subdivision_levels(rod)[:5]:
+        n = int(name.split()[0])
+        assert geometric_error(rod, mesh)[0] == pytest.approx(0.5 * (1 - np.cos(np.pi / n)), rel=0.05), name
+    dec = decimation_levels(Sphere.make([0.0, 0.0, 0.0], 1.0), subdivision_levels(Sphere.make([0, 0, 0], 1.0))[:6])
+    assert [len(m.faces) for _, m in dec][:3] == [20, 80, 320] or len(dec) >= 5
+
+
+def test_distances():
+    box = Box([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+    pts = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.5, 0.2, 0.0]])
+    assert np.allclose(surface_distance(box, pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
+    mesh = trimesh.creation.box(extents=[2, 2, 2])
+    assert np.allclose(distance_to_mesh(mesh, pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
+
+
+def test_silhouette_error_is_subpixel():
+    truth = np.zeros((20, 20), dtype=bool)
+    truth[:, :10] = True
+    shifted = np.zeros_like(truth)
+    shifted[:, :13] = True
+    assert silhouette_error(shifted, truth) == (2.5, 1.5)     # whole pixels, less half a pixel
+    assert silhouette_error(truth, truth) == (0.0, 0.0)
+
+
+@pytest.mark.gl
+def test_sweep_claims_and_memory_accounting(renderer):
+    ball = Sphere.make([0.0, 0.0, 0.0], 1.0, Material("grey", (0.7, 0.7, 0.7), 0.3, 20.0))
+    sc = scene(Camera(eye=[0.0, 0.0, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(64, 64)), ball)
+    rows = object_rows(renderer, sc, ball, Settings(resolution=(64, 64), zooms=(1.0, 100.0, 10000.0), frames=1,
+                                                    warmup=0, decimation=False, max_triangles=6000))
+    mesh = [r for r in rows if r["path"] == "mesh" and r["family"] == "subdivision"]
+    proc = {r["zoom"]: r for r in rows if r["path"] == "procedural"}
+    for zoom in (1.0, 100.0, 10000.0):
+        here = [r for r in mesh if r["zoom"] == zoom]
+        assert all(r["silhouette_err_px"] >= proc[zoom]["silhouette_err_px"] for r in here), zoom
+        assert max(r["silhouette_err_px"] for r in here) > proc[zoom]["silhouette_err_px"]
+        assert proc[zoom]["depth_err_rel_max"] < 1e-5
+    at1 = sorted((r for r in mesh if r["zoom"] == 1.0), key=lambda r: r["triangles"])
+    errs = [r["silhouette_err_px"] for r in at1]
+    assert all(b < a or b == a == 0.0 for a, b in zip(errs, errs[1:])), errs
+    assert all(b["geom_err_max"] < a["geom_err_max"] for a, b in zip(at1, at1[1:]))
+    # Memory: what the GL buffers hold, read back from the moderngl objects.
+    for r in at1:
+        level = next(m for n, m in subdivision_levels(ball) if n == r["level"])
+        gpu = renderer.prepare(scene(sc.camera, Mesh.from_trimesh(level)))
+        try:
+            sizes = sum(b.size for p in gpu.passes for b in p.buffers)
+            assert r["memory_bytes"] == sizes == gpu.memory_bytes()
+            assert sizes == len(level.vertices) * 24 + len(level.faces) * 12
+        finally:
+            gpu.release()
+        assert r["vertices"] == 3 * r["triangles"]
+    assert proc[1.0]["memory_bytes"] == 16 and proc[1.0]["vertices"] == 6      # one vec4, one quad
+    best = cheapest(rows, 0.5)
+    first = next(t for t in best if t["zoom"] == 1.0)
+    assert first["mesh"] is not None and first["mesh"]["silhouette_err_px"] <= 0.5
+    assert all(r["triangles"] >= first["mesh"]["triangles"] for r in at1 if r["silhouette_err_px"] <= 0.5)
+    assert next(t for t in best if t["zoom"] == 10000.0)["mesh"] is None     # no level holds 0.5 px at 1e4x
+
+
+@pytest.mark.gl
+def test_compare_command_writes_every_output(tmp_path, renderer):
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "gpuobjects", "compare", str(scene_dir() / "compare_sphere.toml"),
+                        "-o", str(out), "--width", "48", "--zooms", "1,100", "--frames", "1",
+                        "--max-triangles", "2000", "--no-decimation", "--target-error", "1"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    names = {p.name for p in out.iterdir()}
+    assert {"results.csv", "results.json", "summary.md", "pareto_error_vs_time.png", "memory_vs_error.png",
+            "silhouette_error_vs_zoom.png"} <= names
+    assert not any(n.startswith(".") for n in names)                      # no temporary left
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    for key in ("object", "path", "level", "triangles", "zoom", "silhouette_err_px", "depth_err_rel_max",
+                "normal_err_deg_max", "memory_bytes", "upload_bytes", "frame_ms"):
+        assert key in rows[0]
+    assert {row["path"] for row in rows} == {"procedural", "mesh"}
+    data = json.loads((out / "results.json").read_text())
+    assert len(data["rows"]) == len(rows) and data["target"]
+    assert "Cheapest mesh level" in (out / "summary.md").read_text()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--zooms", "0.5"], "--zooms"), (["--zooms", "a,b"], "--zooms"), (["--target-error", "0"], "--target-error"),
+])
+def test_compare_bad_options_exit_2(tmp_path, args, words):
+    r = subprocess.run([sys.executable, "-m", "gpuobjects", "compare", "-o", str(tmp_path / "o"), *args],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2 and words in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()
