@@ -70,7 +70,12 @@ def _marching_quadric(q: Quadric, n: int) -> trimesh.Trimesh:
     verts = verts + lo
     on_box = np.max(np.maximum(blo - verts, verts - bhi), axis=1) > -1e-9 * np.abs(hi - lo).max()
     moved = verts.copy()
-    moved[~on_box] = _project_to_quadric(q, verts[~on_box])
+    projected = _project_to_quadric(q, verts[~on_box])
+    # Newton from a vertex near an edge of the box may run to another part
+    # of the quadric: keep only steps within a grid cell.
+    cell = float(np.max(spacing))
+    near = np.linalg.norm(projected - verts[~on_box], axis=1) <= cell
+    moved[np.flatnonzero(~on_box)[near]] = projected[near]
     mesh = trimesh.Trimesh(moved, faces[:, ::-1], process=True)
     mesh.fix_normals()
     return mesh

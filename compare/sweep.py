@@ -9,7 +9,7 @@ Rows (one per object, path, level, zoom) hold DESIGN.md's columns:
   centre to the true silhouette, found by bisecting the twin's coverage to
   1e-4 px (``silhouette_error``); 0 where coverage agrees.
 * ``depth_err_rel_max``, ``normal_err_deg_max``: where both show the object,
-  away from the twin's silhouette and depth edges.
+  a pixel away from the twin's silhouettes, depth jumps and creases.
 * ``color_rmse``: over the pixels either covers, linear RGB.
 * ``geom_err_max``, ``geom_err_mean`` (mesh levels, zoom 1 rows): two-sided
   distance between the mesh and the true surface, in world units, relative
@@ -24,6 +24,9 @@ Rows (one per object, path, level, zoom) hold DESIGN.md's columns:
 * ``frame_ms``: median wall clock of draw + glFinish over ``frames`` frames
   after warm-up; ``gl_ms``: the GL time query (on llvmpipe it ends before
   the deferred rasterisation runs, so it under-reports there).
+* ``pyrender_ms`` (mesh rows at zoom 1, perspective cameras, when pyrender
+  is installed): the same mesh and camera through pyrender's
+  OffscreenRenderer (:mod:`gpuobjects.compare.pyrender_timing`).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ from .levels import decimation_levels, subdivision_levels, uv_sphere_levels
 COLUMNS = ("object", "type", "path", "family", "level", "triangles", "zoom", "silhouette_err_px",
            "silhouette_err_px_mean", "depth_err_rel_max", "normal_err_deg_max", "color_rmse", "geom_err_max",
            "geom_err_mean", "geom_err_rel", "memory_bytes", "upload_bytes", "vertices", "fragments", "frame_ms",
-           "gl_ms")
+           "gl_ms", "pyrender_ms")
 ZOOMS = (1.0, 10.0, 100.0, 1000.0, 10000.0)
 
 
@@ -55,6 +58,7 @@ class Settings:
     warmup: int = 2
     decimation: bool = True
     max_triangles: int = 1_400_000
+    pyrender: bool = True
 
 
 # -- image metrics ------------------------------------------------------------------
@@ -127,15 +131,21 @@ def silhouette_error(coverage, truth, scene=None, camera=None, directions=16, st
     return float(best.max()), float(best.mean())
 
 
-def _edges(ids, depth):
+def _edges(ids, depth, normal):
+    """Pixels next to the twin's silhouettes, depth jumps (2 %) and creases
+    (normals 20 degrees apart), dilated by one pixel."""
     d = np.where(np.isfinite(depth), depth, 1e30)
+    n = np.nan_to_num(normal)
     edge = np.zeros(ids.shape, dtype=bool)
     for axis in (0, 1):
         a = np.take(d, range(d.shape[axis] - 1), axis)
         b = np.take(d, range(1, d.shape[axis]), axis)
         ia = np.take(ids, range(ids.shape[axis] - 1), axis)
         ib = np.take(ids, range(1, ids.shape[axis]), axis)
-        jump = (np.abs(a - b) > 0.02 * np.minimum(a, b)) | (ia != ib)
+        na = np.take(n, range(n.shape[axis] - 1), axis)
+        nb = np.take(n, range(1, n.shape[axis]), axis)
+        crease = np.einsum("...k,...k->...", na, nb) < np.cos(np.radians(20.0))
+        jump = (np.abs(a - b) > 0.02 * np.minimum(a, b)) | (ia != ib) | crease
         lo = [slice(None)] * 2
         hi = [slice(None)] * 2
         lo[axis] = slice(0, -1)
@@ -148,7 +158,7 @@ def _edges(ids, depth):
 def image_metrics(frame, ref, scene=None, camera=None) -> dict:
     truth = ref.coverage
     s_max, s_mean = silhouette_error(frame.coverage, truth, scene, camera)
-    same = frame.coverage & truth & ~_edges(ref.object_id, ref.depth)
+    same = frame.coverage & truth & ~_edges(ref.object_id, ref.depth, ref.normal)
     out = dict(silhouette_err_px=s_max, silhouette_err_px_mean=s_mean, depth_err_rel_max=0.0,
                normal_err_deg_max=0.0)
     if same.any():
@@ -374,13 +384,17 @@ def object_rows(renderer, scene, obj, settings: Settings, progress=None) -> list
                if len(mesh.faces) <= settings.max_triangles]
     base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
     rows = []
-    meshes = [(fam, name, mesh, Mesh.from_trimesh(mesh, material=_material_of(obj), name=name))
-              for fam, name, mesh in levels]
+    meshes = [(fam, name, mesh, mesh_object(mesh, _material_of(obj), name)) for fam, name, mesh in levels]
     geometry = {}
     for fam, name, mesh, _ in meshes:
         geometry[(fam, name)] = geometric_error(obj, mesh)
     lo, hi = obj.bounds()
     radius = 0.5 * np.linalg.norm(hi - lo)
+    pyrender_ms = {}
+    if settings.pyrender and not camera.orthographic:
+        from .pyrender_timing import time_levels
+
+        pyrender_ms = time_levels([(name, mesh) for _, name, mesh, _ in meshes], camera, frames=settings.frames)
     for zoom in settings.zooms:
         cam = zoomed(camera, point, zoom)
         view = alone.with_camera(cam)
@@ -395,10 +409,19 @@ def object_rows(renderer, scene, obj, settings: Settings, progress=None) -> list
             g_max, g_mean = geometry[(fam, name)]
             rows.append({**base, "path": "mesh", "family": fam, "level": name, "triangles": len(mesh.faces),
                          "zoom": zoom, **image_metrics(cost.pop("frame"), ref, view, cam), "geom_err_max": g_max,
-                         "geom_err_mean": g_mean, "geom_err_rel": g_max / radius, **cost})
+                         "geom_err_mean": g_mean, "geom_err_rel": g_max / radius, **cost,
+                         "pyrender_ms": pyrender_ms.get(name) if zoom == settings.zooms[0] else None})
             if progress:
                 progress()
     return rows
+
+
+def mesh_object(mesh, material=None, name="") -> Mesh:
+    """A level as the mesh path draws it: smooth vertex normals, split where
+    faces meet at more than 30 degrees (trimesh's smooth shading), so a
+    cylinder's rim or a box's edges are not rounded by averaged normals."""
+    shaded = mesh.smooth_shaded if len(mesh.faces) > 1 else mesh
+    return Mesh.from_trimesh(shaded, material=material, name=name)
 
 
 def _material_of(obj):

@@ -120,6 +120,8 @@ def cmd_compare(args) -> int:
         raise InputError(f"--zooms must be numbers separated by commas, got {args.zooms!r}") from None
     if not zooms or any(not (z >= 1.0) or z != z for z in zooms):
         raise InputError(f"--zooms must all be >= 1, got {args.zooms!r}")
+    if args.frames < 1 or args.max_triangles < 1:
+        raise InputError("--frames and --max-triangles must be >= 1")
     if args.target_error is not None and not args.target_error > 0.0:
         raise InputError(f"--target-error must be > 0 pixels, got {args.target_error:g}")
     scene, camera = _scene_and_camera(args)
@@ -128,7 +130,8 @@ def cmd_compare(args) -> int:
         raise InputError("the scene has no GPU Object to compare (meshes and sphere sets are left out)",
                          file=scene.path)
     settings = Settings(resolution=camera.resolution, zooms=zooms, frames=args.frames,
-                        decimation=not args.no_decimation, max_triangles=args.max_triangles)
+                        decimation=not args.no_decimation, max_triangles=args.max_triangles,
+                        pyrender=not args.no_pyrender)
     renderer = Renderer()
     rows = []
     from tqdm import tqdm
@@ -182,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--frames", type=int, default=10, help="timed frames per measurement (median)")
     compare.add_argument("--max-triangles", type=int, default=1_400_000, help="skip mesh levels above this")
     compare.add_argument("--no-decimation", action="store_true", help="leave out the fast-simplification family")
+    compare.add_argument("--no-pyrender", action="store_true", help="do not time the meshes through pyrender")
     compare.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
     compare.set_defaults(func=cmd_compare)
     return parser

@@ -16,8 +16,8 @@ import trimesh
 from builders import Camera, scene
 from gpuobjects import Material, Mesh
 from gpuobjects.compare.levels import decimation_levels, subdivision_levels, uv_sphere_levels
-from gpuobjects.compare.sweep import (Settings, cheapest, distance_to_mesh, geometric_error, object_rows,
-                                      silhouette_error, surface_distance)
+from gpuobjects.compare.sweep import (Settings, cheapest, distance_to_mesh, geometric_error, mesh_object,
+                                      object_rows, silhouette_error, surface_distance)
 from gpuobjects.primitives import Box, Cylinder, Sphere
 from gpuobjects.resources import scene_dir
 
@@ -104,15 +104,21 @@ def test_sweep_claims_and_memory_accounting(renderer):
     # Memory: what the GL buffers hold, read back from the moderngl objects.
     for r in at1:
         level = next(m for n, m in subdivision_levels(ball) if n == r["level"])
-        gpu = renderer.prepare(scene(sc.camera, Mesh.from_trimesh(level)))
+        drawn = mesh_object(level)
+        gpu = renderer.prepare(scene(sc.camera, drawn))
         try:
             sizes = sum(b.size for p in gpu.passes for b in p.buffers)
             assert r["memory_bytes"] == sizes == gpu.memory_bytes()
-            assert sizes == len(level.vertices) * 24 + len(level.faces) * 12
+            assert sizes == len(drawn.vertices) * 24 + len(drawn.faces) * 12
         finally:
             gpu.release()
         assert r["vertices"] == 3 * r["triangles"]
     assert proc[1.0]["memory_bytes"] == 16 and proc[1.0]["vertices"] == 6      # one vec4, one quad
+    from gpuobjects.compare.pyrender_timing import available
+
+    if available():                     # the same meshes through pyrender, timed in its own process
+        assert all(r["pyrender_ms"] > 0.0 for r in at1)
+        assert all(r["pyrender_ms"] is None for r in mesh if r["zoom"] != 1.0)
     best = cheapest(rows, 0.5)
     first = next(t for t in best if t["zoom"] == 1.0)
     assert first["mesh"] is not None and first["mesh"]["silhouette_err_px"] <= 0.5
