@@ -47,8 +47,12 @@ def time_levels(levels, camera, frames=5) -> dict[str, float]:
             arrays[f"f{i}"] = np.asarray(mesh.faces, dtype=np.int32)
         np.savez(path, **arrays)
         env = {**os.environ, "PYOPENGL_PLATFORM": os.environ.get("PYOPENGL_PLATFORM", "egl")}
+        if env.get("PYTHONPATH"):
+            env["PYTHONPATH"] = os.pathsep.join(str(Path(p).resolve()) for p in env["PYTHONPATH"].split(os.pathsep))
+        # From the temporary folder: a source checkout in the working folder
+        # must not shadow the installed package (its compare/ lies outside).
         out = subprocess.run([sys.executable, "-m", "gpuobjects.compare.pyrender_timing", str(path)],
-                             capture_output=True, text=True, env=env, timeout=1800)
+                             capture_output=True, text=True, env=env, timeout=1800, cwd=tmp)
         if out.returncode != 0:
             raise RuntimeError(f"pyrender timing failed: {out.stderr.strip().splitlines()[-1:]}")
         return json.loads(out.stdout)
