@@ -47,6 +47,7 @@ from ..images import write_frame
 from ..primitives import Box, Cone, Cylinder, Mesh, Parallelepiped, Quadric, Sphere, Tetrahedron
 from ..reference import render_reference, unstable_pixels
 from ..scene import load_scene
+from .sweep import edges
 from .tessellate import csg_mesh
 
 OPENSCAD_FOV = 22.5
@@ -178,28 +179,12 @@ def image_ms(renderer, scene, camera, size, repeats) -> float:
     return 1e3 * (one(size) - one(16))
 
 
-def depth_edges(depth) -> np.ndarray:
-    """Pixels next to a jump of the twin's depth (over 2 %) or to its silhouette."""
-    d = np.where(np.isfinite(depth), depth, 1e30)
-    edge = np.zeros(d.shape, dtype=bool)
-    for axis in (0, 1):
-        a, b = np.take(d, range(d.shape[axis] - 1), axis), np.take(d, range(1, d.shape[axis]), axis)
-        jump = np.abs(a - b) > 0.02 * np.minimum(a, b)
-        lo = [slice(None)] * 2
-        hi = [slice(None)] * 2
-        lo[axis] = slice(0, -1)
-        hi[axis] = slice(1, None)
-        edge[tuple(lo)] |= jump
-        edge[tuple(hi)] |= jump
-    return edge
-
-
 def accuracy(renderer, scene, twin_scene, camera):
     """(max relative depth error where both cover the same surface, i.e. off
     the twin's depth edges; coverage mismatches off the 1e-3 px band)."""
     frame = renderer.render(scene, camera)
     ref = render_reference(twin_scene, camera)
-    both = frame.coverage & ref.coverage & ~depth_edges(ref.depth)
+    both = frame.coverage & ref.coverage & ~edges(ref.object_id, ref.depth)
     rel = np.abs(frame.depth[both] - ref.depth[both]) / ref.depth[both]
     band = unstable_pixels(twin_scene, camera)
     mismatch = (frame.coverage != ref.coverage) & ~band

@@ -135,16 +135,12 @@ def subdivision_levels(obj) -> list[tuple[str, trimesh.Trimesh]]:
         m[:3, 3] = center
         return [(f"icosphere {s}", trimesh.creation.icosphere(s, 1.0).apply_transform(m)) for s in ICO_LEVELS]
     if isinstance(obj, (Cylinder, Cone)):
-        out = []
-        for n in SECTIONS:
-            leaf = obj
-            out.append((f"{n} sections", leaf_mesh(leaf, n)))
-        return out
+        return [(f"{n} sections", leaf_mesh(obj, n)) for n in SECTIONS]
     if isinstance(obj, (Box, Parallelepiped, Tetrahedron)):
         base = leaf_mesh(obj, 0)
         return _subdivided(base, _steps_to(len(base.faces)))
     if isinstance(obj, (Triangle, Parallelogram)):
-        v = np.asarray(obj.vertices_world() if hasattr(obj, "vertices_world") else _planar_vertices(obj))
+        v = _planar_vertices(obj)
         faces = [[0, 1, 2]] if len(v) == 3 else [[0, 1, 2], [0, 2, 3]]
         base = trimesh.Trimesh(v, faces, process=False)
         return _subdivided(base, _steps_to(len(base.faces)))

@@ -131,11 +131,11 @@ def silhouette_error(coverage, truth, scene=None, camera=None, directions=16, st
     return float(best.max()), float(best.mean())
 
 
-def _edges(ids, depth, normal):
-    """Pixels next to the twin's silhouettes, depth jumps (2 %) and creases
-    (normals 20 degrees apart), dilated by one pixel."""
+def edges(ids, depth, normal=None):
+    """Pixels next to the twin's silhouettes, depth jumps (2 %) and, given
+    normals, creases (normals 20 degrees apart), dilated by one pixel."""
     d = np.where(np.isfinite(depth), depth, 1e30)
-    n = np.nan_to_num(normal)
+    n = np.nan_to_num(normal) if normal is not None else np.zeros((*d.shape, 3))
     edge = np.zeros(ids.shape, dtype=bool)
     for axis in (0, 1):
         a = np.take(d, range(d.shape[axis] - 1), axis)
@@ -144,7 +144,7 @@ def _edges(ids, depth, normal):
         ib = np.take(ids, range(1, ids.shape[axis]), axis)
         na = np.take(n, range(n.shape[axis] - 1), axis)
         nb = np.take(n, range(1, n.shape[axis]), axis)
-        crease = np.einsum("...k,...k->...", na, nb) < np.cos(np.radians(20.0))
+        crease = (np.einsum("...k,...k->...", na, nb) < np.cos(np.radians(20.0))) if normal is not None else False
         jump = (np.abs(a - b) > 0.02 * np.minimum(a, b)) | (ia != ib) | crease
         lo = [slice(None)] * 2
         hi = [slice(None)] * 2
@@ -158,7 +158,7 @@ def _edges(ids, depth, normal):
 def image_metrics(frame, ref, scene=None, camera=None) -> dict:
     truth = ref.coverage
     s_max, s_mean = silhouette_error(frame.coverage, truth, scene, camera)
-    same = frame.coverage & truth & ~_edges(ref.object_id, ref.depth, ref.normal)
+    same = frame.coverage & truth & ~edges(ref.object_id, ref.depth, ref.normal)
     out = dict(silhouette_err_px=s_max, silhouette_err_px_mean=s_mean, depth_err_rel_max=0.0,
                normal_err_deg_max=0.0)
     if same.any():

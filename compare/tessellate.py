@@ -4,8 +4,8 @@
 trimesh's own creators (icosphere, box, cylinder, revolve), ``segments``
 being the facets around a circle (icosphere subdivisions follow from it).
 ``csg_mesh(csg, segments)`` combines the leaves' meshes by the CSG tree with
-trimesh's booleans on the manifold3d engine. Quadrics clipped to boxes have
-no creator; they raise ``NotImplementedError`` here.
+trimesh's booleans on the manifold3d engine. Quadrics clipped to boxes are
+marching cubes of their implicit form on a grid of ``segments`` cells.
 """
 
 from __future__ import annotations
@@ -59,6 +59,10 @@ def leaf_mesh(leaf, segments: int = 64) -> trimesh.Trimesh:
         m[:3, :3] = axes
         m[:3, 3] = center
         return mesh.apply_transform(m)
+    if isinstance(leaf, Quadric):
+        from .levels import _marching_quadric
+
+        return _marching_quadric(leaf, max(16, min(256, segments)))       # a grid of ``segments`` cells
     raise NotImplementedError(f"no tessellation of {leaf.TYPE} {getattr(leaf, 'name', '')!r} yet")
 
 
