@@ -7,7 +7,9 @@ cylinder, cone by revolution, box), the faces of the planar polytopes
 subdivided (parallelepiped, tetrahedron, triangle, parallelogram: exact at
 their first level), a polygon fan for the circle, marching cubes of the
 implicit form with every vertex moved onto the surface for clipped quadrics
-and conics (``skimage``), and manifold3d booleans for CSG objects.
+and marching squares for conics (``skimage``), refined beyond the grids by
+subdivision with the new points moved onto the surface or curve, and
+manifold3d booleans for CSG objects.
 ``decimation_levels(obj)`` derives a second family from the densest mesh
 with fast-simplification, so subdivision and decimation can be compared.
 
@@ -81,9 +83,12 @@ def _marching_quadric(q: Quadric, n: int) -> trimesh.Trimesh:
     return mesh
 
 
-def _conic_mesh(c: Conic, n: int) -> trimesh.Trimesh:
+def _conic_mesh(c: Conic, n: int, refine: int = 1) -> trimesh.Trimesh:
     """The conic's region on an n x n grid of its rectangles by marching squares, triangulated
-    as a fan of each contour around its centroid (regions are star-shaped from it here)."""
+    as a fan of each contour around its centroid (regions are star-shaped from it here).
+    ``refine`` > 1 splits every contour edge that many times and moves the new
+    points onto the conic (Newton along the gradient of f), so levels beyond
+    what a grid can hold stay on the curve."""
     from skimage.measure import find_contours
 
     tris = []
@@ -100,6 +105,11 @@ def _conic_mesh(c: Conic, n: int) -> trimesh.Trimesh:
         for contour in find_contours(field, 0.0):
             px = lo[0] + contour[:, 0] * (hi[0] - lo[0]) / (n - 1)
             py = lo[1] + contour[:, 1] * (hi[1] - lo[1]) / (n - 1)
+            if refine > 1:
+                s = np.arange(refine) / refine
+                px = np.concatenate([(1 - s) * a + s * b for a, b in zip(px[:-1], px[1:])] + [px[-1:]])
+                py = np.concatenate([(1 - s) * a + s * b for a, b in zip(py[:-1], py[1:])] + [py[-1:]])
+                px, py = _onto_conic(c, px, py)
             cx, cy = px.mean(), py.mean()
             for i in range(len(px) - 1):
                 tris.append([(cx, cy), (px[i], py[i]), (px[i + 1], py[i + 1])])
@@ -110,6 +120,39 @@ def _conic_mesh(c: Conic, n: int) -> trimesh.Trimesh:
     flip = mesh.face_normals @ normal < 0
     mesh.faces[flip] = mesh.faces[flip][:, ::-1]
     return mesh
+
+
+def _onto_conic(c: Conic, x, y, iterations=3):
+    """Points moved onto f(x, y) = 0 along the gradient, except where the
+    extent's box edge is nearer (those stay: they are the region's border)."""
+    m = c.matrix
+    for _ in range(iterations):
+        f = c.f(x, y)
+        gx = 2.0 * (m[0, 0] * x + m[0, 1] * y + m[0, 2])
+        gy = 2.0 * (m[0, 1] * x + m[1, 1] * y + m[1, 2])
+        gg = np.where(gx * gx + gy * gy > 0, gx * gx + gy * gy, 1.0)
+        nx, ny = x - f * gx / gg, y - f * gy / gg
+        if c.extent is not None:
+            ex, ey = c.extent
+            border = (np.abs(x) >= ex * (1 - 1e-9)) | (np.abs(y) >= ey * (1 - 1e-9))
+            nx, ny = np.where(border, x, nx), np.where(border, y, ny)
+        x, y = nx, ny
+    return x, y
+
+
+def _refined_quadric(q: Quadric, n: int, steps: int) -> trimesh.Trimesh:
+    """The grid-n marching-cubes mesh subdivided ``steps`` times, new lateral vertices projected."""
+    mesh = _marching_quadric(q, n)
+    v, f = mesh.vertices, mesh.faces
+    lo, hi = q.bounds_box
+    for _ in range(steps):
+        v, f = trimesh.remesh.subdivide(v, f)
+        on_box = np.max(np.maximum(lo - v, v - hi), axis=1) > -1e-9 * np.abs(hi - lo).max()
+        projected = _project_to_quadric(q, v[~on_box])
+        near = np.linalg.norm(projected - v[~on_box], axis=1) <= np.max(hi - lo) / n
+        idx = np.flatnonzero(~on_box)[near]
+        v[idx] = projected[near]
+    return trimesh.Trimesh(v, f, process=False)
 
 
 def _disk(center, radius, normal, n) -> trimesh.Trimesh:
@@ -147,9 +190,11 @@ def subdivision_levels(obj) -> list[tuple[str, trimesh.Trimesh]]:
     if isinstance(obj, Circle):
         return [(f"{n}-gon", _disk(obj.center, obj.radius, obj.normal, n)) for n in SECTIONS]
     if isinstance(obj, Quadric):
-        return [(f"grid {n}", _marching_quadric(obj, n)) for n in (8, 16, 32, 64, 128, 256)]
+        return [(f"grid {n}", _marching_quadric(obj, n)) for n in (8, 16, 32, 64, 128, 256)] + \
+            [("grid 256 subdivided", _refined_quadric(obj, 256, 1))]
     if isinstance(obj, Conic):
-        return [(f"grid {n}", _conic_mesh(obj, n)) for n in (8, 32, 128, 512, 2048, 8192)]
+        return [(f"grid {n}", _conic_mesh(obj, n)) for n in (8, 32, 128, 512, 2048, 8192)] + \
+            [(f"grid 512 x {k} on the curve", _conic_mesh(obj, 512, k)) for k in (16, 64, 256)]
     if isinstance(obj, Csg):
         return [(f"{n} segments", csg_mesh(obj, n)) for n in (8, 16, 32, 64, 128, 256)]
     raise NotImplementedError(f"no mesh levels for {obj.TYPE}")
