@@ -143,16 +143,7 @@ def frame_ms(renderer, scene, camera, frames=30, warmup=5) -> float:
     gpu = renderer.prepare(scene)
     try:
         target = renderer.target(camera.width, camera.height)
-        for _ in range(warmup):
-            renderer.draw(gpu, camera, target)
-        renderer.ctx.finish()
-        times = []
-        for _ in range(frames):
-            start = time.perf_counter()
-            renderer.draw(gpu, camera, target)
-            renderer.ctx.finish()
-            times.append(time.perf_counter() - start)
-        return 1e3 * statistics.median(times)
+        return statistics.median(renderer.time_frames(gpu, camera, target, frames, warmup))
     finally:
         gpu.release()
 

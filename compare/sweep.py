@@ -32,7 +32,6 @@ Rows (one per object, path, level, zoom) hold DESIGN.md's columns:
 from __future__ import annotations
 
 import statistics
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -310,22 +309,16 @@ def measure_frame(renderer, scene, camera, settings) -> dict:
         target = renderer.target(camera.width, camera.height, normals=True)
         for _ in range(settings.warmup):
             renderer.draw(gpu, camera, target)
-        renderer.ctx.finish()
         query = renderer.ctx.query(samples=True, primitives=True, time=True)
         with query:
             renderer.draw(gpu, camera, target)
         renderer.ctx.finish()
-        times = []
-        for _ in range(settings.frames):
-            start = time.perf_counter()
-            renderer.draw(gpu, camera, target)
-            renderer.ctx.finish()
-            times.append(time.perf_counter() - start)
+        times = renderer.time_frames(gpu, camera, target, settings.frames)
         frame = target.read(camera)
         per_frame = sum(192 for p in gpu.passes if p.RAY_CAST and not p.buffers)
         return dict(frame=frame, memory_bytes=gpu.memory_bytes(), upload_bytes=gpu.upload_bytes() + per_frame,
                     vertices=3 * query.primitives, fragments=query.samples,
-                    frame_ms=1e3 * statistics.median(times), gl_ms=query.elapsed * 1e-6)
+                    frame_ms=statistics.median(times), gl_ms=query.elapsed * 1e-6)
     finally:
         gpu.release()
 

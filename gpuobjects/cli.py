@@ -62,17 +62,7 @@ def cmd_bench(args) -> int:
     renderer.draw(gpu_scene, camera, target)
     renderer.ctx.finish()
     first_frame_ms = (time.perf_counter() - t0) * 1e3
-    for _ in range(args.warmup):
-        renderer.draw(gpu_scene, camera, target)
-    renderer.ctx.finish()
-    # Wall clock around draw + glFinish: on llvmpipe GL time queries end
-    # before the deferred rasterisation runs, so they would under-report.
-    times = []
-    for _ in range(args.frames):
-        start = time.perf_counter()
-        renderer.draw(gpu_scene, camera, target)
-        renderer.ctx.finish()
-        times.append((time.perf_counter() - start) * 1e3)
+    times = renderer.time_frames(gpu_scene, camera, target, args.frames, args.warmup)
     result = {
         "scene": str(scene.path),
         "width": camera.width,

@@ -14,7 +14,7 @@ import pytest
 import trimesh
 
 from builders import Camera, scene
-from gpuobjects import Material, Mesh
+from gpuobjects import Material
 from gpuobjects.compare.levels import decimation_levels, subdivision_levels, uv_sphere_levels
 from gpuobjects.compare.sweep import (Settings, cheapest, distance_to_mesh, geometric_error, mesh_object,
                                       object_rows, silhouette_error, surface_distance)

@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from builders import LIGHTS, Camera, plane_mesh, scene
+from builders import Camera, plane_mesh, scene
 from conftest import erode, normal_error_deg
 from gpuobjects import Material, load_scene, render_reference
 from gpuobjects.environment import Environment, studio

@@ -147,6 +147,24 @@ class Renderer:
             ctx.disable(moderngl.DEPTH_TEST)
         ctx.enable_direct(GL_CLIP_DISTANCE0)
 
+    def time_frames(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, frames: int,
+                    warmup: int = 0) -> list[float]:
+        """Milliseconds of ``frames`` draws after ``warmup`` untimed ones, each
+        the wall clock around draw + glFinish (on llvmpipe GL time queries end
+        before the deferred rasterisation runs, so they would under-report)."""
+        import time
+
+        for _ in range(warmup):
+            self.draw(gpu_scene, camera, target)
+        self.ctx.finish()
+        times = []
+        for _ in range(frames):
+            start = time.perf_counter()
+            self.draw(gpu_scene, camera, target)
+            self.ctx.finish()
+            times.append((time.perf_counter() - start) * 1e3)
+        return times
+
     def render(self, scene, camera: Camera | None = None, *, normals: bool = False) -> Frame:
         """Upload, draw and read back one frame of ``scene``."""
         camera = camera or scene.camera

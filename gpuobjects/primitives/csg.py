@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import InputError
 from ..fields import Fields
 from ..lighting import Material
-from .base import Primitive, ViewTransform, pack
+from .base import ViewTransform
 
 MAX_LEAVES = 32
 """Leaves per CSG object: the inside state is one bit per leaf in a 32-bit word."""
