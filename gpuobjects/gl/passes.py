@@ -196,6 +196,13 @@ class MeshPass(Pass):
         vao.render(moderngl.TRIANGLES)
 
 
+def cast_uniforms(transform: ViewTransform) -> dict:
+    """Where a ray-cast pass casts from (``ray_near`` in common/camera.glsl):
+    the eye, or for a far object each ray's point nearest its anchor."""
+    return {"u_cast_near": int(not transform.from_eye),
+            "u_anchor": tuple(map(float, transform.point(transform.anchor)))}
+
+
 class PrimitivePass(Pass):
     """One analytic primitive: its bounding area drawn without vertex
     attributes, its parameters (``PRIM_VEC4S`` vec4, view space, formed in
@@ -219,8 +226,9 @@ class PrimitivePass(Pass):
     def draw(self, view: View, **extra_defines) -> None:
         defines, uniforms = material_setup(view, self.obj.material)
         program = self.program(view, defines, **extra_defines)
-        params = self.obj.gpu_params(view.transform)
-        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_prim=params)
+        transform = view.transform.for_object(*self.obj.bounds())
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
+                    u_prim=self.obj.gpu_params(transform), **cast_uniforms(transform))
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
 
@@ -257,11 +265,13 @@ class CsgPass(Pass):
         defines, uniforms = material_setup(view, self.material_features)
         program = self.programs.get(self.VERTEX, self.FRAGMENT,
                                     {**view.defines, **self.defines, **defines, **extra_defines}, self.chunks)
-        self.data.write(self.obj.gpu_rows(view.transform).tobytes())
+        transform = view.transform.for_object(*self.obj.box)
+        self.data.write(self.obj.gpu_rows(transform).tobytes())
         self.data.bind_to_uniform_block(self.BINDING)
         program.prog["CsgData"].binding = self.BINDING
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
-                    u_prim=self.box.gpu_params(view.transform))
+                    u_prim=self.box.gpu_params(transform), u_csg_merge=self.obj.merge_window,
+                    **cast_uniforms(transform))
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.box.bound_vertices)
 

@@ -141,12 +141,41 @@ def sort_hits(t, n):
 
 
 class ViewTransform:
-    """A rigid ``view_from_world`` applied in float64: points and directions."""
+    """A rigid ``view_from_world`` applied in float64: points and directions.
 
-    def __init__(self, view_from_world):
+    ``from_eye`` says where the GPU casts an object's rays from (decided per
+    object by :meth:`for_object`): True, from the eye; False, from each
+    ray's point nearest the object's anchor (``ray_near`` in
+    ``shaders/common/camera.glsl``), for objects more than ``FAR_SIZES``
+    of their size away. Planar offsets that rounding makes sensitive are
+    packed relative to :meth:`reference`: the eye (exact in float64, so a
+    face seen 1e-6 rad above its plane keeps its tiny offset) or the anchor
+    (so a far object's faces do not each carry ulps of the distance).
+    """
+
+    FAR_SIZES = 64.0
+
+    def __init__(self, view_from_world, from_eye: bool = True, anchor=None):
         m = np.asarray(view_from_world, dtype=np.float64)
+        self.matrix = m
         self.rotation = m[:3, :3]
         self.translation = m[:3, 3]
+        self.from_eye = from_eye
+        self.anchor = None if anchor is None else np.asarray(anchor, dtype=np.float64)
+
+    def for_object(self, lo, hi) -> "ViewTransform":
+        """This transform with the casting origin chosen for an object of bounds [lo, hi]."""
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        anchor = 0.5 * (lo + hi)
+        size = 0.5 * float(np.linalg.norm(hi - lo))
+        far = float(np.linalg.norm(self.point(anchor))) > self.FAR_SIZES * size
+        return ViewTransform(self.matrix, from_eye=not far, anchor=anchor)
+
+    def reference(self) -> np.ndarray:
+        """The view-space point sensitive offsets are packed relative to (see the class)."""
+        if self.from_eye or self.anchor is None:
+            return np.zeros(3)
+        return self.point(self.anchor)
 
     def point(self, p):
         return self.rotation @ np.asarray(p, dtype=np.float64) + self.translation

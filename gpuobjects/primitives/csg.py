@@ -26,7 +26,7 @@ every leaf along the ray, sorted; the inside state of each leaf (one bit per
 leaf, the parity of its crossings so far) and of the tree (a postfix program
 over those bits) follow the crossings; the first crossing beyond ``near``
 where the tree's state changes is the visible surface. Crossings closer
-than ``MERGE_REL`` (relative to ``t``) are one event, so coplanar faces
+than ``MERGE_REL`` of the leaves' size are one event, so coplanar faces
 (a box minus a box sharing a face) and tangent contacts change the state
 once, with no speckle; the event's surface is the lowest leaf whose
 crossing alone changes the state (a rule that rounding cannot reorder). The surface's outward normal is the leaf's, reversed
@@ -51,8 +51,12 @@ MAX_LEAVES = 32
 """Leaves per CSG object: the inside state is one bit per leaf in a 32-bit word."""
 MAX_DEPTH = 32
 """Deepest stack of the postfix program (a 32-bit word of booleans)."""
-MERGE_REL = 1e-5
-"""Crossings within ``MERGE_REL * |t|`` of a group's first are one event (= CSG_MERGE in csg.glsl)."""
+MERGE_REL = 4e-7
+"""Crossings within ``MERGE_REL`` times the leaves' size (:attr:`Csg.merge_window`) of a group's
+first are one event (``u_csg_merge`` in csg.glsl). Relative to the object's size, not to ``t``:
+the GPU casts from the ray's point nearest the object (``ray_near``), so its crossings carry
+errors of a few float32 ulps of the size at any distance; a window relative to ``t`` merged
+everything 1e6 sizes away, and features thinner than 1e-5 ``t`` anywhere."""
 
 OPS = {"union": 32, "intersection": 33, "difference": 34}
 """Postfix codes: below 32 push the state of that leaf, these combine the top two."""
@@ -279,6 +283,13 @@ class Csg:
     def bounds(self):
         return self.box
 
+    @functools.cached_property
+    def merge_window(self) -> float:
+        """Crossings closer than this (world units along a unit ray) are one event."""
+        lo = np.min([leaf.bounds()[0] for leaf in self.leaves], axis=0)
+        hi = np.max([leaf.bounds()[1] for leaf in self.leaves], axis=0)
+        return float(MERGE_REL * 0.5 * np.linalg.norm(hi - lo))
+
     @property
     def leaf_types(self) -> tuple[str, ...]:
         return tuple(sorted({leaf.TYPE for leaf in self.leaves}))
@@ -320,7 +331,7 @@ class Csg:
         count = np.zeros(r, dtype=np.int64)
         rows = np.arange(r)
         active = ~before & np.isfinite(t)
-        j = np.zeros(r, dtype=np.int64)
+        j = before.sum(axis=1)        # t is sorted: the crossings before t_from are a prefix
         # Walk group by group; every ray advances one group per step.
         while True:
             live = j < k
@@ -330,7 +341,7 @@ class Csg:
             idx = rows[live]
             jj = j[live]
             t0 = t[idx, jj]
-            window = t0 + MERGE_REL * np.abs(t0)
+            window = t0 + self.merge_window
             after = state[idx].copy()
             end = jj.copy()
             members = []

@@ -91,7 +91,7 @@ class Circle(Primitive):
 class Triangle(Primitive):
     """A triangle ``vertices`` (3, 3). Watertight ray test (Woop, Benthin, Wald 2013).
 
-    GPU: the three vertices. Bound: the triangle, each edge moved out by half a pixel.
+    GPU: the three vertices and the unit normal. Bound: the triangle, each edge moved out by half a pixel.
     """
 
     TYPE = "triangle"
@@ -132,7 +132,9 @@ class Triangle(Primitive):
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
     def gpu_params(self, view: ViewTransform):
-        return pack(*(view.point(p) for p in self.vertices))
+        v = self.vertices
+        n = np.cross(v[1] - v[0], v[2] - v[0])
+        return pack(*(view.point(p) for p in v), view.vector(n / np.linalg.norm(n)))
 
 
 def watertight_triangle(origins, dirs, p0, p1, p2):
@@ -171,8 +173,9 @@ def watertight_triangle(origins, dirs, p0, p1, p2):
 class Parallelogram(Primitive):
     """``corner`` (3,) and two edge vectors ``edge1``, ``edge2`` (3,), not parallel.
 
-    GPU: ``corner, edge1, edge2, dual1, dual2`` (the dual vectors give the
-    edge coordinates of a point). Bound: the parallelogram widened by half a pixel.
+    GPU: ``corner, edge1, edge2, dual1, dual2, normal`` (the dual vectors give
+    the edge coordinates of a point; the unit normal is formed in float64,
+    as float32's cross product of a sliver's edges is off by percents). Bound: the parallelogram widened by half a pixel.
     """
 
     TYPE = "parallelogram"
@@ -218,7 +221,7 @@ class Parallelogram(Primitive):
     def gpu_params(self, view: ViewTransform):
         d1, d2 = _dual(self.edge1, self.edge2)
         return pack(view.point(self.corner), view.vector(self.edge1), view.vector(self.edge2),
-                    view.vector(d1), view.vector(d2))
+                    view.vector(d1), view.vector(d2), view.vector(self.normal))
 
 
 @dataclass(frozen=True, eq=False)

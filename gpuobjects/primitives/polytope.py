@@ -27,12 +27,24 @@ def _span_hits(lo, hi, n_lo, n_hi):
 _CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
 
 
+def _slab_offsets(view: ViewTransform, center, normals, widths):
+    """Rows ``(reference, 0), (lo0, hi0, lo1, hi1), (lo2, hi2)``: slab i holds
+    ``lo_i <= n_i . (x - reference) <= hi_i`` in view space, formed in float64."""
+    c = view.point(center) - view.reference()
+    offsets = []
+    for n, w in zip(normals, widths):
+        m = view.vector(n) @ c
+        offsets += [m - w, m + w]
+    return [*view.reference(), 0.0], offsets[:4], offsets[4:]
+
+
 @dataclass(frozen=True, eq=False)
 class Box(Primitive):
     """``center`` (3,), ``half_extents`` (3,) > 0, ``rotation`` (3, 3) box-to-world.
 
     Scene key ``rotation``: a 3 x 3 rotation matrix or ``[ax, ay, az, degrees]``.
-    GPU: ``(center, 0), (axis_i, half_i)`` for i = 0, 1, 2.
+    GPU: ``(center, 0), (axis_i, half_i)`` for i = 0, 1, 2, then the slabs'
+    offsets from the view's reference point (:func:`_slab_offsets`).
     """
 
     TYPE = "box"
@@ -82,7 +94,8 @@ class Box(Primitive):
         return c.min(axis=0), c.max(axis=0)
 
     def gpu_params(self, view: ViewTransform):
-        return pack(view.point(self.center), *([*view.vector(a), h] for a, h in zip(self.axes, self.half_extents)))
+        return pack(view.point(self.center), *([*view.vector(a), h] for a, h in zip(self.axes, self.half_extents)),
+                    *_slab_offsets(view, self.center, self.axes, self.half_extents))
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,7 +166,7 @@ class Parallelepiped(Primitive):
     def gpu_params(self, view: ViewTransform):
         normals, widths = self.slabs()
         return pack(view.point(self.center), *([*view.vector(n), w] for n, w in zip(normals, widths)),
-                    *(view.vector(0.5 * e) for e in self.edges))
+                    *(view.vector(0.5 * e) for e in self.edges), *_slab_offsets(view, self.center, normals, widths))
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,8 +177,8 @@ class Tetrahedron(Primitive):
     axis of :func:`gpuobjects.primitives.base.basis` of the direction.
 
     GPU: the four vertices (positively oriented; their w holds the incentre
-    and inradius) and the four outward face planes ``(n, w)``: inside where
-    ``n . x <= w``.
+    and inradius), the four outward face planes ``(n, w)`` and the view's
+    reference point r: inside where ``n . (x - r) <= w``.
     """
 
     TYPE = "tetrahedron"
@@ -253,8 +266,11 @@ class Tetrahedron(Primitive):
         nv = [view.vector(x) for x in n]
         center, radius = self.insphere()
         c = view.point(center)
+        # Offsets from the view's reference point (ViewTransform.reference),
+        # formed in float64.
+        ref = view.reference()
         return pack(*([*pts[i], (*c, radius)[i]] for i in range(4)),
-                    *([*nv[i], nv[i] @ pts[self.FACES[i][0]]] for i in range(4)))
+                    *([*nv[i], nv[i] @ (pts[self.FACES[i][0]] - ref)] for i in range(4)), ref)
 
 
 __all__ = ["Box", "Parallelepiped", "Tetrahedron"]

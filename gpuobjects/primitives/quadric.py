@@ -89,8 +89,10 @@ class Quadric(Primitive):
         c = _canonical(q, self.bounds_box)
         if np.abs(c[:3, :3]).max() < 1e-12:
             raise InputError("its quadratic part (upper-left 3 x 3) is zero: a plane, not a quadric", key="matrix")
+        # Singular values below 1e-14 of the largest count as zero: an
+        # ellipsoid's axis ratio R gives 1 / R^2, so ratios up to 1e7 pass.
         sv = np.linalg.svd(c, compute_uv=False)
-        if np.sum(sv > 1e-12 * sv[0]) < 3:
+        if np.sum(sv > 1e-14 * sv[0]) < 3:
             raise InputError("has rank < 3: a degenerate quadric (a pair of planes, a line or a point)",
                              key="matrix")
         object.__setattr__(self, "matrix", q)

@@ -28,6 +28,17 @@ Ray camera_ray(Camera cam, vec2 frag_coord) {
 #endif
 }
 
+// The same line, starting at its point nearest `point` (view space): the
+// returned ray's t = the original t - shift. Casting from there keeps every
+// difference a primitive forms at the object's own scale: the rounding of
+// view-space data far from the eye (ulp 0.06 at 1e6) then moves that start
+// along the viewing axis, which is along the ray for anything in a narrow
+// view, instead of off it. Hit t = local t + shift.
+Ray ray_near(Ray r, vec3 point, out float shift) {
+    shift = dot(point - r.origin, r.dir);
+    return Ray(r.origin + shift * r.dir, r.dir);
+}
+
 // The ray parameters at which the view depth equals near and far.
 vec2 depth_range_t(Camera cam, Ray r) {
     float cos_axis = -r.dir.z;

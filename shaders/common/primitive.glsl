@@ -160,14 +160,66 @@ bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 w, out vec2 span, out vec3 n_lo, out
     return span.x <= span.y;
 }
 
-// The crossings of a line with three slabs (box, parallelepiped): entry, exit.
-Hits slab_hits(Ray r, vec3 center, vec3 n[3], vec3 w) {
+// Whether the line o + t d passes through triangle (v0, v1, v2), either side:
+// the watertight test of Woop, Benthin and Wald (JCGT 2013), twin
+// watertight_triangle in gpuobjects/primitives/planar.py. It decides from
+// the vertices alone (edge functions in the ray's sheared frame), so a
+// sliver's edges stay where its vertices put them, and a line through a
+// shared edge passes through at least one of the two triangles.
+bool line_through_triangle(Ray r, vec3 v0, vec3 v1, vec3 v2) {
+    vec3 d = r.dir;
+    vec3 ad = abs(d);
+    int kz = (ad.x >= ad.y && ad.x >= ad.z) ? 0 : (ad.y >= ad.z ? 1 : 2);
+    int kx = (kz + 1) % 3;
+    int ky = (kx + 1) % 3;
+    if (d[kz] < 0.0) {
+        int tmp = kx;
+        kx = ky;
+        ky = tmp;
+    }
+    float sx = d[kx] / d[kz];
+    float sy = d[ky] / d[kz];
+    vec3 a = v0 - r.origin;
+    vec3 b = v1 - r.origin;
+    vec3 c = v2 - r.origin;
+    float ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
+    float bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
+    float cx = c[kx] - sx * c[kz], cy = c[ky] - sy * c[kz];
+    float u = cx * by - cy * bx;
+    float v = ax * cy - ay * cx;
+    float w = bx * ay - by * ax;
+    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) return false;
+    return u + v + w != 0.0;
+}
+
+// The crossings of a line with three slabs lo[i] <= dot(n[i], x - ref) <= hi[i]
+// (box, parallelepiped): entry, exit. The offsets are formed in float64
+// relative to the view's reference point (ViewTransform.reference: the eye,
+// or for a far object its anchor), so that from the eye a face's tiny
+// distance keeps its relative precision.
+Hits slab_hits(Ray r, vec3 ref, vec3 n[3], vec3 lo, vec3 hi) {
     Hits hs = no_hits();
-    vec2 span;
-    vec3 n0, n1;
-    if (slabs3(r.origin - center, r.dir, n, w, span, n0, n1)) {
-        hits_add(hs, span.x, n0);
-        hits_add(hs, span.y, n1);
+    vec2 span = vec2(-T_INF, T_INF);
+    vec3 n_lo = vec3(0.0), n_hi = vec3(0.0);
+    vec3 o = r.origin - ref;
+    for (int i = 0; i < 3; ++i) {
+        float oi = dot(o, n[i]);
+        vec2 s;
+        bool upper;
+        if (!slab(lo[i] - oi, hi[i] - oi, dot(r.dir, n[i]), s, upper)) return hs;
+        vec3 entry_n = upper ? n[i] : -n[i];
+        if (s.x > span.x) {
+            span.x = s.x;
+            n_lo = entry_n;
+        }
+        if (s.y < span.y) {
+            span.y = s.y;
+            n_hi = -entry_n;
+        }
+    }
+    if (span.x <= span.y) {
+        hits_add(hs, span.x, n_lo);
+        hits_add(hs, span.y, n_hi);
     }
     return hs;
 }

@@ -13,7 +13,7 @@
 
 #define CSG_PARAMS_AT 3
 #define CSG_CROSSINGS (MAX_HITS * CSG_LEAVES)
-const float CSG_MERGE = 1.0e-5;     // = MERGE_REL: crossings this close (relative) are one event
+uniform float u_csg_merge;          // Csg.merge_window: crossings this close are one event
 
 #define CSG_ROW 16
 #define CSG_CODE_ROWS ((CSG_NODES + 4 * CSG_ROW - 1) / (4 * CSG_ROW))
@@ -211,7 +211,7 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
         if (j >= n) break;
         if (first < 0) {
             first = j;
-            window = t + CSG_MERGE * abs(t);
+            window = t + u_csg_merge;
         }
         after ^= 1u << uint(ids[j] / MAX_HITS);
     }

@@ -5,6 +5,9 @@
 #include <common/uniforms.glsl>
 #include <csg/csg.glsl>
 #include <lighting/shade_hit.glsl>
+
+uniform vec3 u_anchor;      // the tree's box centre, view space
+uniform bool u_cast_near;   // cast from each ray's point nearest u_anchor (a far object; ray_near)
 #ifdef USE_REFRACTION
 #define PRIM_TYPE Csg
 #define PRIM_EXIT csg_exit
@@ -21,7 +24,11 @@ void main() {
     Csg csg = load_csg();
     Hit hit;
     int leaf;
-    if (!csg_first(ray, csg, depth_range_t(cam, ray), false, hit, leaf)) discard;
+    float shift = 0.0;
+    Ray local = ray;
+    if (u_cast_near) local = ray_near(ray, u_anchor, shift);
+    if (!csg_first(local, csg, depth_range_t(cam, ray) - shift, false, hit, leaf)) discard;
+    hit.t += shift;
     Material m = csg_leaf_material(leaf);
 #ifdef USE_REFRACTION
     vec3 transmitted = transmitted_direction(ray, hit, m.ior, csg);

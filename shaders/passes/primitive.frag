@@ -10,6 +10,8 @@
 #endif
 
 uniform vec4 u_prim[PRIM_VEC4S];
+uniform vec3 u_anchor;      // the object's bounds centre, view space
+uniform bool u_cast_near;   // cast from each ray's point nearest u_anchor (a far object; ray_near)
 
 void main() {
 #if defined(BOUND_ONLY)
@@ -19,16 +21,20 @@ void main() {
     Camera cam = scene_camera();
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
     PRIM_TYPE prim = PRIM_UNPACK(u_prim);
+    float shift = 0.0;
+    Ray local = ray;
+    if (u_cast_near) local = ray_near(ray, u_anchor, shift);
 #if defined(OUTPUT_SPANS)
     Span s[2];
-    int n = PRIM_SPANS(ray, prim, s);
+    int n = PRIM_SPANS(local, prim, s);
     if (n == 0) discard;
-    f_color = vec4(s[0].t0, s[0].t1, n > 1 ? s[1].t0 : -1.0, n > 1 ? s[1].t1 : -1.0);
+    f_color = vec4(s[0].t0 + shift, s[0].t1 + shift, n > 1 ? s[1].t0 + shift : -1.0, n > 1 ? s[1].t1 + shift : -1.0);
     f_object = u_object_id;
     gl_FragDepth = 0.5;
 #else
     Hit hit;
-    if (!PRIM_INTERSECT(ray, prim, depth_range_t(cam, ray), hit)) discard;
+    if (!PRIM_INTERSECT(local, prim, depth_range_t(cam, ray) - shift, hit)) discard;
+    hit.t += shift;
 #ifdef USE_REFRACTION
     vec3 transmitted = transmitted_direction(ray, hit, object_material().ior, prim);
 #else

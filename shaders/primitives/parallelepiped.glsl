@@ -1,4 +1,4 @@
-// Parallelepiped: three slabs with non-orthogonal normals; twin
+// Parallelepiped: its six faces crossed by the line; twin
 // Parallelepiped in gpuobjects/primitives/polytope.py. Bound: the back faces.
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
@@ -8,15 +8,58 @@ struct Parallelepiped {
     vec3 normal[3];     // unit face normals: |dot(normal[i], x - center)| <= width[i]
     vec3 width;
     vec3 half_edge[3];  // edge_i / 2
+    vec3 ref;           // the slabs: lo[i] <= dot(normal[i], x - ref) <= hi[i] (slab_hits)
+    vec3 lo;
+    vec3 hi;
 };
 
 Parallelepiped unpack_parallelepiped(vec4 p[PRIM_VEC4S]) {
     return Parallelepiped(p[0].xyz, vec3[3](p[1].xyz, p[2].xyz, p[3].xyz), vec3(p[1].w, p[2].w, p[3].w),
-                          vec3[3](p[4].xyz, p[5].xyz, p[6].xyz));
+                          vec3[3](p[4].xyz, p[5].xyz, p[6].xyz),
+                          p[7].xyz, vec3(p[8].x, p[8].z, p[9].x), vec3(p[8].y, p[8].w, p[9].y));
 }
 
+// Which faces the line passes through is decided from the corners (two
+// watertight triangle tests per face), where it meets them from the slabs'
+// planes: a sheared sliver's faces meet at tiny dihedral angles, where
+// clipping by slabs would move its edges by float32's rounding of the
+// normals divided by that angle (tetrahedron.glsl does the same).
 Hits hits_parallelepiped(Ray r, Parallelepiped q) {
-    return slab_hits(r, q.center, q.normal, q.width);
+    Hits hs = no_hits();
+    vec3 corner[8];
+    for (int k = 0; k < 8; ++k) {
+        vec3 s = vec3(float(k & 1), float((k >> 1) & 1), float(k >> 2)) * 2.0 - 1.0;
+        corner[k] = q.center + (s.x * q.half_edge[0] + s.y * q.half_edge[1] + s.z * q.half_edge[2]);
+    }
+    float t_in = T_INF, t_out = -T_INF;
+    vec3 n_in = vec3(0.0), n_out = vec3(0.0);
+    for (int f = 0; f < 6; ++f) {
+        int i = f >> 1;                 // slab i, side 0 (lo) or 1 (hi)
+        int side = f & 1;
+        int j = (i + 1) % 3, k = (i + 2) % 3;
+        int base = side << i;
+        int c00 = base, c10 = base | (1 << j), c11 = base | (1 << j) | (1 << k), c01 = base | (1 << k);
+        if (!line_through_triangle(r, corner[c00], corner[c10], corner[c11]) &&
+            !line_through_triangle(r, corner[c00], corner[c11], corner[c01])) continue;
+        vec3 n = side == 1 ? q.normal[i] : -q.normal[i];
+        float den = dot(n, r.dir);
+        if (den == 0.0) continue;
+        float offset = side == 1 ? q.hi[i] : -q.lo[i];
+        float t = (offset - dot(n, r.origin - q.ref)) / den;
+        if (den < 0.0 && t < t_in) {
+            t_in = t;
+            n_in = n;
+        }
+        if (den > 0.0 && t > t_out) {
+            t_out = t;
+            n_out = n;
+        }
+    }
+    if (t_in < T_INF && t_out > -T_INF) {
+        hits_add(hs, min(t_in, t_out), n_in);
+        hits_add(hs, max(t_in, t_out), n_out);
+    }
+    return hs;
 }
 
 bool intersect_parallelepiped(Ray r, Parallelepiped q, vec2 t_range, out Hit h) {

@@ -1,45 +1,52 @@
-// Tetrahedron: four half-spaces, the latest entry and earliest exit; twin
+// Tetrahedron: its four faces crossed by the line; twin
 // Tetrahedron in gpuobjects/primitives/polytope.py. Bound: the back faces.
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
 struct Tetrahedron {
     vec3 vertex[4];     // view space, positively oriented
-    vec4 plane[4];      // outward unit normal, offset: inside where dot(n, x) <= w
+    vec4 plane[4];      // outward unit normal, offset: inside where dot(n, x - ref) <= w
     vec3 incenter;      // centre of the inscribed sphere (for the bound's margin)
     float inradius;
+    vec3 ref;           // the view's reference point (the eye, or a far object's anchor; see slab_hits)
 };
 
 Tetrahedron unpack_tetrahedron(vec4 p[PRIM_VEC4S]) {
     return Tetrahedron(vec3[4](p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz), vec4[4](p[4], p[5], p[6], p[7]),
-                       vec3(p[0].w, p[1].w, p[2].w), p[3].w);
+                       vec3(p[0].w, p[1].w, p[2].w), p[3].w, p[8].xyz);
 }
+
+// Which faces the line passes through is decided from the vertices (the
+// watertight triangle test), where it meets them from the planes (offsets
+// formed in float64): a sliver's faces meet at tiny dihedral angles, and
+// clipping by half-spaces would move its edges by float32's rounding of the
+// normals divided by that angle.
+const int TETRA_FACES[12] = int[12](1, 2, 3, 0, 3, 2, 0, 1, 3, 0, 2, 1);
 
 Hits hits_tetrahedron(Ray r, Tetrahedron q) {
     Hits hs = no_hits();
-    vec2 span = vec2(-T_INF, T_INF);
-    vec3 n0 = vec3(0.0), n1 = vec3(0.0);
+    float t_in = T_INF, t_out = -T_INF;
+    vec3 n_in = vec3(0.0), n_out = vec3(0.0);
     for (int i = 0; i < 4; ++i) {
+        if (!line_through_triangle(r, q.vertex[TETRA_FACES[3 * i]], q.vertex[TETRA_FACES[3 * i + 1]],
+                                   q.vertex[TETRA_FACES[3 * i + 2]])) continue;
         vec3 n = q.plane[i].xyz;
-        float num = q.plane[i].w - dot(n, r.origin);
         float den = dot(n, r.dir);
-        if (den == 0.0) {
-            if (num < 0.0) return hs;
-            continue;
+        if (den == 0.0) continue;
+        float t = (q.plane[i].w - dot(n, r.origin - q.ref)) / den;
+        if (den < 0.0 && t < t_in) {
+            t_in = t;
+            n_in = n;
         }
-        float t = num / den;
-        if (den < 0.0 && t > span.x) {
-            span.x = t;
-            n0 = n;
-        }
-        if (den > 0.0 && t < span.y) {
-            span.y = t;
-            n1 = n;
+        if (den > 0.0 && t > t_out) {
+            t_out = t;
+            n_out = n;
         }
     }
-    if (span.x <= span.y) {
-        hits_add(hs, span.x, n0);
-        hits_add(hs, span.y, n1);
+    if (t_in < T_INF && t_out > -T_INF) {
+        // rounding can swap a sliver's entry and exit: keep them ordered
+        hits_add(hs, min(t_in, t_out), n_in);
+        hits_add(hs, max(t_in, t_out), n_out);
     }
     return hs;
 }
@@ -55,11 +62,10 @@ int spans_tetrahedron(Ray r, Tetrahedron q, out Span s[2]) {
 // Faces as in Tetrahedron.FACES: face i is opposite vertex i. Scaling about
 // the incentre by 1 + m / inradius moves every face out by m (half a pixel).
 BoundVertex tetrahedron_bound_vertex(Tetrahedron q, Camera cam, mat4 clip_from_view, int vertex) {
-    const int faces[12] = int[12](1, 2, 3, 0, 3, 2, 0, 1, 3, 0, 2, 1);
     int face = vertex / 3;
-    vec3 corner = q.vertex[faces[face * 3]];
+    vec3 corner = q.vertex[TETRA_FACES[face * 3]];
     if (faces_viewer(q.plane[face].xyz, corner)) return bound_culled();
-    vec3 p = q.vertex[faces[vertex]];
+    vec3 p = q.vertex[TETRA_FACES[vertex]];
     float margin = half_pixel_at(cam, length(p));
     return bound_at(q.incenter + (p - q.incenter) * (1.0 + margin / q.inradius), cam, clip_from_view);
 }

@@ -9,40 +9,21 @@ struct Triangle {
     vec3 v0;            // view space, counter-clockwise seen from the normal's side
     vec3 v1;
     vec3 v2;
+    vec3 normal;        // unit, formed in float64 (float32's cross product of a sliver's edges is off by percents)
 };
 
 Triangle unpack_triangle(vec4 p[PRIM_VEC4S]) {
-    return Triangle(p[0].xyz, p[1].xyz, p[2].xyz);
+    return Triangle(p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz);
 }
 
 bool intersect_triangle(Ray r, Triangle tri, vec2 t_range, out Hit h) {
-    h = Hit(0.0, normalize(cross(tri.v1 - tri.v0, tri.v2 - tri.v0)));
-    vec3 d = r.dir;
-    vec3 ad = abs(d);
-    int kz = (ad.x >= ad.y && ad.x >= ad.z) ? 0 : (ad.y >= ad.z ? 1 : 2);
-    int kx = (kz + 1) % 3;
-    int ky = (kx + 1) % 3;
-    if (d[kz] < 0.0) {
-        int tmp = kx;
-        kx = ky;
-        ky = tmp;
-    }
-    float sx = d[kx] / d[kz];
-    float sy = d[ky] / d[kz];
-    float sz = 1.0 / d[kz];
-    vec3 a = tri.v0 - r.origin;
-    vec3 b = tri.v1 - r.origin;
-    vec3 c = tri.v2 - r.origin;
-    float ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
-    float bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
-    float cx = c[kx] - sx * c[kz], cy = c[ky] - sy * c[kz];
-    float u = cx * by - cy * bx;
-    float v = ax * cy - ay * cx;
-    float w = bx * ay - by * ax;
-    if ((u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0)) return false;
-    float det = u + v + w;
-    if (det == 0.0) return false;
-    float t = (u * sz * a[kz] + v * sz * b[kz] + w * sz * c[kz]) / det;
+    h = Hit(0.0, tri.normal);
+    if (!line_through_triangle(r, tri.v0, tri.v1, tri.v2)) return false;
+    // t from the plane rather than from the barycentric weights: for a sliver
+    // their sum is a small difference of products, off by percents.
+    float den = dot(tri.normal, r.dir);
+    if (den == 0.0) return false;
+    float t = dot(tri.normal, tri.v0 - r.origin) / den;
     if (t < t_range.x || t > t_range.y) return false;
     h.t = t;
     return true;
