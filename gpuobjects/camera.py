@@ -10,9 +10,13 @@ Conventions (DESIGN.md):
   ``glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE)``. Perspective uses an
   infinite-far projection, window depth ``z = near / d`` (far is enforced by a
   clip distance and by the ray casters), so the float's relative precision is
-  the depth's relative precision at every distance. Orthographic uses
-  ``z = (far - d) / (far - near)``. Cleared to 0 (nothing / infinitely far),
-  depth test GREATER.
+  the depth's relative precision at every distance; cleared to 0 (nothing /
+  infinitely far), depth test GREATER. Orthographic depth is affine (meshes
+  interpolate it linearly), and a float is precise near 0, so it runs the
+  other way: ``z = (d - near) / (far - near)``, cleared to 1, depth test
+  LESS; its error is then 2^-24 (d - near), relative precision again (the
+  reversed affine form erred by 2^-24 far / d near the camera: 6e-2 at
+  near/far = 1e7). :attr:`Camera.depth_clear` and :attr:`Camera.depth_test`.
 
 Every matrix is float64 and named by what it maps: ``view_from_world``,
 ``clip_from_view``.
@@ -140,15 +144,16 @@ class Camera:
         return np.linalg.inv(self.view_from_world())
 
     def clip_from_view(self) -> np.ndarray:
-        """Reversed-Z projection, (4, 4) float64, window depth in [0, 1] (near -> 1)."""
+        """The projection, (4, 4) float64, window depth in [0, 1]: reversed Z for
+        perspective (near -> 1), forward for orthographic (near -> 0)."""
         hx, hy = self.half_extent
         n, f = self.near, self.far
         m = np.zeros((4, 4))
         if self.orthographic:
             m[0, 0] = 1.0 / hx
             m[1, 1] = 1.0 / hy
-            m[2, 2] = 1.0 / (f - n)
-            m[2, 3] = f / (f - n)
+            m[2, 2] = -1.0 / (f - n)     # z_window = (d - near) / (far - near), d = -z_view
+            m[2, 3] = -n / (f - n)
             m[3, 3] = 1.0
         else:
             m[0, 0] = 1.0 / hx
@@ -161,19 +166,28 @@ class Camera:
     def window_depth(self, view_depth):
         d = np.asarray(view_depth, dtype=np.float64)
         if self.orthographic:
-            return (self.far - d) / (self.far - self.near)
+            return (d - self.near) / (self.far - self.near)
         with np.errstate(divide="ignore"):
             return self.near / d
 
     def view_depth(self, window_depth):
-        """Inverse of :meth:`window_depth`; +inf where the buffer holds 0 (cleared)."""
+        """Inverse of :meth:`window_depth`; +inf where the buffer holds its cleared value."""
         z = np.asarray(window_depth, dtype=np.float64)
         if self.orthographic:
-            d = self.far - z * (self.far - self.near)
-        else:
-            with np.errstate(divide="ignore"):
-                d = self.near / z
+            return np.where(z < 1.0, self.near + z * (self.far - self.near), np.inf)
+        with np.errstate(divide="ignore"):
+            d = self.near / z
         return np.where(z > 0.0, d, np.inf)
+
+    @property
+    def depth_clear(self) -> float:
+        """The depth buffer's cleared value: nothing drawn (see the module docstring)."""
+        return 1.0 if self.orthographic else 0.0
+
+    @property
+    def depth_test(self) -> str:
+        """The depth comparison that keeps the nearer fragment (moderngl's spelling)."""
+        return "<" if self.orthographic else ">"
 
     # -- rays (float64, world space) ------------------------------------------
     def pixel_ndc(self, offset=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:

@@ -41,7 +41,8 @@ class RenderTarget:
     """The GL framebuffer of one frame size.
 
     Attachments: 0 RGBA32F colour, 1 R32I object id, 2 RGBA32F normal
-    (optional), depth GL_DEPTH_COMPONENT32F (reversed Z, cleared to 0).
+    (optional), depth GL_DEPTH_COMPONENT32F (reversed Z cleared to 0; forward, cleared to 1, for
+    orthographic cameras).
     """
 
     def __init__(self, ctx: moderngl.Context, raw: RawGL, width: int, height: int, normals: bool = False):
@@ -69,10 +70,11 @@ class RenderTarget:
             total += w * h * t.components * int(t.dtype[1:])
         return total
 
-    def clear(self, background) -> None:
+    def clear(self, background, depth: float = 0.0) -> None:
+        """Clear to ``background``, depth to ``depth`` (:attr:`Camera.depth_clear`), ids to 0."""
         self.fbo.use()
         r, g, b = background
-        self.fbo.clear(r, g, b, 0.0, depth=0.0)
+        self.fbo.clear(r, g, b, 0.0, depth=depth)
         self.raw.clear_int_attachment(1, 0)
 
     def read(self, camera: Camera) -> Frame:

@@ -119,7 +119,7 @@ class Renderer:
         env = gpu_scene.environment
         if env is not None:
             env.bind()
-        self._begin(target, scene.background)
+        self._begin(target, scene.background, camera)
         if scene.shows_environment:
             # Behind everything: no depth test, and the depth buffer stays cleared.
             self.ctx.disable(moderngl.DEPTH_TEST)
@@ -131,18 +131,18 @@ class Renderer:
             else:
                 p.draw(view)
 
-    def _begin(self, target: RenderTarget, background, *, depth_test: bool = True) -> None:
+    def _begin(self, target: RenderTarget, background, camera: Camera, *, depth_test: bool = True) -> None:
         """Bind and clear ``target`` and set the GL state every frame starts from."""
         ctx = self.ctx
         # Bind the target before setting the viewport: moderngl stores the
         # viewport on the framebuffer bound at the time of assignment.
-        target.clear(background)
+        target.clear(background, camera.depth_clear)
         ctx.viewport = (0, 0, *target.size)
         self.raw.clip_control(self.depth_mode == "clip_control")
         ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
         if depth_test:
             ctx.enable(moderngl.DEPTH_TEST)
-            ctx.depth_func = ">"
+            ctx.depth_func = camera.depth_test
         else:
             ctx.disable(moderngl.DEPTH_TEST)
         ctx.enable_direct(GL_CLIP_DISTANCE0)
@@ -195,7 +195,7 @@ class Renderer:
             if gpu_scene.environment is not None:
                 gpu_scene.environment.bind()
             for p in (p for p in gpu_scene.passes if p.RAY_CAST):
-                self._begin(target, (0.0, 0.0, 0.0), depth_test=False)
+                self._begin(target, (0.0, 0.0, 0.0), camera, depth_test=False)
                 ctx.enable(moderngl.BLEND)
                 ctx.blend_func = moderngl.ONE, moderngl.ONE
                 p.bound_only(view)

@@ -2,9 +2,10 @@
 // Must match gpuobjects/camera.py (Camera.window_depth, Camera.view_rays).
 //
 // View space: eye at the origin, looking down -z. View depth d = -z_view.
-// Window depth is reversed Z: perspective z = near / d (infinite far
-// projection; far is enforced by clip distances and by the ray casters),
-// orthographic z = (far - d) / (far - near).
+// Window depth: perspective reversed Z, z = near / d (infinite far
+// projection; far is enforced by clip distances and by the ray casters);
+// orthographic forward, z = (d - near) / (far - near) (gpuobjects/camera.py
+// says why).
 
 struct Camera {
     vec2 half_extent;   // tan(half angles) (perspective) or half sizes (orthographic)
@@ -47,7 +48,7 @@ vec2 depth_range_t(Camera cam, Ray r) {
 
 float window_depth(Camera cam, float view_depth) {
 #ifdef ORTHOGRAPHIC
-    return (cam.far - view_depth) / (cam.far - cam.near);
+    return (view_depth - cam.near) / (cam.far - cam.near);
 #else
     return cam.near / view_depth;
 #endif
