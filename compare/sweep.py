@@ -193,8 +193,7 @@ def surface_distance(obj, points) -> np.ndarray:
             obj.vertices[0] if isinstance(obj, Triangle) else obj.corner)
         return np.abs((p - origin) @ n)
     if isinstance(obj, Quadric):
-        a, b = obj.matrix[:3, :3], obj.matrix[:3, 3]
-        g = np.linalg.norm(2.0 * (p @ a + b), axis=1)
+        g = np.linalg.norm(2.0 * obj.gradient(p), axis=1)
         d = np.abs(obj.f(p)) / np.maximum(g, 1e-300)
         if obj.bounds_box is not None:
             lo, hi = obj.bounds_box

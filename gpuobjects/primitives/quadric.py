@@ -61,7 +61,11 @@ def _canonical(q, box):
 
 @dataclass(frozen=True, eq=False)
 class Quadric(Primitive):
-    """``matrix`` (4, 4) symmetric; ``bounds`` (2, 3) world box ``[lo, hi]`` or None; ``capped``."""
+    """``matrix`` (4, 4) symmetric; ``bounds`` (2, 3) world box ``[lo, hi]`` or None; ``capped``;
+    ``origin`` (3,): the world point the matrix's coordinates are measured from (default the
+    world origin): ``[x - origin, 1] Q [x - origin, 1]^T <= 0``. A quadric far from the world
+    origin needs it, as a world-space matrix holds a unit quadric 1e7 away in a constant term
+    of ~1e14, of which float64 keeps 1e-2."""
 
     TYPE = "quadric"
     SHADER = "quadric"
@@ -72,8 +76,13 @@ class Quadric(Primitive):
     capped: bool = True
     material: Material = field(default_factory=Material)
     name: str = ""
+    origin: np.ndarray | None = None
 
     def __post_init__(self):
+        origin = np.zeros(3) if self.origin is None else np.asarray(self.origin, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(origin)):
+            raise InputError(f"must be finite, got {origin.tolist()}", key="origin")
+        object.__setattr__(self, "origin", origin)
         q = np.asarray(self.matrix, dtype=np.float64)
         if q.shape != (4, 4) or not np.all(np.isfinite(q)) or not np.abs(q).max() > 0.0:
             raise InputError("must be a finite, non-zero 4 x 4 matrix", key="matrix")
@@ -86,7 +95,7 @@ class Quadric(Primitive):
         # Judge degeneracy in the quadric's own frame (its centre or box, its
         # size): Q's entries have units 1/L^2, 1/L and 1, so comparing them
         # in world units would call a far or huge ellipsoid degenerate.
-        c = _canonical(q, self.bounds_box)
+        c = _canonical(q, None if self.bounds_box is None else np.asarray(self.bounds_box) - origin)
         if np.abs(c[:3, :3]).max() < 1e-12:
             raise InputError("its quadratic part (upper-left 3 x 3) is zero: a plane, not a quadric", key="matrix")
         # Singular values below 1e-14 of the largest count as zero: an
@@ -112,7 +121,7 @@ class Quadric(Primitive):
                                  "[[xmin, ymin, zmin], [xmax, ymax, zmax]]", key="bounds")
             if not self.capped:
                 raise InputError("capped = false needs bounds (an ellipsoid is always closed)", key="capped")
-            center = -np.linalg.solve(q[:3, :3], q[:3, 3])
+            center = origin - np.linalg.solve(q[:3, :3], q[:3, 3])
             k = self.f(center[None])[0]
             if not k < 0.0:
                 raise InputError("the ellipsoid is empty or a single point", key="matrix")
@@ -120,7 +129,7 @@ class Quadric(Primitive):
     @classmethod
     def _read(cls, f):
         return dict(matrix=f.matrix("matrix", (4, 4)), bounds_box=f.matrix("bounds", (2, 3), default=None),
-                    capped=f.boolean("capped", True))
+                    capped=f.boolean("capped", True), origin=f.vector("origin", 3, default=None))
 
     # -- shape ----------------------------------------------------------------
     @property
@@ -143,13 +152,19 @@ class Quadric(Primitive):
     def f(self, points):
         """(N,) values of the normalised quadric at world points (N, 3)."""
         a, q, k = self.matrix[:3, :3], self.matrix[:3, 3], self.matrix[3, 3]
-        return dot(points @ a, points) + 2.0 * points @ q + k
+        p = np.asarray(points, dtype=np.float64) - self.origin
+        return dot(p @ a, p) + 2.0 * p @ q + k
+
+    def gradient(self, points):
+        """(N, 3) gradient of :meth:`f` / 2 at world points (outward, not normalised)."""
+        p = np.asarray(points, dtype=np.float64) - self.origin
+        return p @ self.matrix[:3, :3] + self.matrix[:3, 3]
 
     @functools.cached_property
     def ellipsoid(self):
         """(center (3,), M (3, 3)): the solid is ``center + M u``, ``|u| <= 1``; M's columns orthogonal."""
         a, q = self.matrix[:3, :3], self.matrix[:3, 3]
-        center = -np.linalg.solve(a, q)
+        center = self.origin - np.linalg.solve(a, q)
         k = self.f(center[None])[0]
         lam, vecs = np.linalg.eigh(a)
         return center, vecs * np.sqrt(-k / lam)
@@ -159,8 +174,9 @@ class Quadric(Primitive):
         """(anchor (3,), A (3, 3), q (3,), k): ``f(anchor + y) = y.A y + 2 q.y + k``, max|A| = 1."""
         anchor = self.bounds_box.mean(axis=0)
         a, q, k = self.matrix[:3, :3], self.matrix[:3, 3], self.matrix[3, 3]
-        ql = a @ anchor + q
-        kl = anchor @ a @ anchor + 2.0 * q @ anchor + k
+        y = anchor - self.origin
+        ql = a @ y + q
+        kl = y @ a @ y + 2.0 * q @ y + k
         s = np.abs(a).max()
         return anchor, a / s, ql / s, kl / s
 
