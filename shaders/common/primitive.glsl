@@ -136,9 +136,10 @@ bool slab(float lo, float hi, float den, out vec2 range, out bool entry_upper) {
     return true;
 }
 
-// Where o + t d lies in |dot(n[i], x)| <= w[i] for three slabs (x relative to
-// their common centre): the span and the outward normals where it enters and leaves.
-bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 w, out vec2 span, out vec3 n_lo, out vec3 n_hi) {
+// Where o + t d lies in lo[i] <= dot(n[i], x) <= hi[i] for three slabs (x
+// relative to their common reference point): the span and the outward
+// normals where it enters and leaves.
+bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 lo, vec3 hi, out vec2 span, out vec3 n_lo, out vec3 n_hi) {
     span = vec2(-T_INF, T_INF);
     n_lo = vec3(0.0);
     n_hi = vec3(0.0);
@@ -146,7 +147,7 @@ bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 w, out vec2 span, out vec3 n_lo, out
         float oi = dot(o, n[i]);
         vec2 r;
         bool upper;
-        if (!slab(-w[i] - oi, w[i] - oi, dot(d, n[i]), r, upper)) return false;
+        if (!slab(lo[i] - oi, hi[i] - oi, dot(d, n[i]), r, upper)) return false;
         vec3 entry_n = upper ? n[i] : -n[i];
         if (r.x > span.x) {
             span.x = r.x;
@@ -158,6 +159,31 @@ bool slabs3(vec3 o, vec3 d, vec3 n[3], vec3 w, out vec2 span, out vec3 n_lo, out
         }
     }
     return span.x <= span.y;
+}
+
+// A convex solid's crossing of one face at t, seen by a line through it:
+// keeps the nearest entry and the farthest exit (faces decided from the
+// vertices, parallelepiped.glsl and tetrahedron.glsl).
+void face_crossing(float t, float den, vec3 n, inout vec2 span, inout vec3 n_in, inout vec3 n_out) {
+    if (den < 0.0 && t < span.x) {
+        span.x = t;
+        n_in = n;
+    }
+    if (den > 0.0 && t > span.y) {
+        span.y = t;
+        n_out = n;
+    }
+}
+
+// The entry and exit kept by face_crossing, ordered (rounding can swap a
+// sliver's), or nothing when the line did not both enter and leave.
+Hits face_span_hits(vec2 span, vec3 n_in, vec3 n_out) {
+    Hits hs = no_hits();
+    if (span.x < T_INF && span.y > -T_INF) {
+        hits_add(hs, min(span.x, span.y), n_in);
+        hits_add(hs, max(span.x, span.y), n_out);
+    }
+    return hs;
 }
 
 // Whether the line o + t d passes through triangle (v0, v1, v2), either side:
@@ -199,27 +225,11 @@ bool line_through_triangle(Ray r, vec3 v0, vec3 v1, vec3 v2) {
 // distance keeps its relative precision.
 Hits slab_hits(Ray r, vec3 ref, vec3 n[3], vec3 lo, vec3 hi) {
     Hits hs = no_hits();
-    vec2 span = vec2(-T_INF, T_INF);
-    vec3 n_lo = vec3(0.0), n_hi = vec3(0.0);
-    vec3 o = r.origin - ref;
-    for (int i = 0; i < 3; ++i) {
-        float oi = dot(o, n[i]);
-        vec2 s;
-        bool upper;
-        if (!slab(lo[i] - oi, hi[i] - oi, dot(r.dir, n[i]), s, upper)) return hs;
-        vec3 entry_n = upper ? n[i] : -n[i];
-        if (s.x > span.x) {
-            span.x = s.x;
-            n_lo = entry_n;
-        }
-        if (s.y < span.y) {
-            span.y = s.y;
-            n_hi = -entry_n;
-        }
-    }
-    if (span.x <= span.y) {
-        hits_add(hs, span.x, n_lo);
-        hits_add(hs, span.y, n_hi);
+    vec2 span;
+    vec3 n0, n1;
+    if (slabs3(r.origin - ref, r.dir, n, lo, hi, span, n0, n1)) {
+        hits_add(hs, span.x, n0);
+        hits_add(hs, span.y, n1);
     }
     return hs;
 }

@@ -31,7 +31,7 @@ Hits hits_parallelepiped(Ray r, Parallelepiped q) {
         vec3 s = vec3(float(k & 1), float((k >> 1) & 1), float(k >> 2)) * 2.0 - 1.0;
         corner[k] = q.center + (s.x * q.half_edge[0] + s.y * q.half_edge[1] + s.z * q.half_edge[2]);
     }
-    float t_in = T_INF, t_out = -T_INF;
+    vec2 span = vec2(T_INF, -T_INF);     // nearest entry, farthest exit
     vec3 n_in = vec3(0.0), n_out = vec3(0.0);
     for (int f = 0; f < 6; ++f) {
         int i = f >> 1;                 // slab i, side 0 (lo) or 1 (hi)
@@ -46,20 +46,9 @@ Hits hits_parallelepiped(Ray r, Parallelepiped q) {
         if (den == 0.0) continue;
         float offset = side == 1 ? q.hi[i] : -q.lo[i];
         float t = (offset - dot(n, r.origin - q.ref)) / den;
-        if (den < 0.0 && t < t_in) {
-            t_in = t;
-            n_in = n;
-        }
-        if (den > 0.0 && t > t_out) {
-            t_out = t;
-            n_out = n;
-        }
+        face_crossing(t, den, n, span, n_in, n_out);
     }
-    if (t_in < T_INF && t_out > -T_INF) {
-        hits_add(hs, min(t_in, t_out), n_in);
-        hits_add(hs, max(t_in, t_out), n_out);
-    }
-    return hs;
+    return face_span_hits(span, n_in, n_out);
 }
 
 bool intersect_parallelepiped(Ray r, Parallelepiped q, vec2 t_range, out Hit h) {

@@ -78,7 +78,7 @@ Hits hits_quadric(Ray r, Quadric s) {
     }
     vec2 clip;
     vec3 c0, c1;
-    if (!slabs3(fs, r.dir, n, w, clip, c0, c1)) return hs;
+    if (!slabs3(fs, r.dir, n, -w, w, clip, c0, c1)) return hs;
     vec2 pieces[2] = vec2[2](p0, p1);
     for (int i = 0; i < 2; ++i) {
         vec3 g0 = normalize(s.a * (fs + pieces[i].x * r.dir) + s.q);

@@ -24,8 +24,7 @@ Tetrahedron unpack_tetrahedron(vec4 p[PRIM_VEC4S]) {
 const int TETRA_FACES[12] = int[12](1, 2, 3, 0, 3, 2, 0, 1, 3, 0, 2, 1);
 
 Hits hits_tetrahedron(Ray r, Tetrahedron q) {
-    Hits hs = no_hits();
-    float t_in = T_INF, t_out = -T_INF;
+    vec2 span = vec2(T_INF, -T_INF);     // nearest entry, farthest exit
     vec3 n_in = vec3(0.0), n_out = vec3(0.0);
     for (int i = 0; i < 4; ++i) {
         if (!line_through_triangle(r, q.vertex[TETRA_FACES[3 * i]], q.vertex[TETRA_FACES[3 * i + 1]],
@@ -34,21 +33,9 @@ Hits hits_tetrahedron(Ray r, Tetrahedron q) {
         float den = dot(n, r.dir);
         if (den == 0.0) continue;
         float t = (q.plane[i].w - dot(n, r.origin - q.ref)) / den;
-        if (den < 0.0 && t < t_in) {
-            t_in = t;
-            n_in = n;
-        }
-        if (den > 0.0 && t > t_out) {
-            t_out = t;
-            n_out = n;
-        }
+        face_crossing(t, den, n, span, n_in, n_out);
     }
-    if (t_in < T_INF && t_out > -T_INF) {
-        // rounding can swap a sliver's entry and exit: keep them ordered
-        hits_add(hs, min(t_in, t_out), n_in);
-        hits_add(hs, max(t_in, t_out), n_out);
-    }
-    return hs;
+    return face_span_hits(span, n_in, n_out);
 }
 
 bool intersect_tetrahedron(Ray r, Tetrahedron q, vec2 t_range, out Hit h) {
