@@ -15,7 +15,7 @@ from pathlib import Path
 from .sweep import COLUMNS
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def atomic_write(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
@@ -102,7 +102,7 @@ def plots(rows, folder: Path) -> list[Path]:
         fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
         plt.close(fig)
         path = folder / name
-        _atomic_write(path, buf.getvalue())
+        atomic_write(path, buf.getvalue())
         written.append(path)
 
     def floor(v):
@@ -149,12 +149,12 @@ def plots(rows, folder: Path) -> list[Path]:
 
 def write_all(rows, folder, header: str, target=None) -> list[Path]:
     folder = Path(folder)
-    _atomic_write(folder / "results.csv", csv_bytes(rows))
-    _atomic_write(folder / "results.json", json.dumps(
+    atomic_write(folder / "results.csv", csv_bytes(rows))
+    atomic_write(folder / "results.json", json.dumps(
         {"header": header, "rows": [{k: r.get(k) for k in COLUMNS} for r in rows],
          "target": [{"object": t["object"], "zoom": t["zoom"], "target_px": t["target_px"],
                      "level": None if t["mesh"] is None else t["mesh"]["level"],
                      "triangles": None if t["mesh"] is None else t["mesh"]["triangles"]} for t in target or []]},
         indent=1).encode())
-    _atomic_write(folder / "summary.md", summary(rows, header, target).encode())
+    atomic_write(folder / "summary.md", summary(rows, header, target).encode())
     return [folder / "results.csv", folder / "results.json", folder / "summary.md", *plots(rows, folder)]

@@ -1,0 +1,192 @@
+"""Numerical stability at the extremes.
+
+* The float64 twin against arbitrary precision (mpmath, 40 digits) on
+  sampled rays of every kind of primitive, so the oracle itself is trusted.
+* Properties of the twin (hypothesis): hits lie on the surface, normals are
+  unit length, a ray spawned from a hit on its outgoing side does not hit
+  the same surface again.
+* The stress matrix on GL (``gpuobjects.compare.stress``): every cell meets
+  the targets (depth within 1e-6 of the twin, no coverage mismatch off the
+  1e-3 px band, no NaN or inf pixel), or is one of the listed cells where
+  float32 storage itself cannot, and is then within a small factor of that
+  float32 floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gpuobjects.compare import stress, textbook
+from gpuobjects.compare.sweep import surface_distance
+from gpuobjects.primitives import Conic, Csg, Parallelepiped, Sphere, SphereSet, Tetrahedron
+
+EPS = np.finfo(np.float64).eps
+
+
+def rays_at(obj, rng, n=32, near=(0.5, 3.0)):
+    """``n`` rays from random directions around ``obj`` (10^near sizes away), aimed
+    into its bounds at log-uniform distances from their centre (1 to 1e-7 of the
+    bounds, so that needles and slivers are hit too)."""
+    lo, hi = obj.bounds()
+    c, size = 0.5 * (lo + hi), 0.5 * np.linalg.norm(hi - lo)
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    origins = c + size * 10.0 ** rng.uniform(*near, (n, 1)) * u
+    targets = c + 0.5 * (hi - lo) * rng.uniform(-0.9, 0.9, (n, 3)) * 10.0 ** rng.uniform(-7.0, 0.0, (n, 1))
+    d = targets - origins
+    return origins, d / np.linalg.norm(d, axis=1, keepdims=True), c, size
+
+
+# -- the twin against mpmath -------------------------------------------------------------
+@pytest.mark.parametrize("kind", stress.KINDS)
+@pytest.mark.parametrize("degenerate", [False, True])
+def test_twin_agrees_with_mpmath(kind, degenerate):
+    if degenerate and kind not in stress.DEGENERATE:
+        pytest.skip("no degenerate form")
+    rng = np.random.default_rng(3)
+    obj = stress.shape(kind, 1.0, (0.3, -0.2, 0.1), degenerate)
+    parts = [Sphere.make(c, r) for c, r in zip(obj.centers, obj.radii)] \
+        if isinstance(obj, SphereSet) and not isinstance(obj, Sphere) else [obj]
+    o, d, _, _ = rays_at(obj, rng, 24)
+    t_min, t_max = np.zeros(len(o)), np.full(len(o), np.inf)
+    exact = np.full(len(o), np.inf)
+    twin = np.full(len(o), np.inf)
+    A = textbook.exact()
+    for part in parts:
+        exact = np.minimum(exact, textbook.first_hit(part, o, d, t_min, t_max, A))
+        twin = np.minimum(twin, part.first_hit(o, d, t_min, t_max)[0])
+    assert np.array_equal(np.isfinite(exact), np.isfinite(twin))
+    hit = np.isfinite(exact)
+    assert hit.any()
+    # a 1e-6 axis or sliver multiplies float64's rounding by up to 1e6 (the pancake's: 1.1e-10)
+    tol = 1e-9 if degenerate else 1e-12
+    assert np.all(np.abs(twin[hit] - exact[hit]) <= tol * exact[hit])
+
+
+def test_naive_float32_formulation_breaks_where_the_renderer_does_not(renderer):
+    """The matrix has teeth: 1e7 from the origin, b^2 - 4ac in world float32
+    loses the object; the robust renderer does not."""
+    row = stress.measure(renderer, stress.cell("sphere", "offset 1e7", 48))
+    assert row["meets"]
+    assert row["naive_coverage_wrong"] > 50 and row["naive_depth_rel"] > 1e-3
+
+
+# -- properties of the twin ---------------------------------------------------------------
+def residual(obj, p):
+    """Distance from points ``p`` on ``obj``'s surface to that surface (exact on it)."""
+    if isinstance(obj, Csg):
+        return np.min([residual(leaf, p) for leaf in obj.leaves], axis=0)
+    if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):
+        return np.min([np.abs(np.linalg.norm(p - c, axis=1) - r) for c, r in zip(obj.centers, obj.radii)],
+                      axis=0)
+    if isinstance(obj, Parallelepiped):
+        n, w = obj.slabs()
+        m = (p - obj.center) @ n.T
+        return np.min(np.abs(np.abs(m) - w), axis=1)
+    if isinstance(obj, Tetrahedron):
+        n, w = obj.planes()
+        return np.min(np.abs(p @ n.T - w), axis=1)
+    if isinstance(obj, Conic):
+        n = np.cross(obj.u, obj.v)
+        return np.abs((p - obj.origin) @ (n / np.linalg.norm(n)))
+    return surface_distance(obj, p)
+
+
+scales = st.floats(-6.0, 6.0)
+offsets = st.floats(0.0, 7.0)
+
+
+def _placed(kind, log_scale, log_offset, seed):
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** log_scale
+    log_offset = min(log_offset, log_scale + 8.0)      # keep >= 8 of float64's digits for the shape
+    direction = rng.normal(size=3)
+    offset = 10.0 ** log_offset * direction / np.linalg.norm(direction) if log_offset > 0.5 else np.zeros(3)
+    return stress.shape(kind, scale, offset), rng
+
+
+def _first_hits(kind, log_scale, log_offset, seed):
+    """The placed shape, its rays and the twin's first hits: (obj, rng, o, d, centre, size, t, n, hit)."""
+    obj, rng = _placed(kind, log_scale, log_offset, seed)
+    o, d, c, size = rays_at(obj, rng)
+    t, n, _ = obj.first_hit(o, d, np.zeros(len(o)), np.full(len(o), np.inf))
+    return obj, rng, o, d, c, size, t, n, np.isfinite(t)
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(stress.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
+def test_twin_hits_lie_on_the_surface_with_unit_normals(kind, log_scale, log_offset, seed):
+    obj, rng, o, d, c, size, t, n, hit = _first_hits(kind, log_scale, log_offset, seed)
+    if not hit.any():
+        return
+    p = o[hit] + t[hit, None] * d[hit]
+    scale = np.abs(o[hit]).max(axis=1) + t[hit] + np.abs(c).max() + size
+    assert np.all(residual(obj, p) <= 256 * EPS * scale)
+    assert np.allclose(np.linalg.norm(n[hit], axis=1), 1.0, rtol=0.0, atol=1e-12)
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(stress.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
+def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, log_scale, log_offset, seed):
+    """From each hit, offset by 256 ulps of the coordinates (the ray's reach, the
+    object's place and size) to the side the
+    new ray leaves into, a ray at least 6 degrees off the tangent plane finds
+    no crossing within 100 offsets or 1e-8 of the size: the hit lay on the
+    surface, not beyond it."""
+    obj, rng, o, d, c, size, t, n, hit = _first_hits(kind, log_scale, log_offset, seed)
+    if not hit.any():
+        return
+    p, n = o[hit] + t[hit, None] * d[hit], n[hit]
+    reach = np.abs(o[hit]).max(axis=1) + t[hit]          # p = o + t d carries ulps of this
+    w = rng.normal(size=p.shape)
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    along = np.einsum("rk,rk->r", w, n)
+    w -= np.where(np.abs(along) < 0.1, along - np.copysign(0.1, along + 1e-300), 0.0)[:, None] * n
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    side = np.sign(np.einsum("rk,rk->r", w, n))
+    offset = 256 * EPS * (reach + np.abs(c).max() + size)
+    q = p + (side * offset)[:, None] * n
+    if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):     # the same surface: the sphere hit
+        which = obj.first_hit_index(o[hit], d[hit], np.zeros(len(p)), np.full(len(p), np.inf))[2]
+        ts = np.stack([Sphere.make(obj.centers[k], obj.radii[k]).hits(q[i:i + 1], w[i:i + 1])[0][0]
+                       for i, k in enumerate(which)])
+    else:
+        ts, _ = obj.hits(q, w)
+    with np.errstate(invalid="ignore"):
+        ahead = np.where(ts > 0.0, ts, np.inf).min(axis=1)
+    assert np.all(ahead > np.maximum(100 * offset, 1e-8 * size)), (ahead / offset).min()
+
+
+# -- the matrix on GL ----------------------------------------------------------------------
+CELLS = [(k, e) for k in stress.KINDS for e in stress.EXTREMES]
+
+
+@pytest.mark.parametrize("kind,extreme", CELLS, ids=[f"{k}-{e}".replace(" ", "_") for k, e in CELLS])
+def test_stress_cell(renderer, kind, extreme):
+    cell = stress.cell(kind, extreme, 64)
+    if cell.scene is None:
+        pytest.skip(cell.note)
+    row = stress.measure(renderer, cell, oracle_samples=16)
+    assert row["nonfinite_px"] == 0
+    assert row["oracle_disagree"] == 0 and row["oracle_rel"] <= stress.oracle_tolerance(kind, extreme)
+    if (kind, extreme) in stress.FLOAT32_LIMITED:
+        assert row["within_floor"], row
+    else:
+        assert row["meets"], row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", stress.KINDS)
+def test_stress_matrix_at_256(renderer, kind):
+    """The long run (``--run-slow``): the whole row at 256 x 256, 48 oracle rays per cell."""
+    for extreme in stress.EXTREMES:
+        cell = stress.cell(kind, extreme, 256)
+        if cell.scene is None:
+            continue
+        row = stress.measure(renderer, cell)
+        assert row["nonfinite_px"] == 0 and row["oracle_disagree"] == 0, row
+        assert row["oracle_rel"] <= stress.oracle_tolerance(kind, extreme), row
+        assert row["within_floor"] if (kind, extreme) in stress.FLOAT32_LIMITED else row["meets"], row
