@@ -37,26 +37,33 @@ def _scene_and_camera(args):
     return scene, camera
 
 
-def cmd_render(args) -> int:
+def _renderer(args):
     from .gl.renderer import Renderer
+
+    path = getattr(args, "sphere_path", "auto")
+    try:
+        return Renderer(sphere_path=path)
+    except RuntimeError as exc:         # --sphere-path splat without GL 4.3
+        raise InputError(str(exc), key="--sphere-path") from None
+
+
+def cmd_render(args) -> int:
     from .images import check_output_path, write_frame
 
     out = check_output_path(args.output)
     scene, camera = _scene_and_camera(args)
-    frame = Renderer().render(scene, camera)
+    frame = _renderer(args).render(scene, camera)
     write_frame(out, frame.color, frame.depth)
     print(f"wrote {out} ({camera.width}x{camera.height}, {len(scene.objects)} objects)", file=sys.stderr)
     return 0
 
 
 def cmd_bench(args) -> int:
-    from .gl.renderer import Renderer
-
     if args.frames < 1 or args.warmup < 0:
         raise InputError("--frames must be >= 1 and --warmup >= 0")
     scene, camera = _scene_and_camera(args)
     t0 = time.perf_counter()
-    renderer = Renderer()
+    renderer = _renderer(args)
     gpu_scene = renderer.prepare(scene)
     target = renderer.target(camera.width, camera.height)
     renderer.draw(gpu_scene, camera, target)
@@ -78,6 +85,7 @@ def cmd_bench(args) -> int:
         "memory_bytes": gpu_scene.memory_bytes(),
         "upload_bytes": gpu_scene.upload_bytes(),
         "depth_mode": renderer.depth_mode,
+        "sphere_paths": sorted({p.path for p in gpu_scene.passes if hasattr(p, "path")}),
         "renderer": renderer.gl_renderer,
         "objects": scene.count_by_type(),
     }
@@ -153,6 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("scene", nargs="?", help="scene file (TOML); default: the embedded mixed_occlusion scene")
         p.add_argument("--width", type=int, help="override the scene's width in pixels")
         p.add_argument("--height", type=int, help="override the scene's height in pixels")
+        p.add_argument("--sphere-path", choices=("auto", "quads", "splat"), default="auto",
+                       help="how sphere sets are drawn: instanced quads, the compute splat path (GL 4.3), or "
+                            "auto (splat from 1,024 spheres where available)")
 
     render = sub.add_parser("render", help="render one frame headless to PNG (sRGB) or EXR (RGBA + Z)")
     scene_args(render)

@@ -1,9 +1,10 @@
 """Readers for point sets (sphere centres and optional radii).
 
 Supported: ``.npy`` of shape (N, 3) or (N, 4) (4th column = radius),
-``.xyz`` text (``x y z`` or ``x y z r`` per line, ``#`` comments), and
-``.ply`` vertices (read by trimesh). Every failure is an :class:`InputError`
-naming the file.
+``.xyz`` text (``x y z`` or ``x y z r`` per line, ``#`` comments),
+``.ply`` vertices (read by trimesh), and ``.pdb`` (or ``.pdb.gz``) atoms,
+with per-element van der Waals radii (:data:`VDW_RADII`). Every failure is
+an :class:`InputError` naming the file.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ def load_points(path) -> tuple[np.ndarray, np.ndarray | None]:
     """Centres (N, 3) float64 and radii (N,) float64 or None."""
     path = Path(path)
     suffix = path.suffix.lower()
-    readers = {".npy": _read_npy, ".xyz": _read_xyz, ".ply": _read_ply}
+    if suffix == ".gz" and path.stem.lower().endswith(".pdb"):
+        suffix = ".pdb"
+    readers = {".npy": _read_npy, ".xyz": _read_xyz, ".ply": _read_ply, ".pdb": _read_pdb}
     if suffix not in readers:
         raise InputError(f"unsupported point file type '{suffix}' (supported: {', '.join(readers)})",
                          file=path)
@@ -76,3 +79,76 @@ def _read_ply(path):
     if vertices is None:
         raise InputError("PLY file holds no vertices", file=path)
     return np.asarray(vertices)
+
+
+VDW_RADII = {"H": 1.20, "C": 1.70, "N": 1.55, "O": 1.52, "F": 1.47, "P": 1.80, "S": 1.80, "CL": 1.75,
+             "BR": 1.85, "I": 1.98, "NA": 2.27, "K": 2.75, "MG": 1.73, "CA": 2.31, "ZN": 1.39, "FE": 1.94,
+             "SE": 1.90, "LI": 1.82, "CU": 1.40}
+"""Van der Waals radii in Angstrom (Bondi 1964; Ca, Fe, Zn, Cu from Rowland and Taylor 1996)."""
+DEFAULT_VDW = 1.70
+"""Radius of an element missing from :data:`VDW_RADII` (carbon's)."""
+_IONS = {"NA", "CL", "K", "MG", "CA", "ZN", "FE", "LI", "CU", "BR", "SE", "SOD", "CLA", "POT"}
+
+
+def pdb_element(line: str) -> str:
+    """The element of an ATOM/HETATM record: columns 77-78, or else from the atom name
+    (columns 13-16): two letters for an ion whose residue names it, else its first letter."""
+    element = line[76:78].strip().upper()
+    if element:
+        return element
+    name = line[12:16].strip().upper().lstrip("0123456789")
+    residue = line[17:20].strip().upper()
+    aliases = {"SOD": "NA", "CLA": "CL", "POT": "K"}
+    if residue in _IONS and name[:2] in (residue[:2], aliases.get(residue, "")):
+        return aliases.get(residue, name[:2])
+    return name[:1]
+
+
+def _read_pdb(path):
+    import gzip
+
+    opener = gzip.open if path.suffix.lower() == ".gz" else open
+    rows = []
+    with opener(path, "rt", encoding="ascii", errors="replace") as fh:
+        for number, line in enumerate(fh, 1):
+            record = line[:6]
+            if record.startswith("ENDMDL"):
+                break                      # the first model only
+            if record not in ("ATOM  ", "HETATM"):
+                continue
+            try:
+                x, y, z = float(line[30:38]), float(line[38:46]), float(line[46:54])
+            except ValueError:
+                raise InputError(f"line {number}: atom coordinates (columns 31-54) are not numbers: "
+                                 f"{line[30:54]!r}", file=path) from None
+            rows.append((x, y, z, VDW_RADII.get(pdb_element(line), DEFAULT_VDW)))
+    if not rows:
+        raise InputError("PDB file holds no ATOM or HETATM records", file=path)
+    return np.array(rows, dtype=np.float64)
+
+
+GENERATORS = ("blob", "cube")
+MAX_GENERATED = 100_000_000
+
+
+def generate_points(kind: str, count: int, seed: int = 0, extent: float = 1.0) -> np.ndarray:
+    """``count`` sphere centres (float64), made on the fly and the same for the same seed:
+
+    * ``blob``: uniform inside two overlapping ellipsoids of ``extent`` (a large and a
+      small subunit, the shape and size class of a ribosome);
+    * ``cube``: uniform in the cube ``[-extent, extent]^3``.
+    """
+    rng = np.random.default_rng(seed)
+    if kind == "cube":
+        return rng.uniform(-extent, extent, (count, 3))
+    if kind != "blob":
+        raise ValueError(kind)
+    parts = [(np.array([0.0, -0.18, 0.0]), np.array([1.0, 0.62, 0.85]), 0.62),
+             (np.array([0.12, 0.52, 0.05]), np.array([0.78, 0.42, 0.62]), 0.38)]
+    out = []
+    for center, axes, share in parts:
+        n = int(round(share * count)) if center is not parts[-1][0] else count - sum(len(o) for o in out)
+        u = rng.normal(size=(n, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        out.append(extent * (center + axes * u * rng.uniform(0.0, 1.0, (n, 1)) ** (1.0 / 3.0)))
+    return np.concatenate(out)

@@ -14,7 +14,7 @@ import numpy as np
 from ..lighting import Material
 from ..primitives import PRIMITIVES, Csg, Mesh, Primitive, SphereSet
 from ..primitives.base import ViewTransform
-from .shaders import ProgramCache, gl_matrix
+from .shaders import COMPUTE_VERSION, ProgramCache, gl_matrix
 
 
 def translate(offset) -> np.ndarray:
@@ -149,25 +149,133 @@ class Pass:
 
 
 class SpherePass(Pass):
-    """Spheres as instanced quads, one ``vec4`` (16 bytes) per sphere."""
+    """A sphere set, one ``vec4`` (16 bytes) per sphere, by one of two paths.
+
+    * ``quads``: instanced quads (the paper's Algorithm 3 square per sphere),
+      ray cast per fragment;
+    * ``splat``: the compute path (``passes/spheres_splat.comp``): one
+      invocation per sphere casts its square's pixels and keeps the nearest
+      exact depth per pixel in a storage buffer; a full-screen pass shades
+      each pixel once and writes that depth into the shared frame
+      (``passes/spheres_resolve.frag``). Spheres wider than ``max_side``
+      pixels (or filling the view) go to an indirect instanced-quad draw.
+      Needs GL 4.3; its storage costs 8 bytes per pixel, one bit per sphere,
+      and up to ``BIG_CAPACITY`` wide spheres 4 bytes each (beyond it, the
+      frame is drawn by quads as well).
+
+    Both give the same depth and coverage (tests/test_spheres.py).
+    """
 
     VERTEX = "passes/spheres.vert"
     FRAGMENT = "passes/spheres.frag"
+    SPLAT = "passes/spheres_splat.comp"
+    RESOLVE = "passes/spheres_resolve.frag"
+    FULL_SCREEN = "passes/background.vert"
     RAY_CAST = True
+    BIG_CAPACITY = 1 << 20
+    PATHS = ("quads", "splat")
 
-    def __init__(self, ctx, programs, obj: SphereSet, object_id):
+    def __init__(self, ctx, programs, obj: SphereSet, object_id, path: str = "quads", max_side: float = 32.0):
         super().__init__(ctx, programs, obj, object_id)
+        if path not in self.PATHS:
+            raise ValueError(f"unknown sphere path {path!r}")
         self.instances = self.buffer(obj.pack())
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
+        self.path = path
+        self.max_side = float(max_side)
+        self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
+        self._big = None
+
+    def reserve(self, size: int) -> moderngl.Buffer:
+        buf = self.ctx.buffer(reserve=size)
+        self.buffers.append(buf)
+        return buf
 
     def draw(self, view: View, **extra_defines) -> None:
+        if self.path == "splat" and not extra_defines:
+            self._draw_splat(view)
+            return
         defines, uniforms = material_setup(view, self.obj.material)
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines})
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
+
+    def _draw_splat(self, view: View) -> None:
+        cam = view.camera
+        size = (cam.width, cam.height)
+        if size not in self._frame_buffers:
+            self._frame_buffers[size] = (self.reserve(4 * cam.width * cam.height),
+                                         self.reserve(4 * cam.width * cam.height))
+        depth, index = self._frame_buffers[size]
+        capacity = min(self.count, self.BIG_CAPACITY)
+        if self._big is None:
+            self._big = self.reserve(16 + 4 * capacity)
+            self._won = self.reserve(4 * (-(-self.count // 32)))
+        self._won.clear()
+        # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
+        depth.clear(chunk=np.array([cam.depth_clear], dtype=np.float32).tobytes())
+        index.clear()
+        self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
+        self.instances.bind_to_storage_buffer(0)
+        depth.bind_to_storage_buffer(1)
+        index.bind_to_storage_buffer(2)
+        self._big.bind_to_storage_buffer(3)
+        self._won.bind_to_storage_buffer(4)
+        view_from_object = gl_matrix(view.view_from(self.world_from_object))
+        camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
+                                                          "u_clip_from_view")}
+        groups = -(-self.count // 64)
+        for splat_pass in (0, 1):
+            cs = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": splat_pass})
+            cs.set(**camera_uniforms, u_view_from_object=view_from_object, u_count=self.count,
+                   u_big_capacity=capacity, u_max_side=self.max_side)
+            cs.prog.run(groups)
+            self.ctx.memory_barrier()
+        defines, uniforms = material_setup(view, self.obj.material)
+        resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines},
+                                    version=COMPUTE_VERSION)
+        resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object)
+        self.ctx.scissor = self._screen_rect(view)
+        try:
+            self.vertex_array(resolve, []).render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            self.ctx.scissor = None
+        if self.count > capacity and self.wide_spheres() > capacity:
+            # the list overflowed (only possible beyond BIG_CAPACITY spheres): draw them all by quads too
+            self.path = "quads"
+            try:
+                self.draw(view)
+            finally:
+                self.path = "splat"
+            return
+        # the wide spheres, their count left on the GPU (no read back, no stall)
+        quads = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, "SPHERES_PULLED": None},
+                                  version=COMPUTE_VERSION)
+        quads.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object)
+        self.vertex_array(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
+
+    def _screen_rect(self, view: View):
+        """The pixels the set's bounding box can cover (x, y, w, h), or None for all."""
+        cam = view.camera
+        lo, hi = self.obj.bounds()
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        v = corners @ view.view_from_world.T
+        if np.any(-v[:, 2] <= cam.near):
+            return None
+        clip = v @ cam.clip_from_view().T
+        px = (0.5 * clip[:, :2] / clip[:, 3:] + 0.5) * np.array([cam.width, cam.height])
+        x0, y0 = np.maximum(np.floor(px.min(axis=0)) - 1, 0).astype(int)
+        x1, y1 = np.minimum(np.ceil(px.max(axis=0)) + 1, [cam.width, cam.height]).astype(int)
+        return (int(x0), int(y0), max(int(x1 - x0), 0), max(int(y1 - y0), 0))
+
+    def wide_spheres(self) -> int:
+        """How many spheres the last splat frame sent to the quads (reads the GPU's counter)."""
+        if self._big is None:
+            return 0
+        return int(np.frombuffer(self._big.read(4, offset=4), dtype=np.uint32)[0])
 
 
 class MeshPass(Pass):

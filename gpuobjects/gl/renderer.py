@@ -11,7 +11,7 @@ from ..errors import InputError
 from ..primitives import Primitive
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
 from .frame import Frame, RenderTarget
-from .passes import PASSES, EnvironmentPass, View
+from .passes import PASSES, EnvironmentPass, SpherePass, View
 from .shaders import ProgramCache, ShaderLibrary
 
 DEPTH_MODES = ("auto", "clip_control", "frag_depth")
@@ -59,9 +59,19 @@ class Renderer:
         context supports.
     shader_root : path, optional
         Folder of GLSL chunks (defaults to the shipped ``shaders/``).
+    sphere_path : {"auto", "quads", "splat"}
+        How sphere sets are drawn (:class:`~gpuobjects.gl.passes.SpherePass`):
+        ``auto`` takes the compute splat path for sets of at least
+        ``SPLAT_MIN_SPHERES`` where the context has GL 4.3, else instanced quads.
     """
 
-    def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None):
+    SPHERE_PATHS = ("auto", "quads", "splat")
+    SPLAT_MIN_SPHERES = 1024
+
+    def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
+                 sphere_path: str = "auto"):
+        if sphere_path not in self.SPHERE_PATHS:
+            raise ValueError(f"sphere_path must be one of {self.SPHERE_PATHS}, got {sphere_path!r}")
         if depth_mode not in DEPTH_MODES:
             raise ValueError(f"depth_mode must be one of {DEPTH_MODES}, got {depth_mode!r}")
         self.ctx = ctx or get_context()
@@ -73,6 +83,16 @@ class Renderer:
         self.depth_mode = depth_mode
         self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
         self._targets: dict[tuple, RenderTarget] = {}
+        self.has_compute = self.ctx.version_code >= 430
+        if sphere_path == "splat" and not self.has_compute:
+            raise RuntimeError(f"the splat path needs GL 4.3; this context is {self.ctx.version_code}")
+        self.sphere_path = sphere_path
+
+    def sphere_path_for(self, obj) -> str:
+        """The path a sphere set is drawn by (see ``sphere_path``)."""
+        if self.sphere_path != "auto":
+            return self.sphere_path
+        return "splat" if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES else "quads"
 
     @property
     def gl_renderer(self) -> str:
@@ -89,7 +109,12 @@ class Renderer:
                 raise InputError(f"environment image {w} x {h} exceeds this GL context's texture limit "
                                  f"of {limit} ({self.gl_renderer})", file=scene.environment.path, key="file")
             environment = EnvironmentPass(self.ctx, self.programs, scene.environment)
-        passes = [PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1) for i, obj in enumerate(scene.objects)]
+        passes = []
+        for i, obj in enumerate(scene.objects):
+            if obj.TYPE in ("sphere", "spheres"):
+                passes.append(SpherePass(self.ctx, self.programs, obj, i + 1, path=self.sphere_path_for(obj)))
+            else:
+                passes.append(PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1))
         return GpuScene(scene, passes, environment)
 
     def max_resolution(self) -> int:

@@ -30,6 +30,8 @@ from ..errors import ShaderError
 from ..resources import shader_dir
 
 GLSL_VERSION = "#version 330 core"
+COMPUTE_VERSION = "#version 430 core"
+"""Compute shaders and the storage buffers of the sphere set's splat path (GL 4.3)."""
 _INCLUDE = re.compile(r'^\s*#\s*include\s+[<"]([^>"]+)[>"]\s*$')
 _DEFINE_NAME = re.compile(r"^[A-Z_][A-Z0-9_]*$")
 _DIRECTIVE = re.compile(r"^\s*#\s*(ifdef|ifndef|if|elif|else|endif|define|undef)\b\s*(.*?)\s*(//.*)?$")
@@ -90,10 +92,11 @@ class ShaderLibrary:
     def __init__(self, root: Path | None = None):
         self.root = Path(root) if root is not None else shader_dir()
 
-    def assemble(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = ()) -> Source:
+    def assemble(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = (),
+                 version: str = GLSL_VERSION) -> Source:
         """``#version``, the define prefix, then ``chunks`` and ``entry`` with their includes."""
         defines = dict(defines or {})
-        prefix = [GLSL_VERSION]
+        prefix = [version]
         for name in sorted(defines):
             if not _DEFINE_NAME.match(name):
                 raise ShaderError(f"bad define name {name!r}")
@@ -186,17 +189,31 @@ class ProgramCache:
         return iter(list(self._programs.values()))
 
     def get(self, vertex: str, fragment: str, defines: dict | None = None,
-            chunks: tuple[str, ...] = ()) -> "Program":
+            chunks: tuple[str, ...] = (), version: str = GLSL_VERSION) -> "Program":
         defines = dict(defines or {})
-        key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())))
+        key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), version)
         program = self._programs.get(key)
         if program is None:
-            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks))
+            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks), version)
         return program
 
-    def _build(self, vertex, fragment, defines, chunks=()) -> "Program":
-        vs = self.library.assemble(vertex, defines, chunks)
-        fs = self.library.assemble(fragment, defines, chunks)
+    def compute(self, entry: str, defines: dict | None = None) -> "Program":
+        """A compute program (GLSL 4.30), cached like the others."""
+        defines = dict(defines or {})
+        key = (entry, None, (), tuple(sorted((k, str(v)) for k, v in defines.items())), COMPUTE_VERSION)
+        program = self._programs.get(key)
+        if program is None:
+            source = self.library.assemble(entry, defines, version=COMPUTE_VERSION)
+            try:
+                shader = self.ctx.compute_shader(source.text)
+            except moderngl.Error as exc:
+                raise ShaderError(f"shader {entry} failed to compile:\n{source.explain(str(exc))}") from None
+            program = self._programs[key] = Program(shader, source.text, key_defines=defines)
+        return program
+
+    def _build(self, vertex, fragment, defines, chunks=(), version=GLSL_VERSION) -> "Program":
+        vs = self.library.assemble(vertex, defines, chunks, version)
+        fs = self.library.assemble(fragment, defines, chunks, version)
         try:
             prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text)
         except moderngl.Error as exc:

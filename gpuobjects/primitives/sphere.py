@@ -183,11 +183,19 @@ class SphereSet:
     @classmethod
     def from_fields(cls, f: Fields, context) -> "SphereSet":
         material = context.material(f)
+        sources = [k for k in ("file", "centers", "generate") if f.has(k)]
+        if len(sources) > 1:
+            raise f.error(sources[1], f"give one of 'file', 'centers' or 'generate', not {' and '.join(sources)}")
         if f.has("file"):
-            path = f.path("file")
-            if f.has("centers"):
-                raise f.error("centers", "give either 'file' or inline 'centers', not both")
-            centers, file_radii = loaders.load_points(path)
+            centers, file_radii = loaders.load_points(f.path("file"))
+        elif f.has("generate"):
+            kind = f.string("generate", choices=loaders.GENERATORS)
+            count = f.integer("count", minimum=1)
+            if count > loaders.MAX_GENERATED:
+                raise f.error("count", f"at most {loaders.MAX_GENERATED:,} spheres are generated, asked {count:,}")
+            centers = loaders.generate_points(kind, count, f.integer("seed", 0, minimum=0),
+                                              f.positive("extent", 1.0))
+            file_radii = None
         else:
             centers, file_radii = f.points("centers"), None
         if f.has("radius"):

@@ -54,6 +54,15 @@ float window_depth(Camera cam, float view_depth) {
 #endif
 }
 
+// Inverse of window_depth.
+float view_depth_of(Camera cam, float z) {
+#ifdef ORTHOGRAPHIC
+    return cam.near + z * (cam.far - cam.near);
+#else
+    return cam.near / z;
+#endif
+}
+
 // World length of half a pixel at distance `dist` from the eye (perspective)
 // or anywhere (orthographic); never smaller than half a pixel on screen.
 float half_pixel_at(Camera cam, float dist) {

@@ -2,14 +2,24 @@
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
 
+#ifdef SPHERES_PULLED
+// The splat path's wide spheres (passes/spheres_splat.comp): an indirect
+// draw whose instances index its list, the spheres pulled from the buffer.
+layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };
+layout(std430, binding = 3) readonly buffer Big { uint big_header[4]; uint big[]; };
+#define A_SPHERE spheres[big[gl_InstanceID]]
+#else
 layout(location = 0) in vec4 a_sphere;          // per instance: centre - anchor, radius
+#define A_SPHERE a_sphere
+#endif
 uniform mat4 u_view_from_object;                // camera-relative, includes the anchor
 
 flat out vec4 v_sphere;                         // view-space centre, radius
 
 void main() {
     Camera cam = scene_camera();
-    Sphere s = Sphere((u_view_from_object * vec4(a_sphere.xyz, 1.0)).xyz, a_sphere.w);
+    vec4 packed_sphere = A_SPHERE;
+    Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     v_sphere = vec4(s.center, s.radius);
     gl_Position = sphere_bound_vertex(s, cam, u_clip_from_view, gl_VertexID);
 }

@@ -1,0 +1,198 @@
+"""Large sphere sets: both drawing paths against the twin, and the loaders.
+
+The instanced-quad path and the compute splat path must give the twin's
+depth (1e-6 relative, away from edges) and coverage (off the 1e-3 px band),
+and each other's colour within 1/255 off that band, in perspective and
+orthographic, with wide spheres sent to the splat path's indirect draw,
+the eye inside a sphere, spheres cut by the near plane and a mesh through
+the set.
+"""
+
+from __future__ import annotations
+
+import gzip
+
+import numpy as np
+import pytest
+
+from builders import Camera, plane_mesh, scene
+from gpuobjects import InputError, Renderer, SphereSet, load_scene, render_reference
+from gpuobjects.compare.stress import surface_ids
+from gpuobjects.gl.passes import SpherePass
+from gpuobjects.loaders import generate_points, load_points, pdb_element
+from gpuobjects.reference import unstable_pixels
+from gpuobjects.resources import scene_dir
+from test_scene import CAMERA, error_of
+
+from conftest import interior
+
+
+@pytest.fixture(scope="module")
+def paths(renderer):
+    if not renderer.has_compute:
+        pytest.skip("no GL 4.3: the splat path is not available")
+    return {"quads": Renderer(renderer.ctx, sphere_path="quads"), "splat": Renderer(renderer.ctx, sphere_path="splat")}
+
+
+def blob(n=1500, seed=2, radius=0.09):
+    rng = np.random.default_rng(seed)
+    c = generate_points("blob", n, seed)
+    radii = radius * rng.uniform(0.5, 1.5, n)
+    return SphereSet(c, radii)
+
+
+CASES = {
+    "perspective": (Camera(eye=[0.4, 0.3, 3.0], target=[0, 0, 0], fov_y=40, near=0.1, far=10,
+                           resolution=(80, 64)), False),
+    "orthographic": (Camera(eye=[0.4, 0.3, 3.0], target=[0, 0, 0], projection="orthographic", view_height=2.4,
+                            near=0.1, far=10, resolution=(80, 64)), False),
+    "mesh through it": (Camera(eye=[0.4, 0.9, 3.0], target=[0, 0, 0], fov_y=40, near=0.1, far=10,
+                               resolution=(80, 64)), True),
+    "close: wide spheres and the near plane": (Camera(eye=[0.2, 0.1, 1.1], target=[0, 0, 0], fov_y=60, near=0.45,
+                                                      far=10, resolution=(80, 64)), False),
+    "eye inside a sphere": (None, False),
+}
+
+
+DEPTH_TOLERANCE = {"eye inside a sphere": 1e-5}
+"""The eye 0.02 inside a sphere whose centre is stored, as every centre of a set, as a float32
+offset from the set's anchor 1 unit away: the eye-to-centre vector carries 6e-8 of that unit,
+up to 1e-5 of the depths seen (the stress matrix's float32 floor for this case)."""
+
+
+def _scene(case):
+    cam, with_mesh = CASES[case]
+    spheres = blob()
+    if cam is None:             # the eye inside sphere 0
+        c = spheres.centers[0]
+        cam = Camera(eye=c + [0.0, 0.0, 0.2 * spheres.radii[0]], target=c + [0.0, 0.0, -1.0], fov_y=70,
+                     near=1e-3, far=10, resolution=(80, 64))
+    objects = (spheres, plane_mesh(1.5, 0.05)) if with_mesh else (spheres,)
+    return scene(cam, *objects)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_every_path_matches_the_twin(paths, case):
+    sc = _scene(case)
+    ref = render_reference(sc)
+    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
+    keep = interior(surface_ids(sc, ref), 1) & (ref.object_id > 0)
+    frames = {}
+    for name, r in paths.items():
+        f = frames[name] = r.render(sc)
+        wrong = (f.object_id != ref.object_id) & ~band
+        assert wrong.sum() == 0, (name, int(wrong.sum()))
+        same = keep & (f.object_id == ref.object_id)
+        rel = np.abs(f.depth[same] - ref.depth[same]) / ref.depth[same]
+        assert same.sum() > 150 and rel.max() <= DEPTH_TOLERANCE.get(case, 1e-6), (name, rel.max())
+        assert np.isfinite(f.color).all()
+    off = ~band & (frames["quads"].object_id == frames["splat"].object_id)
+    assert np.abs(frames["quads"].color[off] - frames["splat"].color[off]).max() <= 1.0 / 255
+
+
+def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths, monkeypatch):
+    sc = _scene("close: wide spheres and the near plane")
+    r = paths["splat"]
+    gpu = r.prepare(sc)
+    try:
+        target = r.target(sc.camera.width, sc.camera.height)
+        r.draw(gpu, sc.camera, target)
+        (p,) = gpu.passes
+        assert p.path == "splat" and 0 < p.wide_spheres() < len(sc.objects[0])
+        expected = target.read(sc.camera)
+    finally:
+        gpu.release()
+    monkeypatch.setattr(SpherePass, "BIG_CAPACITY", 4)       # the list overflows: quads draw the frame too
+    f = r.render(sc)
+    np.testing.assert_array_equal(f.object_id, expected.object_id)
+    ref = render_reference(sc)        # the two formulations round differently: compare away from edges
+    keep = interior(surface_ids(sc, ref), 1) & (ref.object_id > 0)
+    np.testing.assert_allclose(f.depth[keep], expected.depth[keep], rtol=1e-6)
+
+
+def test_path_choice(renderer):
+    small, large = blob(100), blob(5000)
+    auto = Renderer(renderer.ctx)
+    want = "splat" if renderer.has_compute else "quads"
+    assert auto.sphere_path_for(small) == "quads" and auto.sphere_path_for(large) == want
+    assert Renderer(renderer.ctx, sphere_path="quads").sphere_path_for(large) == "quads"
+    with pytest.raises(ValueError, match="sphere_path"):
+        Renderer(renderer.ctx, sphere_path="points")
+
+
+def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
+    spheres = blob(20000)
+    sc = scene(CASES["perspective"][0], spheres)
+    r = paths["splat"]
+    gpu = r.prepare(sc)
+    try:
+        r.draw(gpu, sc.camera, r.target(80, 64))
+        per_pixel = 8 * 80 * 64
+        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + 4 * (-(-20000 // 32))
+    finally:
+        gpu.release()
+
+
+# -- loaders and scenes -----------------------------------------------------------------------
+PDB = """\
+HEADER    TEST
+ATOM      1  N   MET A   1      11.104   6.134  -6.504  1.00  0.00           N
+ATOM      2  CA  MET A   1      11.639   6.071  -5.147  1.00  0.00
+HETATM    3 NA   NA  B   2       1.000   2.000   3.000  1.00  0.00
+HETATM    4 CL   CL  B   3       4.000   5.000   6.000  1.00  0.00
+ATOM      5  OW  SOL C   4       0.500   0.250   0.125  1.00  0.00
+ATOM      6 1HB  ALA A   5       7.000   8.000   9.000  1.00  0.00
+ENDMDL
+ATOM      7  C   ALA A   6       0.000   0.000   0.000  1.00  0.00           C
+"""
+
+
+def test_pdb_reader_first_model_and_van_der_waals_radii(tmp_path):
+    (tmp_path / "m.pdb").write_text(PDB)
+    with gzip.open(tmp_path / "m.pdb.gz", "wt") as fh:
+        fh.write(PDB)
+    for name in ("m.pdb", "m.pdb.gz"):
+        c, r = load_points(tmp_path / name)
+        assert c.shape == (6, 3)
+        np.testing.assert_array_equal(c[0], [11.104, 6.134, -6.504])
+        np.testing.assert_array_equal(r, [1.55, 1.70, 2.27, 1.75, 1.52, 1.20])
+    assert [pdb_element(line) for line in PDB.splitlines()[1:7]] == ["N", "C", "NA", "CL", "O", "H"]
+    (tmp_path / "bad.pdb").write_text("ATOM      1  N   MET A   1      11.1x4   6.134  -6.504\n")
+    with pytest.raises(InputError, match="line 1: atom coordinates"):
+        load_points(tmp_path / "bad.pdb")
+    (tmp_path / "empty.pdb").write_text("HEADER    NOTHING\n")
+    with pytest.raises(InputError, match="no ATOM"):
+        load_points(tmp_path / "empty.pdb")
+
+
+def test_generated_sets_and_their_errors():
+    a = generate_points("blob", 5000, 3)
+    np.testing.assert_array_equal(a, generate_points("blob", 5000, 3))
+    assert a.shape == (5000, 3) and np.abs(a).max() <= 1.0 and not np.array_equal(a, generate_points("blob", 5000, 4))
+    c = generate_points("cube", 1000, 0, 2.0)
+    assert np.abs(c).max() <= 2.0
+    base = CAMERA + '[[object]]\ntype = "spheres"\nradius = 0.01\n'
+    sc = parse_scene_text(base + 'generate = "cube"\ncount = 2000\nextent = 3.0\n')
+    assert len(sc.objects[0]) == 2000 and np.abs(sc.objects[0].centers).max() <= 3.0
+    err = error_of(base + 'generate = "torus"\ncount = 10\n')
+    assert err.key == "generate" and "'blob', 'cube'" in err.message
+    err = error_of(base + 'generate = "cube"\ncount = 200000000\n')
+    assert err.key == "count" and "100,000,000" in err.message
+    err = error_of(base + 'generate = "cube"\n')
+    assert err.key == "count"
+    err = error_of(base + 'generate = "cube"\ncount = 5\ncenters = [[0, 0, 0]]\n')
+    assert err.key in ("centers", "generate") and "not" in err.message
+
+
+def parse_scene_text(text):
+    from gpuobjects import parse_scene
+
+    return parse_scene(text, "generated.toml")
+
+
+def test_shipped_sets_load_with_their_sizes():
+    bunny = load_scene(scene_dir() / "bunny_spheres.toml").objects[0]
+    assert len(bunny) == 37706 and bunny.pack().nbytes == 16 * 37706
+    molecule = load_scene(scene_dir() / "molecule.toml").objects[0]
+    assert len(molecule) == 47681 and set(np.unique(molecule.radii)) <= {1.2, 1.52, 1.55, 1.7, 1.8}
+    assert len(load_scene(scene_dir() / "ribosome_size.toml").objects[0]) == 99130
