@@ -127,8 +127,11 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
     gpu = r.prepare(sc)
     try:
         r.draw(gpu, sc.camera, r.target(80, 64))
-        per_pixel = 8 * 80 * 64
-        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + 4 * (-(-20000 // 32))
+        per_pixel = 8 * 80 * 64 + 4 * 10 * 8                 # depth and index; one farthest depth per 8 x 8 tile
+        (p,) = gpu.passes
+        groups = 8 * sum(len(g) for g in p._cell_groups)      # (first, count) per work group of <= 64
+        assert groups <= 8 * (20000 // 64 + len(p._cell_groups))
+        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + 4 * (-(-20000 // 32)) + groups
     finally:
         gpu.release()
 

@@ -169,6 +169,7 @@ class SpherePass(Pass):
     VERTEX = "passes/spheres.vert"
     FRAGMENT = "passes/spheres.frag"
     SPLAT = "passes/spheres_splat.comp"
+    TILES = "passes/spheres_tiles.comp"
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
     RAY_CAST = True
@@ -179,13 +180,39 @@ class SpherePass(Pass):
         super().__init__(ctx, programs, obj, object_id)
         if path not in self.PATHS:
             raise ValueError(f"unknown sphere path {path!r}")
-        self.instances = self.buffer(obj.pack())
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
+        order, self._cell_centers, self._cell_groups = self._cells(obj)
+        self.instances = self.buffer(obj.pack()[order])      # sorted by cell (the splat path's order)
         self.path = path
         self.max_side = float(max_side)
         self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
         self._big = None
+
+    CELL_SPHERES = 256
+    """About this many spheres per cell of the grid that orders the splat path's work."""
+
+    @classmethod
+    def _cells(cls, obj: SphereSet):
+        """The set sorted into a grid of cells: (order, cell centres (C, 3), groups per cell:
+        a list of (first sphere, count <= 64) in the sorted order)."""
+        n = len(obj)
+        dim = int(np.clip(round((n / cls.CELL_SPHERES) ** (1.0 / 3.0)), 1, 32))
+        lo, hi = obj.bounds()
+        size = np.maximum(hi - lo, 1e-300)
+        ijk = np.clip(((obj.centers - lo) / size * dim).astype(np.int64), 0, dim - 1)
+        cell = (ijk[:, 2] * dim + ijk[:, 1]) * dim + ijk[:, 0]
+        order = np.argsort(cell, kind="stable")
+        counts = np.bincount(cell, minlength=dim ** 3)
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        grid = (np.arange(dim) + 0.5) / dim
+        gz, gy, gx = np.meshgrid(grid, grid, grid, indexing="ij")
+        centers = lo + size * np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+        groups = []
+        for start, count in zip(starts, counts):
+            firsts = np.arange(start, start + count, 64)
+            groups.append(np.stack([firsts, np.minimum(64, start + count - firsts)], axis=1).astype(np.uint32))
+        return order, centers, groups
 
     def reserve(self, size: int) -> moderngl.Buffer:
         buf = self.ctx.buffer(reserve=size)
@@ -203,37 +230,56 @@ class SpherePass(Pass):
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
+    PHASES = (0.0, 1.0 / 16.0, 0.25, 0.5, 1.0)
+    """Fractions of the work groups (nearest cells first) after which the tiles' farthest depths
+    are gathered, and the groups after that skip the spheres those tiles already hide."""
+
     def _draw_splat(self, view: View) -> None:
         cam = view.camera
         size = (cam.width, cam.height)
+        tiles_x, tiles_y = -(-cam.width // 8), -(-cam.height // 8)
         if size not in self._frame_buffers:
             self._frame_buffers[size] = (self.reserve(4 * cam.width * cam.height),
-                                         self.reserve(4 * cam.width * cam.height))
-        depth, index = self._frame_buffers[size]
+                                         self.reserve(4 * cam.width * cam.height),
+                                         self.reserve(4 * tiles_x * tiles_y))
+        depth, index, tiles = self._frame_buffers[size]
         capacity = min(self.count, self.BIG_CAPACITY)
         if self._big is None:
             self._big = self.reserve(16 + 4 * capacity)
             self._won = self.reserve(4 * (-(-self.count // 32)))
-        self._won.clear()
+            self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
+        # the cells nearest first: their groups in that order
+        near_first = np.argsort((self._cell_centers - cam.eye) @ cam.forward, kind="stable")
+        groups = np.concatenate([self._cell_groups[c] for c in near_first])
+        self._groups.write(groups.tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
         depth.clear(chunk=np.array([cam.depth_clear], dtype=np.float32).tobytes())
         index.clear()
+        self._won.clear()
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
-        self.instances.bind_to_storage_buffer(0)
-        depth.bind_to_storage_buffer(1)
-        index.bind_to_storage_buffer(2)
-        self._big.bind_to_storage_buffer(3)
-        self._won.bind_to_storage_buffer(4)
+        for binding, buf in enumerate((self.instances, depth, index, self._big, self._won, self._groups, tiles)):
+            buf.bind_to_storage_buffer(binding)
         view_from_object = gl_matrix(view.view_from(self.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
                                                           "u_clip_from_view")}
-        groups = -(-self.count // 64)
-        for splat_pass in (0, 1):
-            cs = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": splat_pass})
-            cs.set(**camera_uniforms, u_view_from_object=view_from_object, u_count=self.count,
-                   u_big_capacity=capacity, u_max_side=self.max_side)
-            cs.prog.run(groups)
+        total = len(groups)
+        bounds = sorted({int(round(f * total)) for f in self.PHASES})
+        splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0})
+        reduce = self.programs.compute(self.TILES, view.defines)
+        for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
+            if k > 0:
+                reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
+                reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
+                self.ctx.memory_barrier()
+            splat.set(**camera_uniforms, u_view_from_object=view_from_object, u_group_offset=first,
+                      u_big_capacity=capacity, u_max_side=self.max_side, u_cull=int(k > 0), u_tiles_x=tiles_x)
+            splat.prog.run(last - first)
             self.ctx.memory_barrier()
+        index_pass = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
+        index_pass.set(**camera_uniforms, u_view_from_object=view_from_object, u_group_offset=0,
+                       u_big_capacity=capacity, u_max_side=self.max_side, u_cull=0, u_tiles_x=tiles_x)
+        index_pass.prog.run(total)
+        self.ctx.memory_barrier()
         defines, uniforms = material_setup(view, self.obj.material)
         resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines},
                                     version=COMPUTE_VERSION)

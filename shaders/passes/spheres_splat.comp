@@ -38,10 +38,20 @@ layout(std430, binding = 3) buffer Big {                                  // Dra
     uint big[];
 };
 
+// Work groups run the spheres cell by cell, nearest cell first (the set is
+// stored sorted by cell; the order of its groups comes each frame).
+layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // first sphere, count (<= 64)
+// The farthest depth in each 8 x 8 tile after the phases before this one
+// (passes/spheres_tiles.comp): a sphere whose nearest point lies beyond it
+// in every tile it touches is hidden, and its rays are not cast.
+layout(std430, binding = 6) readonly buffer Tiles { uint tile_far[]; };
+
 uniform mat4 u_view_from_object;
-uniform uint u_count;
+uniform uint u_group_offset;
 uniform uint u_big_capacity;
 uniform float u_max_side;
+uniform bool u_cull;
+uniform int u_tiles_x;
 
 #ifdef ORTHOGRAPHIC
 #define NEARER(a, b) ((a) < (b))
@@ -52,8 +62,9 @@ uniform float u_max_side;
 #endif
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= u_count) return;
+    uvec2 group = groups[gl_WorkGroupID.x + u_group_offset];
+    if (gl_LocalInvocationID.x >= group.y) return;
+    uint i = group.x + gl_LocalInvocationID.x;
     Camera cam = scene_camera();
     vec4 packed_sphere = spheres[i];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
@@ -84,6 +95,21 @@ void main() {
     if ((won[i >> 5] & (1u << (i & 31u))) == 0u) return;
 #else
     bool nearest = false;
+#endif
+#if SPLAT_PASS == 0
+    if (u_cull) {
+        uint front_bits = floatBitsToUint(window_depth(cam, max(-s.center.z - s.radius, cam.near)));
+        bool hidden = true;
+        for (int ty = first.y >> 3; ty <= last.y >> 3 && hidden; ++ty) {
+            for (int tx = first.x >> 3; tx <= last.x >> 3; ++tx) {
+                if (!NEARER(tile_far[ty * u_tiles_x + tx], front_bits)) {
+                    hidden = false;
+                    break;
+                }
+            }
+        }
+        if (hidden) return;
+    }
 #endif
     int width = int(cam.resolution.x);
 #ifndef ORTHOGRAPHIC
