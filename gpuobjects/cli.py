@@ -105,7 +105,6 @@ def cmd_compare(args) -> int:
     from .compare.report import write_all
     from .compare.sweep import Settings, cheapest, object_rows
     from .compare.levels import subdivision_levels, uv_sphere_levels
-    from .gl.renderer import Renderer
 
     out = Path(args.output)
     if out.exists() and not out.is_dir():
@@ -130,7 +129,7 @@ def cmd_compare(args) -> int:
     settings = Settings(resolution=camera.resolution, zooms=zooms, frames=args.frames,
                         decimation=not args.no_decimation, max_triangles=args.max_triangles,
                         pyrender=not args.no_pyrender)
-    renderer = Renderer()
+    renderer = _renderer(args)
     rows = []
     from tqdm import tqdm
 

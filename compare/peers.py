@@ -1,0 +1,230 @@
+"""Large sphere sets side by side with their peers, one run, one machine.
+
+    python -m gpuobjects.compare.peers [SCENE ...] [--frames 20] [-o docs/peers]
+
+For each sphere-set scene (default: the bunny, the ribosome-size set, the
+molecule and the million spheres) and the same points, radii, camera and
+resolution, the median frame time of
+
+* gpuobjects, both paths (instanced quads; the compute splat path);
+* VTK's ray-cast ``vtkOpenGLSphereMapper`` (PyPI ``vtk``; offscreen through
+  EGL, ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``), ``Render()`` then
+  ``glFinish``;
+* pyrender drawing instanced subdivision-1 icospheres (80 triangles per
+  sphere; ``OffscreenRenderer.render``, which also reads colour and depth
+  back, so an upper bound of its drawing time).
+
+The peers run in their own processes (each makes its own EGL context
+current). A peer that is not installed is reported as such: ``pip install
+-e '.[peers]'`` adds VTK. Writes ``peers.md`` and ``peers.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+from .report import atomic_write
+
+DEFAULT_SCENES = ("bunny_spheres", "ribosome_size", "molecule", "million_spheres")
+PYRENDER_LIMIT = 150_000
+"""Above this many spheres pyrender's icospheres (12 M triangles) take minutes a frame: not run."""
+
+
+def _peer(kind: str, npz: Path, frames: int) -> dict:
+    env = {**os.environ, "PYOPENGL_PLATFORM": "egl", "VTK_DEFAULT_OPENGL_WINDOW": "vtkEGLRenderWindow"}
+    with tempfile.TemporaryDirectory() as tmp:      # a source checkout must not shadow the package
+        out = subprocess.run([sys.executable, "-m", "gpuobjects.compare.peers", "--peer", kind, str(npz),
+                              "--frames", str(frames)], capture_output=True, text=True, env=env, cwd=tmp,
+                             timeout=3600)
+    if out.returncode != 0:
+        lines = out.stderr.strip().splitlines()
+        return {"error": lines[-1] if lines else f"exit {out.returncode}"}
+    return json.loads(out.stdout)
+
+
+def _camera_arrays(camera) -> dict:
+    return {"eye": camera.eye, "target": camera.target, "up": camera.up, "fov_y": np.array(camera.fov_y),
+            "size": np.array(camera.resolution), "near": np.array(camera.near), "far": np.array(camera.far)}
+
+
+def run_vtk(data, frames: int) -> dict:
+    import vtk
+    from vtk.util.numpy_support import numpy_to_vtk
+
+    points = vtk.vtkPoints()
+    points.SetData(numpy_to_vtk(np.ascontiguousarray(data["centers"], dtype=np.float64), deep=True))
+    poly = vtk.vtkPolyData()
+    poly.SetPoints(points)
+    radii = data["radii"]
+    verts = vtk.vtkVertexGlyphFilter()
+    verts.SetInputData(poly)
+    verts.Update()
+    mapper = vtk.vtkOpenGLSphereMapper()
+    mapper.SetInputConnection(verts.GetOutputPort())
+    mapper.SetScalarVisibility(0)
+    if np.ptp(radii) > 0:                   # per-sphere radii as the scale array
+        out = verts.GetOutput()
+        arr = numpy_to_vtk(np.ascontiguousarray(radii, dtype=np.float32), deep=True)
+        arr.SetName("radius")
+        out.GetPointData().AddArray(arr)
+        mapper.SetInputData(out)
+        mapper.SetScaleArray("radius")
+    else:
+        mapper.SetRadius(float(radii[0]))
+    actor = vtk.vtkActor()
+    actor.SetMapper(mapper)
+    renderer = vtk.vtkRenderer()
+    renderer.AddActor(actor)
+    window = vtk.vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.AddRenderer(renderer)
+    w, h = (int(v) for v in data["size"])
+    window.SetSize(w, h)
+    cam = renderer.GetActiveCamera()
+    cam.SetPosition(*data["eye"])
+    cam.SetFocalPoint(*data["target"])
+    cam.SetViewUp(*data["up"])
+    cam.SetViewAngle(float(data["fov_y"]))
+    cam.SetClippingRange(float(data["near"]), float(data["far"]))
+    window.Render()
+    times = []
+    for _ in range(frames):
+        start = time.perf_counter()
+        window.Render()
+        window.WaitForCompletion()
+        times.append((time.perf_counter() - start) * 1e3)
+    capabilities = window.ReportCapabilities()
+    gl = next((ln.split(":", 1)[1].strip() for ln in capabilities.splitlines() if "renderer string" in ln), "?")
+    return {"median_ms": statistics.median(times), "renderer": gl, "version": vtk.vtkVersion.GetVTKVersion()}
+
+
+def run_pyrender(data, frames: int) -> dict:
+    import pyrender
+    import trimesh
+
+    centers, radii = data["centers"], data["radii"]
+    ico = trimesh.creation.icosphere(subdivisions=1)
+    poses = np.tile(np.eye(4), (len(centers), 1, 1))
+    poses[:, :3, :3] *= radii[:, None, None]
+    poses[:, :3, 3] = centers
+    scene = pyrender.Scene(ambient_light=[0.1, 0.1, 0.1])
+    scene.add(pyrender.Mesh.from_trimesh(ico, poses=poses, smooth=True))
+    w, h = (int(v) for v in data["size"])
+    camera = pyrender.PerspectiveCamera(yfov=np.radians(float(data["fov_y"])), aspectRatio=w / h,
+                                        znear=float(data["near"]), zfar=float(data["far"]))
+    forward = data["target"] - data["eye"]
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, data["up"])
+    right /= np.linalg.norm(right)
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = right, np.cross(right, forward), -forward, data["eye"]
+    scene.add(camera, pose=pose)
+    scene.add(pyrender.DirectionalLight(intensity=3.0), pose=pose)
+    r = pyrender.OffscreenRenderer(w, h)
+    try:
+        r.render(scene)
+        times = []
+        for _ in range(frames):
+            start = time.perf_counter()
+            r.render(scene)
+            times.append((time.perf_counter() - start) * 1e3)
+    finally:
+        r.delete()
+    return {"median_ms": statistics.median(times), "triangles": int(len(ico.faces) * len(centers))}
+
+
+def measure(scene_path: Path, frames: int, peers=("vtk", "pyrender"), progress=None) -> list[dict]:
+    from gpuobjects import Renderer, load_scene
+
+    sc = load_scene(scene_path)
+    (obj,) = [o for o in sc.objects if o.TYPE in ("spheres", "sphere")]
+    rows = []
+    base = Renderer()
+    for path in ("quads", "splat"):
+        r = Renderer(base.ctx, sphere_path=path)
+        gpu = r.prepare(sc)
+        try:
+            target = r.target(sc.camera.width, sc.camera.height)
+            ms = statistics.median(r.time_frames(gpu, sc.camera, target, frames, 2))
+        finally:
+            gpu.release()
+        rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": f"gpuobjects ({path})", "median_ms": ms,
+                     "renderer": base.gl_renderer})
+        if progress:
+            progress(rows[-1])
+    with tempfile.TemporaryDirectory() as tmp:
+        npz = Path(tmp) / "set.npz"
+        np.savez(npz, centers=obj.centers, radii=obj.radii, **_camera_arrays(sc.camera))
+        for peer in peers:
+            if peer == "pyrender" and len(obj) > PYRENDER_LIMIT:
+                result = {"error": f"not run above {PYRENDER_LIMIT:,} spheres (minutes per frame)"}
+            else:
+                result = _peer(peer, npz, frames if peer == "vtk" else max(3, frames // 4))
+            label = {"vtk": "VTK vtkOpenGLSphereMapper", "pyrender": "pyrender, instanced icospheres"}[peer]
+            rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": label, **result})
+            if progress:
+                progress(rows[-1])
+    best = min(r["median_ms"] for r in rows if r["peer"].startswith("gpuobjects"))
+    for r in rows:
+        if "median_ms" in r:
+            r["fps"] = 1e3 / r["median_ms"]
+            r["times_ours"] = r["median_ms"] / best
+    return rows
+
+
+def markdown(rows, frames) -> str:
+    renderer = next(r["renderer"] for r in rows if r.get("renderer"))
+    lines = [f"GL_RENDERER: {renderer}; 512 x 512, median of {frames} frames (pyrender: of {max(3, frames // 4)}); "
+             f"{date.today()}; `python -m gpuobjects.compare.peers`.", "",
+             "| scene | spheres | renderer | median ms | fps | x our best |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        if "median_ms" in r:
+            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | {r['median_ms']:.1f} | {r['fps']:.1f} | "
+                         f"{r['times_ours']:.1f} |")
+        else:
+            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | – | – | {r['error']} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m gpuobjects.compare.peers", description=__doc__.split("\n\n")[0])
+    p.add_argument("scenes", nargs="*", type=Path)
+    p.add_argument("--frames", type=int, default=20)
+    p.add_argument("-o", "--output", type=Path)
+    p.add_argument("--peer", help=argparse.SUPPRESS)
+    a = p.parse_args(argv)
+    if a.peer:                           # the child process: one peer on one saved set
+        data = dict(np.load(a.scenes[0]))
+        result = (run_vtk if a.peer == "vtk" else run_pyrender)(data, a.frames)
+        print(json.dumps(result))
+        return 0
+    from gpuobjects.resources import scene_dir
+
+    scenes = a.scenes or [scene_dir() / f"{name}.toml" for name in DEFAULT_SCENES]
+    rows = []
+    for path in scenes:
+        rows += measure(path, a.frames, progress=lambda r: print(
+            f"{r['scene']}: {r['peer']}: " + (f"{r['median_ms']:.1f} ms" if "median_ms" in r else r["error"]),
+            file=sys.stderr))
+    text = markdown(rows, a.frames)
+    print(text)
+    if a.output:
+        a.output.mkdir(parents=True, exist_ok=True)
+        atomic_write(a.output / "peers.md", text.encode())
+        atomic_write(a.output / "peers.json", json.dumps(rows, indent=1).encode())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
