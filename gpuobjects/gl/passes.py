@@ -14,7 +14,7 @@ import numpy as np
 from ..lighting import Material
 from ..primitives import PRIMITIVES, Csg, Mesh, Primitive, SphereSet
 from ..primitives.base import ViewTransform
-from .shaders import COMPUTE_VERSION, ProgramCache, gl_matrix
+from .shaders import COMPUTE_VERSION, GLSL_VERSION, ProgramCache, gl_matrix
 
 
 def translate(offset) -> np.ndarray:
@@ -174,6 +174,8 @@ class SpherePass(Pass):
     FULL_SCREEN = "passes/background.vert"
     RAY_CAST = True
     BIG_CAPACITY = 1 << 20
+    CONSERVATIVE = True
+    """Quads in front of their hits with depth_less declared (GLSL 4.20, perspective)."""
     PATHS = ("quads", "splat")
 
     def __init__(self, ctx, programs, obj: SphereSet, object_id, path: str = "quads", max_side: float = 32.0):
@@ -224,7 +226,12 @@ class SpherePass(Pass):
             self._draw_splat(view)
             return
         defines, uniforms = material_setup(view, self.obj.material)
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines})
+        # GLSL 4.20 declares conservative depth (perspective: reversed Z, depth_less)
+        conservative = self.CONSERVATIVE and self.ctx.version_code >= 420 and not view.camera.orthographic
+        if conservative:
+            defines = {**defines, "CONSERVATIVE_DEPTH": None}
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
+                                    version=COMPUTE_VERSION if conservative else GLSL_VERSION)
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])

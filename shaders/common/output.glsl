@@ -9,6 +9,14 @@ layout(location = 2) out vec4 f_normal;   // world-space outward unit normal
 
 uniform int u_object_id;
 
+#ifdef CONSERVATIVE_DEPTH
+// A pass whose rasterised bound lies in front of every hit it writes (the
+// sphere quads, primitives/sphere.glsl): reversed Z, the depth written is
+// never greater than the fragment's, so the GPU may reject a fragment by
+// that depth before running the shader. Declared before any use.
+layout(depth_less) out float gl_FragDepth;
+#endif
+
 void write_outputs(vec3 color, vec3 normal_view) {
     f_color = vec4(color, 1.0);
     f_object = u_object_id;

@@ -71,9 +71,10 @@ void main() {
     vec2 lo = vec2(1e30), hi = vec2(-1e30);
     bool whole_view = false;
     for (int k = 0; k < 4; ++k) {
-        vec4 clip = sphere_bound_vertex(s, cam, u_clip_from_view, k);
-        if (clip.z > clip.w) return;                    // culled: before near or beyond far
-        if (clip.w == 1.0 && clip.z == 0.0 && abs(clip.x) == 1.0 && abs(clip.y) == 1.0) whole_view = true;
+        int bound;
+        vec4 clip = sphere_bound_corner(s, cam, u_clip_from_view, k, bound);
+        if (bound == SPHERE_CULLED) return;             // before near or beyond far
+        whole_view = whole_view || bound == SPHERE_VIEWPORT;
         vec2 px = (0.5 * clip.xy / clip.w + 0.5) * cam.resolution;
         lo = min(lo, px);
         hi = max(hi, px);

@@ -68,13 +68,29 @@ bool intersect_sphere(Ray r, Sphere s, vec2 t_range, out Hit h) {
 // in the plane facing the eye, widened by half a pixel so that rasterisation
 // never loses a covered pixel centre. Camera inside the sphere, or square
 // crossing the near plane: the whole viewport. Wholly before near or beyond
-// far: culled (a degenerate quad outside the clip volume).
-vec4 sphere_bound_vertex(Sphere s, Camera cam, mat4 clip_from_view, int corner) {
+// far: culled (a degenerate quad outside the clip volume). `bound` says
+// which: SPHERE_SQUARE, SPHERE_VIEWPORT or SPHERE_CULLED.
+//
+// CONSERVATIVE_DEPTH (perspective): the square is scaled about the eye onto
+// the plane through the sphere's nearest point (its projection is the same),
+// and the viewport is drawn at the near plane, so every hit lies behind the
+// rasterised quad and a fragment shader declaring depth_less keeps the
+// GPU's early depth rejection (reversed Z: the written depth is never nearer).
+#define SPHERE_SQUARE 0
+#define SPHERE_VIEWPORT 1
+#define SPHERE_CULLED 2
+vec4 sphere_bound_corner(Sphere s, Camera cam, mat4 clip_from_view, int corner, out int bound) {
     vec2 xy = vec2(float(corner & 1), float(corner >> 1)) * 2.0 - 1.0;
+#ifdef CONSERVATIVE_DEPTH
+    vec4 full_screen = vec4(xy, 1.0, 1.0);
+#else
     vec4 full_screen = vec4(xy, 0.0, 1.0);
+#endif
     vec4 culled = vec4(2.0, 2.0, 2.0, 1.0);
     float depth = -s.center.z;
+    bound = SPHERE_CULLED;
     if (depth + s.radius < cam.near || depth - s.radius > cam.far) return culled;
+    bound = SPHERE_SQUARE;
 #ifdef ORTHOGRAPHIC
     // Parallel rays: the outline is the circle of radius r around the centre.
     float grow = s.radius + half_pixel_at(cam, 0.0);
@@ -83,6 +99,7 @@ vec4 sphere_bound_vertex(Sphere s, Camera cam, mat4 clip_from_view, int corner) 
     return clip;
 #else
     float dist = length(s.center);
+    bound = SPHERE_VIEWPORT;
     if (dist <= s.radius * 1.0001) return full_screen;
     vec3 axis = s.center / dist;
     float k = (s.radius / dist) * (s.radius / dist);
@@ -95,7 +112,18 @@ vec4 sphere_bound_vertex(Sphere s, Camera cam, mat4 clip_from_view, int corner) 
     // All four corners must lie beyond near, or the clipped square could miss
     // pixels whose ray reaches the sphere's far side: test the nearest corner.
     float nearest = -c2.z - r2 * (abs(e1.z) + abs(e2.z));
+#ifdef CONSERVATIVE_DEPTH
+    float onto_front = dist / (dist + s.radius);
+    p *= onto_front;
+    nearest *= onto_front;
+#endif
     if (nearest < cam.near) return full_screen;
+    bound = SPHERE_SQUARE;
     return clip_from_view * vec4(p, 1.0);
 #endif
+}
+
+vec4 sphere_bound_vertex(Sphere s, Camera cam, mat4 clip_from_view, int corner) {
+    int bound;
+    return sphere_bound_corner(s, cam, clip_from_view, corner, bound);
 }
