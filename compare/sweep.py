@@ -323,11 +323,14 @@ def measure_frame(renderer, scene, camera, settings) -> dict:
 
 
 # -- zoom ------------------------------------------------------------------------
-def silhouette_point(scene, camera) -> np.ndarray:
+def silhouette_point(scene, camera, angle=None) -> np.ndarray:
     """A world point on the object's silhouette: between the covered pixel
-    next to an uncovered one closest to the image centre and that neighbour,
-    the twin's coverage is bisected to 1e-12 px, and the last covered ray's
-    hit is returned (zooming 1e4x into it keeps the silhouette in view)."""
+    next to an uncovered one closest to the image centre (or, given
+    ``angle`` in degrees, the one whose direction from the coverage's
+    centroid is nearest that angle, counter-clockwise from +x) and that
+    neighbour, the twin's coverage is bisected to 1e-12 px, and the last
+    covered ray's hit is returned (zooming 1e4x into it keeps the
+    silhouette in view)."""
     ref = render_reference(scene, camera)
     cov = ref.coverage
     edge = cov & ~ndimage.binary_erosion(cov, border_value=1)
@@ -335,7 +338,12 @@ def silhouette_point(scene, camera) -> np.ndarray:
     if len(rows) == 0:
         raise ValueError("the object shows no silhouette in the camera's view")
     h, w = cov.shape
-    k = np.argmin((rows - h / 2) ** 2 + (cols - w / 2) ** 2)
+    if angle is None:
+        k = np.argmin((rows - h / 2) ** 2 + (cols - w / 2) ** 2)
+    else:
+        cy, cx = np.argwhere(cov).mean(axis=0)
+        off = np.angle((cols - cx) - 1j * (rows - cy)) - np.radians(angle)
+        k = np.argmin(np.abs(np.angle(np.exp(1j * off))))
     i, j = rows[k], cols[k]
     for di, dj in ((0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (-1, -1), (1, -1), (-1, 1)):
         if 0 <= i + di < h and 0 <= j + dj < w and not cov[i + di, j + dj]:

@@ -99,6 +99,62 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _output_folder(path) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a folder", file=out)
+    if not out.parent.resolve().is_dir():
+        raise InputError(f"parent folder does not exist: {out.parent.resolve()}", file=out)
+    return out
+
+
+def _zoom_factors(text) -> tuple[float, ...]:
+    try:
+        zooms = tuple(float(z) for z in text.split(","))
+    except ValueError:
+        raise InputError(f"--zooms must be numbers separated by commas, got {text!r}") from None
+    if not zooms or any(not (z >= 1.0) or z != z or z == float("inf") for z in zooms):
+        raise InputError(f"--zooms must all be finite and >= 1, got {text!r}")
+    return zooms
+
+
+def cmd_zoom(args) -> int:
+    from tqdm import tqdm
+
+    from .compare.zoom import ZoomSettings, run
+
+    out = _output_folder(args.output)
+    zooms = _zoom_factors(args.zooms)
+    try:
+        levels = tuple(int(v) for v in args.levels.split(",")) if args.levels else ()
+    except ValueError:
+        raise InputError(f"--levels must be triangle counts separated by commas, got {args.levels!r}") from None
+    if any(v < 1 for v in levels):
+        raise InputError(f"--levels must be >= 1 triangles, got {args.levels!r}")
+    at = None
+    if args.at:
+        try:
+            x, y = (float(v) for v in args.at.split(","))
+        except ValueError:
+            raise InputError(f"--at must be X,Y in pixels, got {args.at!r}") from None
+        at = (x, y)
+    if args.frames < 2:
+        raise InputError("--frames (of the animation) must be >= 2")
+    scene, camera = _scene_and_camera(args)
+    settings = ZoomSettings(zooms=zooms, levels=levels, at=at, animation_frames=args.frames)
+    renderer = _renderer(args)
+    with tqdm(total=len(zooms), desc="zoom", file=sys.stderr, disable=not sys.stderr.isatty() and not args.progress) as bar:
+        rows = run(renderer, scene.with_camera(camera), out, settings, progress=bar.update)
+    worst = {}
+    for r in rows:
+        key = r["path"] if r["path"] == "procedural" else f"{r['path']} {r['level']}"
+        worst[key] = max(worst.get(key, 0.0), r["silhouette_err_px_max"])
+    summary = ", ".join(f"{k} {v:.2g} px" for k, v in worst.items())
+    print(f"wrote {out}/ (contact_sheet.png, zoom.gif, silhouette_error_vs_zoom.png, zoom.csv); worst silhouette "
+          f"error over {len(zooms)} zooms: {summary}", file=sys.stderr)
+    return 0
+
+
 def cmd_compare(args) -> int:
     import datetime
 
@@ -106,17 +162,8 @@ def cmd_compare(args) -> int:
     from .compare.sweep import Settings, cheapest, object_rows
     from .compare.levels import subdivision_levels, uv_sphere_levels
 
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a folder", file=out)
-    if not out.parent.resolve().is_dir():
-        raise InputError(f"parent folder does not exist: {out.parent.resolve()}", file=out)
-    try:
-        zooms = tuple(float(z) for z in args.zooms.split(","))
-    except ValueError:
-        raise InputError(f"--zooms must be numbers separated by commas, got {args.zooms!r}") from None
-    if not zooms or any(not (z >= 1.0) or z != z for z in zooms):
-        raise InputError(f"--zooms must all be >= 1, got {args.zooms!r}")
+    out = _output_folder(args.output)
+    zooms = _zoom_factors(args.zooms)
     if args.frames < 1 or args.max_triangles < 1:
         raise InputError("--frames and --max-triangles must be >= 1")
     if args.target_error is not None and not args.target_error > 0.0:
@@ -188,6 +235,17 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-pyrender", action="store_true", help="do not time the meshes through pyrender")
     compare.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
     compare.set_defaults(func=cmd_compare)
+
+    zoom = sub.add_parser("zoom", help="the resolution-independence demo: procedural vs mesh levels vs a texture")
+    scene_args(zoom)
+    zoom.add_argument("-o", "--output", required=True, help="output folder (created if missing)")
+    zoom.add_argument("--zooms", default="1,10,100,1000,10000", help="zoom factors, comma separated (>= 1)")
+    zoom.add_argument("--levels", default="100,500,2000,30000",
+                      help="mesh levels as triangle budgets (the nearest subdivision level each); '' for none")
+    zoom.add_argument("--at", help="zoom into the hit under pixel X,Y (from the top left) instead of the silhouette")
+    zoom.add_argument("--frames", type=int, default=36, help="frames of the animated zoom")
+    zoom.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
+    zoom.set_defaults(func=cmd_zoom)
     return parser
 
 
