@@ -155,6 +155,23 @@ def cmd_zoom(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    from .viewer import Viewer
+
+    if args.frames is not None and args.frames < 1:
+        raise InputError("--frames must be >= 1")
+    try:
+        levels = tuple(int(v) for v in args.levels.split(",")) if args.levels else ()
+    except ValueError:
+        raise InputError(f"--levels must be triangle counts separated by commas, got {args.levels!r}") from None
+    scene, camera = _scene_and_camera(args)
+    viewer = Viewer(scene, camera, levels, show=args.show)
+    viewer.run(frames=args.frames, screenshot=args.screenshot)
+    if args.screenshot:
+        print(f"wrote {args.screenshot} ({camera.width}x{camera.height})", file=sys.stderr)
+    return 0
+
+
 def cmd_compare(args) -> int:
     import datetime
 
@@ -246,6 +263,14 @@ def build_parser() -> argparse.ArgumentParser:
     zoom.add_argument("--frames", type=int, default=36, help="frames of the animated zoom")
     zoom.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
     zoom.set_defaults(func=cmd_zoom)
+
+    view = sub.add_parser("view", help="an interactive window: orbit, pan, zoom, switch procedural / mesh levels")
+    scene_args(view)
+    view.add_argument("--levels", default="100,500,2000,30000", help="mesh levels to switch between (triangle budgets)")
+    view.add_argument("--show", type=int, default=0, help="start on path N: 0 procedural, 1.. the mesh levels")
+    view.add_argument("--frames", type=int, help="draw N frames, then stop (for scripts)")
+    view.add_argument("--screenshot", help="after the frames, save the window's pixels to this PNG")
+    view.set_defaults(func=cmd_view)
     return parser
 
 
