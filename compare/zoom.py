@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..images import linear_to_srgb
+from ..images import to_srgb8
 from ..reference import render_reference
 from .levels import subdivision_levels
 from .report import atomic_write
@@ -49,10 +49,6 @@ class ZoomSettings:
     at: tuple[float, float] | None = None
     animation_frames: int = 36
     animation_size: int = 160
-
-
-def to_srgb8(img):
-    return (np.clip(linear_to_srgb(np.clip(img, 0.0, 1.0)), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
 def subject(scene):

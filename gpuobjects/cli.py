@@ -118,6 +118,17 @@ def _zoom_factors(text) -> tuple[float, ...]:
     return zooms
 
 
+def _triangle_budgets(text) -> tuple[int, ...]:
+    """``--levels``: mesh levels as triangle budgets, comma separated ('' for none)."""
+    try:
+        levels = tuple(int(v) for v in text.split(",")) if text else ()
+    except ValueError:
+        raise InputError(f"--levels must be triangle counts separated by commas, got {text!r}") from None
+    if any(v < 1 for v in levels):
+        raise InputError(f"--levels must be >= 1 triangles, got {text!r}")
+    return levels
+
+
 def cmd_zoom(args) -> int:
     from tqdm import tqdm
 
@@ -125,12 +136,7 @@ def cmd_zoom(args) -> int:
 
     out = _output_folder(args.output)
     zooms = _zoom_factors(args.zooms)
-    try:
-        levels = tuple(int(v) for v in args.levels.split(",")) if args.levels else ()
-    except ValueError:
-        raise InputError(f"--levels must be triangle counts separated by commas, got {args.levels!r}") from None
-    if any(v < 1 for v in levels):
-        raise InputError(f"--levels must be >= 1 triangles, got {args.levels!r}")
+    levels = _triangle_budgets(args.levels)
     at = None
     if args.at:
         try:
@@ -160,10 +166,7 @@ def cmd_view(args) -> int:
 
     if args.frames is not None and args.frames < 1:
         raise InputError("--frames must be >= 1")
-    try:
-        levels = tuple(int(v) for v in args.levels.split(",")) if args.levels else ()
-    except ValueError:
-        raise InputError(f"--levels must be triangle counts separated by commas, got {args.levels!r}") from None
+    levels = _triangle_budgets(args.levels)
     scene, camera = _scene_and_camera(args)
     viewer = Viewer(scene, camera, levels, show=args.show)
     viewer.run(frames=args.frames, screenshot=args.screenshot)

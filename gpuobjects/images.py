@@ -40,6 +40,20 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
 
 
+def to_srgb8(color: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 sRGB of linear RGB(A), as PNG and JPEG files are written."""
+    return np.round(linear_to_srgb(color[..., :3]) * 255.0).astype(np.uint8)
+
+
+def write_srgb8(path, pixels: np.ndarray) -> Path:
+    """Write (H, W, 3) uint8 sRGB pixels (top row first) to a PNG/JPEG, atomically."""
+    path = check_output_path(path)
+    h, w = pixels.shape[:2]
+    with atomic_path(path) as tmp:
+        _write(tmp, np.ascontiguousarray(pixels, dtype=np.uint8), oiio.ImageSpec(w, h, 3, oiio.UINT8))
+    return path
+
+
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     c = np.asarray(c, dtype=np.float64)
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
@@ -94,7 +108,7 @@ def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
             spec.z_channel = 4
             spec.attribute("compression", "zip")
         else:
-            pixels = np.round(linear_to_srgb(color[..., :3]) * 255.0).astype(np.uint8)
+            pixels = to_srgb8(color)
             spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
         _write(tmp, pixels, spec)
     return path

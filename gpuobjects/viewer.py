@@ -26,15 +26,10 @@ import numpy as np
 
 from .camera import Camera
 from .errors import InputError
-from .images import atomic_path, check_output_path, linear_to_srgb
+from .images import to_srgb8, write_srgb8
 
 NO_DISPLAY = ("no display to open a window on ({why}); run it in a desktop session, or headless under "
               "Xvfb (xvfb-run -a gpuobjects view ...); for pictures without a window: gpuobjects render")
-
-
-def to_srgb8(color) -> np.ndarray:
-    """(H, W, 3) uint8 as ``write_frame`` writes a PNG."""
-    return np.round(linear_to_srgb(color[..., :3]) * 255.0).astype(np.uint8)
 
 
 def orbit(camera: Camera, dx: float, dy: float) -> Camera:
@@ -188,20 +183,13 @@ class Viewer:
 
     def screenshot(self, path) -> None:
         """The window's own pixels of a frame drawn without the readout, as a PNG."""
-        import OpenImageIO as oiio
-
-        from .images import _write
-
-        path = check_output_path(path)
         self.draw(overlay=False)
         self.ctx.screen.use()
         self.ctx.finish()
         w, h = self.camera.width, self.camera.height
         # the front buffer holds what was just shown
         pixels = np.frombuffer(self.ctx.screen.read(viewport=(0, 0, w, h), components=3), dtype=np.uint8)
-        pixels = pixels.reshape(h, w, 3)[::-1].copy()
-        with atomic_path(path) as tmp:
-            _write(tmp, pixels, oiio.ImageSpec(w, h, 3, oiio.UINT8))
+        write_srgb8(path, pixels.reshape(h, w, 3)[::-1])
 
     # -- input ----------------------------------------------------------------------
     def _on_button(self, window, button, action, mods):

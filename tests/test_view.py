@@ -15,9 +15,9 @@ import pytest
 from gpuobjects import Renderer, load_scene
 from gpuobjects.compare.sweep import mesh_object
 from gpuobjects.compare.zoom import pick_levels
-from gpuobjects.images import read_image
 from gpuobjects.resources import default_scene_path
-from gpuobjects.viewer import dolly, orbit, pan, pixel_size, to_srgb8
+from gpuobjects.images import read_image, to_srgb8
+from gpuobjects.viewer import dolly, orbit, pan, pixel_size
 
 from conftest import interior
 

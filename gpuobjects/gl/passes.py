@@ -185,6 +185,8 @@ class SpherePass(Pass):
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
         order, self._cell_centers, self._cell_groups = self._cells(obj)
+        self._groups_flat = np.concatenate(self._cell_groups)
+        self._group_cells = np.repeat(np.arange(len(self._cell_groups)), [len(g) for g in self._cell_groups])
         self.instances = self.buffer(obj.pack()[order])      # sorted by cell (the splat path's order)
         self.path = path
         self.max_side = float(max_side)
@@ -197,7 +199,8 @@ class SpherePass(Pass):
     @classmethod
     def _cells(cls, obj: SphereSet):
         """The set sorted into a grid of cells: (order, cell centres (C, 3), groups per cell:
-        a list of (first sphere, count <= 64) in the sorted order)."""
+        a list of (first sphere, count <= 64) in the sorted order). ``_group_cells`` and
+        ``_groups_flat`` hold the same groups as one array, for the per-frame ordering."""
         n = len(obj)
         dim = int(np.clip(round((n / cls.CELL_SPHERES) ** (1.0 / 3.0)), 1, 32))
         lo, hi = obj.bounds()
@@ -256,8 +259,8 @@ class SpherePass(Pass):
             self._won = self.reserve(4 * (-(-self.count // 32)))
             self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
         # the cells nearest first: their groups in that order
-        near_first = np.argsort((self._cell_centers - cam.eye) @ cam.forward, kind="stable")
-        groups = np.concatenate([self._cell_groups[c] for c in near_first])
+        cell_depth = (self._cell_centers - cam.eye) @ cam.forward
+        groups = self._groups_flat[np.argsort(cell_depth[self._group_cells], kind="stable")]
         self._groups.write(groups.tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
         depth.clear(chunk=np.array([cam.depth_clear], dtype=np.float32).tobytes())
