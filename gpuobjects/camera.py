@@ -18,6 +18,14 @@ Conventions (DESIGN.md):
   reversed affine form erred by 2^-24 far / d near the camera: 6e-2 at
   near/far = 1e7). :attr:`Camera.depth_clear` and :attr:`Camera.depth_test`.
 
+``depth_mapping = "opengl"`` is OpenGL's default perspective mapping instead,
+the one pyrender and most mesh renderers use, for drawing into their
+framebuffers and reading their depth (:mod:`gpuobjects.pyrender`,
+``gpuobjects composite --plate-depth ndc``): ``z = s (1 - near / d)`` with
+``s = far / (far - near)`` (window depth of the standard projection matrix
+with depth range [0, 1]), cleared to 1, depth test LESS. Orthographic depth is
+the same forward mapping in both.
+
 Every matrix is float64 and named by what it maps: ``view_from_world``,
 ``clip_from_view``.
 """
@@ -63,6 +71,9 @@ class Camera:
         Clip distances along the viewing axis, ``0 < near < far``.
     resolution : (int, int)
         Width, height in pixels.
+    depth_mapping : {"reversed", "opengl"}
+        The window depth mapping (module docstring); ``reversed`` is the
+        renderer's own, ``opengl`` another renderer's standard one.
     """
 
     eye: np.ndarray
@@ -74,6 +85,9 @@ class Camera:
     near: float = 0.1
     far: float = 100.0
     resolution: tuple[int, int] = (512, 512)
+    depth_mapping: str = "reversed"
+
+    DEPTH_MAPPINGS = ("reversed", "opengl")
 
     def __post_init__(self):
         for name in ("eye", "target", "up"):
@@ -97,6 +111,8 @@ class Camera:
         if not (self.far > self.near and np.isfinite(self.far)):
             raise InputError(f"far ({self.far:g}) must be greater than near ({self.near:g})",
                              where="camera", key="far")
+        if self.depth_mapping not in self.DEPTH_MAPPINGS:
+            raise ValueError(f"depth_mapping must be one of {self.DEPTH_MAPPINGS}, got {self.depth_mapping!r}")
         w, h = (int(x) for x in self.resolution)
         if w < 1 or h < 1:
             raise InputError(f"must be at least 1 x 1 pixels, got {w} x {h}", where="camera", key="resolution")
@@ -163,11 +179,23 @@ class Camera:
         return m
 
     # -- depth mapping (must match shaders/common/camera.glsl) ----------------
+    @property
+    def depth_forward(self) -> bool:
+        """Window depth grows with distance (orthographic, or the ``opengl`` mapping)."""
+        return self.orthographic or self.depth_mapping == "opengl"
+
+    @property
+    def depth_scale(self) -> float:
+        """``far / (far - near)``: the ``opengl`` perspective mapping's scale."""
+        return self.far / (self.far - self.near)
+
     def window_depth(self, view_depth):
         d = np.asarray(view_depth, dtype=np.float64)
         if self.orthographic:
             return (d - self.near) / (self.far - self.near)
         with np.errstate(divide="ignore"):
+            if self.depth_mapping == "opengl":
+                return self.depth_scale * (1.0 - self.near / d)
             return self.near / d
 
     def view_depth(self, window_depth):
@@ -175,19 +203,21 @@ class Camera:
         z = np.asarray(window_depth, dtype=np.float64)
         if self.orthographic:
             return np.where(z < 1.0, self.near + z * (self.far - self.near), np.inf)
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if self.depth_mapping == "opengl":
+                return np.where(z < 1.0, self.near / (1.0 - z / self.depth_scale), np.inf)
             d = self.near / z
         return np.where(z > 0.0, d, np.inf)
 
     @property
     def depth_clear(self) -> float:
         """The depth buffer's cleared value: nothing drawn (see the module docstring)."""
-        return 1.0 if self.orthographic else 0.0
+        return 1.0 if self.depth_forward else 0.0
 
     @property
     def depth_test(self) -> str:
         """The depth comparison that keeps the nearer fragment (moderngl's spelling)."""
-        return "<" if self.orthographic else ">"
+        return "<" if self.depth_forward else ">"
 
     # -- rays (float64, world space) ------------------------------------------
     def pixel_ndc(self, offset=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:

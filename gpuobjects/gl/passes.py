@@ -27,7 +27,8 @@ class View:
     """Per-frame state shared by all passes, computed in float64 on the CPU."""
 
     def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
-                 background=(0.0, 0.0, 0.0), environment: "EnvironmentPass | None" = None):
+                 background=(0.0, 0.0, 0.0), environment: "EnvironmentPass | None" = None,
+                 output_gamma: float | None = None):
         self.camera = camera
         self.view_from_world = camera.view_from_world()
         self.world_from_view = camera.world_from_view()
@@ -46,6 +47,12 @@ class View:
         self.defines = {"NUM_LIGHTS": len(colors)}
         if camera.orthographic:
             self.defines["ORTHOGRAPHIC"] = None
+        elif camera.depth_mapping == "opengl":
+            self.defines["DEPTH_OPENGL"] = None
+        if camera.depth_forward:
+            self.defines["DEPTH_FORWARD"] = None
+        if output_gamma is not None:
+            self.defines["OUTPUT_GAMMA"] = float(output_gamma)
         if normals:
             self.defines["OUTPUT_NORMAL"] = None
         self.mesh_defines = dict(self.defines)
@@ -56,6 +63,7 @@ class View:
             "u_resolution": (float(camera.width), float(camera.height)),
             "u_near": float(camera.near),
             "u_far": float(camera.far),
+            "u_depth_scale": float(camera.depth_scale),
             "u_clip_from_view": gl_matrix(camera.clip_from_view()),
             "u_world_from_view": gl_matrix(self.world_from_view[:3, :3]),
             "u_ambient": tuple(map(float, ambient)),
@@ -229,8 +237,8 @@ class SpherePass(Pass):
             self._draw_splat(view)
             return
         defines, uniforms = material_setup(view, self.obj.material)
-        # GLSL 4.20 declares conservative depth (perspective: reversed Z, depth_less)
-        conservative = self.CONSERVATIVE and self.ctx.version_code >= 420 and not view.camera.orthographic
+        # GLSL 4.20 declares conservative depth (reversed Z only: depth_less)
+        conservative = self.CONSERVATIVE and self.ctx.version_code >= 420 and not view.camera.depth_forward
         if conservative:
             defines = {**defines, "CONSERVATIVE_DEPTH": None}
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
@@ -271,7 +279,7 @@ class SpherePass(Pass):
             buf.bind_to_storage_buffer(binding)
         view_from_object = gl_matrix(view.view_from(self.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
-                                                          "u_clip_from_view")}
+                                                          "u_depth_scale", "u_clip_from_view")}
         total = len(groups)
         bounds = sorted({int(round(f * total)) for f in self.PHASES})
         splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0})

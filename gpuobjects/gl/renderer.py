@@ -34,10 +34,13 @@ class GpuScene:
     def upload_bytes(self) -> int:
         return sum(p.upload_bytes for p in self._all())
 
-    def view(self, camera: Camera, *, normals: bool, mesh_writes_depth: bool) -> View:
-        """The per-frame state of this scene seen by ``camera``."""
-        return View(camera, self.scene.lights, normals=normals, mesh_writes_depth=mesh_writes_depth,
-                    background=self.scene.background, environment=self.environment)
+    def view(self, camera: Camera, *, normals: bool, mesh_writes_depth: bool, lights=None,
+             output_gamma: float | None = None) -> View:
+        """The per-frame state of this scene seen by ``camera`` (lit by the scene's
+        lights unless ``lights`` are given)."""
+        return View(camera, self.scene.lights if lights is None else lights, normals=normals,
+                    mesh_writes_depth=mesh_writes_depth, background=self.scene.background,
+                    environment=self.environment, output_gamma=output_gamma)
 
     def release(self) -> None:
         for p in self._all():
@@ -156,6 +159,36 @@ class Renderer:
             else:
                 p.draw(view)
 
+    def draw_over(self, gpu_scene: GpuScene, camera: Camera, framebuffer: moderngl.Framebuffer, *,
+                  lights=None, output_gamma: float | None = None) -> None:
+        """Draw every pass into ``framebuffer`` without clearing it.
+
+        The framebuffer may be another renderer's (:mod:`gpuobjects.pyrender`):
+        its depth buffer already holds that renderer's depth in
+        ``camera.depth_mapping`` and every fragment drawn here is depth-tested
+        against it, so both occlude each other per pixel. ``output_gamma``
+        encodes the colour written as ``pow(linear, 1 / gamma)`` for buffers
+        of display values. The GL state this changes is put back to GL's
+        defaults (blend, scissor, clip distance off; depth test on, LESS).
+        """
+        if camera.depth_mapping != "reversed" and self.depth_mode != "frag_depth":
+            raise ValueError("drawing with another renderer's depth mapping needs depth_mode='frag_depth'")
+        view = gpu_scene.view(camera, normals=False, mesh_writes_depth=self.depth_mode == "frag_depth",
+                              lights=lights, output_gamma=output_gamma)
+        ctx = self.ctx
+        if gpu_scene.environment is not None:
+            gpu_scene.environment.bind()
+        framebuffer.use()
+        ctx.viewport = (0, 0, camera.width, camera.height)
+        self._state(camera)
+        try:
+            for p in gpu_scene.passes:
+                p.draw(view)
+        finally:
+            ctx.disable_direct(GL_CLIP_DISTANCE0)
+            ctx.scissor = None
+            ctx.depth_func = "<"
+
     def _begin(self, target: RenderTarget, background, camera: Camera, *, depth_test: bool = True) -> None:
         """Bind and clear ``target`` and set the GL state every frame starts from."""
         ctx = self.ctx
@@ -163,6 +196,11 @@ class Renderer:
         # viewport on the framebuffer bound at the time of assignment.
         target.clear(background, camera.depth_clear)
         ctx.viewport = (0, 0, *target.size)
+        self._state(camera, depth_test=depth_test)
+
+    def _state(self, camera: Camera, *, depth_test: bool = True) -> None:
+        """The GL state every pass expects."""
+        ctx = self.ctx
         self.raw.clip_control(self.depth_mode == "clip_control")
         ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
         if depth_test:

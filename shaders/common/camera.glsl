@@ -5,13 +5,20 @@
 // Window depth: perspective reversed Z, z = near / d (infinite far
 // projection; far is enforced by clip distances and by the ray casters);
 // orthographic forward, z = (d - near) / (far - near) (gpuobjects/camera.py
-// says why).
+// says why). DEPTH_OPENGL: another renderer's framebuffer with OpenGL's
+// default perspective mapping, z = depth_scale (1 - near / d) with
+// depth_scale = far / (far - near) (gpuobjects.pyrender).
+//
+// DEPTH_FORWARD (in the prefix with either) means window depth grows with
+// distance: nearest = smallest, cleared to 1, depth test LESS
+// (Camera.depth_forward).
 
 struct Camera {
     vec2 half_extent;   // tan(half angles) (perspective) or half sizes (orthographic)
     vec2 resolution;    // pixels
     float near;
     float far;
+    float depth_scale;  // DEPTH_OPENGL: far / (far - near)
 };
 
 struct Ray {
@@ -47,19 +54,27 @@ vec2 depth_range_t(Camera cam, Ray r) {
 }
 
 float window_depth(Camera cam, float view_depth) {
-#ifdef ORTHOGRAPHIC
+#if defined(ORTHOGRAPHIC)
     return (view_depth - cam.near) / (cam.far - cam.near);
 #else
+#ifdef DEPTH_OPENGL
+    return cam.depth_scale * (1.0 - cam.near / view_depth);
+#else
     return cam.near / view_depth;
+#endif
 #endif
 }
 
 // Inverse of window_depth.
 float view_depth_of(Camera cam, float z) {
-#ifdef ORTHOGRAPHIC
+#if defined(ORTHOGRAPHIC)
     return cam.near + z * (cam.far - cam.near);
 #else
+#ifdef DEPTH_OPENGL
+    return cam.near / (1.0 - z / cam.depth_scale);
+#else
     return cam.near / z;
+#endif
 #endif
 }
 

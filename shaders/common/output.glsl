@@ -18,7 +18,13 @@ layout(depth_less) out float gl_FragDepth;
 #endif
 
 void write_outputs(vec3 color, vec3 normal_view) {
+#ifdef OUTPUT_GAMMA
+    // Another renderer's 8-bit framebuffer holding display values (pyrender
+    // writes pow(linear, 1 / 2.2)): the same encoding, so both match.
+    f_color = vec4(pow(max(color, vec3(0.0)), vec3(1.0 / OUTPUT_GAMMA)), 1.0);
+#else
     f_color = vec4(color, 1.0);
+#endif
     f_object = u_object_id;
 #ifdef OUTPUT_NORMAL
     f_normal = vec4(u_world_from_view * normal_view, 0.0);

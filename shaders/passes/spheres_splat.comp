@@ -5,7 +5,7 @@
 // the raster path's, primitives/sphere.glsl) and keeps per pixel the nearest
 // window depth with an atomic on its float bits (positive floats order as
 // their bits). Two passes, as GL has no 64-bit atomics:
-//   SPLAT_PASS 0: depth (atomicMax, reversed Z; atomicMin, orthographic);
+//   SPLAT_PASS 0: depth (atomicMax, reversed Z; atomicMin, DEPTH_FORWARD);
 //                 spheres whose square is wider than u_max_side pixels, or
 //                 that need the whole viewport, go to the raster path's
 //                 indirect draw instead (u_big);
@@ -53,7 +53,7 @@ uniform float u_max_side;
 uniform bool u_cull;
 uniform int u_tiles_x;
 
-#ifdef ORTHOGRAPHIC
+#ifdef DEPTH_FORWARD
 #define NEARER(a, b) ((a) < (b))
 #define KEEP_NEAREST atomicMin
 #else

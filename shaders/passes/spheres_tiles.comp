@@ -17,7 +17,7 @@ void main() {
     ivec2 tile = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = ivec2(cam.resolution);
     if (tile.x * 8 >= size.x || tile.y * 8 >= size.y) return;
-#ifdef ORTHOGRAPHIC
+#ifdef DEPTH_FORWARD
     uint far_bits = 0u;
 #else
     uint far_bits = 0xffffffffu;
@@ -25,7 +25,7 @@ void main() {
     for (int y = tile.y * 8; y < min(tile.y * 8 + 8, size.y); ++y) {
         for (int x = tile.x * 8; x < min(tile.x * 8 + 8, size.x); ++x) {
             uint b = depth_bits[y * size.x + x];
-#ifdef ORTHOGRAPHIC
+#ifdef DEPTH_FORWARD
             far_bits = max(far_bits, b);
 #else
             far_bits = min(far_bits, b);
