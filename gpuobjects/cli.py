@@ -219,6 +219,21 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_composite(args) -> int:
+    from .composite import check_output, composite, read_plate
+    from .images import write_frame
+
+    out = check_output(args.output)
+    scene, camera = _scene_and_camera(args)
+    plate = read_plate(args.plate, camera, args.plate_depth)
+    frame = _renderer(args).render(scene, camera)
+    color, z, ours = composite(plate, frame, camera, args.plate_depth)
+    write_frame(out, color, z)
+    print(f"wrote {out} ({camera.width}x{camera.height}; GPU Objects nearer than the plate at "
+          f"{int(ours.sum())} of {ours.size} pixels; Z as the plate's: {args.plate_depth})", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gpuobjects", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -266,6 +281,16 @@ def build_parser() -> argparse.ArgumentParser:
     zoom.add_argument("--frames", type=int, default=36, help="frames of the animated zoom")
     zoom.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
     zoom.set_defaults(func=cmd_zoom)
+
+    comp = sub.add_parser("composite", help="render the scene's GPU Objects over an RGBA + Z plate from any "
+                                             "renderer, keeping the nearer per pixel")
+    comp.add_argument("plate", help="the plate: an image with R, G, B, [A] and Z (or '*.Z') channels, e.g. EXR")
+    scene_args(comp)
+    comp.add_argument("-o", "--output", required=True, help="output EXR (RGBA + Z, Z in the plate's convention)")
+    comp.add_argument("--plate-depth", choices=("camera", "distance", "ndc"), default="camera",
+                      help="the plate's Z: camera-space depth (default), distance to the eye along the ray, "
+                           "or OpenGL window depth in [0, 1] with the scene's near/far")
+    comp.set_defaults(func=cmd_composite)
 
     view = sub.add_parser("view", help="an interactive window: orbit, pan, zoom, switch procedural / mesh levels")
     scene_args(view)
