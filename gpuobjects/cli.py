@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from .errors import GpuObjectsError, InputError
+from .outputs import staged_folder
 from .resources import default_scene_path
 
 
@@ -64,6 +65,7 @@ def cmd_bench(args) -> int:
     scene, camera = _scene_and_camera(args)
     t0 = time.perf_counter()
     renderer = _renderer(args)
+    renderer.check_limits(scene, camera)
     gpu_scene = renderer.prepare(scene)
     target = renderer.target(camera.width, camera.height)
     renderer.draw(gpu_scene, camera, target)
@@ -149,8 +151,10 @@ def cmd_zoom(args) -> int:
     scene, camera = _scene_and_camera(args)
     settings = ZoomSettings(zooms=zooms, levels=levels, at=at, animation_frames=args.frames)
     renderer = _renderer(args)
-    with tqdm(total=len(zooms), desc="zoom", file=sys.stderr, disable=not sys.stderr.isatty() and not args.progress) as bar:
-        rows = run(renderer, scene.with_camera(camera), out, settings, progress=bar.update)
+    renderer.check_limits(scene, camera)
+    with tqdm(total=len(zooms), desc="zoom", file=sys.stderr, disable=not sys.stderr.isatty() and not args.progress) as bar, \
+            staged_folder(out) as stage:
+        rows = run(renderer, scene.with_camera(camera), stage, settings, progress=bar.update)
     worst = {}
     for r in rows:
         key = r["path"] if r["path"] == "procedural" else f"{r['path']} {r['level']}"
@@ -197,6 +201,7 @@ def cmd_compare(args) -> int:
                         decimation=not args.no_decimation, max_triangles=args.max_triangles,
                         pyrender=not args.no_pyrender)
     renderer = _renderer(args)
+    renderer.check_limits(scene, camera)
     rows = []
     from tqdm import tqdm
 
@@ -210,11 +215,11 @@ def cmd_compare(args) -> int:
         for obj in objects:
             bar.set_postfix_str(obj.name or obj.TYPE)
             rows += object_rows(renderer, scene.with_camera(camera), obj, settings, progress=lambda: bar.update(1))
-    out.mkdir(exist_ok=True)
     header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, zooms {', '.join(f'{z:g}' for z in zooms)}; "
               f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}.")
     target = cheapest(rows, args.target_error) if args.target_error is not None else None
-    written = write_all(rows, out, header, target)
+    with staged_folder(out) as stage:
+        written = write_all(rows, stage, header, target)
     print(f"wrote {len(written)} files to {out} ({len(rows)} rows)", file=sys.stderr)
     return 0
 
@@ -234,8 +239,15 @@ def cmd_composite(args) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line, like every other bad input."""
+
+    def error(self, message):
+        self.exit(2, f"gpuobjects: error: {message} (see: {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gpuobjects", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="gpuobjects", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     def scene_args(p):

@@ -18,7 +18,8 @@ convention (``--plate-depth``):
     ``near`` and ``far`` (what ``glReadPixels`` of a depth buffer returns).
 
 Empty plate pixels are those with Z NaN, +inf or <= 0 (``camera``,
-``distance``), or Z >= 1 (``ndc``). Colour is linear. The output is an EXR
+``distance``), or Z = 1, NaN or +inf (``ndc``; other values outside [0, 1]
+are refused as the wrong convention). Colour is linear. The output is an EXR
 with R, G, B, A and Z (float32, :func:`gpuobjects.images.write_frame`), Z in
 the plate's own convention (so it can be the
 plate of the next step): plate pixels keep their Z bit for bit.
@@ -125,10 +126,11 @@ def read_plate(path, camera: Camera, convention: str) -> Plate:
     color[..., 3] = pixels[..., a] if a is not None else 1.0
     z = pixels[..., names.index(z_name)].copy()
     if convention == "ndc":
-        bad = int(np.count_nonzero(z < 0.0))
+        outside = (z < 0.0) | (np.isfinite(z) & (z > 1.0))
+        bad = int(np.count_nonzero(outside))
         if bad:
-            raise InputError(f"--plate-depth ndc: {bad} pixel(s) of channel {z_name} are below 0 (window depth "
-                             f"lies in [0, 1]; min {float(np.nanmin(z)):g}); is the plate's depth another "
+            raise InputError(f"--plate-depth ndc: {bad} pixel(s) of channel {z_name} lie outside [0, 1] (window "
+                             f"depth does; e.g. {float(z[outside][0]):g}); is the plate's depth another "
                              "convention?", file=path)
     return Plate(color, z, path, z_name)
 

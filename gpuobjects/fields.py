@@ -17,6 +17,11 @@ from .errors import InputError
 _MISSING = object()
 
 
+MAX_MAGNITUDE = 1e30
+"""The largest magnitude a scene number (or a point file's value) may have: GPU data is float32
+(up to 3.4e38), and squares and products of coordinates must not overflow it."""
+
+
 class Fields:
     """Reader over one table of a scene file.
 
@@ -148,6 +153,9 @@ class Fields:
         value = float(value)
         if not math.isfinite(value):
             raise self.error(key, f"must be finite, got {value}")
+        if abs(value) > MAX_MAGNITUDE:
+            raise self.error(key, f"must be within +-{MAX_MAGNITUDE:g}, got {value:g} (the GPU holds "
+                             "float32, whose products overflow beyond that)")
         return value
 
     # -- files ----------------------------------------------------------------

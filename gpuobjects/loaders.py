@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .fields import MAX_MAGNITUDE
 
 
 def load_points(path) -> tuple[np.ndarray, np.ndarray | None]:
@@ -30,8 +31,9 @@ def load_points(path) -> tuple[np.ndarray, np.ndarray | None]:
         data = readers[suffix](path)
     except InputError:
         raise
-    except (OSError, ValueError, EOFError) as exc:
-        raise InputError(f"cannot read point data: {exc}", file=path) from None
+    except Exception as exc:  # a damaged file: zlib, the .npy header's parser, struct, ... raise their own
+        reason = str(exc).strip() or type(exc).__name__
+        raise InputError(f"cannot read point data ({type(exc).__name__}): {reason}", file=path) from None
     data = np.asarray(data)
     if data.ndim != 2 or data.shape[1] not in (3, 4) or data.shape[0] == 0:
         raise InputError(f"point data must have shape (N, 3) or (N, 4) with N >= 1, got {data.shape}",
@@ -42,6 +44,9 @@ def load_points(path) -> tuple[np.ndarray, np.ndarray | None]:
     if not np.all(np.isfinite(data)):
         row = int(np.argmax(~np.isfinite(data).all(axis=1)))
         raise InputError(f"row {row} is not finite: {data[row].tolist()}", file=path)
+    if np.abs(data).max() > MAX_MAGNITUDE:
+        row = int(np.argmax(np.abs(data).max(axis=1)))
+        raise InputError(f"row {row} holds a value beyond +-{MAX_MAGNITUDE:g}: {data[row].tolist()}", file=path)
     radii = data[:, 3].copy() if data.shape[1] == 4 else None
     return np.ascontiguousarray(data[:, :3]), radii
 

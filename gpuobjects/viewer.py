@@ -103,6 +103,11 @@ class Viewer:
         glfw.swap_interval(0)
         self.ctx = moderngl.create_context()
         self.renderer = Renderer(self.ctx)
+        try:
+            self.renderer.check_limits(scene, camera)
+        except InputError:
+            glfw.terminate()
+            raise
         self.camera = camera
         self.paths = self._paths(scene, levels)
         if not 0 <= show < len(self.paths):

@@ -12,6 +12,8 @@ import pytest
 def pytest_addoption(parser):
     parser.addoption("--run-slow", action="store_true", help="run long stress and fuzz tests")
     parser.addoption("--regen-golden", action="store_true", help="rewrite the golden PNGs in tests/golden/")
+    parser.addoption("--fuzz-cases", type=int, default=None,
+                     help="cases per fuzz test, random (default: 200, the same every run)")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -57,7 +57,7 @@ def test_conventions_mean_what_they_say():
 
 @pytest.mark.parametrize("convention, empty", [("camera", [0.0, -1.0, np.nan, np.inf]),
                                                ("distance", [0.0, -2.0, np.nan, np.inf]),
-                                               ("ndc", [1.0, 1.5, np.nan])])
+                                               ("ndc", [1.0, np.inf, np.nan])])
 def test_empty_plate_pixels_are_infinitely_far(convention, empty):
     z = np.array(empty, dtype=np.float32).reshape(1, -1)
     camera = CAMERAS["perspective"].with_resolution(len(empty), 1)
@@ -199,7 +199,8 @@ def test_a_pyrender_plate_composited_equals_the_in_context_frame(tmp_path, rende
     ("size", "plate is 64 x 48 pixels but the scene's camera renders 128 x 96"),
     ("no z", "lacks channel(s) Z"),
     ("no rgb", "lacks channel(s) R, G, B"),
-    ("ndc negative", "below 0"),
+    ("ndc negative", "lie outside [0, 1]"),
+    ("ndc of camera depth", "lie outside [0, 1]"),
     ("missing", "plate not found"),
     ("not an image", "cannot read the plate"),
     ("png output", "use a .exr name"),
@@ -219,6 +220,9 @@ def test_plates_that_do_not_fit_exit_2_and_write_nothing(tmp_path, capsys, case,
         write_plate(plate, color, z, channels=("Y", "Z"))
     elif case == "ndc negative":
         write_plate(plate, color, np.full((H, W), -0.5, dtype=np.float32))
+        args = ["--plate-depth", "ndc"]
+    elif case == "ndc of camera depth":
+        write_plate(plate, color, z)
         args = ["--plate-depth", "ndc"]
     elif case == "not an image":
         plate.write_text("not an image")

@@ -71,3 +71,27 @@ def test_misspelt_uniform_raises(renderer):
     program = renderer.programs.get("passes/mesh.vert", "passes/mesh.frag", {"NUM_LIGHTS": 1})
     with pytest.raises(ShaderError, match="u_nera"):
         program.set(u_nera=1.0)
+
+
+def test_a_broken_chunk_fails_the_command_with_its_file_and_line(tmp_path):
+    """`GPUOBJECTS_SHADERS` points the CLI at a shader folder with a broken chunk:
+    exit 1, one message naming the chunk file and line, no output file."""
+    import os
+    import subprocess
+    import sys
+
+    root = tmp_path / "shaders"
+    shutil.copytree(shader_dir(), root)
+    chunk = root / "primitives" / "sphere.glsl"
+    lines = chunk.read_text().splitlines()
+    bad_line = next(i for i, line in enumerate(lines, 1) if "float" in line and "=" in line and "{" not in line)
+    lines[bad_line - 1] = "    float broken = undeclared_name * 2.0;"
+    chunk.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out.png"
+    env = {**os.environ, "GPUOBJECTS_SHADERS": str(root)}
+    run = subprocess.run([sys.executable, "-m", "gpuobjects", "render", "-o", str(out), "--width", "32"],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 1, run.stderr
+    assert f"primitives/sphere.glsl:{bad_line}:" in run.stderr and "undeclared_name" in run.stderr, run.stderr
+    assert "Traceback" not in run.stderr
+    assert not out.exists() and not list(tmp_path.glob(".out*"))

@@ -24,6 +24,9 @@ GL_DEPTH_COMPONENT32F = 0x8CAC
 GL_FLOAT = 0x1406
 GL_COLOR = 0x1800
 GL_CLIP_DISTANCE0 = 0x3000
+GL_MAX_SHADER_STORAGE_BLOCK_SIZE = 0x90DE
+GL_GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX = 0x9049
+GL_VBO_FREE_MEMORY_ATI = 0x87FB
 
 _context: moderngl.Context | None = None
 
@@ -61,6 +64,7 @@ class RawGL:
         self._bind_texture = ctypes.CFUNCTYPE(None, u, u)(load("glBindTexture"))
         self._tex_image_2d = ctypes.CFUNCTYPE(None, u, i, i, i, i, i, u, u, p)(load("glTexImage2D"))
         self._clear_buffer_iv = ctypes.CFUNCTYPE(None, u, i, ctypes.POINTER(i))(load("glClearBufferiv"))
+        self._get_integer64_v = ctypes.CFUNCTYPE(None, u, ctypes.POINTER(ctypes.c_int64))(load("glGetInteger64v"))
 
     def clip_control(self, zero_to_one: bool) -> None:
         if self._clip_control is not None:
@@ -72,6 +76,39 @@ class RawGL:
         self._bind_texture(GL_TEXTURE_2D, texture.glo)
         self._tex_image_2d(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT32F, w, h, 0, GL_DEPTH_COMPONENT, GL_FLOAT, None)
         self._bind_texture(GL_TEXTURE_2D, 0)
+
+    def get_integer64(self, pname: int, count: int = 1) -> list[int]:
+        data = (ctypes.c_int64 * max(count, 4))()
+        self._get_integer64_v(pname, data)
+        return list(data[:count])
+
+    def storage_block_limit(self) -> int:
+        """GL_MAX_SHADER_STORAGE_BLOCK_SIZE in bytes (0 without GL 4.3)."""
+        if self.ctx.version_code < 430:
+            return 0
+        return int(self.get_integer64(GL_MAX_SHADER_STORAGE_BLOCK_SIZE)[0])
+
+    def available_memory(self) -> tuple[int, str] | None:
+        """(bytes, where it was read) of memory free for GL buffers now, or None where unknown:
+        NVX_gpu_memory_info or ATI_meminfo where the driver has them; for Mesa's
+        software rasterisers (their buffers live in system memory), MemAvailable."""
+        extensions = self.ctx.extensions
+        if "GL_NVX_gpu_memory_info" in extensions:
+            return 1024 * self.get_integer64(GL_GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX)[0], \
+                "GL_NVX_gpu_memory_info"
+        if "GL_ATI_meminfo" in extensions:
+            return 1024 * self.get_integer64(GL_VBO_FREE_MEMORY_ATI, 4)[0], "GL_ATI_meminfo"
+        renderer = self.ctx.info.get("GL_RENDERER", "")
+        if "llvmpipe" in renderer or "softpipe" in renderer:
+            try:
+                with open("/proc/meminfo") as f:
+                    for line in f:
+                        if line.startswith("MemAvailable:"):
+                            return 1024 * int(line.split()[1]), f"MemAvailable ({renderer.split()[0]} keeps " \
+                                                                "buffers in system memory)"
+            except OSError:
+                return None
+        return None
 
     def clear_int_attachment(self, index: int, value: int = 0) -> None:
         """glClearBufferiv on colour attachment ``index`` of the bound framebuffer

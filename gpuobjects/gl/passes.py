@@ -186,8 +186,10 @@ class SpherePass(Pass):
     """Quads in front of their hits with depth_less declared (GLSL 4.20, perspective)."""
     PATHS = ("quads", "splat")
 
-    def __init__(self, ctx, programs, obj: SphereSet, object_id, path: str = "quads", max_side: float = 32.0):
+    def __init__(self, ctx, programs, obj: SphereSet, object_id, path: str = "quads", max_side: float = 32.0,
+                 storage_limit: int | None = None):
         super().__init__(ctx, programs, obj, object_id)
+        self.storage_limit = storage_limit
         if path not in self.PATHS:
             raise ValueError(f"unknown sphere path {path!r}")
         self.count = len(obj)
@@ -233,8 +235,10 @@ class SpherePass(Pass):
         return buf
 
     def draw(self, view: View, **extra_defines) -> None:
-        if self.path == "splat" and not extra_defines:
-            self._draw_splat(view)
+        per_pixel = 4 * view.camera.width * view.camera.height
+        fits = self.storage_limit is None or per_pixel <= self.storage_limit
+        if self.path == "splat" and not extra_defines and fits:
+            self._draw_splat(view)      # (a frame whose per-pixel buffers exceed the limit: by quads)
             return
         defines, uniforms = material_setup(view, self.obj.material)
         # GLSL 4.20 declares conservative depth (reversed Z only: depth_less)
@@ -363,8 +367,10 @@ class MeshPass(Pass):
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)),
                     u_normal_view_from_object=gl_matrix(normal_view))
-        vao = self.vertex_array(program, [(self.vbo, "3f 3f", "a_position", "a_normal")],
-                                index_buffer=self.ibo, index_element_size=4)
+        # Unlit (only ambient light), the compiler drops the normal: skip its bytes
+        content = (self.vbo, "3f 3f", "a_position", "a_normal") if "a_normal" in program.prog else \
+            (self.vbo, "3f 12x", "a_position")
+        vao = self.vertex_array(program, [content], index_buffer=self.ibo, index_element_size=4)
         vao.render(moderngl.TRIANGLES)
 
 

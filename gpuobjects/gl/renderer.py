@@ -17,6 +17,13 @@ from .shaders import ProgramCache, ShaderLibrary
 DEPTH_MODES = ("auto", "clip_control", "frag_depth")
 
 
+def _size(n: int) -> str:
+    for unit, scale in (("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n} bytes"
+
+
 class GpuScene:
     """A scene's objects uploaded to the GPU: one pass per object, file order."""
 
@@ -90,12 +97,60 @@ class Renderer:
         if sphere_path == "splat" and not self.has_compute:
             raise RuntimeError(f"the splat path needs GL 4.3; this context is {self.ctx.version_code}")
         self.sphere_path = sphere_path
+        self._storage_limit = None
 
     def sphere_path_for(self, obj) -> str:
-        """The path a sphere set is drawn by (see ``sphere_path``)."""
+        """The path a sphere set is drawn by (see ``sphere_path``): ``auto`` takes
+        the splat path only where the set fits one storage buffer."""
         if self.sphere_path != "auto":
             return self.sphere_path
-        return "splat" if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES else "quads"
+        fits = 16 * len(obj) <= self.storage_block_limit
+        return "splat" if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES and fits else "quads"
+
+    @property
+    def storage_block_limit(self) -> int:
+        """GL_MAX_SHADER_STORAGE_BLOCK_SIZE, bytes (0 without GL 4.3)."""
+        if self._storage_limit is None:
+            self._storage_limit = self.raw.storage_block_limit()
+        return self._storage_limit
+
+    def available_memory(self) -> tuple[int, str] | None:
+        """(bytes, source) free for GL buffers now, None where the driver does not say."""
+        return self.raw.available_memory()
+
+    def check_limits(self, scene, camera: Camera | None = None) -> None:
+        """Refuse, before any upload, what this context cannot hold: a frame beyond
+        its size limit, a sphere set beyond the splat path's storage buffer limit
+        (``sphere_path="splat"``), buffers beyond the memory available. Each
+        :class:`InputError` gives the limit and the value asked."""
+        camera = camera or scene.camera
+        self._check_resolution(camera.width, camera.height, file=scene.path, where="camera")
+        pixels = camera.width * camera.height
+        need = pixels * (4 * 4 + 4 + 4)            # colour RGBA32F, ids, depth (normals add 16)
+        largest = None
+        for i, obj in enumerate(scene.objects):
+            if obj.TYPE != "spheres":
+                if obj.TYPE == "mesh":
+                    need += 24 * len(obj.vertices) + 12 * len(obj.faces)     # MeshPass's buffers
+                continue
+            n = len(obj)
+            path = self.sphere_path_for(obj)
+            if path == "splat" and 16 * n > self.storage_block_limit:
+                raise InputError(f"{n:,} spheres need {_size(16 * n)} in one storage buffer for the splat path; "
+                                 f"this GL context's limit (GL_MAX_SHADER_STORAGE_BLOCK_SIZE) is "
+                                 f"{_size(self.storage_block_limit)}: use --sphere-path quads or auto",
+                                 file=scene.path, where=f"object[{i}] (spheres)")
+            bytes_ = 16 * n + (8 * pixels + n // 8 + 4 * min(n, SpherePass.BIG_CAPACITY) + n // 4
+                               if path == "splat" else 0)
+            need += bytes_
+            if largest is None or bytes_ > largest[1]:
+                largest = (i, bytes_)
+        available = self.available_memory()
+        if available is not None and need > available[0]:
+            where = f"object[{largest[0]}] (spheres)" if largest else "camera"
+            raise InputError(f"the frame and the scene's buffers need {_size(need)} of GPU memory; "
+                             f"{_size(available[0])} is available ({available[1]})", file=scene.path,
+                             where=where, key=None if largest else "resolution")
 
     @property
     def gl_renderer(self) -> str:
@@ -115,7 +170,8 @@ class Renderer:
         passes = []
         for i, obj in enumerate(scene.objects):
             if obj.TYPE in ("sphere", "spheres"):
-                passes.append(SpherePass(self.ctx, self.programs, obj, i + 1, path=self.sphere_path_for(obj)))
+                passes.append(SpherePass(self.ctx, self.programs, obj, i + 1, path=self.sphere_path_for(obj),
+                                         storage_limit=self.storage_block_limit))
             else:
                 passes.append(PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1))
         return GpuScene(scene, passes, environment)
@@ -125,11 +181,14 @@ class Renderer:
         info = self.ctx.info
         return int(min(info["GL_MAX_TEXTURE_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
 
-    def target(self, width: int, height: int, normals: bool = False) -> RenderTarget:
+    def _check_resolution(self, width: int, height: int, **where) -> None:
         limit = self.max_resolution()
         if width > limit or height > limit:
             raise InputError(f"resolution {width} x {height} exceeds this GL context's limit of "
-                             f"{limit} x {limit} ({self.gl_renderer})", key="resolution")
+                             f"{limit} x {limit} ({self.gl_renderer})", key="resolution", **where)
+
+    def target(self, width: int, height: int, normals: bool = False) -> RenderTarget:
+        self._check_resolution(width, height)
         key = (width, height, normals)
         target = self._targets.get(key)
         if target is None:
@@ -231,6 +290,7 @@ class Renderer:
     def render(self, scene, camera: Camera | None = None, *, normals: bool = False) -> Frame:
         """Upload, draw and read back one frame of ``scene``."""
         camera = camera or scene.camera
+        self.check_limits(scene, camera)
         gpu_scene = self.prepare(scene)
         try:
             target = self.target(camera.width, camera.height, normals)

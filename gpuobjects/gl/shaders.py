@@ -19,6 +19,7 @@ source numbers: Mesa ignores them in its messages).
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,9 +88,12 @@ class Source:
 
 
 class ShaderLibrary:
-    """Chunks under one root folder (the shipped ``shaders/`` by default)."""
+    """Chunks under one root folder: ``root``, else ``$GPUOBJECTS_SHADERS`` (a
+    folder of edited chunks, for shader work), else the shipped ``shaders/``."""
 
     def __init__(self, root: Path | None = None):
+        if root is None and os.environ.get("GPUOBJECTS_SHADERS"):
+            root = Path(os.environ["GPUOBJECTS_SHADERS"])
         self.root = Path(root) if root is not None else shader_dir()
 
     def assemble(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = (),

@@ -1,0 +1,258 @@
+"""The fuzzer: generated and mutated scene files, data files and command
+lines through the real CLI. Every case must end in success (a complete
+output) or exit 2 with one line naming the file; never a traceback, a hang
+or an output file on failure.
+
+``--fuzz-cases N`` sets the number of cases per test (default 200, derandomised
+so CI runs the same cases; with ``--fuzz-cases`` the cases are random). The
+README records the long run's result.
+"""
+
+from __future__ import annotations
+
+import copy
+import gzip
+import math
+import shutil
+import signal
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomli_w
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gpuobjects import cli
+from gpuobjects.resources import default_scene_path
+
+SEEDS = ("mixed_occlusion", "sphere_set", "csg_classic", "gallery", "paper_fig5", "paper_fig6b", "zoom_ellipse")
+INTERESTING = [0, -1, 1, 7, -0.0, 0.5, 1e-300, -1e-300, 1e300, -1e300, math.nan, math.inf, -math.inf,
+               2 ** 63 - 1, -(2 ** 63), 1e20, "", "x", "sphere", "../../etc/passwd", True, False, [], [1.0],
+               [1.0, 2.0], [math.nan, 0.0, 0.0], [1e300, 1e300, 1e300], [0.0, 0.0, 0.0], [[1.0, 0.0], [0.0]],
+               {"a": 1}, [{"b": 2}], "ünïcødé", [1, "a", 2.0]]
+KEYS = ["type", "radius", "center", "file", "material", "color", "eye", "target", "resolution", "near", "far",
+        "count", "generate", "tree", "extra_key", "position", "direction", "intensity", "matrix", "bounds"]
+HANG_SECONDS = 120
+
+
+def fuzz_settings(request, share=1.0):
+    """200 derandomised cases (CI), or ``--fuzz-cases N`` random ones."""
+    n = request.config.getoption("--fuzz-cases")
+    return settings(max_examples=max(20, int((n or 200) * share)), deadline=None, derandomize=n is None,
+                    suppress_health_check=list(HealthCheck), database=None)
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory, renderer):
+    """A copy of the shipped scenes (their data files resolve beside them), and
+    point files of every loader format next to them."""
+    root = tmp_path_factory.mktemp("fuzz")
+    scenes = root / "scenes"
+    shutil.copytree(default_scene_path().parent, scenes, ignore=shutil.ignore_patterns("*.py", "__pycache__"))
+    rng = np.random.default_rng(0)
+    points = rng.normal(size=(64, 3)) * 0.5
+    np.save(scenes / "data" / "pts.npy", np.c_[points, np.full(64, 0.05)])
+    (scenes / "data" / "pts.xyz").write_text("".join(f"{x} {y} {z} 0.05\n" for x, y, z in points))
+    import trimesh
+
+    trimesh.PointCloud(points).export(scenes / "data" / "pts.ply")
+    with gzip.open(scenes / "data" / "adk_oplsaa.pdb.gz", "rt") as f:
+        (scenes / "data" / "pts.pdb").write_text("".join(f.readlines()[:400]))
+    return scenes
+
+
+@pytest.fixture(scope="module")
+def seeds(world):
+    return {name: tomllib.loads((world / f"{name}.toml").read_text()) for name in SEEDS}
+
+
+@pytest.fixture
+def shared_renderer(monkeypatch, renderer):
+    """The CLI's own code path, on the session's renderer (its compiled programs kept)."""
+    monkeypatch.setattr(cli, "_renderer", lambda args: renderer)
+
+
+class Hang(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise Hang(f"a case ran longer than {HANG_SECONDS} s")
+
+
+def run_cli(argv, capsys):
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(HANG_SECONDS)
+    try:
+        status = cli.main(argv)
+    except SystemExit as exc:           # argparse
+        status = exc.code
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    captured = capsys.readouterr()
+    return status, captured.err
+
+
+def check_outcome(status, err, out: Path, names):
+    folder = out.parent
+    assert "Traceback" not in err, err
+    assert status in (0, 2), (status, err)
+    leftovers = [p.name for p in folder.iterdir() if p.name.startswith(f".{out.stem}")]
+    assert not leftovers, leftovers
+    if status == 0:
+        assert out.is_file() and out.stat().st_size > 0
+        out.unlink()
+    else:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("gpuobjects: error: "), err
+        assert any(n in lines[0] for n in names), (names, err)
+        assert not out.exists(), err
+
+
+# -- mutations of parsed scenes ---------------------------------------------
+def paths_of(value, prefix=()):
+    """Every (path) to a value inside nested dicts and lists."""
+    out = [prefix]
+    if isinstance(value, dict):
+        for k, v in value.items():
+            out += paths_of(v, prefix + (k,))
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            out += paths_of(v, prefix + (i,))
+    return out
+
+
+def parent_of(doc, path):
+    node = doc
+    for p in path[:-1]:
+        node = node[p]
+    return node
+
+
+@st.composite
+def mutated_scene(draw, seeds):
+    name = draw(st.sampled_from(SEEDS))
+    doc = copy.deepcopy(seeds[name])
+    for _ in range(draw(st.integers(1, 3))):
+        paths = [p for p in paths_of(doc) if p]
+        if not paths:
+            break
+        path = draw(st.sampled_from(paths))
+        parent = parent_of(doc, path)
+        op = draw(st.sampled_from(["set", "set", "set", "delete", "extra", "float"]))
+        if op == "set":
+            parent[path[-1]] = copy.deepcopy(draw(st.sampled_from(INTERESTING)))
+        elif op == "float":
+            parent[path[-1]] = draw(st.floats(allow_nan=True, allow_infinity=True))
+        elif op == "delete":
+            del parent[path[-1]]
+        else:
+            target = parent if isinstance(parent, dict) else doc
+            target[draw(st.sampled_from(KEYS))] = copy.deepcopy(draw(st.sampled_from(INTERESTING)))
+    try:
+        text = tomli_w.dumps(doc)
+    except (TypeError, ValueError):
+        text = tomli_w.dumps(seeds[name])
+    if draw(st.integers(0, 9)) == 0:        # text-level damage: truncation or stray bytes
+        cut = draw(st.integers(0, len(text)))
+        stray = draw(st.sampled_from(["", "[", "=", "\"", "]]", "\x00", "é"]))
+        text = text[:cut] + stray + (text[cut:] if stray else "")
+    return name, text
+
+
+def test_mutated_scenes(world, seeds, shared_renderer, capsys, request):
+    @fuzz_settings(request)
+    @given(case=mutated_scene(seeds))
+    def one(case):
+        name, text = case
+        path = world / f"fuzz_{name}.toml"
+        path.write_text(text, encoding="utf-8")
+        out = world.parent / "out.png"
+        status, err = run_cli(["render", str(path), "-o", str(out), "--width", "8", "--height", "8"], capsys)
+        check_outcome(status, err, out, [path.name])
+
+    one()
+
+
+# -- damaged data files --------------------------------------------------------
+POINT_FILES = ("pts.npy", "pts.xyz", "pts.ply", "pts.pdb", "helix.npy", "adk_oplsaa.pdb.gz")
+
+
+@st.composite
+def damaged_data(draw):
+    name = draw(st.sampled_from(POINT_FILES))
+    op = draw(st.sampled_from(["truncate", "flip", "garbage", "empty"]))
+    return name, op, draw(st.floats(0.0, 1.0)), draw(st.integers(0, 2 ** 32 - 1))
+
+
+def test_damaged_point_files(world, shared_renderer, capsys, request):
+    @fuzz_settings(request)
+    @given(case=damaged_data())
+    def one(case):
+        name, op, where, seed = case
+        data = (world / "data" / name).read_bytes()
+        rng = np.random.default_rng(seed)
+        cut = int(where * len(data))
+        if op == "truncate":
+            data = data[:cut]
+        elif op == "flip":
+            b = bytearray(data)
+            for i in rng.integers(0, len(b), size=8):
+                b[i] ^= int(rng.integers(1, 256))
+            data = bytes(b)
+        elif op == "garbage":
+            data = data[:cut] + rng.bytes(64) + data[cut:]
+        else:
+            data = b""
+        damaged = world / "data" / f"damaged_{name}"
+        damaged.write_bytes(data)
+        scene = world / "fuzz_points.toml"
+        scene.write_text(f"""[camera]\neye = [0.0, 0.0, 6.0]\ntarget = [0.0, 0.0, 0.0]\n
+[[object]]\ntype = "spheres"\nfile = "data/{damaged.name}"\nradius = 0.05\n""")
+        out = world.parent / "out.png"
+        status, err = run_cli(["render", str(scene), "-o", str(out), "--width", "8", "--height", "8"], capsys)
+        check_outcome(status, err, out, [damaged.name, scene.name])
+
+    one()
+
+
+# -- command lines ---------------------------------------------------------------
+OPTIONS = ["--width", "--height", "--frames", "--warmup", "--zooms", "--levels", "--at", "--sphere-path",
+           "--plate-depth", "--max-triangles", "--target-error", "--show", "-o"]
+VALUES = ["0", "-3", "8", "abc", "1e400", "nan", "", "1,2", "auto", "splat", "camera", ",", "9" * 30, "/dev/null/x"]
+
+
+@st.composite
+def command_line(draw, world):
+    command = draw(st.sampled_from(["render", "bench", "zoom", "compare", "composite", "view", "nothing"]))
+    argv = [command]
+    if command == "composite":
+        argv.append(draw(st.sampled_from(["plate.exr", str(world / "mixed_occlusion.toml")])))
+    argv.append(str(world / draw(st.sampled_from(["csg_classic.toml", "missing.toml", "data/pts.npy"]))))
+    for _ in range(draw(st.integers(0, 4))):
+        argv += [draw(st.sampled_from(OPTIONS)), draw(st.sampled_from(VALUES))]
+    return argv
+
+
+def test_command_lines(world, shared_renderer, capsys, request, monkeypatch):
+    """Bad options end in exit 2 and one line, argparse's own errors included;
+    each command is stopped by a bad option before any long work."""
+    monkeypatch.delenv("DISPLAY", raising=False)        # `view` must refuse, not open a window
+
+    @fuzz_settings(request, share=0.25)
+    @given(argv=command_line(world))
+    def one(argv):
+        if argv[0] in ("zoom", "compare"):
+            argv = argv + ["--width", "0"]
+        elif argv[0] == "bench":
+            argv = argv + ["--frames", "0"]
+        status, err = run_cli(argv, capsys)
+        assert "Traceback" not in err, err
+        assert status == 2, (argv, status, err)
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("gpuobjects: error: "), (argv, err)
+
+    one()

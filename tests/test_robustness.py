@@ -1,0 +1,148 @@
+"""Faults and limits: interrupted commands exit 130 and lose nothing, two
+processes render at once, limits are refused before work with the limit and
+the value asked."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+from gpuobjects.cli import main
+from gpuobjects.resources import default_scene_path
+
+pytestmark = pytest.mark.gl
+SCENES = default_scene_path().parent
+
+
+def gpuobjects(*args, cwd):
+    """The installed command in its own process (from ``cwd``: a source checkout in
+    the working folder must not shadow the installed package)."""
+    return subprocess.Popen([sys.executable, "-m", "gpuobjects", *map(str, args)], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def leftovers(folder):
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+def test_interrupted_commands_exit_130_and_keep_what_was_there(tmp_path):
+    """SIGINT in the middle of render, bench, compare and zoom: exit 130, one
+    line, no partial file, and the outputs of an earlier run untouched."""
+    old_png = tmp_path / "old.png"
+    old_png.write_bytes(b"an earlier render")
+    for name in ("compare_out", "zoom_out"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "results.csv").write_text("an earlier run\n")
+        (tmp_path / name / "zoom.csv").write_text("an earlier run\n")
+    runs = {
+        "render": gpuobjects("render", SCENES / "ten_million_spheres.toml", "-o", old_png, cwd=tmp_path),
+        "bench": gpuobjects("bench", SCENES / "million_spheres.toml", "--frames", "100000", cwd=tmp_path),
+        "compare": gpuobjects("compare", SCENES / "compare_sphere.toml", "-o", tmp_path / "compare_out",
+                              cwd=tmp_path),
+        "zoom": gpuobjects("zoom", SCENES / "zoom_ellipse.toml", "-o", tmp_path / "zoom_out", "--frames", "400",
+                           cwd=tmp_path),
+    }
+    time.sleep(8.0)
+    for p in runs.values():
+        assert p.poll() is None, "finished before the interrupt: make its work longer"
+        p.send_signal(signal.SIGINT)
+    for command, p in runs.items():
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 130, (command, p.returncode, err)
+        assert err.strip().splitlines()[-1] == "gpuobjects: interrupted", (command, err)
+        assert "Traceback" not in err, (command, err)
+    assert old_png.read_bytes() == b"an earlier render"
+    for name in ("compare_out", "zoom_out"):
+        assert sorted(p.name for p in (tmp_path / name).iterdir()) == ["results.csv", "zoom.csv"]
+        assert (tmp_path / name / "results.csv").read_text() == "an earlier run\n"
+    assert leftovers(tmp_path) == [] and leftovers(tmp_path / "compare_out") == []
+
+
+def read_png(path):
+    inp = oiio.ImageInput.open(str(path))
+    assert inp is not None, oiio.geterror()
+    pixels = inp.read_image()
+    inp.close()
+    return np.asarray(pixels)
+
+
+def test_two_processes_render_at_the_same_time(tmp_path):
+    """Four renders at once: two to their own files, two to the same file; all
+    succeed, and every picture is the same complete frame."""
+    scene = SCENES / "csg_classic.toml"
+    outs = ["a.png", "b.png", "same.png", "same.png"]
+    runs = [gpuobjects("render", scene, "-o", tmp_path / o, "--width", "160", cwd=tmp_path) for o in outs]
+    for p in runs:
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+    a, b, same = (read_png(tmp_path / o) for o in ("a.png", "b.png", "same.png"))
+    assert a.shape[1] == 160 and np.array_equal(a, b) and np.array_equal(a, same)
+    assert leftovers(tmp_path) == []
+
+
+def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, capsys, monkeypatch):
+    from gpuobjects.gl import renderer as renderer_module
+
+    scene = tmp_path / "s.toml"
+    scene.write_text("""[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nresolution = [64, 64]\n
+[[object]]\ntype = "spheres"\ngenerate = "blob"\ncount = 20000\nradius = 0.01\n""")
+    out = tmp_path / "out.png"
+
+    def run(*args):
+        status = main(["render", str(scene), "-o", str(out), *args])
+        return status, capsys.readouterr().err.strip()
+
+    # GL's own maximum frame size, as this context reports it
+    status, err = run("--width", "20000", "--height", "8")
+    assert status == 2 and "resolution 20000 x 8 exceeds this GL context's limit of 16384 x 16384" in err
+    # a sphere set beyond the splat path's storage buffer (a small limit stands in for a big set)
+    monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 100_000))
+    status, err = run("--sphere-path", "splat")
+    assert status == 2 and "object[0] (spheres): 20,000 spheres need 312 KiB in one storage buffer" in err
+    assert "limit (GL_MAX_SHADER_STORAGE_BLOCK_SIZE) is 97.7 KiB" in err
+    # ... which auto answers by drawing it with quads
+    status, err = run()
+    assert status == 0 and out.exists()
+    out.unlink()
+    # beyond the memory available
+    monkeypatch.setattr(renderer_module.Renderer, "available_memory", lambda self: (200_000, "a test's limit"))
+    status, err = run()
+    assert status == 2 and "need 408 KiB of GPU memory; 195 KiB is available (a test's limit)" in err
+    assert not out.exists() and leftovers(tmp_path) == []
+
+
+def test_csg_beyond_its_leaf_limit_is_refused(tmp_path, capsys):
+    shapes = "\n".join(f'[object.shapes.s{i}]\ntype = "sphere"\ncenter = [{i * 0.1}, 0.0, 0.0]\nradius = 0.2\n'
+                       for i in range(33))
+    tree = "union(" + ", ".join(f"s{i}" for i in range(33)) + ")"
+    scene = tmp_path / "c.toml"
+    scene.write_text(f'[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\n\n[[object]]\ntype = "csg"\n'
+                     f'tree = "{tree}"\n\n{shapes}')
+    status = main(["render", str(scene), "-o", str(tmp_path / "c.png")])
+    err = capsys.readouterr().err
+    assert status == 2 and "at most 32 shapes, this one has 33" in err, err
+    assert not (tmp_path / "c.png").exists()
+
+
+def test_an_unlit_scene_renders_what_the_twin_does(renderer):
+    """Found by the fuzzer: with only ambient light the compiler drops the mesh
+    normal, and binding it failed. Colour = albedo * ambient everywhere."""
+    from builders import Camera, plane_mesh, scene, sphere
+
+    from gpuobjects.lighting import Light
+    from gpuobjects.reference import render_reference
+
+    s = scene(Camera([0.0, 1.0, 4.0], [0.0, 0.0, 0.0], resolution=(48, 32)), plane_mesh(), sphere([0, 0.3, 0], 0.5),
+              lights=(Light("ambient", intensity=0.5),))
+    from conftest import interior
+
+    frame, ref = renderer.render(s), render_reference(s)
+    hit = interior(ref.object_id, 1)
+    assert hit.sum() > 500 and np.array_equal(frame.object_id[hit], ref.object_id[hit])
+    assert np.abs(frame.color[hit, :3] - ref.color[hit, :3]).max() < 1e-5
