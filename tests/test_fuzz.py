@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import gzip
 import math
+import re
 import shutil
 import signal
 import tomllib
@@ -110,6 +111,17 @@ def check_outcome(status, err, out: Path, names):
         assert len(lines) == 1 and lines[0].startswith("gpuobjects: error: "), err
         assert any(n in lines[0] for n in names), (names, err)
         assert not out.exists(), err
+        return lines[0]
+
+
+PLACE = re.compile(r"(invalid TOML|not UTF-8|camera|environment|light\[\d+\]|material\[\d+\]|object\[\d+\]|"
+                   r"key '[^']+')")
+
+
+def check_located(message):
+    """A scene's error names where: the TOML syntax, or the table (camera, light[i],
+    material[i], object[i] (type), environment) and the key where there is one."""
+    assert PLACE.search(message), message
 
 
 # -- mutations of parsed scenes ---------------------------------------------
@@ -172,7 +184,9 @@ def test_mutated_scenes(world, seeds, shared_renderer, capsys, request):
         path.write_text(text, encoding="utf-8")
         out = world.parent / "out.png"
         status, err = run_cli(["render", str(path), "-o", str(out), "--width", "8", "--height", "8"], capsys)
-        check_outcome(status, err, out, [path.name])
+        message = check_outcome(status, err, out, [path.name])
+        if message:
+            check_located(message)
 
     one()
 
