@@ -31,10 +31,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import OpenImageIO as oiio
 
 from .camera import Camera
 from .errors import InputError
+from .images import load_image
 
 PLATE_DEPTHS = ("camera", "distance", "ndc")
 
@@ -89,24 +89,12 @@ class Plate:
 def read_plate(path, camera: Camera, convention: str) -> Plate:
     """Read and check a plate for ``camera``: its size, its channels, its Z range."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError("plate not found", file=path)
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise InputError(f"cannot read the plate: {oiio.geterror().strip() or 'unknown format'}", file=path)
-    try:
-        spec = inp.spec()
-        names = list(spec.channelnames)
-        pixels = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
-    finally:
-        inp.close()
-    if pixels is None:
-        raise InputError("cannot read the plate's pixels (truncated or damaged file?)", file=path)
+    pixels, spec = load_image(path, "the plate")
+    names = list(spec.channelnames)
     if (spec.width, spec.height) != camera.resolution:
         raise InputError(f"the plate is {spec.width} x {spec.height} pixels but the scene's camera renders "
                          f"{camera.width} x {camera.height}; set the scene's [camera] resolution to the plate's",
                          file=path)
-    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
 
     def find(*candidates):
         for c in candidates:

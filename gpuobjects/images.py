@@ -95,20 +95,29 @@ def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
     return path
 
 
-def read_image(path) -> tuple[np.ndarray, tuple[str, ...]]:
-    """Read any image OpenImageIO reads: float32 (H, W, C) and the channel names."""
+def load_image(path, what: str = "image") -> tuple[np.ndarray, oiio.ImageSpec]:
+    """Any image OpenImageIO reads, as float32 (H, W, C) and its spec; every
+    failure an :class:`InputError` naming the file (``what`` it was meant to be)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{what} not found", file=path)
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise InputError(f"cannot read image: {oiio.geterror()}", file=path)
+        raise InputError(f"cannot read {what}: {oiio.geterror().strip() or 'unknown format'}", file=path)
     try:
         spec = inp.spec()
-        pixels = inp.read_image(oiio.FLOAT)
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
     finally:
         inp.close()
     if pixels is None:
-        raise InputError("cannot read image pixels", file=path)
-    return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), \
-        tuple(spec.channelnames)
+        raise InputError(f"cannot read the pixels of {what} (truncated or damaged file?)", file=path)
+    return np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels), spec
+
+
+def read_image(path) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Read any image OpenImageIO reads: float32 (H, W, C) and the channel names."""
+    pixels, spec = load_image(path)
+    return pixels, tuple(spec.channelnames)
 
 
 def read_environment(path) -> np.ndarray:
@@ -118,21 +127,8 @@ def read_environment(path) -> np.ndarray:
     TIFF) are taken as sRGB-encoded and decoded. A grey image is repeated to
     RGB; channels past the third (alpha) are dropped.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("environment image not found", file=path)
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise InputError(f"cannot read environment image: {oiio.geterror().strip()}", file=path)
-    try:
-        spec = inp.spec()
-        integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
-        pixels = inp.read_image(oiio.FLOAT)
-    finally:
-        inp.close()
-    if pixels is None:
-        raise InputError("cannot read the environment image's pixels", file=path)
-    pixels = np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    pixels, spec = load_image(path, "the environment image")
+    integer = spec.format.basetype in (oiio.UINT8, oiio.UINT16, oiio.INT8, oiio.INT16)
     if spec.nchannels == 1 or spec.nchannels == 2:
         pixels = np.repeat(pixels[..., :1], 3, axis=2)
     pixels = pixels[..., :3]
