@@ -22,4 +22,8 @@ void main() {
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     v_sphere = vec4(s.center, s.radius);
     gl_Position = sphere_bound_vertex(s, cam, u_clip_from_view, gl_VertexID);
+    // The bound keeps its corners beyond near itself (or covers the viewport):
+    // nothing to clip, but the near clip plane is enabled for every pass, and
+    // an unwritten clip distance is undefined.
+    gl_ClipDistance[0] = 1.0;
 }
