@@ -101,19 +101,21 @@ def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, c
     # GL's own maximum frame size, as this context reports it
     status, err = run("--width", "20000", "--height", "8")
     assert status == 2 and "resolution 20000 x 8 exceeds this GL context's limit of 16384 x 16384" in err
-    # a sphere set beyond the splat path's storage buffer (a small limit stands in for a big set)
+    # a sphere set beyond one storage buffer: the splat path binds it window by window
     monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 100_000))
     status, err = run("--sphere-path", "splat")
-    assert status == 2 and "object[0] (spheres): 20,000 spheres need 312 KiB in one storage buffer" in err
-    assert "limit (GL_MAX_SHADER_STORAGE_BLOCK_SIZE) is 97.7 KiB" in err
-    # ... which auto answers by drawing it with quads
-    status, err = run()
     assert status == 0 and out.exists()
     out.unlink()
+    # ... unless the limit cannot hold a window
+    monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 1000))
+    status, err = run("--sphere-path", "splat")
+    assert status == 2 and "object[0] (spheres): the splat path binds the set in windows of at least 128" in err
+    assert "GL_MAX_SHADER_STORAGE_BLOCK_SIZE is 1000 bytes: use --sphere-path quads" in err
+    monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 100_000))
     # beyond the memory available
     monkeypatch.setattr(renderer_module.Renderer, "available_memory", lambda self: (200_000, "a test's limit"))
     status, err = run()
-    assert status == 2 and "need 408 KiB of GPU memory; 195 KiB is available (a test's limit)" in err
+    assert status == 2 and "need 526 KiB of GPU memory; 195 KiB is available (a test's limit)" in err
     assert not out.exists() and leftovers(tmp_path) == []
 
 

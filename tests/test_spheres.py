@@ -110,6 +110,28 @@ def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths, mon
     np.testing.assert_allclose(f.depth[keep], expected.depth[keep], rtol=1e-6)
 
 
+@pytest.mark.parametrize("case", ["perspective", "close: wide spheres and the near plane", "mesh through it"])
+def test_a_set_beyond_one_storage_buffer_is_drawn_window_by_window(paths, case):
+    """A storage-buffer limit of 1,400 spheres for a set of 1,500 (llvmpipe's
+    128 MiB holds 8.4 M; the frame's per-pixel buffers still fit): the splat
+    path binds the set window by window, wide spheres included, and draws the
+    very same frame as with the whole set bound."""
+    sc = _scene(case)
+    whole = paths["splat"].render(sc)
+    windowed = Renderer(paths["splat"].ctx, sphere_path="splat")
+    windowed._storage_limit = 16 * 1400
+    gpu = windowed.prepare(sc)
+    windows = gpu.passes[0].windows()
+    gpu.release()
+    assert windows == [(0, 1280), (1280, 220)]
+    assert sum(owned for _, owned in windows) == len(sc.objects[0])
+    f = windowed.render(sc)
+    np.testing.assert_array_equal(f.object_id, whole.object_id)
+    np.testing.assert_array_equal(f.depth, whole.depth)
+    np.testing.assert_array_equal(f.color, whole.color)
+    windowed.release()
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)

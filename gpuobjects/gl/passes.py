@@ -256,6 +256,24 @@ class SpherePass(Pass):
     """Fractions of the work groups (nearest cells first) after which the tiles' farthest depths
     are gathered, and the groups after that skip the spheres those tiles already hide."""
 
+    def windows(self) -> list[tuple[int, int]]:
+        """(first sphere, spheres owned) of each window the splat path binds: one
+        for a set that fits a storage buffer, else strides of ``limit / 16 - 64``
+        spheres (a multiple of 64), each bound 64 spheres longer so that a work
+        group starting in it ends in it too."""
+        n = self.count
+        limit = self.storage_limit
+        if limit is None or 16 * n <= limit:
+            return [(0, n)]
+        stride = (limit // 16 - 64) // 64 * 64
+        if stride < 64:
+            raise ValueError(f"a storage buffer limit of {limit} bytes holds no window of spheres")
+        return [(base, min(stride, n - base)) for base in range(0, n, stride)]
+
+    def _bind_window(self, base: int, owned: int) -> None:
+        size = 16 * min(owned + 64, self.count - base)
+        self.instances.bind_to_storage_buffer(0, offset=16 * base, size=size)
+
     def _draw_splat(self, view: View) -> None:
         cam = view.camera
         size = (cam.width, cam.height)
@@ -270,45 +288,61 @@ class SpherePass(Pass):
             self._big = self.reserve(16 + 4 * capacity)
             self._won = self.reserve(4 * (-(-self.count // 32)))
             self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
-        # the cells nearest first: their groups in that order
+        windows = self.windows()
+        # the cells nearest first: their groups in that order, window by window
         cell_depth = (self._cell_centers - cam.eye) @ cam.forward
         groups = self._groups_flat[np.argsort(cell_depth[self._group_cells], kind="stable")]
+        stride = windows[0][1]
+        window_of = groups[:, 0] // stride
+        groups = groups[np.argsort(window_of, kind="stable")]
+        ends = np.cumsum(np.bincount(window_of, minlength=len(windows)))
         self._groups.write(groups.tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
         depth.clear(chunk=np.array([cam.depth_clear], dtype=np.float32).tobytes())
         index.clear()
         self._won.clear()
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
-        for binding, buf in enumerate((self.instances, depth, index, self._big, self._won, self._groups, tiles)):
-            buf.bind_to_storage_buffer(binding)
+        for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles), start=1):
+            buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
         view_from_object = gl_matrix(view.view_from(self.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
                                                           "u_depth_scale", "u_clip_from_view")}
-        total = len(groups)
-        bounds = sorted({int(round(f * total)) for f in self.PHASES})
         splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0})
         reduce = self.programs.compute(self.TILES, view.defines)
-        for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
-            if k > 0:
-                reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
-                reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
+        common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
+                      u_max_side=self.max_side, u_tiles_x=tiles_x)
+        starts = np.concatenate([[0], ends[:-1]])
+        for w, ((base, owned), g0, g1) in enumerate(zip(windows, starts, ends)):
+            if g1 == g0:
+                continue
+            self._bind_window(base, owned)
+            bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in self.PHASES})
+            for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
+                cull = k > 0 or w > 0
+                if cull:
+                    reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
+                    reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
+                    self.ctx.memory_barrier()
+                splat.set(**common, u_group_offset=first, u_cull=int(cull), u_sphere_base=base)
+                splat.prog.run(last - first)
                 self.ctx.memory_barrier()
-            splat.set(**camera_uniforms, u_view_from_object=view_from_object, u_group_offset=first,
-                      u_big_capacity=capacity, u_max_side=self.max_side, u_cull=int(k > 0), u_tiles_x=tiles_x)
-            splat.prog.run(last - first)
-            self.ctx.memory_barrier()
         index_pass = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
-        index_pass.set(**camera_uniforms, u_view_from_object=view_from_object, u_group_offset=0,
-                       u_big_capacity=capacity, u_max_side=self.max_side, u_cull=0, u_tiles_x=tiles_x)
-        index_pass.prog.run(total)
-        self.ctx.memory_barrier()
+        for (base, owned), g0, g1 in zip(windows, starts, ends):
+            if g1 > g0:
+                self._bind_window(base, owned)
+                index_pass.set(**common, u_group_offset=int(g0), u_cull=0, u_sphere_base=base)
+                index_pass.prog.run(int(g1 - g0))
+                self.ctx.memory_barrier()
         defines, uniforms = material_setup(view, self.obj.material)
         resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines},
                                     version=COMPUTE_VERSION)
-        resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object)
         self.ctx.scissor = self._screen_rect(view)
         try:
-            self.vertex_array(resolve, []).render(moderngl.TRIANGLES, vertices=3)
+            for base, owned in windows:
+                self._bind_window(base, owned)
+                resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
+                            u_view_from_object=view_from_object, u_sphere_base=base, u_sphere_owned=owned)
+                self.vertex_array(resolve, []).render(moderngl.TRIANGLES, vertices=3)
         finally:
             self.ctx.scissor = None
         if self.count > capacity and self.wide_spheres() > capacity:
@@ -322,8 +356,11 @@ class SpherePass(Pass):
         # the wide spheres, their count left on the GPU (no read back, no stall)
         quads = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, "SPHERES_PULLED": None},
                                   version=COMPUTE_VERSION)
-        quads.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object)
-        self.vertex_array(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
+        for base, owned in windows:
+            self._bind_window(base, owned)
+            quads.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object,
+                      u_sphere_base=base, u_sphere_owned=owned)
+            self.vertex_array(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
 
     def _screen_rect(self, view: View):
         """The pixels the set's bounding box can cover (x, y, w, h), or None for all."""

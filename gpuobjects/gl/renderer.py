@@ -100,12 +100,10 @@ class Renderer:
         self._storage_limit = None
 
     def sphere_path_for(self, obj) -> str:
-        """The path a sphere set is drawn by (see ``sphere_path``): ``auto`` takes
-        the splat path only where the set fits one storage buffer."""
+        """The path a sphere set is drawn by (see ``sphere_path``)."""
         if self.sphere_path != "auto":
             return self.sphere_path
-        fits = 16 * len(obj) <= self.storage_block_limit
-        return "splat" if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES and fits else "quads"
+        return "splat" if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES else "quads"
 
     @property
     def storage_block_limit(self) -> int:
@@ -135,10 +133,10 @@ class Renderer:
                 continue
             n = len(obj)
             path = self.sphere_path_for(obj)
-            if path == "splat" and 16 * n > self.storage_block_limit:
-                raise InputError(f"{n:,} spheres need {_size(16 * n)} in one storage buffer for the splat path; "
-                                 f"this GL context's limit (GL_MAX_SHADER_STORAGE_BLOCK_SIZE) is "
-                                 f"{_size(self.storage_block_limit)}: use --sphere-path quads or auto",
+            if path == "splat" and self.storage_block_limit < 16 * 128:
+                raise InputError(f"the splat path binds the set in windows of at least 128 spheres "
+                                 f"({_size(16 * 128)}); this GL context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE is "
+                                 f"{_size(self.storage_block_limit)}: use --sphere-path quads",
                                  file=scene.path, where=f"object[{i}] (spheres)")
             bytes_ = 16 * n + (8 * pixels + n // 8 + 4 * min(n, SpherePass.BIG_CAPACITY) + n // 4
                                if path == "splat" else 0)

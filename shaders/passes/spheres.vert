@@ -7,7 +7,9 @@
 // draw whose instances index its list, the spheres pulled from the buffer.
 layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };
 layout(std430, binding = 3) readonly buffer Big { uint big_header[4]; uint big[]; };
-#define A_SPHERE spheres[big[gl_InstanceID]]
+uniform uint u_sphere_base;     // the window of the set bound (see spheres_resolve.frag)
+uniform uint u_sphere_owned;
+#define A_SPHERE spheres[big[gl_InstanceID] - u_sphere_base]
 #else
 layout(location = 0) in vec4 a_sphere;          // per instance: centre - anchor, radius
 #define A_SPHERE a_sphere
@@ -18,6 +20,14 @@ flat out vec4 v_sphere;                         // view-space centre, radius
 
 void main() {
     Camera cam = scene_camera();
+#ifdef SPHERES_PULLED
+    if (big[gl_InstanceID] - u_sphere_base >= u_sphere_owned || big[gl_InstanceID] < u_sphere_base) {
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);     // another window's sphere: culled
+        gl_ClipDistance[0] = 1.0;
+        v_sphere = vec4(0.0);
+        return;
+    }
+#endif
     vec4 packed_sphere = A_SPHERE;
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     v_sphere = vec4(s.center, s.radius);

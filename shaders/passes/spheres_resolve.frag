@@ -12,19 +12,21 @@
 #include <lighting/refraction.glsl>
 #endif
 
-layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };
+layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };   // from u_sphere_base on
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
 layout(std430, binding = 2) readonly buffer Index { uint sphere_index[]; };
 
 uniform mat4 u_view_from_object;
+uniform uint u_sphere_base;     // this draw resolves the pixels won by spheres
+uniform uint u_sphere_owned;    // u_sphere_base .. u_sphere_base + u_sphere_owned - 1
 
 void main() {
     Camera cam = scene_camera();
     ivec2 px = ivec2(gl_FragCoord.xy);
     uint p = uint(px.y * int(cam.resolution.x) + px.x);
     uint id = sphere_index[p];
-    if (id == 0u) discard;
-    vec4 packed_sphere = spheres[id - 1u];
+    if (id == 0u || id - 1u < u_sphere_base || id - 1u - u_sphere_base >= u_sphere_owned) discard;
+    vec4 packed_sphere = spheres[id - 1u - u_sphere_base];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
     Hit hit;

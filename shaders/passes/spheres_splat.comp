@@ -19,7 +19,9 @@
 
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };   // centre - anchor, radius
+// centre - anchor, radius: the window of the set from sphere u_sphere_base on
+// (a set beyond one storage buffer's limit is drawn window by window).
+layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };
 #if SPLAT_PASS == 0
 layout(std430, binding = 1) buffer Depth { uint depth_bits[]; };
 #else
@@ -48,6 +50,7 @@ layout(std430, binding = 6) readonly buffer Tiles { uint tile_far[]; };
 
 uniform mat4 u_view_from_object;
 uniform uint u_group_offset;
+uniform uint u_sphere_base;
 uniform uint u_big_capacity;
 uniform float u_max_side;
 uniform bool u_cull;
@@ -66,7 +69,7 @@ void main() {
     if (gl_LocalInvocationID.x >= group.y) return;
     uint i = group.x + gl_LocalInvocationID.x;
     Camera cam = scene_camera();
-    vec4 packed_sphere = spheres[i];
+    vec4 packed_sphere = spheres[i - u_sphere_base];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     vec2 lo = vec2(1e30), hi = vec2(-1e30);
     bool whole_view = false;
