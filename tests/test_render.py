@@ -144,6 +144,17 @@ def test_sphere_crossing_near_plane_is_cut_cleanly(renderer, projection):
     assert (inner & (ref.object_id == 1)).sum() > 50, "the cut should show the inside"
 
 
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_a_mesh_crossing_near_is_cut_in_the_fallback_depth_mode_too(fallback_renderer, projection):
+    """Without glClipControl the clip volume's z runs over [-w, w], so an
+    orthographic mesh just before near was not clipped (its depth clamped to
+    0, in front of everything): the mesh pass discards what lies before near."""
+    cam = Camera(eye=[0.0, 1.0, 3.0], target=[0.0, 0.0, 0.0], projection=projection, view_height=3.0,
+                 fov_y=50.0, near=2.6, far=10.0, resolution=(96, 80))
+    sc = scene(cam, sphere([0.2, 0.0, 0.0], 0.6), plane_mesh(size=2.0, height=-0.2))
+    check_against_twin(fallback_renderer, sc)
+
+
 def test_sphere_set_from_inline_centres_one_draw(renderer):
     rng = np.random.default_rng(7)
     centers = rng.uniform(-1.5, 1.5, (60, 3))

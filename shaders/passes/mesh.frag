@@ -8,6 +8,11 @@ in vec3 v_normal;
 
 void main() {
     Camera cam = scene_camera();
+#ifdef MESH_WRITES_DEPTH
+    // The clip volume's z runs over [-w, w] here, which does not reach near
+    // for an orthographic camera: the near plane cuts here.
+    if (-v_position.z < cam.near) discard;
+#endif
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
     vec3 n = normalize(v_normal);
     vec3 facing = gl_FrontFacing ? n : -n;
@@ -21,7 +26,8 @@ void main() {
     vec3 color = shade(Surface(v_position, facing, -ray.dir), m, scene_lighting(), gl_FrontFacing, transmitted);
     write_outputs(color, n);
 #ifdef MESH_WRITES_DEPTH
-    // Fallback without glClipControl: the same reversed-Z mapping as GPU Objects.
+    // Fallback without glClipControl (and inside another renderer's frame):
+    // the same mapping as GPU Objects.
     gl_FragDepth = window_depth(cam, -v_position.z);
 #endif
 }
