@@ -162,3 +162,25 @@ def test_every_primitive_type_is_registered_with_a_shader_chunk():
     for cls in PRIMITIVES:
         assert OBJECT_TYPES[cls.TYPE] is cls
         assert (shader_dir() / "primitives" / f"{cls.SHADER}.glsl").is_file()
+
+
+@pytest.mark.parametrize("matrix, accepted", [
+    ([[1, 0, 0], [0, 1e12, 0], [0, 0, -1]], True),         # an ellipse of axis ratio 1e6
+    ([[1, 0, 0], [0, 4, 0], [0, 0, -1]], True),
+    ([[0, 0, -0.5], [0, 1, 0], [-0.5, 0, 0]], True),        # a parabola
+    ([[1, 0, 0], [0, -1, 0], [0, 0, 0]], False),            # two crossing lines
+    ([[0, 0, 0], [0, 1, -1], [0, -1, 1]], False),           # a double line
+    ([[1, 0, 0], [0, 1, 0], [0, 0, 0]], False),             # a point
+])
+@pytest.mark.parametrize("scale", [1e-20, 1.0, 1e20])
+def test_conic_degeneracy_is_decided_scale_free(matrix, accepted, scale):
+    """The decision depends on the conic, not on the size of its matrix's entries
+    (it used to be an absolute 1e-12 on the determinant, which refused thin ellipses)."""
+    from gpuobjects.primitives import Conic
+
+    m = np.asarray(matrix, dtype=np.float64) * scale
+    if accepted:
+        Conic([0, 0, 0], [1, 0, 0], [0, 1, 0], m, extent=[2.0, 2.0])
+    else:
+        with pytest.raises(InputError, match="degenerate"):
+            Conic([0, 0, 0], [1, 0, 0], [0, 1, 0], m, extent=[2.0, 2.0])

@@ -224,6 +224,34 @@ class Parallelogram(Primitive):
                     view.vector(d1), view.vector(d2), view.vector(self.normal))
 
 
+CONIC_RTOL = 1e-14
+"""Relative tolerance of the conic classification, scale-free: the quadratic
+part's eigenvalues go as the axes' inverse squares, so an ellipse of axis
+ratio up to 1e7 given through its matrix is an ellipse (as for quadrics)."""
+
+
+def _central(a2) -> bool:
+    """The quadratic part ``a2`` (2 x 2) is invertible relative to its own size:
+    a central conic (ellipse, hyperbola), not a parabola."""
+    lam = np.abs(np.linalg.eigvalsh(a2))
+    return bool(lam.min() > CONIC_RTOL * lam.max())
+
+
+def _degenerate(c) -> bool:
+    """A point, a line or a pair of lines, judged scale-free: a central conic whose
+    value at its centre, ``c22 - b.A^-1.b``, cancels to nothing against its terms;
+    a parabola whose linear part has no component along the quadratic part's null
+    direction (then it is two parallel lines or none)."""
+    a2, b, k = c[:2, :2], c[:2, 2], c[2, 2]
+    if _central(a2):
+        centre = -np.linalg.solve(a2, b)
+        at_centre = k + b @ centre
+        return bool(abs(at_centre) <= CONIC_RTOL * (abs(k) + abs(b @ centre)))
+    lam, vecs = np.linalg.eigh(a2)
+    null = vecs[:, int(np.argmin(np.abs(lam)))]
+    return bool(abs(b @ null) <= 1e-6 * np.linalg.norm(b)) if np.any(b) else True
+
+
 @dataclass(frozen=True, eq=False)
 class Conic(Primitive):
     """The region ``[x y 1] C [x y 1]^T <= 0`` of a plane, where a point is
@@ -264,7 +292,7 @@ class Conic(Primitive):
         c = 0.5 * (c + c.T) / scale
         if np.abs(c[:2, :2]).max() < 1e-12:
             raise InputError("its quadratic part (upper-left 2 x 2) is zero: a line, not a conic", key="matrix")
-        if abs(np.linalg.det(c)) < 1e-12:
+        if _degenerate(c):
             raise InputError("is singular: a degenerate conic (a point, a line or a pair of lines)", key="matrix")
         object.__setattr__(self, "matrix", c)
         if self.extent is not None:
@@ -291,7 +319,7 @@ class Conic(Primitive):
         det2 = np.linalg.det(self.matrix[:2, :2])
         if self.is_ellipse:
             return "ellipse"
-        if abs(det2) < 1e-12:
+        if not _central(self.matrix[:2, :2]):
             return "parabola"
         return "hyperbola" if det2 < 0 else "ellipse (outside)"
 
@@ -337,7 +365,7 @@ class Conic(Primitive):
         options = [[rect(lo, hi)]]
         splits = [0.5 * (lo + hi)]
         a2 = self.matrix[:2, :2]
-        if abs(np.linalg.det(a2)) > 1e-12:
+        if _central(a2):
             splits.append(-np.linalg.solve(a2, self.matrix[:2, 2]))
         for point in splits:
             for axis in (0, 1):
