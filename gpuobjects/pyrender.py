@@ -268,6 +268,7 @@ class OffscreenRenderer:
         caller = self._egl.current()
         self._pyrender._platform.make_current()
         try:
+            self.renderer.check_limits(Scene(camera, objects), camera)     # before any upload or draw
             gpu_scene = self._upload(objects, camera)
             inner = self._pyrender._renderer
             read_back = inner._read_main_framebuffer
@@ -305,6 +306,7 @@ class OffscreenRenderer:
                 any(a is not b for a, b in zip(self._uploaded[0], objects)):
             if self._uploaded is not None:
                 self._uploaded[1].release()
+                self._uploaded = None
             self._uploaded = (objects, self.renderer.prepare(Scene(camera, objects)))
         return self._uploaded[1]
 
