@@ -118,8 +118,9 @@ class Renderer:
 
     def check_limits(self, scene, camera: Camera | None = None) -> None:
         """Refuse, before any upload, what this context cannot hold: a frame beyond
-        its size limit, a sphere set beyond the splat path's storage buffer limit
-        (``sphere_path="splat"``), buffers beyond the memory available. Each
+        its size limit, a storage-buffer limit too small for the splat path's
+        windows (a set beyond the limit is bound window by window,
+        :meth:`SpherePass.windows`), buffers beyond the memory available. Each
         :class:`InputError` gives the limit and the value asked."""
         camera = camera or scene.camera
         self._check_resolution(camera.width, camera.height, file=scene.path, where="camera")
