@@ -4,6 +4,7 @@ the value asked."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -27,6 +28,18 @@ def gpuobjects(*args, cwd):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def cpu_seconds(pid: int) -> float:
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")     # utime + stime
+
+
+def wait_for_cpu(p, seconds: float, timeout: float = 120.0) -> None:
+    """Until the process has used ``seconds`` of CPU (imports take about 1.5 s)."""
+    start = time.monotonic()
+    while p.poll() is None and cpu_seconds(p.pid) < seconds and time.monotonic() - start < timeout:
+        time.sleep(0.1)
+
+
 def leftovers(folder):
     return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
 
@@ -48,9 +61,10 @@ def test_interrupted_commands_exit_130_and_keep_what_was_there(tmp_path):
         "zoom": gpuobjects("zoom", SCENES / "zoom_ellipse.toml", "-o", tmp_path / "zoom_out", "--frames", "400",
                            cwd=tmp_path),
     }
-    time.sleep(8.0)
-    for p in runs.values():
-        assert p.poll() is None, "finished before the interrupt: make its work longer"
+    for p in runs.values():             # past start-up and imports: into the work itself
+        wait_for_cpu(p, seconds=4.0)
+    for command, p in runs.items():
+        assert p.poll() is None, f"{command} finished before the interrupt: make its work longer"
         p.send_signal(signal.SIGINT)
     for command, p in runs.items():
         _, err = p.communicate(timeout=120)
