@@ -95,6 +95,16 @@ def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
     return path
 
 
+def _oiio_error() -> str:
+    """OpenImageIO's pending error on one line ('; ' between the problems it lists);
+    a damaged header can put bytes in it that are not text."""
+    try:
+        message = oiio.geterror()
+    except UnicodeDecodeError:
+        return "a damaged header (OpenImageIO's message about it is not text)"
+    return "; ".join(line.strip() for line in message.splitlines() if line.strip())
+
+
 def load_image(path, what: str = "image") -> tuple[np.ndarray, oiio.ImageSpec]:
     """Any image OpenImageIO reads, as float32 (H, W, C) and its spec; every
     failure an :class:`InputError` naming the file (``what`` it was meant to be)."""
@@ -103,10 +113,13 @@ def load_image(path, what: str = "image") -> tuple[np.ndarray, oiio.ImageSpec]:
         raise InputError(f"{what} not found", file=path)
     inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise InputError(f"cannot read {what}: {oiio.geterror().strip() or 'unknown format'}", file=path)
+        raise InputError(f"cannot read {what}: {_oiio_error() or 'unknown format'}", file=path)
     try:
         spec = inp.spec()
+        tuple(spec.channelnames)        # decode the names now: a damaged header raises here
         pixels = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
+    except (UnicodeDecodeError, ValueError, RuntimeError) as exc:
+        raise InputError(f"cannot read {what}: a damaged header ({type(exc).__name__})", file=path) from None
     finally:
         inp.close()
     if pixels is None:

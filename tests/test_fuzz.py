@@ -270,3 +270,41 @@ def test_command_lines(world, shared_renderer, capsys, request, monkeypatch):
         assert len(lines) == 1 and lines[0].startswith("gpuobjects: error: "), (argv, err)
 
     one()
+
+
+# -- damaged plates (`composite`) ---------------------------------------------------
+@pytest.fixture(scope="module")
+def plate(world, renderer):
+    from gpuobjects.images import write_frame
+    from gpuobjects.scene import load_scene
+
+    scene = load_scene(world / "csg_classic.toml")
+    camera = scene.camera.with_resolution(32, 32)
+    frame = renderer.render(scene, camera)
+    return write_frame(world / "plate.exr", frame.color, frame.depth).read_bytes()
+
+
+def test_damaged_plates(world, plate, shared_renderer, capsys, request):
+    @fuzz_settings(request, share=0.25)
+    @given(case=damaged_data())
+    def one(case):
+        _, op, where, seed = case
+        rng = np.random.default_rng(seed)
+        cut = int(where * len(plate))
+        data = {"truncate": lambda: plate[:cut], "empty": lambda: b"",
+                "garbage": lambda: plate[:cut] + rng.bytes(64) + plate[cut:]}.get(op)
+        if data is None:            # flip
+            b = bytearray(plate)
+            for i in rng.integers(0, len(b), size=8):
+                b[i] ^= int(rng.integers(1, 256))
+            data = bytes(b)
+        else:
+            data = data()
+        damaged = world / "damaged_plate.exr"
+        damaged.write_bytes(data)
+        out = world.parent / "out.exr"
+        status, err = run_cli(["composite", str(damaged), str(world / "csg_classic.toml"), "-o", str(out),
+                               "--width", "32", "--height", "32"], capsys)
+        check_outcome(status, err, out, [damaged.name])
+
+    one()
