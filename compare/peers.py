@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import atomic_write
+from ..outputs import atomic_write
 
 DEFAULT_SCENES = ("bunny_spheres", "ribosome_size", "molecule", "million_spheres")
 PYRENDER_LIMIT = 150_000

@@ -10,7 +10,7 @@ import json
 import math
 from pathlib import Path
 
-from ..outputs import atomic_write  # noqa: F401  (zoom, peers and stress write through it too)
+from ..outputs import atomic_write
 from .sweep import COLUMNS
 
 

@@ -42,7 +42,7 @@ from gpuobjects.reference import render_reference, unstable_pixels
 from gpuobjects.scene import Scene
 
 from . import textbook
-from .report import atomic_write
+from ..outputs import atomic_write
 from .sweep import silhouette_point, zoomed
 
 KINDS = ("sphere", "spheres", "quadric", "cylinder", "cone", "box", "parallelepiped", "tetrahedron",

@@ -32,7 +32,7 @@ from ..errors import InputError
 from ..images import to_srgb8
 from ..reference import render_reference
 from .levels import subdivision_levels
-from .report import atomic_write
+from ..outputs import atomic_write
 from .sweep import mesh_object, silhouette_error, silhouette_point, zoomed
 
 

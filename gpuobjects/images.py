@@ -15,7 +15,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from .errors import InputError
-from .outputs import atomic_path  # noqa: F401  (re-exported: images.atomic_path)
+from .outputs import atomic_path
 
 COLOR_FORMATS = (".png", ".jpg", ".jpeg")
 FORMATS = (".exr",) + COLOR_FORMATS

@@ -190,6 +190,7 @@ class SpherePass(Pass):
                  storage_limit: int | None = None):
         super().__init__(ctx, programs, obj, object_id)
         self.storage_limit = storage_limit
+        self._windows = None
         if path not in self.PATHS:
             raise ValueError(f"unknown sphere path {path!r}")
         self.count = len(obj)
@@ -260,7 +261,12 @@ class SpherePass(Pass):
         """(first sphere, spheres owned) of each window the splat path binds: one
         for a set that fits a storage buffer, else strides of ``limit / 16 - 64``
         spheres (a multiple of 64), each bound 64 spheres longer so that a work
-        group starting in it ends in it too."""
+        group starting in it ends in it too. Fixed for the pass: computed once."""
+        if self._windows is None:
+            self._windows = self._split_windows()
+        return self._windows
+
+    def _split_windows(self) -> list[tuple[int, int]]:
         n = self.count
         limit = self.storage_limit
         if limit is None or 16 * n <= limit:
@@ -292,10 +298,12 @@ class SpherePass(Pass):
         # the cells nearest first: their groups in that order, window by window
         cell_depth = (self._cell_centers - cam.eye) @ cam.forward
         groups = self._groups_flat[np.argsort(cell_depth[self._group_cells], kind="stable")]
-        stride = windows[0][1]
-        window_of = groups[:, 0] // stride
-        groups = groups[np.argsort(window_of, kind="stable")]
-        ends = np.cumsum(np.bincount(window_of, minlength=len(windows)))
+        if len(windows) > 1:
+            window_of = groups[:, 0] // windows[0][1]
+            groups = groups[np.argsort(window_of, kind="stable")]
+            ends = np.cumsum(np.bincount(window_of, minlength=len(windows)))
+        else:
+            ends = np.array([len(groups)])
         self._groups.write(groups.tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
         depth.clear(chunk=np.array([cam.depth_clear], dtype=np.float32).tobytes())
