@@ -35,16 +35,27 @@ Hits no_hits() {
     return hs;
 }
 
+// Insertion after the crossings not beyond t, with constant indices only: an
+// index that differs per SIMD lane makes every access to the arrays a
+// gather or scatter (llvmpipe), and the while loop of the textbook form is one.
 void hits_add(inout Hits hs, float t, vec3 n) {
     if (hs.count >= MAX_HITS) return;
-    int i = hs.count;
-    while (i > 0 && hs.t[i - 1] > t) {
-        hs.t[i] = hs.t[i - 1];
-        hs.n[i] = hs.n[i - 1];
-        --i;
+    int at = 0;
+    for (int i = 0; i < MAX_HITS; ++i) {
+        if (i < hs.count && hs.t[i] <= t) ++at;
     }
-    hs.t[i] = t;
-    hs.n[i] = n;
+    for (int i = MAX_HITS - 1; i > 0; --i) {
+        if (i > at) {
+            hs.t[i] = hs.t[i - 1];
+            hs.n[i] = hs.n[i - 1];
+        }
+    }
+    for (int i = 0; i < MAX_HITS; ++i) {
+        if (i == at) {
+            hs.t[i] = t;
+            hs.n[i] = n;
+        }
+    }
     hs.count += 1;
 }
 
