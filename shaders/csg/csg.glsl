@@ -222,11 +222,13 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
     // lowest leaf.
     int pick = -1;
     int fallback = -1;
+    // The group's range differs per lane but is short (one crossing, or a few
+    // coplanar ones); a loop over all CSG_CROSSINGS judged them all masked.
     for (int j = first; j < end; ++j) {
-            if (fallback < 0 || ids[j] < ids[fallback]) fallback = j;
-            if (CSG_INSIDE(state ^ (1u << uint(ids[j] / MAX_HITS))) != inside && (pick < 0 || ids[j] < ids[pick])) {
-                pick = j;
-            }
+        if (fallback < 0 || ids[j] < ids[fallback]) fallback = j;
+        if (CSG_INSIDE(state ^ (1u << uint(ids[j] / MAX_HITS))) != inside && (pick < 0 || ids[j] < ids[pick])) {
+            pick = j;
+        }
     }
     if (pick < 0) pick = fallback;
     leaf = ids[pick] / MAX_HITS;
