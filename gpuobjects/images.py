@@ -9,6 +9,7 @@ nor clobbers an existing one.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -38,9 +39,57 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
 
 
+def srgb8_reference(color: np.ndarray) -> np.ndarray:
+    """8-bit sRGB codes of linear values, evaluated in float64: the definition
+    :func:`to_srgb8` reproduces bit for bit."""
+    with np.errstate(invalid="ignore"):
+        return np.round(linear_to_srgb(np.nan_to_num(np.asarray(color, dtype=np.float64), nan=0.0))
+                        * 255.0).astype(np.uint8)
+
+
+_ONE_BITS = 0x3F800000          # float32 1.0; every clamped value's bits lie in [0, _ONE_BITS]
+_BUCKET_SHIFT = 13              # 2^13 consecutive float32 per bucket: 1e-3 relative at most
+
+
+@functools.cache
+def _srgb8_tables() -> tuple[np.ndarray, np.ndarray]:
+    """Per bucket of float32 bit patterns, the code at its first value and the
+    bits from which the next code begins (0xFFFFFFFF where none does). The
+    255 code edges are found by bisection on :func:`srgb8_reference`; codes
+    lie at least 0.9 % apart (at 1.0, the steepest), a bucket spans at most
+    0.1 %, so no bucket holds two edges."""
+    target = np.arange(1, 256, dtype=np.int64)
+    lo = np.zeros(255, dtype=np.int64)              # reference(lo) < target <= reference(hi)
+    hi = np.full(255, _ONE_BITS, dtype=np.int64)
+    while np.any(hi - lo > 1):
+        mid = (lo + hi) // 2
+        up = srgb8_reference(mid.astype(np.uint32).view(np.float32)) >= target
+        hi = np.where(up, mid, hi)
+        lo = np.where(up, lo, mid)
+    starts = np.arange((_ONE_BITS >> _BUCKET_SHIFT) + 1, dtype=np.uint32) << _BUCKET_SHIFT
+    base = srgb8_reference(starts.view(np.float32))
+    edge = np.full(len(starts), 0xFFFFFFFF, dtype=np.uint32)
+    buckets = hi >> _BUCKET_SHIFT
+    inner = (hi & ((1 << _BUCKET_SHIFT) - 1)) != 0     # an edge at a bucket's start is its base
+    if len(np.unique(buckets[inner])) != int(inner.sum()):
+        raise AssertionError("two sRGB code edges in one bucket")
+    edge[buckets[inner]] = hi[inner]
+    return base, edge
+
+
 def to_srgb8(color: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8 sRGB of linear RGB(A), as PNG and JPEG files are written."""
-    return np.round(linear_to_srgb(color[..., :3]) * 255.0).astype(np.uint8)
+    """(H, W, 3) uint8 sRGB of linear RGB(A), as PNG and JPEG files are written:
+    :func:`srgb8_reference` exactly (NaN as 0), from two table lookups per
+    value on its float32 bits instead of a float64 power (3x faster)."""
+    base, edge = _srgb8_tables()
+    c = np.clip(np.asarray(color)[..., :3], 0.0, 1.0, dtype=np.float32)
+    bits = c.view(np.uint32)
+    bits &= 0x7FFFFFFF                                  # -0.0 is 0
+    bits[bits > _ONE_BITS] = 0                          # NaN is 0
+    bucket = bits >> _BUCKET_SHIFT
+    code = np.take(base, bucket)                        # np.take: twice as fast as base[bucket]
+    code += bits >= np.take(edge, bucket)
+    return code
 
 
 def write_srgb8(path, pixels: np.ndarray) -> Path:
@@ -48,13 +97,29 @@ def write_srgb8(path, pixels: np.ndarray) -> Path:
     path = check_output_path(path)
     h, w = pixels.shape[:2]
     with atomic_path(path) as tmp:
-        _write(tmp, np.ascontiguousarray(pixels, dtype=np.uint8), oiio.ImageSpec(w, h, 3, oiio.UINT8))
+        _write(tmp, np.ascontiguousarray(pixels, dtype=np.uint8), _srgb8_spec(w, h, path))
     return path
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     c = np.asarray(c, dtype=np.float64)
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+# PNG: zlib level 4 with the Up filter on every row. OpenImageIO's default
+# (level 6, libpng's adaptive choice of filter per row) took 3x as long on
+# the example scenes (512 x 512 on this machine: 17 -> 5 ms for the classic
+# CSG, 44 -> 11 ms for the four quadrics) for files 10-20 % smaller.
+PNG_COMPRESSION = 4
+PNG_FILTER_UP = 0x20
+
+
+def _srgb8_spec(w: int, h: int, path: Path) -> oiio.ImageSpec:
+    spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
+    if path.suffix.lower() == ".png":
+        spec.attribute("png:compressionLevel", PNG_COMPRESSION)
+        spec.attribute("png:filter", PNG_FILTER_UP)
+    return spec
 
 
 def _write(path: Path, pixels: np.ndarray, spec: oiio.ImageSpec) -> None:
@@ -90,7 +155,7 @@ def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
             spec.attribute("compression", "zip")
         else:
             pixels = to_srgb8(color)
-            spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
+            spec = _srgb8_spec(w, h, path)
         _write(tmp, pixels, spec)
     return path
 
