@@ -10,7 +10,16 @@ from hypothesis import strategies as st
 
 from gpuobjects import InputError, parse_scene
 from gpuobjects.primitives import Box, Csg, Cylinder, Sphere
-from gpuobjects.primitives.csg import MAX_LEAVES, Node, compile_tree, evaluate, parse_tree
+from gpuobjects.primitives.csg import (
+    MAX_LEAVES,
+    MAX_MASK_NODES,
+    Node,
+    compile_tree,
+    evaluate,
+    evaluate_masks,
+    mask_program,
+    parse_tree,
+)
 
 CAMERA = """
 [camera]
@@ -39,6 +48,49 @@ def test_tree_syntax_nests_and_folds_left():
     assert codes == (0, 1, 33, 2, 3, 32, 4, 32, 34)
     state = np.array([0b00011, 0b00111, 0b00001], dtype=np.uint64)
     assert evaluate(codes, state).tolist() == [True, False, False]
+
+
+def test_mask_program_of_the_classic_and_of_a_flat_union():
+    tree = parse_tree("difference(intersection(a, b), union(c, d, e))")
+    program = mask_program(tree, {n: i for i, n in enumerate("abcde")})
+    assert [(m.every, m.leaves_pos, m.nodes_pos, m.leaves_neg, m.nodes_neg) for m in program] == [
+        (True, 0b00011, 0, 0, 0), (False, 0b11100, 0, 0, 0), (False, 0, 0b01, 0, 0b10)]
+    frame = parse_tree(f"difference(union({', '.join(f'e{i}' for i in range(20))}), hollow)")
+    names = [f"e{i}" for i in range(20)] + ["hollow"]
+    assert len(mask_program(frame, {n: i for i, n in enumerate(names)})) == 2      # 41 postfix codes
+    lone = mask_program(Node("b"), {"a": 0, "b": 1})
+    assert evaluate_masks(lone, np.array([0, 1, 2, 3], dtype=np.uint64)).tolist() == [False, False, True, True]
+
+
+_LEAF_NAMES = "abcdefgh"
+_trees = st.recursive(
+    st.sampled_from(_LEAF_NAMES).map(Node),
+    lambda kids: st.tuples(st.sampled_from(["union", "intersection", "difference"]),
+                           st.lists(kids, min_size=2, max_size=4)).map(lambda t: Node(t[0], tuple(t[1]))),
+    max_leaves=24)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_trees, st.lists(st.integers(0, 2 ** len(_LEAF_NAMES) - 1), min_size=1, max_size=16))
+def test_mask_program_equals_the_postfix_program(tree, states):
+    """Any tree (leaves named more than once included): the shader's two
+    evaluations agree on every leaf state."""
+    index = {n: i for i, n in enumerate(_LEAF_NAMES)}
+    program = mask_program(tree, index)
+    state = np.array(states, dtype=np.uint64)
+    expected = evaluate(compile_tree(tree, index), state)
+    assert np.array_equal(evaluate_masks(program, state), expected)
+
+
+def test_trees_beyond_the_mask_limit_use_the_postfix_program():
+    names = ["a", "b"]
+    node = Node("a")
+    for i in range(MAX_MASK_NODES + 1):
+        node = Node("difference" if i % 2 else "union", (node, Node(names[i % 2])))
+    csg = Csg((Sphere((0, 0, 0), 1.0), Sphere((0.5, 0, 0), 1.0)), ("a", "b"), node)
+    assert csg.masks is None and "CSG_MASKS" not in csg.shader_defines()
+    small = Csg((Sphere((0, 0, 0), 1.0), Sphere((0.5, 0, 0), 1.0)), ("a", "b"), Node("union", (Node("a"), Node("b"))))
+    assert small.shader_defines()["CSG_MASKS"] == 1
 
 
 @pytest.mark.parametrize("text, words", [

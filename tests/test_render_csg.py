@@ -107,6 +107,21 @@ def test_three_level_nesting_matches_twin(renderer):
     assert len(np.unique(base[inner])) == 5                 # cube, ball and the three bores seen
 
 
+def test_tree_beyond_the_mask_program_runs_the_postfix_codes(renderer):
+    """33 operations over three leaves named again and again: the shader's
+    postfix evaluation (the mask program holds 32), against the twin."""
+    from gpuobjects.primitives.csg import MAX_MASK_NODES, Node
+
+    node = Node("union", (Node("cube"), Node("ball")))
+    for i in range(MAX_MASK_NODES):
+        node = Node(["difference", "union", "intersection"][i % 3], (node, Node(["rod", "ball", "cube"][i % 3])))
+    csg = Csg((Box([0.0, 0.0, 0.0], [0.8, 0.8, 0.8], np.eye(3), RED), Sphere.make([0.3, 0.2, 0.0], 0.9, BLUE),
+               Cylinder.make([-2.0, 0.0, 0.0], [2.0, 0.0, 0.0], 0.3, material=GREEN)), ("cube", "ball", "rod"), node)
+    assert csg.masks is None
+    frame, ref, inner, base = check_csg(renderer, scene(CAM, csg))
+    assert len(np.unique(base[inner])) >= 2
+
+
 def test_nesting_over_every_closed_primitive_type(renderer):
     """union(difference(ellipsoid, cone), intersection(parallelepiped, tetrahedron), clipped hyperboloid)."""
     ell = Quadric(np.diag([1 / 0.8 ** 2, 1 / 0.6 ** 2, 1 / 0.7 ** 2, -1.0]), None, True, BLUE)

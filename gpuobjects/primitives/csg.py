@@ -68,6 +68,8 @@ TEXELS = 16
 PARAMS_AT = 3
 CODES_PER_ROW = 4 * TEXELS
 TABLE_MAX_LEAVES = 10
+MAX_MASK_NODES = 32
+"""Operations in a mask program: one bit each in the shader's 32-bit results word."""
 """Up to this many leaves the tree is also given as its truth table (2**leaves bits,
 one lookup per event instead of running the postfix program)."""
 
@@ -163,6 +165,70 @@ def evaluate(codes, state) -> np.ndarray:
             b = stack.pop()
             stack.append(b | a if c == OPS["union"] else b & a if c == OPS["intersection"] else b & ~a)
     return stack[0]
+
+
+@dataclass(frozen=True)
+class MaskNode:
+    """One operation of the tree as two tests on bit masks: its operands that
+    are leaves are bits of the leaves' inside state, those that are
+    operations bits of the results before it. Inside when the positive
+    operands hold (any of them; every one for an intersection) and no
+    negative one does (a difference: its first operand is the positive)."""
+
+    every: bool
+    leaves_pos: int
+    nodes_pos: int
+    leaves_neg: int = 0
+    nodes_neg: int = 0
+
+
+def mask_program(node: Node, index: dict[str, int]) -> tuple[MaskNode, ...]:
+    """The tree's operations in postfix order, the root last (a lone leaf is a
+    union of one); twin of the shader's CSG_MASKS evaluation. A few bit
+    operations per operation, where the postfix codes take a step per leaf
+    and per binary fold (41 steps for a union of 20 leaves minus one, against
+    2 operations here)."""
+    program: list[MaskNode] = []
+
+    def visit(n: Node) -> tuple[int, int]:
+        if not n.args:
+            return 1 << index[n.op], 0
+        operands = [visit(a) for a in n.args]
+        pos, neg = (operands[:1], operands[1:]) if n.op == "difference" else (operands, [])
+        program.append(MaskNode(n.op == "intersection",
+                                _or(m[0] for m in pos), _or(m[1] for m in pos),
+                                _or(m[0] for m in neg), _or(m[1] for m in neg)))
+        return 0, 1 << (len(program) - 1)
+
+    leaf_bit, _ = visit(node)
+    if not node.args:
+        program.append(MaskNode(False, leaf_bit, 0))
+    return tuple(program)
+
+
+def _or(bits) -> int:
+    out = 0
+    for b in bits:
+        out |= b
+    return out
+
+
+def evaluate_masks(program, state) -> np.ndarray:
+    """The tree's inside state for leaf-state words ``state`` (uint64 array) by
+    the mask program; twin of ``csg_tree`` under CSG_MASKS, equal to
+    :func:`evaluate` of the same tree."""
+    state = np.asarray(state, dtype=np.uint64)
+    results = np.zeros_like(state)
+    u = np.uint64
+    for j, m in enumerate(program):
+        lp, np_, ln, nn = u(m.leaves_pos), u(m.nodes_pos), u(m.leaves_neg), u(m.nodes_neg)
+        if m.every:
+            pos = ((state & lp) == lp) & ((results & np_) == np_)
+        else:
+            pos = ((state & lp) | (results & np_)) != 0
+        inside = pos & (((state & ln) | (results & nn)) == 0)
+        results |= inside.astype(np.uint64) << u(j)
+    return ((results >> u(len(program) - 1)) & u(1)).astype(bool)
 
 
 def _box_of(node: Node, boxes: dict[str, tuple]):
@@ -421,27 +487,24 @@ class Csg:
 
     # -- GPU --------------------------------------------------------------------
     @functools.cached_property
-    def truth_table(self) -> np.ndarray | None:
-        """The tree's inside state for every leaf state, as uint32 words of
-        bits (bit s of the table = inside for state s); None above TABLE_MAX_LEAVES."""
-        n = len(self.leaves)
-        if n > TABLE_MAX_LEAVES:
-            return None
-        inside = evaluate(self.codes, np.arange(2 ** n, dtype=np.uint64))
-        bits = np.zeros(max(32, 2 ** n), dtype=bool)
-        bits[:2 ** n] = inside
-        return np.packbits(bits.reshape(-1, 32)[:, ::-1], axis=1).view(">u4").ravel().astype(np.uint32)
+    def masks(self) -> tuple[MaskNode, ...] | None:
+        """The tree as its mask program (:func:`mask_program`); None beyond
+        MAX_MASK_NODES operations (a leaf named more than once can make more),
+        which the shader then runs as postfix codes."""
+        program = mask_program(self.tree, {n: i for i, n in enumerate(self.names)})
+        return program if len(program) <= MAX_MASK_NODES else None
 
     def gpu_rows(self, view: ViewTransform) -> np.ndarray:
         """(rows, TEXELS, 4) float32: per leaf a header (type id, sign for the
         flat form), its material and its view-space parameters; then the
-        postfix program, four codes per vec4; then the truth table (raw
-        uint32 bits) when there is one."""
+        postfix program, four codes per vec4; then the mask program when
+        there is one (raw uint32 bits: a word of which operations are
+        intersections, then per operation its four masks)."""
         n = len(self.leaves)
         code_rows = -(-len(self.codes) // CODES_PER_ROW)
-        table = self.truth_table
-        table_rows = 0 if table is None else -(-len(table) // CODES_PER_ROW)
-        out = np.zeros((n + code_rows + table_rows, TEXELS, 4), dtype=np.float32)
+        masks = self.masks or ()
+        mask_rows = -(-(1 + len(masks)) // TEXELS) if masks else 0
+        out = np.zeros((n + code_rows + mask_rows, TEXELS, 4), dtype=np.float32)
         negative = _negatives(self.tree) if self.flat else set()
         for i, (leaf, name) in enumerate(zip(self.leaves, self.names)):
             m = leaf.material
@@ -452,10 +515,11 @@ class Csg:
         codes = np.zeros(code_rows * CODES_PER_ROW, dtype=np.float32)
         codes[:len(self.codes)] = self.codes
         out[n:n + code_rows] = codes.reshape(code_rows, TEXELS, 4)
-        if table is not None:
-            words = np.zeros(table_rows * CODES_PER_ROW, dtype=np.uint32)
-            words[:len(table)] = table
-            out[n + code_rows:] = words.view(np.float32).reshape(table_rows, TEXELS, 4)
+        if masks:
+            words = np.zeros((mask_rows * TEXELS, 4), dtype=np.uint32)
+            words[0, 0] = _or(1 << j for j, m in enumerate(masks) if m.every)
+            words[1:1 + len(masks)] = [(m.leaves_pos, m.nodes_pos, m.leaves_neg, m.nodes_neg) for m in masks]
+            out[n + code_rows:] = words.view(np.float32).reshape(mask_rows, TEXELS, 4)
         return out
 
     def bound_box(self):
@@ -475,8 +539,8 @@ class Csg:
             defines[f"CSG_{kind.upper()}_END"] = begin + types.count(kind)
         if self.flat:
             defines["CSG_FLAT"] = None
-        elif self.truth_table is not None:
-            defines["CSG_TABLE"] = None
+        elif self.masks is not None:
+            defines["CSG_MASKS"] = len(self.masks)
         return defines
 
     @property

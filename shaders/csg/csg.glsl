@@ -6,8 +6,12 @@
 // flat-form sign; 1, 2: material; 3..14: the leaf's PRIM_VEC4S parameters in
 // view space), then the postfix program, four codes per vec4: a code below
 // 32 pushes that leaf's inside bit, 32/33/34 combine the top two
-// (union/intersection/difference). A uniform buffer (GL 3.1 core, 16 KB
-// guaranteed: 32 leaves take 8 KB) measured as fast as a texture here.
+// (union/intersection/difference); then, under CSG_MASKS (the number of
+// operations), the mask program (mask_program in csg.py): a word whose bit j
+// marks operation j an intersection, then one vec4 of uint bits per
+// operation: its positive operands' leaf and operation masks, its negative
+// ones'. A uniform buffer (GL 3.1 core, 16 KB guaranteed: 32 leaves take
+// 8 KB) measured as fast as a texture here.
 #include <common/primitive.glsl>
 #include <lighting/surface.glsl>
 
@@ -17,14 +21,13 @@ uniform float u_csg_merge;          // Csg.merge_window: crossings this close ar
 
 #define CSG_ROW 16
 #define CSG_CODE_ROWS ((CSG_NODES + 4 * CSG_ROW - 1) / (4 * CSG_ROW))
-#ifdef CSG_TABLE
-// The tree's truth table after the program: bit s is the inside state for leaf state s.
-#define CSG_TABLE_WORDS (((1 << CSG_LEAVES) + 31) / 32)
-#define CSG_TABLE_ROWS ((CSG_TABLE_WORDS + 4 * CSG_ROW - 1) / (4 * CSG_ROW))
+#ifdef CSG_MASKS
+#define CSG_MASKS_AT (CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS))
+#define CSG_MASK_ROWS ((CSG_MASKS + CSG_ROW) / CSG_ROW)
 #else
-#define CSG_TABLE_ROWS 0
+#define CSG_MASK_ROWS 0
 #endif
-#define CSG_VEC4S (CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS + CSG_TABLE_ROWS))
+#define CSG_VEC4S (CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS + CSG_MASK_ROWS))
 layout(std140) uniform CsgData {
     vec4 csg_data[CSG_VEC4S];
 };
@@ -123,15 +126,22 @@ uint csg_negative_mask() {
 }
 #endif
 
-// The tree's inside state for the leaves' inside bits: one lookup in the
-// truth table (CSG_TABLE), or the postfix program on a stack of bits.
+// The tree's inside state for the leaves' inside bits: a few bit tests per
+// operation (CSG_MASKS; two for a union of 20 leaves minus one), or, for a
+// tree of more than 32 operations, the postfix program on a stack of bits
+// (a step per leaf and per binary fold: 41 for that same tree).
 bool csg_tree(Csg c, uint state) {
-#ifdef CSG_TABLE
-    int word = int(state >> 5u);
-    vec4 v = csg_data[CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS) + word / 4];
-    int lane = word % 4;
-    uint bits = floatBitsToUint(lane == 0 ? v.x : lane == 1 ? v.y : lane == 2 ? v.z : v.w);
-    return ((bits >> (state & 31u)) & 1u) != 0u;
+#ifdef CSG_MASKS
+    uint every = floatBitsToUint(csg_data[CSG_MASKS_AT].x);
+    uint results = 0u;
+    for (int j = 0; j < CSG_MASKS; ++j) {
+        uvec4 m = floatBitsToUint(csg_data[CSG_MASKS_AT + 1 + j]);
+        bool pos = ((every >> uint(j)) & 1u) != 0u ? (state & m.x) == m.x && (results & m.y) == m.y
+                                                    : ((state & m.x) | (results & m.y)) != 0u;
+        bool inside = pos && ((state & m.z) | (results & m.w)) == 0u;
+        results |= uint(inside) << uint(j);
+    }
+    return ((results >> uint(CSG_MASKS - 1)) & 1u) != 0u;
 #else
     uint stack = 0u;
     for (int j = 0; j < CSG_NODES; ++j) {
