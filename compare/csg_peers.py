@@ -8,11 +8,11 @@ Each CSG object of SCENE is measured alone, seen by the scene's camera at
 ``size`` x ``size``. Frame time is the median wall clock of draw + glFinish
 over 30 frames after warm-up (gpuobjects and the mesh path). OpenSCAD has no
 frame loop to time from outside, so for all three the *image* cost is also
-measured the same way: the median time to produce a PNG at ``size`` minus
-the median at 16 x 16, which leaves out start-up, parsing and tree building
-and keeps rasterisation, read-back and encoding (OpenSCAD: ``openscad
---preview -o x.png`` under ``xvfb-run``, on the same Mesa llvmpipe through
-GLX). Accuracy is against the float64 twin: the largest relative depth
+measured the same way: the time to produce a PNG at ``size`` minus the
+time at 16 x 16, the median over ``repeats`` such pairs, which leaves out
+start-up, parsing and tree building and keeps rasterisation, read-back and
+encoding (OpenSCAD: ``openscad --preview -o x.png`` on one Xvfb server, on
+the same Mesa llvmpipe through GLX). Accuracy is against the float64 twin: the largest relative depth
 error where both show the same surface (off the twin's depth edges), and
 the pixels covered by one and not the other (off a 1e-3 px band around the
 twin's edges). OpenSCAD draws the same
@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import io
+import os
 import shutil
 import statistics
 import subprocess
@@ -113,29 +114,54 @@ def openscad_camera(camera) -> str:
     return ",".join(f"{v:.6g}" for v in (*e, *c))
 
 
-def _median_run(cmd, repeats) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def _timed_run(cmd, env=None) -> float:
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, env=env)
+    return time.perf_counter() - start
+
+
+class _Xvfb:
+    """One Xvfb server for all of OpenSCAD's runs (``xvfb-run`` would start one
+    per run, whose noisy start-up then swamped the difference measured)."""
+
+    def __enter__(self):
+        read, write = os.pipe()
+        self.proc = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1280x1024x24",
+                                      "-nolisten", "tcp"], pass_fds=(write,), stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+        os.close(write)
+        with os.fdopen(read) as f:
+            display = f.readline().strip()
+        if not display:
+            self.proc.kill()
+            raise RuntimeError("Xvfb did not start")
+        self.env = {**os.environ, "DISPLAY": f":{display}"}
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.terminate()
+        self.proc.wait()
 
 
 def openscad_image_ms(csg, camera, size, segments, repeats) -> float | None:
-    if not (shutil.which("openscad") and shutil.which("xvfb-run")):
+    """The median over ``repeats`` pairs of runs, ``size`` then 16 x 16, of
+    their difference in wall time (in pairs, so that the machine's drift
+    cancels)."""
+    if not (shutil.which("openscad") and shutil.which("Xvfb")):
         return None
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, _Xvfb() as x:
         scad = Path(tmp) / "object.scad"
         scad.write_text(scad_source(csg, segments))
         cam = openscad_camera(camera)
 
         def cmd(px):
-            return ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "openscad", "--preview", "-o",
-                    str(Path(tmp) / f"x{px}.png"), f"--imgsize={px},{px}", f"--camera={cam}", str(scad)]
+            return ["openscad", "--preview", "-o", str(Path(tmp) / f"x{px}.png"), f"--imgsize={px},{px}",
+                    f"--camera={cam}", str(scad)]
 
-        subprocess.run(cmd(16), check=True, capture_output=True)          # warm the caches
-        return 1e3 * (_median_run(cmd(size), repeats) - _median_run(cmd(16), repeats))
+        _timed_run(cmd(16), x.env)                                          # warm the caches
+        _timed_run(cmd(size), x.env)
+        diffs = [_timed_run(cmd(size), x.env) - _timed_run(cmd(16), x.env) for _ in range(repeats)]
+        return 1e3 * statistics.median(diffs)
 
 
 # -- gpuobjects ------------------------------------------------------------------
@@ -149,25 +175,28 @@ def frame_ms(renderer, scene, camera, frames=30, warmup=5) -> float:
 
 
 def image_ms(renderer, scene, camera, size, repeats) -> float:
-    """Median time to draw, read back the colour and write it as PNG at
-    ``size`` minus the same at 16 x 16 (what OpenSCAD's export does)."""
-    def one(px):
-        cam = camera.with_resolution(px, px)
-        gpu = renderer.prepare(scene)
-        target = renderer.target(px, px)
-        times = []
-        with tempfile.TemporaryDirectory() as tmp:
-            for _ in range(repeats):
-                start = time.perf_counter()
-                renderer.draw(gpu, cam, target)
-                color = np.frombuffer(target.color.read(), dtype=np.float32).reshape(px, px, 4)[::-1]
-                write_frame(Path(tmp) / "x.png", color, np.zeros((px, px)))
-                times.append(time.perf_counter() - start)
-        gpu.release()
-        return statistics.median(times)
+    """Time to draw, read back the colour and write it as PNG at ``size``
+    minus the same at 16 x 16 (what OpenSCAD's export does): the median over
+    ``repeats`` pairs, as for OpenSCAD."""
+    gpu = renderer.prepare(scene)
+    targets = {px: renderer.target(px, px) for px in (16, size)}
 
-    one(16)
-    return 1e3 * (one(size) - one(16))
+    def one(px, tmp):
+        cam = camera.with_resolution(px, px)
+        start = time.perf_counter()
+        renderer.draw(gpu, cam, targets[px])
+        color = np.frombuffer(targets[px].color.read(), dtype=np.float32).reshape(px, px, 4)[::-1]
+        write_frame(Path(tmp) / "x.png", color, np.zeros((px, px)))
+        return time.perf_counter() - start
+
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            one(16, tmp)
+            one(size, tmp)
+            diffs = [one(size, tmp) - one(16, tmp) for _ in range(repeats)]
+    finally:
+        gpu.release()                   # the targets are the renderer's, kept for reuse
+    return 1e3 * statistics.median(diffs)
 
 
 def accuracy(renderer, scene, twin_scene, camera):
@@ -182,12 +211,20 @@ def accuracy(renderer, scene, twin_scene, camera):
     return float(rel.max()) if rel.size else float("nan"), int(mismatch.sum())
 
 
+def _detail(csg) -> str:
+    if csg.flat:
+        return f"{len(csg.leaves)} leaves, flat form"
+    if csg.masks is not None:
+        return f"{len(csg.leaves)} leaves, {len(csg.masks)} operations"
+    return f"{len(csg.leaves)} leaves, {len(csg.codes)} postfix codes"
+
+
 def measure(scene, csg, size, segments, repeats, renderer) -> list[dict]:
     camera = scene.camera.with_resolution(size, size)
     alone = replace(scene, objects=(csg,), camera=camera)
     rows = []
     depth, miss = accuracy(renderer, alone, alone, camera)
-    rows.append(dict(path="gpuobjects (ray cast)", detail=f"{len(csg.leaves)} leaves, {len(csg.codes)} codes",
+    rows.append(dict(path="gpuobjects (ray cast)", detail=_detail(csg),
                      triangles=0, setup_ms=0.0, frame_ms=frame_ms(renderer, alone, camera),
                      image_ms=image_ms(renderer, alone, camera, size, repeats), depth=depth, miss=miss))
     start = time.perf_counter()
