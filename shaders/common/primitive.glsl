@@ -35,28 +35,18 @@ Hits no_hits() {
     return hs;
 }
 
-// Insertion after the crossings not beyond t, with constant indices only: an
-// index that differs per SIMD lane makes every access to the arrays a
-// gather or scatter (llvmpipe), and the while loop of the textbook form is one.
+// Append a crossing; every caller adds a solid's crossings in increasing t
+// (ordered roots, ordered clips), so the list stays sorted. Constant indices
+// only: an index that differs per SIMD lane makes each access to the arrays
+// a gather or scatter (llvmpipe).
 void hits_add(inout Hits hs, float t, vec3 n) {
-    if (hs.count >= MAX_HITS) return;
-    int at = 0;
     for (int i = 0; i < MAX_HITS; ++i) {
-        if (i < hs.count && hs.t[i] <= t) ++at;
-    }
-    for (int i = MAX_HITS - 1; i > 0; --i) {
-        if (i > at) {
-            hs.t[i] = hs.t[i - 1];
-            hs.n[i] = hs.n[i - 1];
-        }
-    }
-    for (int i = 0; i < MAX_HITS; ++i) {
-        if (i == at) {
+        if (i == hs.count) {
             hs.t[i] = t;
             hs.n[i] = n;
         }
     }
-    hs.count += 1;
+    hs.count = min(hs.count + 1, MAX_HITS);
 }
 
 void hits_shift(inout Hits hs, float dt) {
