@@ -27,6 +27,10 @@ GL_CLIP_DISTANCE0 = 0x3000
 GL_MAX_SHADER_STORAGE_BLOCK_SIZE = 0x90DE
 GL_GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX = 0x9049
 GL_VBO_FREE_MEMORY_ATI = 0x87FB
+GL_COPY_WRITE_BUFFER = 0x8F37
+GL_R32UI = 0x8236
+GL_RED_INTEGER = 0x8D94
+GL_UNSIGNED_INT = 0x1405
 
 _context: moderngl.Context | None = None
 
@@ -65,6 +69,9 @@ class RawGL:
         self._tex_image_2d = ctypes.CFUNCTYPE(None, u, i, i, i, i, i, u, u, p)(load("glTexImage2D"))
         self._clear_buffer_iv = ctypes.CFUNCTYPE(None, u, i, ctypes.POINTER(i))(load("glClearBufferiv"))
         self._get_integer64_v = ctypes.CFUNCTYPE(None, u, ctypes.POINTER(ctypes.c_int64))(load("glGetInteger64v"))
+        self._bind_buffer = ctypes.CFUNCTYPE(None, u, u)(load("glBindBuffer"))
+        self._clear_buffer_data = ctypes.CFUNCTYPE(None, u, u, u, u, p)(load("glClearBufferData")) \
+            if ctx.version_code >= 430 else None
 
     def clip_control(self, zero_to_one: bool) -> None:
         if self._clip_control is not None:
@@ -109,6 +116,19 @@ class RawGL:
             except OSError:
                 return None
         return None
+
+    def fill_buffer(self, buffer: moderngl.Buffer, word: int) -> None:
+        """Every 32-bit word of ``buffer`` set to ``word``: glClearBufferData
+        (GL 4.3), done where the buffer lives. moderngl's ``Buffer.clear``
+        maps the buffer and copies its chunk in from the CPU: 3 ms a
+        megabyte on llvmpipe, against 0.02 ms."""
+        if self._clear_buffer_data is None:
+            buffer.clear(chunk=int(word).to_bytes(4, "little"))
+            return
+        value = ctypes.c_uint(word)
+        self._bind_buffer(GL_COPY_WRITE_BUFFER, buffer.glo)
+        self._clear_buffer_data(GL_COPY_WRITE_BUFFER, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, ctypes.byref(value))
+        self._bind_buffer(GL_COPY_WRITE_BUFFER, 0)
 
     def clear_int_attachment(self, index: int, value: int = 0) -> None:
         """glClearBufferiv on colour attachment ``index`` of the bound framebuffer

@@ -170,7 +170,7 @@ class Renderer:
         for i, obj in enumerate(scene.objects):
             if obj.TYPE in ("sphere", "spheres"):
                 passes.append(SpherePass(self.ctx, self.programs, obj, i + 1, path=self.sphere_path_for(obj),
-                                         storage_limit=self.storage_block_limit))
+                                         storage_limit=self.storage_block_limit, raw=self.raw))
             else:
                 passes.append(PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1))
         return GpuScene(scene, passes, environment)
