@@ -211,7 +211,15 @@ def main(argv=None) -> int:
         return 0
     from gpuobjects.resources import scene_dir
 
-    scenes = a.scenes or [scene_dir() / f"{name}.toml" for name in DEFAULT_SCENES]
+    from gpuobjects.errors import InputError
+
+    # a bare name is an example scene: `peers molecule` as the defaults are named
+    scenes = [s if s.suffix or s.exists() else scene_dir() / f"{s}.toml" for s in a.scenes] or \
+        [scene_dir() / f"{name}.toml" for name in DEFAULT_SCENES]
+    for path in scenes:
+        if not path.is_file():
+            print(InputError("scene file not found", file=path), file=sys.stderr)
+            return 2
     rows = []
     for path in scenes:
         rows += measure(path, a.frames, progress=lambda r: print(
