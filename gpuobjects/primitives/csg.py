@@ -67,11 +67,8 @@ TEXELS = 16
 """vec4 per row of the CSG uniform buffer: header, two of material, PRIM_VEC4S of parameters."""
 PARAMS_AT = 3
 CODES_PER_ROW = 4 * TEXELS
-TABLE_MAX_LEAVES = 10
 MAX_MASK_NODES = 32
 """Operations in a mask program: one bit each in the shader's 32-bit results word."""
-"""Up to this many leaves the tree is also given as its truth table (2**leaves bits,
-one lookup per event instead of running the postfix program)."""
 
 
 # -- the tree ---------------------------------------------------------------------
