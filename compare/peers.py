@@ -209,9 +209,8 @@ def main(argv=None) -> int:
         result = (run_vtk if a.peer == "vtk" else run_pyrender)(data, a.frames)
         print(json.dumps(result))
         return 0
-    from gpuobjects.resources import scene_dir
-
     from gpuobjects.errors import InputError
+    from gpuobjects.resources import scene_dir
 
     # a bare name is an example scene: `peers molecule` as the defaults are named
     scenes = [s if s.suffix or s.exists() else scene_dir() / f"{s}.toml" for s in a.scenes] or \

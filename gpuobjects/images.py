@@ -80,7 +80,7 @@ def _srgb8_tables() -> tuple[np.ndarray, np.ndarray]:
 def to_srgb8(color: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8 sRGB of linear RGB(A), as PNG and JPEG files are written:
     :func:`srgb8_reference` exactly (NaN as 0), from two table lookups per
-    value on its float32 bits instead of a float64 power (3x faster)."""
+    value on its float32 bits instead of a power (1.7x faster at 512 x 512)."""
     base, edge = _srgb8_tables()
     c = np.clip(np.asarray(color)[..., :3], 0.0, 1.0, dtype=np.float32)
     bits = c.view(np.uint32)

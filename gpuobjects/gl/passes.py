@@ -187,7 +187,7 @@ class SpherePass(Pass):
     PATHS = ("quads", "splat")
 
     def __init__(self, ctx, programs, obj: SphereSet, object_id, path: str = "quads", max_side: float = 32.0,
-                 storage_limit: int | None = None, raw=None):
+                 storage_limit: int | None = None, *, raw):
         super().__init__(ctx, programs, obj, object_id)
         self.storage_limit = storage_limit
         self.raw = raw
@@ -281,12 +281,6 @@ class SpherePass(Pass):
         size = 16 * min(owned + 64, self.count - base)
         self.instances.bind_to_storage_buffer(0, offset=16 * base, size=size)
 
-    def _fill(self, buffer: moderngl.Buffer, word: int) -> None:
-        if self.raw is not None:
-            self.raw.fill_buffer(buffer, word)
-        else:
-            buffer.clear(chunk=int(word).to_bytes(4, "little"))
-
     def _draw_splat(self, view: View) -> None:
         cam = view.camera
         size = (cam.width, cam.height)
@@ -313,9 +307,9 @@ class SpherePass(Pass):
             ends = np.array([len(groups)])
         self._groups.write(groups.tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
-        self._fill(depth, int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32)))
-        self._fill(index, 0)
-        self._fill(self._won, 0)
+        self.raw.fill_buffer(depth, int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32)))
+        self.raw.fill_buffer(index, 0)
+        self.raw.fill_buffer(self._won, 0)
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
         for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles), start=1):
             buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
