@@ -132,6 +132,73 @@ def test_a_set_beyond_one_storage_buffer_is_drawn_window_by_window(paths, case):
     windowed.release()
 
 
+def _pixel_spheres(r, sc, marked=False):
+    """Draw ``sc`` by the splat path; the set's sphere (its index in the set) at each pixel, -1 for
+    none; with ``marked``, also how many pixels the resolve marked for the repair."""
+    gpu = r.prepare(sc)
+    try:
+        r.draw(gpu, sc.camera, r.target(sc.camera.width, sc.camera.height))
+        (p,) = [p for p in gpu.passes if isinstance(p, SpherePass)]
+        raw = np.frombuffer(p._frame_buffers[(sc.camera.width, sc.camera.height)][1].read(), dtype=np.uint32)
+        index = (raw & 0x7FFFFFFF).astype(np.int64) - 1
+        seen = np.where(index >= 0, p.order[np.maximum(index, 0)], -1)
+        return (seen, int((raw >> 31).sum())) if marked else seen
+    finally:
+        gpu.release()
+
+
+def _with_duplicates(spheres, dup):
+    """The set with spheres ``dup`` appended once more: each such pair ties at every pixel."""
+    return SphereSet(np.concatenate([spheres.centers, spheres.centers[dup]]),
+                     np.concatenate([spheres.radii, spheres.radii[dup]]))
+
+
+def test_splat_ties_resolve_to_the_later_sphere_every_frame(paths):
+    """Spheres given twice tie bit for bit at every pixel they cover: the pixel
+    takes the later copy (the larger index), however the work was scheduled,
+    with the set bound whole or window by window; and the copies draw the
+    frame of the set without them."""
+    base = blob()
+    dup = np.arange(0, len(base), 3)
+    sc = scene(CASES["perspective"][0], _with_duplicates(base, dup))
+    seen = _pixel_spheres(paths["splat"], sc)
+    first_copies = set(dup.tolist())
+    assert (seen >= len(base)).sum() > 500                   # the copies are seen...
+    assert not np.isin(seen, list(first_copies)).any()        # ...and never their first copy
+    windowed = Renderer(paths["splat"].ctx, sphere_path="splat")
+    windowed._storage_limit = 16 * 1400                      # the copies in the second window
+    try:
+        np.testing.assert_array_equal(_pixel_spheres(windowed, sc), seen)
+    finally:
+        windowed.release()
+    plain = paths["splat"].render(scene(CASES["perspective"][0], base))
+    f = paths["splat"].render(sc)
+    np.testing.assert_array_equal(f.depth, plain.depth)
+    np.testing.assert_array_equal(f.color, plain.color)
+
+
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it", "duplicates"])
+@pytest.mark.parametrize("fault", ["MARK_EVERY_PIXEL", "LATE_STORES"])
+def test_splat_repair_draws_the_same_frame(paths, case, fault, monkeypatch):
+    """Every pixel marked by the resolve, or every index left as lost races
+    would leave it (the resolve must find each wrong one), then settled by the
+    repair pass and its tile draw: the very frame, and the very sphere at each
+    pixel, of the ordinary draw."""
+    if case == "duplicates":            # ties at every pixel: the repair too takes the later copy
+        sc = scene(CASES["perspective"][0], _with_duplicates(blob(), np.arange(0, 1500, 3)))
+    else:
+        sc = _scene(case)
+    frame, seen = paths["splat"].render(sc), _pixel_spheres(paths["splat"], sc)
+    monkeypatch.setattr(SpherePass, fault, True)
+    faulty, marked = _pixel_spheres(paths["splat"], sc, marked=True)
+    assert marked > 0.5 * (seen >= 0).sum()
+    np.testing.assert_array_equal(faulty, seen)
+    f = paths["splat"].render(sc)
+    np.testing.assert_array_equal(f.object_id, frame.object_id)
+    np.testing.assert_array_equal(f.depth, frame.depth)
+    np.testing.assert_array_equal(f.color, frame.color)
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)
@@ -149,11 +216,13 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
     gpu = r.prepare(sc)
     try:
         r.draw(gpu, sc.camera, r.target(80, 64))
-        per_pixel = 8 * 80 * 64 + 4 * 10 * 8                 # depth and index; one farthest depth per 8 x 8 tile
+        # depth and index per pixel; per 8 x 8 tile its farthest depth, the repair's mark and list
+        per_pixel = 8 * 80 * 64 + 12 * 10 * 8
         (p,) = gpu.passes
         groups = 8 * sum(len(g) for g in p._cell_groups)      # (first, count) per work group of <= 64
         assert groups <= 8 * (20000 // 64 + len(p._cell_groups))
-        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + 4 * (-(-20000 // 32)) + groups
+        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + 4 * (-(-20000 // 32)) + groups \
+                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY           # the repair's commands; the ties' list
     finally:
         gpu.release()
 

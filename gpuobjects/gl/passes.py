@@ -178,8 +178,10 @@ class SpherePass(Pass):
     FRAGMENT = "passes/spheres.frag"
     SPLAT = "passes/spheres_splat.comp"
     TILES = "passes/spheres_tiles.comp"
+    TIES = "passes/spheres_ties.comp"
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
+    REPAIR_TILES = "passes/spheres_tiles.vert"
     RAY_CAST = True
     BIG_CAPACITY = 1 << 20
     CONSERVATIVE = True
@@ -197,6 +199,9 @@ class SpherePass(Pass):
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
         order, self._cell_centers, self._cell_groups = self._cells(obj)
+        self.order = order
+        """The set's sphere at each position of the GPU's copy (sorted by cell): the splat path's
+        per-pixel index i + 1 names sphere ``order[i]``."""
         self._groups_flat = np.concatenate(self._cell_groups)
         self._group_cells = np.repeat(np.arange(len(self._cell_groups)), [len(g) for g in self._cell_groups])
         self.instances = self.buffer(obj.pack()[order])      # sorted by cell (the splat path's order)
@@ -254,6 +259,17 @@ class SpherePass(Pass):
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
+    MARK_EVERY_PIXEL = False
+    """Tests: the resolve marks every pixel, so that all go through the repair and its draw."""
+    LATE_STORES = False
+    """Tests: the depth pass stores every sphere's index at every pixel it hits (but ties), as if
+    each store had landed last after a lost race; the resolve must mark every pixel left with a
+    wrong index."""
+
+    TIE_CAPACITY = 4096
+    """Ties (a sphere meeting a stored depth equal to its own) settled per frame by their own
+    pass, 16 bytes each; beyond them, their tiles go to the repair."""
+
     PHASES = (0.0, 1.0 / 16.0, 0.25, 0.5, 1.0)
     """Fractions of the work groups (nearest cells first) after which the tiles' farthest depths
     are gathered, and the groups after that skip the spheres those tiles already hide."""
@@ -288,14 +304,18 @@ class SpherePass(Pass):
         if size not in self._frame_buffers:
             self._frame_buffers[size] = (self.reserve(4 * cam.width * cam.height),
                                          self.reserve(4 * cam.width * cam.height),
+                                         self.reserve(4 * tiles_x * tiles_y),
+                                         self.reserve(4 * tiles_x * tiles_y),
                                          self.reserve(4 * tiles_x * tiles_y))
-        depth, index, tiles = self._frame_buffers[size]
+        depth, index, tiles, tile_marks, tile_list = self._frame_buffers[size]
         capacity = min(self.count, self.BIG_CAPACITY)
+        windows = self.windows()
         if self._big is None:
             self._big = self.reserve(16 + 4 * capacity)
             self._won = self.reserve(4 * (-(-self.count // 32)))
             self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
-        windows = self.windows()
+            self._commands = self.reserve(4 * 8 * len(windows))
+            self._ties = self.reserve(16 + 16 * self.TIE_CAPACITY)
         # the cells nearest first: their groups in that order, window by window
         cell_depth = (self._cell_centers - cam.eye) @ cam.forward
         groups = self._groups_flat[np.argsort(cell_depth[self._group_cells], kind="stable")]
@@ -305,22 +325,32 @@ class SpherePass(Pass):
             ends = np.cumsum(np.bincount(window_of, minlength=len(windows)))
         else:
             ends = np.array([len(groups)])
+        starts = np.concatenate([[0], ends[:-1]])
         self._groups.write(groups.tobytes())
+        # The repair's indirect commands, disarmed (no instance, no work group in y) until the
+        # resolve marks a pixel: per window a DrawArraysIndirectCommand (moderngl's 20-byte
+        # stride), then per window a DispatchIndirectCommand.
+        self._commands.write(np.concatenate([np.tile(np.array([4, 0, 0, 0, 0], dtype=np.uint32), len(windows)),
+                                             np.stack([ends - starts, np.zeros_like(ends), np.ones_like(ends)],
+                                                      axis=1).astype(np.uint32).ravel()]).tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
         self.raw.fill_buffer(depth, int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32)))
         self.raw.fill_buffer(index, 0)
         self.raw.fill_buffer(self._won, 0)
+        self.raw.fill_buffer(tile_marks, 0)
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
-        for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles), start=1):
+        self._ties.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+        for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles, tile_marks,
+                                       self._commands, tile_list, self._ties), start=1):
             buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
         view_from_object = gl_matrix(view.view_from(self.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
                                                           "u_depth_scale", "u_clip_from_view")}
-        splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0})
+        late = {"SPLAT_LATE_STORES": None} if self.LATE_STORES else {}
+        splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, **late})
         reduce = self.programs.compute(self.TILES, view.defines)
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
-                      u_max_side=self.max_side, u_tiles_x=tiles_x)
-        starts = np.concatenate([[0], ends[:-1]])
+                      u_max_side=self.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
         for w, ((base, owned), g0, g1) in enumerate(zip(windows, starts, ends)):
             if g1 == g0:
                 continue
@@ -335,23 +365,44 @@ class SpherePass(Pass):
                 splat.set(**common, u_group_offset=first, u_cull=int(cull), u_sphere_base=base)
                 splat.prog.run(last - first)
                 self.ctx.memory_barrier()
-        index_pass = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
-        for (base, owned), g0, g1 in zip(windows, starts, ends):
-            if g1 > g0:
-                self._bind_window(base, owned)
-                index_pass.set(**common, u_group_offset=int(g0), u_cull=0, u_sphere_base=base)
-                index_pass.prog.run(int(g1 - g0))
-                self.ctx.memory_barrier()
+        # the ties the depth pass listed: the larger index where their depth stayed
+        ties = self.programs.compute(self.TIES, view.defines)
+        for base, owned in windows:
+            self._bind_window(base, owned)
+            ties.set(**camera_uniforms, u_view_from_object=view_from_object, u_sphere_base=base,
+                     u_sphere_owned=owned, u_tie_capacity=self.TIE_CAPACITY, u_tiles_x=tiles_x)
+            ties.prog.run_indirect(self._ties)
+        self.ctx.memory_barrier()
         defines, uniforms = material_setup(view, self.obj.material)
-        resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines},
-                                    version=COMPUTE_VERSION)
         self.ctx.scissor = self._screen_rect(view)
         try:
+            mark_all = {"RESOLVE_MARK_ALL": None} if self.MARK_EVERY_PIXEL else {}
+            resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
+                                        version=COMPUTE_VERSION)
             for base, owned in windows:
                 self._bind_window(base, owned)
                 resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
-                            u_view_from_object=view_from_object, u_sphere_base=base, u_sphere_owned=owned)
+                            u_view_from_object=view_from_object, u_sphere_base=base, u_sphere_owned=owned,
+                            u_tiles_x=tiles_x, u_windows=len(windows))
                 self.vertex_array(resolve, []).render(moderngl.TRIANGLES, vertices=3)
+            # The repair and its draw: no work unless the resolve marked a pixel.
+            self.ctx.memory_barrier()
+            repair = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
+            for w, ((base, owned), g0) in enumerate(zip(windows, starts)):
+                self._bind_window(base, owned)
+                repair.set(**common, u_group_offset=int(g0), u_cull=0, u_sphere_base=base)
+                repair.prog.run_indirect(self._commands, offset=4 * (5 * len(windows) + 3 * w))
+            self.ctx.memory_barrier()
+            repaired = self.programs.get(self.REPAIR_TILES, self.RESOLVE,
+                                         {**view.defines, **defines, "RESOLVE_REPAIRED": None},
+                                         version=COMPUTE_VERSION)
+            for w, (base, owned) in enumerate(windows):
+                self._bind_window(base, owned)
+                repaired.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
+                             u_view_from_object=view_from_object, u_sphere_base=base, u_sphere_owned=owned,
+                             u_tiles_x=tiles_x, u_windows=len(windows))
+                self.vertex_array(repaired, []).render_indirect(self._commands, moderngl.TRIANGLE_STRIP, count=1,
+                                                                first=w)
         finally:
             self.ctx.scissor = None
         if self.count > capacity and self.wide_spheres() > capacity:

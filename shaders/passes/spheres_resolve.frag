@@ -2,9 +2,24 @@
 // pixel: the nearest sphere's index and exact window depth. Drawn as one
 // full-screen triangle (passes/background.vert) with the depth test on, so
 // meshes and other GPU Objects occlude it and it them.
+//
+// Twice, the second time only where the first marked a pixel:
+//   RESOLVE_REPAIRED undefined: recomputes each pixel's depth from its
+//     sphere (primitives/sphere_splat.glsl, the compute pass's very
+//     expressions). Where it differs from the stored depth (two spheres won
+//     the pixel at once and the earlier one's index stayed), or where the
+//     pixel's tile is flagged (the depth pass saw a tie there, or another
+//     pixel of the tile was marked), the pixel is marked (INDEX_MARK) and
+//     left to the repair. The first pixel marked in a tile lists the tile
+//     (tile_list) and adds an instance to every window's second draw; any
+//     marked pixel arms the repair's dispatch (commands: five words of draw
+//     per window, then three of dispatch, whose y count it sets to 1).
+//   RESOLVE_REPAIRED (drawn by passes/spheres_tiles.vert over the listed
+//     tiles): shades the marked pixels, whose index the repair pass found.
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
+#include <primitives/sphere_splat.glsl>
 #include <lighting/shade_hit.glsl>
 #ifdef USE_REFRACTION
 #define PRIM_TYPE Sphere
@@ -12,31 +27,62 @@
 #include <lighting/refraction.glsl>
 #endif
 
+#define INDEX_MARK 0x80000000u
+
 layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };   // from u_sphere_base on
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
-layout(std430, binding = 2) readonly buffer Index { uint sphere_index[]; };
+layout(std430, binding = 2) buffer Index { uint sphere_index[]; };
+layout(std430, binding = 7) buffer TileMarks { uint tile_marks[]; };
+layout(std430, binding = 8) buffer Commands { uint commands[]; };
+layout(std430, binding = 9) buffer TileList { uint tile_list[]; };
 
 uniform mat4 u_view_from_object;
 uniform uint u_sphere_base;     // this draw resolves the pixels won by spheres
 uniform uint u_sphere_owned;    // u_sphere_base .. u_sphere_base + u_sphere_owned - 1
+uniform int u_tiles_x;
+uniform int u_windows;
 
 void main() {
     Camera cam = scene_camera();
     ivec2 px = ivec2(gl_FragCoord.xy);
     uint p = uint(px.y * int(cam.resolution.x) + px.x);
     uint id = sphere_index[p];
+#ifdef RESOLVE_REPAIRED
+    if ((id & INDEX_MARK) == 0u) discard;
+    id &= ~INDEX_MARK;
+#else
+    if ((id & INDEX_MARK) != 0u) discard;       // marked by another window's draw
+#endif
     if (id == 0u || id - 1u < u_sphere_base || id - 1u - u_sphere_base >= u_sphere_owned) discard;
     vec4 packed_sphere = spheres[id - 1u - u_sphere_base];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
+    uint z_bits = depth_bits[p];
+    float d;
+    bool hit_here = splat_view_depth(cam, splat_sphere(s), px, d);
+#ifndef RESOLVE_REPAIRED
+    uint tile = uint((px.y >> 3) * u_tiles_x + (px.x >> 3));
+#ifdef RESOLVE_MARK_ALL
+    if (true) {                 // tests: every pixel through the repair
+#else
+    if (!hit_here || floatBitsToUint(window_depth(cam, d)) != z_bits || tile_marks[tile] != 0u) {
+#endif
+        sphere_index[p] = INDEX_MARK;
+        if (atomicMax(tile_marks[tile], 2u) != 2u) {    // the first pixel marked in this tile
+            tile_list[atomicAdd(commands[1], 1u)] = tile;
+            for (int w = 1; w < u_windows; ++w) atomicAdd(commands[5 * w + 1], 1u);
+        }
+        for (int w = 0; w < u_windows; ++w) commands[5 * u_windows + 3 * w + 1] = 1u;
+        discard;
+    }
+#endif
+    // The hit from the splat's depth (the repaired pixels' too: the repair
+    // matched these bits exactly).
+    float z = uintBitsToFloat(z_bits);
     Ray ray = camera_ray(cam, gl_FragCoord.xy);
     Hit hit;
-    float z = uintBitsToFloat(depth_bits[p]);
-    if (!intersect_sphere(ray, s, depth_range_t(cam, ray), hit)) {
-        // the splat found this hit; a different rounding here must not lose it
-        float d = view_depth_of(cam, z);
-        hit.t = d / -ray.dir.z;
-        hit.normal = normalize(ray.origin + hit.t * ray.dir - s.center);
-    }
+    hit.t = view_depth_of(cam, z) / -ray.dir.z;
+    if (hit_here) hit.t = d / -ray.dir.z;
+    hit.normal = normalize(ray.origin + hit.t * ray.dir - s.center);
 #ifdef USE_REFRACTION
     vec3 transmitted = transmitted_direction(ray, hit, object_material().ior, s);
 #else

@@ -4,18 +4,31 @@
 // centres of its bounding square (the same square, half a pixel wider, as
 // the raster path's, primitives/sphere.glsl) and keeps per pixel the nearest
 // window depth with an atomic on its float bits (positive floats order as
-// their bits). Two passes, as GL has no 64-bit atomics:
-//   SPLAT_PASS 0: depth (atomicMax, reversed Z; atomicMin, DEPTH_FORWARD);
-//                 spheres whose square is wider than u_max_side pixels, or
+// their bits). GL has no 64-bit atomics, so the index of the sphere goes in
+// a second word:
+//   SPLAT_PASS 0: depth (atomicMax, reversed Z; atomicMin, DEPTH_FORWARD),
+//                 and a sphere that made a pixel nearer stores its index + 1
+//                 there; one that met its own depth lists the tie for
+//                 passes/spheres_ties.comp. Two spheres winning one pixel at
+//                 once can leave the earlier one's index beside the later
+//                 one's depth; the resolve recomputes every pixel's depth
+//                 from its index and marks those (INDEX_MARK) for the repair
+//                 below.
+//                 Spheres whose square is wider than u_max_side pixels, or
 //                 that need the whole viewport, go to the raster path's
 //                 indirect draw instead (u_big);
-//   SPLAT_PASS 1: the sphere whose hit equals the stored depth writes its
-//                 index + 1 (atomicMax: ties resolve the same every frame).
-// passes/spheres_resolve.frag then shades each covered pixel once and
-// writes the exact depth into the shared frame, depth-tested with meshes.
+//   SPLAT_PASS 1: the repair, dispatched indirectly and only when the
+//                 resolve marked a pixel: at each marked pixel, the sphere
+//                 whose hit equals the stored depth writes its index + 1
+//                 (atomicMax: ties resolve by index here too).
+// passes/spheres_resolve.frag shades each covered pixel once and writes the
+// exact depth into the shared frame, depth-tested with meshes.
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
+#include <primitives/sphere_splat.glsl>
+
+#define INDEX_MARK 0x80000000u
 
 layout(local_size_x = 64) in;
 
@@ -27,10 +40,12 @@ layout(std430, binding = 1) buffer Depth { uint depth_bits[]; };
 #else
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
 #endif
+// index + 1 of the sphere at each pixel (0: none); the resolve sets
+// INDEX_MARK where it is not the sphere of the stored depth
 layout(std430, binding = 2) buffer Index { uint sphere_index[]; };
-// One bit per sphere: whether it was the nearest at some pixel when its depth
-// went in (pass 0). Depths only grow nearer, so a sphere that never was can
-// be the final one nowhere, and pass 1 skips it.
+// One bit per sphere: whether it was the nearest (or tied) at some pixel when
+// its depth went in (pass 0). Depths only grow nearer, so a sphere that never
+// was can be the final one nowhere, and pass 1 skips it.
 layout(std430, binding = 4) buffer Won { uint won[]; };
 layout(std430, binding = 3) buffer Big {                                  // DrawArraysIndirectCommand + list
     uint big_count;             // 4 vertices per quad
@@ -47,6 +62,28 @@ layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // fi
 // (passes/spheres_tiles.comp): a sphere whose nearest point lies beyond it
 // in every tile it touches is hidden, and its rays are not cast.
 layout(std430, binding = 6) readonly buffer Tiles { uint tile_far[]; };
+// Non-zero in each 8 x 8 tile where the repair must run: set here where two
+// spheres tie (the resolve then marks all the tile's pixels, so ties resolve
+// by index, not by timing) and by the resolve where it marked a pixel.
+layout(std430, binding = 7) buffer TileMarks { uint tile_marks[]; };
+#if SPLAT_PASS == 0
+// Each tie (below): the sphere and its tied pixels' rectangle; and the work
+// groups of the pass that settles them (a DispatchIndirectCommand: 1 group
+// per 64 entries).
+layout(std430, binding = 10) buffer Ties {
+    uint tie_groups;
+    uint tie_groups_y;
+    uint tie_groups_z;
+    uint tie_count;
+    uvec4 ties[];               // sphere, first pixel (x | y << 16), last pixel
+};
+uniform uint u_tie_capacity;
+#endif
+#if SPLAT_PASS == 1
+// The tiles the resolve listed (their count: the first draw command's instances).
+layout(std430, binding = 8) readonly buffer Commands { uint commands[]; };
+layout(std430, binding = 9) readonly buffer TileList { uint tile_list[]; };
+#endif
 
 uniform mat4 u_view_from_object;
 uniform uint u_group_offset;
@@ -68,9 +105,38 @@ void main() {
     uvec2 group = groups[gl_WorkGroupID.x + u_group_offset];
     if (gl_LocalInvocationID.x >= group.y) return;
     uint i = group.x + gl_LocalInvocationID.x;
+#if SPLAT_PASS == 1
+    if ((won[i >> 5] & (1u << (i & 31u))) == 0u) return;     // before its bounds: most spheres end here
+#endif
     Camera cam = scene_camera();
     vec4 packed_sphere = spheres[i - u_sphere_base];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
+#if SPLAT_PASS == 1
+    // A cheap bound first, against the few listed tiles: |P.xy / -P.z - c.xy / -c.z| over the
+    // sphere is at most r (|c.z| + |c.xy|) / (|c.z| (|c.z| - r)) (perspective), r (orthographic).
+    uint listed = commands[1];
+    float depth = -s.center.z;
+    if (listed <= 64u && depth - s.radius > cam.near) {
+        vec2 px_per_unit = 0.5 * cam.resolution / cam.half_extent;
+#ifdef ORTHOGRAPHIC
+        vec2 centre_px = (s.center.xy * px_per_unit) + 0.5 * cam.resolution;
+        vec2 reach = vec2(s.radius) * px_per_unit + 1.0;
+#else
+        vec2 centre_px = (s.center.xy / depth) * px_per_unit + 0.5 * cam.resolution;
+        vec2 reach = s.radius * (depth + abs(s.center.xy)) / (depth * (depth - s.radius)) * px_per_unit + 1.0;
+#endif
+        bool near_listed = false;
+        for (uint k = 0u; k < listed; ++k) {
+            uint t = tile_list[k];
+            vec2 tile_lo = vec2(float(t % uint(u_tiles_x)), float(t / uint(u_tiles_x))) * 8.0;
+            if (all(lessThanEqual(tile_lo - reach, centre_px)) && all(lessThanEqual(centre_px, tile_lo + 8.0 + reach))) {
+                near_listed = true;
+                break;
+            }
+        }
+        if (!near_listed) return;
+    }
+#endif
     vec2 lo = vec2(1e30), hi = vec2(-1e30);
     bool whole_view = false;
     for (int k = 0; k < 4; ++k) {
@@ -95,9 +161,7 @@ void main() {
 #else
     if (whole_view || float(max(last.x - first.x, last.y - first.y) + 1) > u_max_side) return;
 #endif
-#if SPLAT_PASS == 1
-    if ((won[i >> 5] & (1u << (i & 31u))) == 0u) return;
-#else
+#if SPLAT_PASS == 0
     bool nearest = false;
 #endif
 #if SPLAT_PASS == 0
@@ -115,48 +179,69 @@ void main() {
         if (hidden) return;
     }
 #endif
+#if SPLAT_PASS == 1
+    bool marked = false;
+    for (int ty = first.y >> 3; ty <= last.y >> 3 && !marked; ++ty) {
+        for (int tx = first.x >> 3; tx <= last.x >> 3; ++tx) {
+            if (tile_marks[ty * u_tiles_x + tx] != 0u) {
+                marked = true;
+                break;
+            }
+        }
+    }
+    if (!marked) return;
+#endif
     int width = int(cam.resolution.x);
-#ifndef ORTHOGRAPHIC
-    // Per sphere, what every pixel's cast shares (see splat_view_depth).
-    float c_len = length(s.center);
-    float c_power = (c_len - s.radius) * (c_len + s.radius);
-    float r2 = s.radius * s.radius;
-    vec2 scale = 2.0 * cam.half_extent / cam.resolution;
+    SplatSphere ss = splat_sphere(s);
+#if SPLAT_PASS == 0
+    ivec2 tie_lo = ivec2(1 << 30), tie_hi = ivec2(-1);     // the pixels where this sphere tied
 #endif
     for (int y = first.y; y <= last.y; ++y) {
         for (int x = first.x; x <= last.x; ++x) {
-#ifdef ORTHOGRAPHIC
-            Ray ray = camera_ray(cam, vec2(x, y) + 0.5);
-            Hit hit;
-            if (!intersect_sphere(ray, s, depth_range_t(cam, ray), hit)) continue;
-            float d = -(ray.origin.z + hit.t * ray.dir.z);
-#else
-            // The ray D = (ndc * half_extent, -1), not normalised: its t is the
-            // view depth itself. Roots of |t D - c|^2 = r^2 in the stable forms:
-            // the discriminant from the cross product (the closest approach),
-            // the near root c_power / q, the far one q / |D|^2.
-            vec3 dir = vec3((vec2(x, y) + 0.5) * scale - cam.half_extent, -1.0);
-            float a = dot(dir, dir);
-            float b = dot(dir, s.center);
-            vec3 cr = cross(dir, s.center);
-            float disc = a * r2 - dot(cr, cr);
-            if (disc < 0.0) continue;
-            float q = b + sqrt(disc);
-            float d = c_power / q;
-            if (d < cam.near) d = q / a;
-            if (d < cam.near || d > cam.far) continue;
-#endif
+            float d;
+            if (!splat_view_depth(cam, ss, ivec2(x, y), d)) continue;
             uint bits = floatBitsToUint(window_depth(cam, d));
             uint p = uint(y * width + x);
 #if SPLAT_PASS == 0
             uint before = KEEP_NEAREST(depth_bits[p], bits);
-            nearest = nearest || NEARER(bits, before);
+#ifdef SPLAT_LATE_STORES
+            // tests: every sphere's index lands as if its store came last, as a lost
+            // race leaves one (a tied sphere stores nothing, here as in a race); the
+            // resolve must find and mark every index left wrong
+            if (bits != before) sphere_index[p] = i + 1u;
+#endif
+            if (NEARER(bits, before)) {
+                sphere_index[p] = i + 1u;
+                nearest = true;
+            } else if (bits == before) {
+                tie_lo = min(tie_lo, ivec2(x, y));
+                tie_hi = max(tie_hi, ivec2(x, y));
+            }
 #else
-            if (bits == depth_bits[p]) atomicMax(sphere_index[p], i + 1u);
+            if (bits == depth_bits[p] && (sphere_index[p] & INDEX_MARK) != 0u)
+                atomicMax(sphere_index[p], (i + 1u) | INDEX_MARK);
 #endif
         }
     }
 #if SPLAT_PASS == 0
-    if (nearest) atomicOr(won[i >> 5], 1u << (i & 31u));
+    // A tie: this sphere met a stored depth equal to its own. The first of the
+    // spheres tied there stored its index; this one lists itself and the
+    // rectangle of its tied pixels for passes/spheres_ties.comp, which keeps
+    // the larger index wherever the depth stayed theirs, so ties resolve by
+    // index, not by timing. Handled after the loop (a store in it would cost
+    // every pixel a masked scatter). Beyond the list's capacity, the tiles go
+    // to the repair instead. A tied sphere counts as won, so the repair sees it.
+    if (tie_hi.x >= 0) {
+        uint slot = atomicAdd(tie_count, 1u);
+        if (slot < u_tie_capacity) {
+            ties[slot] = uvec4(i, uint(tie_lo.x) | (uint(tie_lo.y) << 16), uint(tie_hi.x) | (uint(tie_hi.y) << 16), 0u);
+            if (slot % 64u == 0u) atomicAdd(tie_groups, 1u);
+        } else {
+            for (int ty = tie_lo.y >> 3; ty <= tie_hi.y >> 3; ++ty)
+                for (int tx = tie_lo.x >> 3; tx <= tie_hi.x >> 3; ++tx)
+                    tile_marks[ty * u_tiles_x + tx] = 1u;
+        }
+    }
+    if (nearest || tie_hi.x >= 0) atomicOr(won[i >> 5], 1u << (i & 31u));
 #endif
 }
