@@ -199,6 +199,20 @@ def test_splat_repair_draws_the_same_frame(paths, case, fault, monkeypatch):
     np.testing.assert_array_equal(f.color, frame.color)
 
 
+def test_splat_ties_beyond_their_list_go_through_the_repair(paths, monkeypatch):
+    """More ties than the list holds: the whole frame goes through the repair,
+    and the frame and the sphere at each pixel stay those of a list that fits."""
+    sc = scene(CASES["perspective"][0], _with_duplicates(blob(), np.arange(0, 1500, 3)))
+    frame, seen = paths["splat"].render(sc), _pixel_spheres(paths["splat"], sc)
+    monkeypatch.setattr(SpherePass, "TIE_CAPACITY", 4)
+    overflowed, marked = _pixel_spheres(paths["splat"], sc, marked=True)
+    assert marked == (seen >= 0).sum()
+    np.testing.assert_array_equal(overflowed, seen)
+    f = paths["splat"].render(sc)
+    np.testing.assert_array_equal(f.depth, frame.depth)
+    np.testing.assert_array_equal(f.color, frame.color)
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)

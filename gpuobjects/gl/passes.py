@@ -268,7 +268,7 @@ class SpherePass(Pass):
 
     TIE_CAPACITY = 4096
     """Ties (a sphere meeting a stored depth equal to its own) settled per frame by their own
-    pass, 16 bytes each; beyond them, their tiles go to the repair."""
+    pass, 16 bytes each; beyond them, the whole frame goes through the repair."""
 
     PHASES = (0.0, 1.0 / 16.0, 0.25, 0.5, 1.0)
     """Fractions of the work groups (nearest cells first) after which the tiles' farthest depths
@@ -370,7 +370,7 @@ class SpherePass(Pass):
         for base, owned in windows:
             self._bind_window(base, owned)
             ties.set(**camera_uniforms, u_view_from_object=view_from_object, u_sphere_base=base,
-                     u_sphere_owned=owned, u_tie_capacity=self.TIE_CAPACITY, u_tiles_x=tiles_x)
+                     u_sphere_owned=owned, u_tie_capacity=self.TIE_CAPACITY)
             ties.prog.run_indirect(self._ties)
         self.ctx.memory_barrier()
         defines, uniforms = material_setup(view, self.obj.material)
@@ -383,7 +383,7 @@ class SpherePass(Pass):
                 self._bind_window(base, owned)
                 resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                             u_view_from_object=view_from_object, u_sphere_base=base, u_sphere_owned=owned,
-                            u_tiles_x=tiles_x, u_windows=len(windows))
+                            u_tiles_x=tiles_x, u_windows=len(windows), u_tie_capacity=self.TIE_CAPACITY)
                 self.vertex_array(resolve, []).render(moderngl.TRIANGLES, vertices=3)
             # The repair and its draw: no work unless the resolve marked a pixel.
             self.ctx.memory_barrier()

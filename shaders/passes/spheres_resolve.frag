@@ -7,13 +7,13 @@
 //   RESOLVE_REPAIRED undefined: recomputes each pixel's depth from its
 //     sphere (primitives/sphere_splat.glsl, the compute pass's very
 //     expressions). Where it differs from the stored depth (two spheres won
-//     the pixel at once and the earlier one's index stayed), or where the
-//     pixel's tile is flagged (the depth pass saw a tie there, or another
-//     pixel of the tile was marked), the pixel is marked (INDEX_MARK) and
-//     left to the repair. The first pixel marked in a tile lists the tile
-//     (tile_list) and adds an instance to every window's second draw; any
-//     marked pixel arms the repair's dispatch (commands: five words of draw
-//     per window, then three of dispatch, whose y count it sets to 1).
+//     the pixel at once and the earlier one's index stayed), where the ties
+//     pass marked the pixel, or where the ties overflowed their list, the
+//     pixel is marked (INDEX_MARK) and left to the repair. The first pixel
+//     marked in a tile flags and lists the tile (tile_marks, tile_list) and
+//     adds an instance to every window's second draw; any marked pixel arms
+//     the repair's dispatch (commands: five words of draw per window, then
+//     three of dispatch, whose y count it sets to 1).
 //   RESOLVE_REPAIRED (drawn by passes/spheres_tiles.vert over the listed
 //     tiles): shades the marked pixels, whose index the repair pass found.
 #include <common/camera.glsl>
@@ -35,39 +35,50 @@ layout(std430, binding = 2) buffer Index { uint sphere_index[]; };
 layout(std430, binding = 7) buffer TileMarks { uint tile_marks[]; };
 layout(std430, binding = 8) buffer Commands { uint commands[]; };
 layout(std430, binding = 9) buffer TileList { uint tile_list[]; };
+layout(std430, binding = 10) readonly buffer Ties {     // only the count is read here
+    uint tie_groups;
+    uint tie_groups_y;
+    uint tie_groups_z;
+    uint tie_count;
+};
 
 uniform mat4 u_view_from_object;
 uniform uint u_sphere_base;     // this draw resolves the pixels won by spheres
 uniform uint u_sphere_owned;    // u_sphere_base .. u_sphere_base + u_sphere_owned - 1
 uniform int u_tiles_x;
 uniform int u_windows;
+uniform uint u_tie_capacity;
 
 void main() {
     Camera cam = scene_camera();
     ivec2 px = ivec2(gl_FragCoord.xy);
     uint p = uint(px.y * int(cam.resolution.x) + px.x);
     uint id = sphere_index[p];
+    if (id == 0u) discard;
 #ifdef RESOLVE_REPAIRED
     if ((id & INDEX_MARK) == 0u) discard;
     id &= ~INDEX_MARK;
+    bool marked = false;
 #else
-    if ((id & INDEX_MARK) != 0u) discard;       // marked by another window's draw
+    // Marked already (by the ties pass, or by another window's draw), or the
+    // ties overflowed their list: every pixel to the repair.
+    bool marked = (id & INDEX_MARK) != 0u || tie_count > u_tie_capacity;
+#ifdef RESOLVE_MARK_ALL
+    marked = true;              // tests: every pixel through the repair
 #endif
-    if (id == 0u || id - 1u < u_sphere_base || id - 1u - u_sphere_base >= u_sphere_owned) discard;
-    vec4 packed_sphere = spheres[id - 1u - u_sphere_base];
+#endif
+    bool owned = id - 1u >= u_sphere_base && id - 1u - u_sphere_base < u_sphere_owned;
+    if (!marked && !owned) discard;
+    vec4 packed_sphere = spheres[owned ? id - 1u - u_sphere_base : 0u];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     uint z_bits = depth_bits[p];
     float d;
     bool hit_here = splat_view_depth(cam, splat_sphere(s), px, d);
 #ifndef RESOLVE_REPAIRED
-    uint tile = uint((px.y >> 3) * u_tiles_x + (px.x >> 3));
-#ifdef RESOLVE_MARK_ALL
-    if (true) {                 // tests: every pixel through the repair
-#else
-    if (!hit_here || floatBitsToUint(window_depth(cam, d)) != z_bits || tile_marks[tile] != 0u) {
-#endif
+    if (marked || !hit_here || floatBitsToUint(window_depth(cam, d)) != z_bits) {
         sphere_index[p] = INDEX_MARK;
-        if (atomicMax(tile_marks[tile], 2u) != 2u) {    // the first pixel marked in this tile
+        uint tile = uint((px.y >> 3) * u_tiles_x + (px.x >> 3));
+        if (atomicExchange(tile_marks[tile], 1u) == 0u) {  // the first pixel marked in this tile
             tile_list[atomicAdd(commands[1], 1u)] = tile;
             for (int w = 1; w < u_windows; ++w) atomicAdd(commands[5 * w + 1], 1u);
         }

@@ -62,10 +62,6 @@ layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // fi
 // (passes/spheres_tiles.comp): a sphere whose nearest point lies beyond it
 // in every tile it touches is hidden, and its rays are not cast.
 layout(std430, binding = 6) readonly buffer Tiles { uint tile_far[]; };
-// Non-zero in each 8 x 8 tile where the repair must run: set here where two
-// spheres tie (the resolve then marks all the tile's pixels, so ties resolve
-// by index, not by timing) and by the resolve where it marked a pixel.
-layout(std430, binding = 7) buffer TileMarks { uint tile_marks[]; };
 #if SPLAT_PASS == 0
 // Each tie (below): the sphere and its tied pixels' rectangle; and the work
 // groups of the pass that settles them (a DispatchIndirectCommand: 1 group
@@ -80,6 +76,8 @@ layout(std430, binding = 10) buffer Ties {
 uniform uint u_tie_capacity;
 #endif
 #if SPLAT_PASS == 1
+// Non-zero in each 8 x 8 tile where the resolve marked a pixel.
+layout(std430, binding = 7) readonly buffer TileMarks { uint tile_marks[]; };
 // The tiles the resolve listed (their count: the first draw command's instances).
 layout(std430, binding = 8) readonly buffer Commands { uint commands[]; };
 layout(std430, binding = 9) readonly buffer TileList { uint tile_list[]; };
@@ -229,17 +227,14 @@ void main() {
     // rectangle of its tied pixels for passes/spheres_ties.comp, which keeps
     // the larger index wherever the depth stayed theirs, so ties resolve by
     // index, not by timing. Handled after the loop (a store in it would cost
-    // every pixel a masked scatter). Beyond the list's capacity, the tiles go
-    // to the repair instead. A tied sphere counts as won, so the repair sees it.
+    // every pixel a masked scatter). Beyond the list's capacity (the count
+    // still grows), the resolve sends every pixel to the repair instead. A
+    // tied sphere counts as won, so the repair sees it.
     if (tie_hi.x >= 0) {
         uint slot = atomicAdd(tie_count, 1u);
         if (slot < u_tie_capacity) {
             ties[slot] = uvec4(i, uint(tie_lo.x) | (uint(tie_lo.y) << 16), uint(tie_hi.x) | (uint(tie_hi.y) << 16), 0u);
             if (slot % 64u == 0u) atomicAdd(tie_groups, 1u);
-        } else {
-            for (int ty = tie_lo.y >> 3; ty <= tie_hi.y >> 3; ++ty)
-                for (int tx = tie_lo.x >> 3; tx <= tie_hi.x >> 3; ++tx)
-                    tile_marks[ty * u_tiles_x + tx] = 1u;
         }
     }
     if (nearest || tie_hi.x >= 0) atomicOr(won[i >> 5], 1u << (i & 31u));

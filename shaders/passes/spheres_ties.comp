@@ -5,18 +5,19 @@
 // whichever sphere came first. A tie at a depth that a nearer sphere later
 // replaced fails the test and changes nothing. Run per window; an entry
 // whose sphere another window holds waits for that window's run, and a
-// pixel whose present sphere another window holds goes to the repair.
+// pixel whose present sphere another window holds is marked for the repair.
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
 #include <primitives/sphere_splat.glsl>
+
+#define INDEX_MARK 0x80000000u      // the resolve sends the pixel to the repair (passes/spheres_splat.comp)
 
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };   // from u_sphere_base on
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
 layout(std430, binding = 2) buffer Index { uint sphere_index[]; };
-layout(std430, binding = 7) buffer TileMarks { uint tile_marks[]; };       // the repair's tiles
 layout(std430, binding = 10) readonly buffer Ties {
     uint tie_groups;
     uint tie_groups_y;
@@ -29,7 +30,6 @@ uniform mat4 u_view_from_object;
 uniform uint u_sphere_base;
 uniform uint u_sphere_owned;
 uniform uint u_tie_capacity;
-uniform int u_tiles_x;
 
 // Whether the sphere's depth at the pixel is the stored one, bit for bit.
 bool splat_at(Camera cam, SplatSphere ss, ivec2 px, uint stored) {
@@ -57,7 +57,7 @@ void main() {
             // race) raised to a tied sphere's would pass the resolve's check.
             uint current = sphere_index[p] - 1u;
             if (current - u_sphere_base >= u_sphere_owned) {
-                tile_marks[(y >> 3) * u_tiles_x + (x >> 3)] = 1u;   // in another window: the repair's
+                atomicOr(sphere_index[p], INDEX_MARK);      // in another window (or marked): the repair's
                 continue;
             }
             vec4 other = spheres[current - u_sphere_base];
