@@ -76,6 +76,12 @@ bool intersect_sphere(Ray r, Sphere s, vec2 t_range, out Hit h) {
 // and the viewport is drawn at the near plane, so every hit lies behind the
 // rasterised quad and a fragment shader declaring depth_less keeps the
 // GPU's early depth rejection (reversed Z: the written depth is never nearer).
+// SPHERE_BOUND_MARGIN: the widening in half pixels (1 unless a pass defines it
+// before including this file: the splat path, which casts pixel centres
+// itself and needs no margin for rasterisation, only one for rounding).
+#ifndef SPHERE_BOUND_MARGIN
+#define SPHERE_BOUND_MARGIN 1.0
+#endif
 #define SPHERE_SQUARE 0
 #define SPHERE_VIEWPORT 1
 #define SPHERE_CULLED 2
@@ -93,7 +99,7 @@ vec4 sphere_bound_corner(Sphere s, Camera cam, mat4 clip_from_view, int corner, 
     bound = SPHERE_SQUARE;
 #ifdef ORTHOGRAPHIC
     // Parallel rays: the outline is the circle of radius r around the centre.
-    float grow = s.radius + half_pixel_at(cam, 0.0);
+    float grow = s.radius + SPHERE_BOUND_MARGIN * half_pixel_at(cam, 0.0);
     vec4 clip = clip_from_view * vec4(s.center.xy + xy * grow, s.center.z, 1.0);
     clip.z = 0.5 * clip.w;      // any depth inside the clip volume: the fragment writes its own
     return clip;
@@ -104,7 +110,7 @@ vec4 sphere_bound_corner(Sphere s, Camera cam, mat4 clip_from_view, int corner, 
     vec3 axis = s.center / dist;
     float k = (s.radius / dist) * (s.radius / dist);
     vec3 c2 = (1.0 - k) * s.center;
-    float r2 = s.radius * sqrt(1.0 - k) + half_pixel_at(cam, length(c2));
+    float r2 = s.radius * sqrt(1.0 - k) + SPHERE_BOUND_MARGIN * half_pixel_at(cam, length(c2));
     vec3 e1 = cross(axis, vec3(0.0, 0.0, 1.0));
     e1 = dot(e1, e1) > 1e-12 ? normalize(e1) : vec3(1.0, 0.0, 0.0);
     vec3 e2 = cross(axis, e1);
