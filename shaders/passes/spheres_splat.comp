@@ -25,9 +25,10 @@
 // exact depth into the shared frame, depth-tested with meshes.
 // The square of a sphere, widened by 1/64 pixel (its rounding is 1e-6 of it)
 // where the raster path's is widened by half a pixel for rasterisation: a
-// 4.5-pixel sphere casts 4 or 5 pixel centres a row instead of 5 or 6, a
-// third fewer rays.
+// 4.5-pixel sphere casts 4 or 5 pixel centres a row instead of 5 or 6. And
+// upright, so that the box of pixels cast is the square's own size.
 #define SPHERE_BOUND_MARGIN (1.0 / 32.0)
+#define SPHERE_SQUARE_UPRIGHT
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
