@@ -141,17 +141,10 @@ void main() {
         if (!near_listed) return;
     }
 #endif
-    vec2 lo = vec2(1e30), hi = vec2(-1e30);
-    bool whole_view = false;
-    for (int k = 0; k < 4; ++k) {
-        int bound;
-        vec4 clip = sphere_bound_corner(s, cam, u_clip_from_view, k, bound);
-        if (bound == SPHERE_CULLED) return;             // before near or beyond far
-        whole_view = whole_view || bound == SPHERE_VIEWPORT;
-        vec2 px = (0.5 * clip.xy / clip.w + 0.5) * cam.resolution;
-        lo = min(lo, px);
-        hi = max(hi, px);
-    }
+    vec2 lo, hi;
+    int bound = splat_box(cam, s, u_clip_from_view, lo, hi);
+    if (bound == SPHERE_CULLED) return;                 // before near or beyond far
+    bool whole_view = bound == SPHERE_VIEWPORT;
     // pixel centres x + 0.5 inside [lo, hi], within the viewport
     ivec2 first = max(ivec2(ceil(lo - 0.5)), ivec2(0));
     ivec2 last = min(ivec2(floor(hi - 0.5)), ivec2(cam.resolution) - 1);

@@ -6,6 +6,48 @@
 #include <common/camera.glsl>
 #include <primitives/sphere.glsl>
 
+// The box of pixels the splat path casts for a sphere: `lo`, `hi` in pixels
+// (centres at x + 0.5). Perspective: the bounding box of the projected
+// outline itself, per screen axis from the two tangent lines through the eye
+// in that axis's plane (Mara and McGuire, "2D Polyhedral Bounds of a
+// Clipped, Perspective-Projected 3D Sphere", JCGT 2013), widened by 1/64
+// pixel for rounding; a sphere not wholly beyond near needs the whole
+// viewport (SPHERE_VIEWPORT, the raster path draws it). Orthographic: the
+// square around the circle. SPHERE_CULLED: wholly before near or beyond far.
+int splat_box(Camera cam, Sphere s, mat4 clip_from_view, out vec2 lo, out vec2 hi) {
+    lo = vec2(1e30);
+    hi = vec2(-1e30);
+    float depth = -s.center.z;
+    if (depth + s.radius < cam.near || depth - s.radius > cam.far) return SPHERE_CULLED;
+#ifdef ORTHOGRAPHIC
+    for (int k = 0; k < 4; ++k) {
+        int bound;
+        vec4 clip = sphere_bound_corner(s, cam, clip_from_view, k, bound);
+        vec2 px = (0.5 * clip.xy / clip.w + 0.5) * cam.resolution;
+        lo = min(lo, px);
+        hi = max(hi, px);
+    }
+#else
+    if (depth - s.radius < cam.near) {
+        lo = vec2(0.0);
+        hi = cam.resolution;
+        return SPHERE_VIEWPORT;
+    }
+    // Slopes a / -z of the tangent lines: (t c + r d) / (t d - r c) and
+    // (t c - r d) / (t d + r c), with t the tangent length in that plane;
+    // both denominators are positive for d > r.
+    vec2 c = s.center.xy;
+    vec2 t = sqrt(c * c + (depth - s.radius) * (depth + s.radius));
+    vec2 upper = (t * c + s.radius * depth) / (t * depth - s.radius * c);
+    vec2 lower = (t * c - s.radius * depth) / (t * depth + s.radius * c);
+    vec2 scale = 0.5 * cam.resolution / cam.half_extent;
+    vec2 margin = vec2(1.0 / 64.0);
+    lo = lower * scale + 0.5 * cam.resolution - margin;
+    hi = upper * scale + 0.5 * cam.resolution + margin;
+#endif
+    return SPHERE_SQUARE;
+}
+
 // Per sphere, what every pixel's cast shares.
 struct SplatSphere {
     Sphere s;           // view space
