@@ -84,9 +84,6 @@ uniform uint u_tie_capacity;
 #if SPLAT_PASS == 1
 // Non-zero in each 8 x 8 tile where the resolve marked a pixel.
 layout(std430, binding = 7) readonly buffer TileMarks { uint tile_marks[]; };
-// The tiles the resolve listed (their count: the first draw command's instances).
-layout(std430, binding = 8) readonly buffer Commands { uint commands[]; };
-layout(std430, binding = 9) readonly buffer TileList { uint tile_list[]; };
 #endif
 
 uniform mat4 u_view_from_object;
@@ -115,32 +112,6 @@ void main() {
     Camera cam = scene_camera();
     vec4 packed_sphere = spheres[i - u_sphere_base];
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
-#if SPLAT_PASS == 1
-    // A cheap bound first, against the few listed tiles: |P.xy / -P.z - c.xy / -c.z| over the
-    // sphere is at most r (|c.z| + |c.xy|) / (|c.z| (|c.z| - r)) (perspective), r (orthographic).
-    uint listed = commands[1];
-    float depth = -s.center.z;
-    if (listed <= 64u && depth - s.radius > cam.near) {
-        vec2 px_per_unit = 0.5 * cam.resolution / cam.half_extent;
-#ifdef ORTHOGRAPHIC
-        vec2 centre_px = (s.center.xy * px_per_unit) + 0.5 * cam.resolution;
-        vec2 reach = vec2(s.radius) * px_per_unit + 1.0;
-#else
-        vec2 centre_px = (s.center.xy / depth) * px_per_unit + 0.5 * cam.resolution;
-        vec2 reach = s.radius * (depth + abs(s.center.xy)) / (depth * (depth - s.radius)) * px_per_unit + 1.0;
-#endif
-        bool near_listed = false;
-        for (uint k = 0u; k < listed; ++k) {
-            uint t = tile_list[k];
-            vec2 tile_lo = vec2(float(t % uint(u_tiles_x)), float(t / uint(u_tiles_x))) * 8.0;
-            if (all(lessThanEqual(tile_lo - reach, centre_px)) && all(lessThanEqual(centre_px, tile_lo + 8.0 + reach))) {
-                near_listed = true;
-                break;
-            }
-        }
-        if (!near_listed) return;
-    }
-#endif
     vec2 lo, hi;
     int bound = splat_box(cam, s, u_clip_from_view, lo, hi);
     if (bound == SPHERE_CULLED) return;                 // before near or beyond far
