@@ -162,14 +162,18 @@ class SpherePass(Pass):
     * ``quads``: instanced quads (the paper's Algorithm 3 square per sphere),
       ray cast per fragment;
     * ``splat``: the compute path (``passes/spheres_splat.comp``): one
-      invocation per sphere casts its square's pixels and keeps the nearest
-      exact depth per pixel in a storage buffer; a full-screen pass shades
-      each pixel once and writes that depth into the shared frame
-      (``passes/spheres_resolve.frag``). Spheres wider than ``max_side``
-      pixels (or filling the view) go to an indirect instanced-quad draw.
-      Needs GL 4.3; its storage costs 8 bytes per pixel, one bit per sphere,
-      and up to ``BIG_CAPACITY`` wide spheres 4 bytes each (beyond it, the
-      frame is drawn by quads as well).
+      invocation per sphere casts its box of pixels and keeps the nearest
+      exact depth per pixel in a storage buffer, and the winning sphere's
+      index beside it; a full-screen pass checks that index against the
+      depth, shades each pixel once and writes that depth into the shared
+      frame (``passes/spheres_resolve.frag``). Ties and lost races are
+      settled by small indirect passes (``passes/spheres_ties.comp``; the
+      repair, ``SPLAT_PASS 1``), so the result never depends on timing.
+      Spheres wider than ``max_side`` pixels (or not wholly beyond near) go
+      to an indirect instanced-quad draw. Needs GL 4.3; its storage costs 8
+      bytes per pixel, 12 per 8 x 8 tile, one bit per sphere,
+      ``TIE_CAPACITY`` ties 16 bytes each, and up to ``BIG_CAPACITY`` wide
+      spheres 4 bytes each (beyond it, the frame is drawn by quads as well).
 
     Both give the same depth and coverage (tests/test_spheres.py).
     """
