@@ -213,6 +213,33 @@ def test_splat_ties_beyond_their_list_go_through_the_repair(paths, monkeypatch):
     np.testing.assert_array_equal(f.color, frame.color)
 
 
+def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
+    """A sparse set takes fewer culling phases than a dense one (its estimated
+    overdraw is lower), and the frame is the same bit for bit with either
+    phases, or none."""
+    sparse = scene(CASES["perspective"][0], blob(1500, radius=0.01))
+    dense = _scene("perspective")
+    r = paths["splat"]
+    overdraw = {}
+    for name, sc in (("sparse", sparse), ("dense", dense)):
+        gpu = r.prepare(sc)
+        try:
+            (p,) = gpu.passes
+            overdraw[name] = p._overdraw(gpu.view(sc.camera, normals=False, mesh_writes_depth=False))
+        finally:
+            gpu.release()
+    assert overdraw["sparse"] < SpherePass.CULL_OVERDRAW <= overdraw["dense"], overdraw
+    frames = {}
+    for name, (phases, threshold) in {"full": (SpherePass.PHASES, 0.0), "thin": (SpherePass.PHASES, np.inf),
+                                      "none": ((0.0, 1.0), 0.0)}.items():
+        monkeypatch.setattr(SpherePass, "PHASES", phases)
+        monkeypatch.setattr(SpherePass, "CULL_OVERDRAW", threshold)
+        frames[name] = r.render(dense)
+    for name in ("thin", "none"):
+        np.testing.assert_array_equal(frames[name].depth, frames["full"].depth)
+        np.testing.assert_array_equal(frames[name].color, frames["full"].color)
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)

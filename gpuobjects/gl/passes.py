@@ -207,6 +207,10 @@ class SpherePass(Pass):
         """The set's sphere at each position of the GPU's copy (sorted by cell): the splat path's
         per-pixel index i + 1 names sphere ``order[i]``."""
         self._groups_flat = np.concatenate(self._cell_groups)
+        # per cell, the sum of its spheres' squared radii (the frame's overdraw estimate)
+        cell_of = np.repeat(np.arange(len(self._cell_groups)), [int(g[:, 1].sum()) if len(g) else 0
+                                                               for g in self._cell_groups])
+        self._cell_r2 = np.bincount(cell_of, weights=obj.radii[order] ** 2, minlength=len(self._cell_groups))
         self._group_cells = np.repeat(np.arange(len(self._cell_groups)), [len(g) for g in self._cell_groups])
         self.instances = self.buffer(obj.pack()[order])      # sorted by cell (the splat path's order)
         self.path = path
@@ -269,6 +273,26 @@ class SpherePass(Pass):
     """Tests: the depth pass stores every sphere's index at every pixel it hits (but ties), as if
     each store had landed last after a lost race; the resolve must mark every pixel left with a
     wrong index."""
+
+    PHASES_THIN = (0.0, 0.25, 1.0)
+    """The phases of a set whose spheres' projected area is under ``CULL_OVERDRAW`` times its
+    screen rectangle: little of it can be hidden, and each phase costs a pass over the tiles."""
+    CULL_OVERDRAW = 6.0
+
+    def _overdraw(self, view: View) -> float:
+        """The spheres' projected area over the set's screen rectangle (perspective: per cell,
+        its squared radii at the cell's depth; orthographic: at scale)."""
+        cam = view.camera
+        rect = self._screen_rect(view)
+        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
+        if cam.orthographic:
+            scale = cam.height / cam.view_height
+            projected = np.pi * scale ** 2 * self._cell_r2.sum()
+        else:
+            depth = np.maximum((self._cell_centers - cam.eye) @ cam.forward, cam.near)
+            focal = 0.5 * cam.height / np.tan(np.radians(cam.fov_y) / 2.0)
+            projected = np.pi * focal ** 2 * float((self._cell_r2 / depth ** 2).sum())
+        return projected / max(area, 1.0)
 
     TIE_CAPACITY = 4096
     """Ties (a sphere meeting a stored depth equal to its own) settled per frame by their own
@@ -359,7 +383,8 @@ class SpherePass(Pass):
             if g1 == g0:
                 continue
             self._bind_window(base, owned)
-            bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in self.PHASES})
+            phases = self.PHASES if self._overdraw(view) >= self.CULL_OVERDRAW else self.PHASES_THIN
+            bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in phases})
             for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
                 cull = k > 0 or w > 0
                 if cull:
