@@ -225,7 +225,8 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
         gpu = r.prepare(sc)
         try:
             (p,) = gpu.passes
-            overdraw[name] = p._overdraw(gpu.view(sc.camera, normals=False, mesh_writes_depth=False))
+            view = gpu.view(sc.camera, normals=False, mesh_writes_depth=False)
+            overdraw[name] = p._overdraw(view, p._screen_rect(view))
         finally:
             gpu.release()
     assert overdraw["sparse"] < SpherePass.CULL_OVERDRAW <= overdraw["dense"], overdraw

@@ -208,8 +208,7 @@ class SpherePass(Pass):
         per-pixel index i + 1 names sphere ``order[i]``."""
         self._groups_flat = np.concatenate(self._cell_groups)
         # per cell, the sum of its spheres' squared radii (the frame's overdraw estimate)
-        cell_of = np.repeat(np.arange(len(self._cell_groups)), [int(g[:, 1].sum()) if len(g) else 0
-                                                               for g in self._cell_groups])
+        cell_of = np.repeat(np.arange(len(self._cell_groups)), [int(g[:, 1].sum()) for g in self._cell_groups])
         self._cell_r2 = np.bincount(cell_of, weights=obj.radii[order] ** 2, minlength=len(self._cell_groups))
         self._group_cells = np.repeat(np.arange(len(self._cell_groups)), [len(g) for g in self._cell_groups])
         self.instances = self.buffer(obj.pack()[order])      # sorted by cell (the splat path's order)
@@ -279,11 +278,10 @@ class SpherePass(Pass):
     screen rectangle: little of it can be hidden, and each phase costs a pass over the tiles."""
     CULL_OVERDRAW = 6.0
 
-    def _overdraw(self, view: View) -> float:
-        """The spheres' projected area over the set's screen rectangle (perspective: per cell,
-        its squared radii at the cell's depth; orthographic: at scale)."""
+    def _overdraw(self, view: View, rect) -> float:
+        """The spheres' projected area over the set's screen rectangle ``rect`` (``_screen_rect``;
+        perspective: per cell, its squared radii at the cell's depth; orthographic: at scale)."""
         cam = view.camera
-        rect = self._screen_rect(view)
         area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
         if cam.orthographic:
             scale = cam.height / cam.view_height
@@ -379,11 +377,12 @@ class SpherePass(Pass):
         reduce = self.programs.compute(self.TILES, view.defines)
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=self.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
+        rect = self._screen_rect(view)
+        phases = self.PHASES if self._overdraw(view, rect) >= self.CULL_OVERDRAW else self.PHASES_THIN
         for w, ((base, owned), g0, g1) in enumerate(zip(windows, starts, ends)):
             if g1 == g0:
                 continue
             self._bind_window(base, owned)
-            phases = self.PHASES if self._overdraw(view) >= self.CULL_OVERDRAW else self.PHASES_THIN
             bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in phases})
             for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
                 cull = k > 0 or w > 0
@@ -403,7 +402,7 @@ class SpherePass(Pass):
             ties.prog.run_indirect(self._ties)
         self.ctx.memory_barrier()
         defines, uniforms = material_setup(view, self.obj.material)
-        self.ctx.scissor = self._screen_rect(view)
+        self.ctx.scissor = rect
         try:
             mark_all = {"RESOLVE_MARK_ALL": None} if self.MARK_EVERY_PIXEL else {}
             resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},

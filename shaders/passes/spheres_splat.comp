@@ -1,8 +1,8 @@
 // The compute splat path of a sphere set (after Schuetz, Kerbl and Wimmer,
 // "Rendering Point Clouds with Compute Shaders and Vertex Order
 // Optimization", 2021), exact: one invocation per sphere casts the pixel
-// centres of its bounding square (the raster path's, primitives/sphere.glsl,
-// with a margin for rounding only) and keeps per pixel the nearest
+// centres of its box of pixels (splat_box, primitives/sphere_splat.glsl: the
+// projected outline's bounding box) and keeps per pixel the nearest
 // window depth with an atomic on its float bits (positive floats order as
 // their bits). GL has no 64-bit atomics, so the index of the sphere goes in
 // a second word:
@@ -23,12 +23,10 @@
 //                 (atomicMax: ties resolve by index here too).
 // passes/spheres_resolve.frag shades each covered pixel once and writes the
 // exact depth into the shared frame, depth-tested with meshes.
-// The square of a sphere, widened by 1/64 pixel (its rounding is 1e-6 of it)
-// where the raster path's is widened by half a pixel for rasterisation: a
-// 4.5-pixel sphere casts 4 or 5 pixel centres a row instead of 5 or 6. And
-// upright, so that the box of pixels cast is the square's own size.
+// Orthographic boxes are the raster path's square, widened by 1/64 pixel
+// (its rounding is 1e-6 of it) where the raster path widens it by half a
+// pixel for rasterisation; perspective ones, primitives/sphere_splat.glsl.
 #define SPHERE_BOUND_MARGIN (1.0 / 32.0)
-#define SPHERE_SQUARE_UPRIGHT
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>

@@ -79,8 +79,6 @@ bool intersect_sphere(Ray r, Sphere s, vec2 t_range, out Hit h) {
 // SPHERE_BOUND_MARGIN: the widening in half pixels (1 unless a pass defines it
 // before including this file: the splat path, which casts pixel centres
 // itself and needs no margin for rasterisation, only one for rounding).
-// SPHERE_SQUARE_UPRIGHT (the splat path too): the square's edges along the
-// screen's rows and columns instead of across and along the radial direction.
 #ifndef SPHERE_BOUND_MARGIN
 #define SPHERE_BOUND_MARGIN 1.0
 #endif
@@ -113,15 +111,7 @@ vec4 sphere_bound_corner(Sphere s, Camera cam, mat4 clip_from_view, int corner, 
     float k = (s.radius / dist) * (s.radius / dist);
     vec3 c2 = (1.0 - k) * s.center;
     float r2 = s.radius * sqrt(1.0 - k) + SPHERE_BOUND_MARGIN * half_pixel_at(cam, length(c2));
-#ifdef SPHERE_SQUARE_UPRIGHT
-    // Edges along the screen's rows and columns (e1 horizontal): the splat
-    // path casts the square's bounding box of pixels, which for the
-    // tangent-aligned square of a sphere off the diagonal would be up to
-    // twice the square.
-    vec3 e1 = cross(vec3(0.0, 1.0, 0.0), axis);
-#else
     vec3 e1 = cross(axis, vec3(0.0, 0.0, 1.0));
-#endif
     e1 = dot(e1, e1) > 1e-12 ? normalize(e1) : vec3(1.0, 0.0, 0.0);
     vec3 e2 = cross(axis, e1);
     vec3 p = c2 + r2 * (xy.x * e1 + xy.y * e2);
