@@ -27,7 +27,6 @@
 #include <lighting/refraction.glsl>
 #endif
 
-#define INDEX_MARK 0x80000000u
 
 layout(std430, binding = 0) readonly buffer Spheres { vec4 spheres[]; };   // from u_sphere_base on
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };

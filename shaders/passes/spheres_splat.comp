@@ -32,7 +32,6 @@
 #include <primitives/sphere.glsl>
 #include <primitives/sphere_splat.glsl>
 
-#define INDEX_MARK 0x80000000u
 
 layout(local_size_x = 64) in;
 

@@ -11,7 +11,6 @@
 #include <primitives/sphere.glsl>
 #include <primitives/sphere_splat.glsl>
 
-#define INDEX_MARK 0x80000000u      // the resolve sends the pixel to the repair (passes/spheres_splat.comp)
 
 layout(local_size_x = 64) in;
 

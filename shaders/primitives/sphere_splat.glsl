@@ -6,6 +6,10 @@
 #include <common/camera.glsl>
 #include <primitives/sphere.glsl>
 
+// The top bit of a pixel's index word (index + 1, 0 for none): the pixel goes
+// to the repair pass (passes/spheres_splat.comp, SPLAT_PASS 1).
+#define INDEX_MARK 0x80000000u
+
 // The box of pixels the splat path casts for a sphere: `lo`, `hi` in pixels
 // (centres at x + 0.5). Perspective: the bounding box of the projected
 // outline itself, per screen axis from the two tangent lines through the eye
