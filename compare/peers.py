@@ -9,10 +9,17 @@ resolution, the median frame time of
 * gpuobjects, both paths (instanced quads; the compute splat path);
 * VTK's ray-cast ``vtkOpenGLSphereMapper`` (PyPI ``vtk``; offscreen through
   EGL, ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``), ``Render()`` then
-  ``glFinish``;
+  ``glFinish``: with one sample per pixel, as gpuobjects draws, and with the
+  multisampling a ``vtkRenderWindow`` asks for unless told otherwise (8
+  samples asked, 4 given by llvmpipe), which costs VTK about twice the time;
 * pyrender drawing instanced subdivision-1 icospheres (80 triangles per
   sphere; ``OffscreenRenderer.render``, which also reads colour and depth
-  back, so an upper bound of its drawing time).
+  back, so an upper bound of its drawing time), with one sample per pixel:
+  pyrender's main framebuffer has 4 samples, fixed in its code, so its
+  multisampled renderbuffers are made single-sampled here.
+
+Only the one-sample rows count against the targets (``x our best``): the
+same points, radii, camera, resolution and samples.
 
 The peers run in their own processes (each makes its own EGL context
 current). A peer that is not installed is reported as such: ``pip install
@@ -41,11 +48,19 @@ PYRENDER_LIMIT = 150_000
 """Above this many spheres pyrender's icospheres (12 M triangles) take minutes a frame: not run."""
 
 
-def _peer(kind: str, npz: Path, frames: int) -> dict:
+PEERS = ("vtk", "vtk-default", "pyrender", "pyrender-default")
+"""Each peer with one sample per pixel, and with the multisampling it draws with unless told otherwise."""
+LABELS = {"vtk": "VTK vtkOpenGLSphereMapper", "vtk-default": "VTK vtkOpenGLSphereMapper, its default multisampling",
+          "pyrender": "pyrender, instanced icospheres",
+          "pyrender-default": "pyrender, instanced icospheres, its default multisampling"}
+
+
+def _peer(kind: str, npz: Path, frames: int, extra=()) -> dict:
+    """One peer's run in its own process (``kind``: one of ``PEERS``)."""
     env = {**os.environ, "PYOPENGL_PLATFORM": "egl", "VTK_DEFAULT_OPENGL_WINDOW": "vtkEGLRenderWindow"}
     with tempfile.TemporaryDirectory() as tmp:      # a source checkout must not shadow the package
         out = subprocess.run([sys.executable, "-m", "gpuobjects.compare.peers", "--peer", kind, str(npz),
-                              "--frames", str(frames)], capture_output=True, text=True, env=env, cwd=tmp,
+                              "--frames", str(frames), *extra], capture_output=True, text=True, env=env, cwd=tmp,
                              timeout=3600)
     if out.returncode != 0:
         lines = out.stderr.strip().splitlines()
@@ -58,9 +73,12 @@ def _camera_arrays(camera) -> dict:
             "size": np.array(camera.resolution), "near": np.array(camera.near), "far": np.array(camera.far)}
 
 
-def run_vtk(data, frames: int) -> dict:
+def run_vtk(data, frames: int, samples: int = 1, coverage: Path | None = None) -> dict:
+    """VTK's median frame with ``samples`` per pixel (0 or 1: one; None: the window's default);
+    ``coverage``: where to save the frame's covered pixels (.npy, bool, rows top down as
+    ``Frame.coverage``)."""
     import vtk
-    from vtk.util.numpy_support import numpy_to_vtk
+    from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
     points = vtk.vtkPoints()
     points.SetData(numpy_to_vtk(np.ascontiguousarray(data["centers"], dtype=np.float64), deep=True))
@@ -88,6 +106,8 @@ def run_vtk(data, frames: int) -> dict:
     renderer.AddActor(actor)
     window = vtk.vtkRenderWindow()
     window.SetOffScreenRendering(1)
+    if samples is not None:
+        window.SetMultiSamples(0 if samples <= 1 else samples)
     window.AddRenderer(renderer)
     w, h = (int(v) for v in data["size"])
     window.SetSize(w, h)
@@ -104,14 +124,34 @@ def run_vtk(data, frames: int) -> dict:
         window.Render()
         window.WaitForCompletion()
         times.append((time.perf_counter() - start) * 1e3)
+    if coverage is not None:               # the background is black: covered where any channel is not
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(window)
+        grab.Update()
+        image = grab.GetOutput()
+        rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3]
+        np.save(coverage, rgb.max(axis=2)[::-1] > 0)
     capabilities = window.ReportCapabilities()
     gl = next((ln.split(":", 1)[1].strip() for ln in capabilities.splitlines() if "renderer string" in ln), "?")
-    return {"median_ms": statistics.median(times), "renderer": gl, "version": vtk.vtkVersion.GetVTKVersion()}
+    return {"median_ms": statistics.median(times), "renderer": gl, "version": vtk.vtkVersion.GetVTKVersion(),
+            "samples": max(1, window.GetMultiSamples())}
 
 
-def run_pyrender(data, frames: int) -> dict:
+def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | None = None) -> dict:
+    """pyrender's median frame: one sample per pixel (see the module's docstring), or with
+    ``samples=None`` its own 4; ``coverage`` as for :func:`run_vtk`."""
     import pyrender
+    import pyrender.renderer
     import trimesh
+    from OpenGL import GL
+
+    def single_sampled(target, samples, fmt, width, height):
+        GL.glRenderbufferStorageMultisample(target, 0, fmt, width, height)
+
+    if samples is not None:
+        if samples > 1:
+            raise ValueError("pyrender draws with 4 samples or, made so here, with 1")
+        pyrender.renderer.glRenderbufferStorageMultisample = single_sampled
 
     centers, radii = data["centers"], data["radii"]
     ico = trimesh.creation.icosphere(subdivisions=1)
@@ -137,14 +177,20 @@ def run_pyrender(data, frames: int) -> dict:
         times = []
         for _ in range(frames):
             start = time.perf_counter()
-            r.render(scene)
+            _, depth = r.render(scene)
             times.append((time.perf_counter() - start) * 1e3)
+        # the samples of the renderbuffer pyrender draws into, as GL made it
+        GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, r._renderer._main_cb_ms)
+        samples = int(GL.glGetRenderbufferParameteriv(GL.GL_RENDERBUFFER, GL.GL_RENDERBUFFER_SAMPLES))
+        if coverage is not None:
+            np.save(coverage, depth > 0)
     finally:
         r.delete()
-    return {"median_ms": statistics.median(times), "triangles": int(len(ico.faces) * len(centers))}
+    return {"median_ms": statistics.median(times), "triangles": int(len(ico.faces) * len(centers)),
+            "samples": max(1, samples)}
 
 
-def measure(scene_path: Path, frames: int, peers=("vtk", "pyrender"), progress=None) -> list[dict]:
+def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[dict]:
     from gpuobjects import Renderer, load_scene
 
     sc = load_scene(scene_path)
@@ -160,19 +206,18 @@ def measure(scene_path: Path, frames: int, peers=("vtk", "pyrender"), progress=N
         finally:
             gpu.release()
         rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": f"gpuobjects ({path})", "median_ms": ms,
-                     "renderer": base.gl_renderer})
+                     "renderer": base.gl_renderer, "size": list(sc.camera.resolution), "samples": 1})
         if progress:
             progress(rows[-1])
     with tempfile.TemporaryDirectory() as tmp:
         npz = Path(tmp) / "set.npz"
         np.savez(npz, centers=obj.centers, radii=obj.radii, **_camera_arrays(sc.camera))
         for peer in peers:
-            if peer == "pyrender" and len(obj) > PYRENDER_LIMIT:
+            if peer.startswith("pyrender") and len(obj) > PYRENDER_LIMIT:
                 result = {"error": f"not run above {PYRENDER_LIMIT:,} spheres (minutes per frame)"}
             else:
-                result = _peer(peer, npz, frames if peer == "vtk" else max(3, frames // 4))
-            label = {"vtk": "VTK vtkOpenGLSphereMapper", "pyrender": "pyrender, instanced icospheres"}[peer]
-            rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": label, **result})
+                result = _peer(peer, npz, max(3, frames // 4) if peer.startswith("pyrender") else frames)
+            rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": LABELS[peer], **result})
             if progress:
                 progress(rows[-1])
     best = min(r["median_ms"] for r in rows if r["peer"].startswith("gpuobjects"))
@@ -185,15 +230,18 @@ def measure(scene_path: Path, frames: int, peers=("vtk", "pyrender"), progress=N
 
 def markdown(rows, frames) -> str:
     renderer = next(r["renderer"] for r in rows if r.get("renderer"))
-    lines = [f"GL_RENDERER: {renderer}; 512 x 512, median of {frames} frames (pyrender: of {max(3, frames // 4)}); "
-             f"{date.today()}; `python -m gpuobjects.compare.peers`.", "",
-             "| scene | spheres | renderer | median ms | fps | x our best |", "|---|---|---|---|---|---|"]
+    sizes = sorted({tuple(r["size"]) for r in rows if "size" in r})
+    lines = [f"GL_RENDERER: {renderer}; {', '.join(f'{w} x {h}' for w, h in sizes)}, median of {frames} frames (pyrender: of {max(3, frames // 4)}); "
+             f"{date.today()}; `python -m gpuobjects.compare.peers`. The targets count the one-sample rows: "
+             "gpuobjects draws one sample per pixel.", "",
+             "| scene | spheres | renderer | samples | median ms | fps | x our best |", "|---|---|---|---|---|---|---|"]
     for r in rows:
+        samples = r.get("samples", 1)
         if "median_ms" in r:
-            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | {r['median_ms']:.1f} | {r['fps']:.1f} | "
-                         f"{r['times_ours']:.1f} |")
+            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | {samples} | {r['median_ms']:.1f} | "
+                         f"{r['fps']:.1f} | {r['times_ours']:.1f} |")
         else:
-            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | – | – | {r['error']} |")
+            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | | – | – | {r['error']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -202,11 +250,16 @@ def main(argv=None) -> int:
     p.add_argument("scenes", nargs="*", type=Path)
     p.add_argument("--frames", type=int, default=20)
     p.add_argument("-o", "--output", type=Path)
-    p.add_argument("--peer", help=argparse.SUPPRESS)
+    p.add_argument("--peer", choices=PEERS, help=argparse.SUPPRESS)
+    p.add_argument("--coverage", type=Path, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.peer:                           # the child process: one peer on one saved set
         data = dict(np.load(a.scenes[0]))
-        result = (run_vtk if a.peer == "vtk" else run_pyrender)(data, a.frames)
+        samples = None if a.peer.endswith("-default") else 1
+        if a.peer.startswith("pyrender"):
+            result = run_pyrender(data, a.frames, samples=samples, coverage=a.coverage)
+        else:
+            result = run_vtk(data, a.frames, samples=samples, coverage=a.coverage)
         print(json.dumps(result))
         return 0
     from gpuobjects.errors import InputError

@@ -1,0 +1,61 @@
+"""The sphere-set benchmark's peers (gpuobjects.compare.peers): each draws the
+same points, radii and camera as gpuobjects, and the rows that count against
+the targets have one sample per pixel, as gpuobjects does. VTK's rows are
+skipped where VTK is not installed (``pip install -e '.[peers]'``)."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+from builders import Camera, scene
+from gpuobjects import SphereSet
+from gpuobjects.compare import peers
+from gpuobjects.loaders import generate_points
+
+CAMERA = Camera(eye=[0.3, 0.4, 3.2], target=[0, 0, 0], fov_y=40, near=0.1, far=10, resolution=(160, 128))
+
+
+def _spheres():
+    rng = np.random.default_rng(4)
+    return SphereSet(generate_points("blob", 300, 4), 0.12 * rng.uniform(0.6, 1.4, 300))
+
+
+@pytest.mark.parametrize("kind", peers.PEERS)
+def test_each_peer_draws_our_picture_with_the_samples_its_row_says(renderer, tmp_path, kind):
+    if kind.startswith("vtk") and importlib.util.find_spec("vtk") is None:
+        pytest.skip("VTK is not installed: pip install -e '.[peers]'")
+    sc = scene(CAMERA, _spheres())
+    ours = renderer.render(sc).coverage.astype(bool)
+    npz = tmp_path / "set.npz"
+    (obj,) = sc.objects
+    np.savez(npz, centers=obj.centers, radii=obj.radii, **peers._camera_arrays(sc.camera))
+    result = peers._peer(kind, npz, 1, ["--coverage", str(tmp_path / "coverage.npy")])
+    assert "error" not in result, result
+    theirs = np.load(tmp_path / "coverage.npy")
+    assert theirs.shape == ours.shape and ours.sum() > 4000
+    if kind.startswith("vtk"):          # ray cast as ours: the same outline, to the silhouette's pixels
+        assert (theirs ^ ours).sum() <= 0.02 * ours.sum()
+    else:                               # icospheres: inscribed polygons, up to 12 % short of each disc
+        assert (theirs & ~ours).sum() <= 0.01 * ours.sum()
+        assert theirs.sum() >= 0.85 * ours.sum()
+    if kind.endswith("-default"):       # the multisampling that the one-sample rows leave out
+        assert result["samples"] > 1
+    else:
+        assert result["samples"] == 1
+
+
+def test_the_table_states_samples_and_counts_ours_as_the_best():
+    rows = [{"scene": "s", "spheres": 10, "peer": "gpuobjects (splat)", "median_ms": 2.0, "renderer": "r",
+             "size": [64, 48], "samples": 1},
+            {"scene": "s", "spheres": 10, "peer": "VTK", "median_ms": 5.0, "samples": 4},
+            {"scene": "s", "spheres": 10, "peer": "pyrender", "error": "not installed"}]
+    for r in rows:
+        if "median_ms" in r:
+            r["fps"], r["times_ours"] = 1e3 / r["median_ms"], r["median_ms"] / 2.0
+    text = peers.markdown(rows, 20)
+    assert "64 x 48" in text and "512 x 512" not in text
+    assert "| s | 10 | VTK | 4 | 5.0 | 200.0 | 2.5 |" in text
+    assert "| s | 10 | pyrender | | – | – | not installed |" in text
