@@ -10,6 +10,7 @@ the set.
 
 from __future__ import annotations
 
+import dataclasses
 import gzip
 
 import numpy as np
@@ -241,6 +242,59 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
         np.testing.assert_array_equal(frames[name].color, frames["full"].color)
 
 
+def _orbit(cam, degrees):
+    """``cam`` turned about its target's vertical axis."""
+    a = np.radians(degrees)
+    d = np.asarray(cam.eye, dtype=float) - np.asarray(cam.target, dtype=float)
+    d = np.array([d[0] * np.cos(a) + d[2] * np.sin(a), d[1], -d[0] * np.sin(a) + d[2] * np.cos(a)])
+    return dataclasses.replace(cam, eye=tuple(np.asarray(cam.target, dtype=float) + d))
+
+
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it"])
+@pytest.mark.parametrize("capacity", ["list", "full list"])
+def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, case, capacity, monkeypatch):
+    """A dense set of spheres of a few pixels: each frame lists the spheres it
+    shows, once each; the next frame of the same size casts them first, then
+    the rest culled, the survivors of each cull compacted (or, beyond the
+    survivors' list, cast where they are). Frame after frame, camera moved or
+    not, each is bit for bit the frame of a fresh draw without either."""
+    sc = _scene(case)
+    r = paths["splat"]
+    cams = [sc.camera, sc.camera, _orbit(sc.camera, 25.0), _orbit(sc.camera, 25.0), sc.camera]
+    monkeypatch.setattr(SpherePass, "TWO_PHASE", False)
+    monkeypatch.setattr(SpherePass, "COMPACT", False)
+    fresh = [r.render(sc, cam) for cam in cams[:3]]
+    fresh = [fresh[0], fresh[0], fresh[2], fresh[2], fresh[0]]
+    monkeypatch.setattr(SpherePass, "TWO_PHASE", True)
+    monkeypatch.setattr(SpherePass, "COMPACT", True)
+    if capacity == "full list":
+        monkeypatch.setattr(SpherePass, "SURVIVOR_CAPACITY", 7)
+    gpu = r.prepare(sc)
+    try:
+        (p,) = [p for p in gpu.passes if isinstance(p, SpherePass)]
+        size = (sc.camera.width, sc.camera.height)
+        target = r.target(*size)
+        for k, (cam, want) in enumerate(zip(cams, fresh)):
+            r.draw(gpu, cam, target)
+            f = target.read(cam)
+            np.testing.assert_array_equal(f.object_id, want.object_id, err_msg=f"frame {k}")
+            np.testing.assert_array_equal(f.depth, want.depth, err_msg=f"frame {k}")
+            np.testing.assert_array_equal(f.color, want.color, err_msg=f"frame {k}")
+            # the list the next frame starts from: each sphere some pixel holds, once
+            seen = p._seen[size]
+            index = np.frombuffer(p._frame_buffers[size][1].read(), dtype=np.uint32) & 0x7FFFFFFF
+            shown = np.unique(index[index > 0]) - 1
+            header = np.frombuffer(seen["lists"][seen["last"]].read(16), dtype=np.uint32)
+            listed = np.frombuffer(seen["lists"][seen["last"]].read(4 * int(header[3]), offset=16), dtype=np.uint32)
+            assert header[3] == len(shown) > 100 and header[0] == -(-len(shown) // 64)
+            np.testing.assert_array_equal(np.sort(listed), shown)
+            bits = np.unpackbits(np.frombuffer(seen["bits"][seen["last"]].read(), dtype=np.uint8),
+                                 bitorder="little")[:p.count]
+            np.testing.assert_array_equal(np.flatnonzero(bits), shown)
+    finally:
+        gpu.release()
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)
@@ -263,8 +317,13 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         (p,) = gpu.passes
         groups = 8 * sum(len(g) for g in p._cell_groups)      # (first, count) per work group of <= 64
         assert groups <= 8 * (20000 // 64 + len(p._cell_groups))
-        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + 4 * (-(-20000 // 32)) + groups \
-                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY           # the repair's commands; the ties' list
+        bits = 4 * (-(-20000 // 32))
+        survivors = 16 + 4 * 20000                                  # the culls' survivors
+        # the spheres a frame shows, two lists of at most one per pixel and their bits
+        seen = 2 * (16 + 4 * 80 * 64) + 2 * bits
+        assert list(p._seen) == [(80, 64)]
+        assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + bits + groups \
+                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY + survivors + seen  # the repair's commands; the ties
     finally:
         gpu.release()
 

@@ -183,6 +183,7 @@ class SpherePass(Pass):
     SPLAT = "passes/spheres_splat.comp"
     TILES = "passes/spheres_tiles.comp"
     TIES = "passes/spheres_ties.comp"
+    SEEN = "passes/spheres_seen.comp"
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
     REPAIR_TILES = "passes/spheres_tiles.vert"
@@ -215,6 +216,7 @@ class SpherePass(Pass):
         self.path = path
         self.max_side = float(max_side)
         self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
+        self._seen: dict[tuple[int, int], dict] = {}
         self._big = None
 
     CELL_SPHERES = 256
@@ -292,6 +294,36 @@ class SpherePass(Pass):
             projected = np.pi * focal ** 2 * float((self._cell_r2 / depth ** 2).sum())
         return projected / max(area, 1.0)
 
+    TWO_PHASE = True
+    """Dense sets (see ``CULL_OVERDRAW``) drawn by one window: the spheres the last frame of the
+    same size showed are cast first, unculled, and the rest after them against the tiles they
+    leave (``passes/spheres_seen.comp``); the frame is the same either way."""
+
+    SEEN_ROWS = 16
+    """Pixels of a column per invocation of ``passes/spheres_seen.comp`` (8: 1.24 ms on the
+    molecule; 16: 1.02; 32: 1.05)."""
+
+    def _seen_buffers(self, size, pixels: int) -> dict:
+        """Per frame size: two lists of the spheres a frame showed (16 bytes of header, 4 per
+        entry: a sphere is listed once, for a pixel of its own, so at most ``min(spheres, pixels)``)
+        and their bits, one pair written while the other, the last frame's, is read."""
+        if size not in self._seen:
+            capacity = min(self.count, pixels)
+            words = -(-self.count // 32)
+            self._seen[size] = {"lists": [self.reserve(16 + 4 * capacity) for _ in range(2)],
+                                "bits": [self.reserve(4 * words) for _ in range(2)], "last": None}
+        return self._seen[size]
+
+    COMPACT = True
+    """Each culled phase in two dispatches: the cull lists the spheres it leaves, and the second
+    casts them 64 to a work group (``SPLAT_COMPACT``)."""
+    COMPACT_PIXELS = 12.0
+    """Compaction and the two phases only where a sphere covers this many pixels on average
+    (estimated per frame): measured, the molecule's 124 and 99,130 spheres' 60 gain a third of the
+    frame; the million's 3 and the bunny's 16 (not dense) lose time to the extra passes."""
+    SURVIVOR_CAPACITY = 1 << 20
+    """Entries of that list (4 bytes each); a survivor beyond them is cast by the cull's dispatch."""
+
     TIE_CAPACITY = 4096
     """Ties (a sphere meeting a stored depth equal to its own) settled per frame by their own
     pass, 16 bytes each; beyond them, the whole frame goes through the repair."""
@@ -342,6 +374,7 @@ class SpherePass(Pass):
             self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
             self._commands = self.reserve(4 * 8 * len(windows))
             self._ties = self.reserve(16 + 16 * self.TIE_CAPACITY)
+            self._survivors = self.reserve(16 + 4 * min(self.count, self.SURVIVOR_CAPACITY))
         # the cells nearest first: their groups in that order, window by window
         cell_depth = (self._cell_centers - cam.eye) @ cam.forward
         groups = self._groups_flat[np.argsort(cell_depth[self._group_cells], kind="stable")]
@@ -367,31 +400,67 @@ class SpherePass(Pass):
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
         self._ties.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
         for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles, tile_marks,
-                                       self._commands, tile_list, self._ties), start=1):
+                                       self._commands, tile_list, self._ties, None, None, self._survivors),
+                                      start=1):
+            if buf is None:
+                continue
             buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
         view_from_object = gl_matrix(view.view_from(self.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
                                                           "u_depth_scale", "u_clip_from_view")}
         late = {"SPLAT_LATE_STORES": None} if self.LATE_STORES else {}
-        splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, **late})
         reduce = self.programs.compute(self.TILES, view.defines)
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=self.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
         rect = self._screen_rect(view)
-        phases = self.PHASES if self._overdraw(view, rect) >= self.CULL_OVERDRAW else self.PHASES_THIN
+        overdraw = self._overdraw(view, rect)
+        dense = overdraw >= self.CULL_OVERDRAW
+        phases = self.PHASES if dense else self.PHASES_THIN
+        # dense sets of spheres of a few pixels and more: the culled phases compacted, and the spheres
+        # the last frame showed drawn first (tiny spheres cost more in the extra passes than they save)
+        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
+        compacted = dense and overdraw * area / self.count >= self.COMPACT_PIXELS
+        seen = self._seen_buffers(size, cam.width * cam.height) if compacted and self.TWO_PHASE and \
+            len(windows) == 1 else None
+        listed = seen is not None and seen["last"] is not None
+        skip = {"SPLAT_SKIP_LISTED": None} if listed else {}
+        splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, **skip, **late})
+        cast_list = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_LISTED": None,
+                                                       **late}) if compacted else None
+        compact = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_COMPACT": None, **skip,
+                                                     **late}) if self.COMPACT and compacted else None
+        if listed:                          # first the spheres the last frame showed, unculled
+            self.instances.bind_to_storage_buffer(0)
+            seen["lists"][seen["last"]].bind_to_storage_buffer(11)
+            seen["bits"][seen["last"]].bind_to_storage_buffer(12)
+            cast_list.set(**common, u_group_offset=0, u_cull=0, u_sphere_base=0)
+            cast_list.prog.run_indirect(seen["lists"][seen["last"]])
+            self.ctx.memory_barrier()
+        survivors_capacity = min(self.count, self.SURVIVOR_CAPACITY)
         for w, ((base, owned), g0, g1) in enumerate(zip(windows, starts, ends)):
             if g1 == g0:
                 continue
             self._bind_window(base, owned)
             bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in phases})
             for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
-                cull = k > 0 or w > 0
+                cull = k > 0 or w > 0 or listed
                 if cull:
                     reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
                     reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
                     self.ctx.memory_barrier()
-                splat.set(**common, u_group_offset=first, u_cull=int(cull), u_sphere_base=base)
-                splat.prog.run(last - first)
+                if cull and compact is not None:
+                    # the survivors of the cull listed, then cast 64 to a group
+                    self._survivors.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+                    compact.set(**common, u_group_offset=first, u_cull=1, u_sphere_base=base,
+                                u_survivor_capacity=survivors_capacity)
+                    compact.prog.run(last - first)
+                    self.ctx.memory_barrier()
+                    self._survivors.bind_to_storage_buffer(11)
+                    cast_list.set(**common, u_group_offset=0, u_cull=0, u_sphere_base=base)
+                    cast_list.prog.run_indirect(self._survivors)
+                else:
+                    splat.set(**common, u_group_offset=first, u_cull=int(cull), u_sphere_base=base)
+                    splat.prog.run(last - first)
                 self.ctx.memory_barrier()
         # the ties the depth pass listed: the larger index where their depth stayed
         ties = self.programs.compute(self.TIES, view.defines)
@@ -433,6 +502,8 @@ class SpherePass(Pass):
                                                                 first=w)
         finally:
             self.ctx.scissor = None
+        if seen is not None:                # the spheres this frame shows, for the next
+            self._list_seen(view, seen, rect)
         if self.count > capacity and self.wide_spheres() > capacity:
             # the list overflowed (only possible beyond BIG_CAPACITY spheres): draw them all by quads too
             self.path = "quads"
@@ -449,6 +520,22 @@ class SpherePass(Pass):
             quads.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object,
                       u_sphere_base=base, u_sphere_owned=owned)
             self.vertex_array(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
+
+    def _list_seen(self, view: View, seen: dict, rect) -> None:
+        cam = view.camera
+        write = 0 if seen["last"] is None else 1 - seen["last"]
+        lst, bits = seen["lists"][write], seen["bits"][write]
+        lst.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+        self.raw.fill_buffer(bits, 0)
+        lst.bind_to_storage_buffer(11)
+        bits.bind_to_storage_buffer(12)
+        x, y, w, h = rect if rect is not None else (0, 0, cam.width, cam.height)
+        program = self.programs.compute(self.SEEN, {**view.defines, "SEEN_ROWS": self.SEEN_ROWS})
+        program.set(u_resolution=view.uniforms["u_resolution"], u_rect=(x, y, w, h))
+        self.ctx.memory_barrier()
+        program.prog.run(max(-(-(w * -(-h // self.SEEN_ROWS)) // 64), 1))
+        self.ctx.memory_barrier()
+        seen["last"] = write
 
     def _screen_rect(self, view: View):
         """The pixels the set's bounding box can cover (x, y, w, h), or None for all."""

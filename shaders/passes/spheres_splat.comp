@@ -17,6 +17,16 @@
 //                 Spheres whose square is wider than u_max_side pixels, or
 //                 that need the whole viewport, go to the raster path's
 //                 indirect draw instead (u_big);
+//                 SPLAT_COMPACT: a culled phase in two dispatches; this one
+//                 lists the spheres the tiles do not hide, and the second
+//                 (SPLAT_LISTED) casts them, 64 to a work group: cast where
+//                 they lie, the few survivors among many hidden spheres would
+//                 each hold a whole SIMD batch of lanes through its box.
+//                 SPLAT_LISTED: the spheres of a list, unculled: the
+//                 survivors, or those the last frame of this size showed
+//                 (passes/spheres_seen.comp), cast first as the occluders;
+//                 SPLAT_SKIP_LISTED: the cells' groups after those, skipping
+//                 them, so each sphere is cast once.
 //   SPLAT_PASS 1: the repair, dispatched indirectly and only when the
 //                 resolve marked a pixel: at each marked pixel, the sphere
 //                 whose hit equals the stored depth writes its index + 1
@@ -78,6 +88,33 @@ layout(std430, binding = 10) buffer Ties {
 };
 uniform uint u_tie_capacity;
 #endif
+#ifdef SPLAT_LISTED
+// The spheres the last frame of this size showed, and their count.
+layout(std430, binding = 11) readonly buffer Listed {
+    uint listed_groups;
+    uint listed_groups_y;
+    uint listed_groups_z;
+    uint listed_count;
+    uint listed[];
+};
+#endif
+#ifdef SPLAT_COMPACT
+// The spheres this phase's cull leaves, for the SPLAT_LISTED dispatch (a
+// DispatchIndirectCommand of one group per 64, the count, the spheres).
+// Beyond the capacity a survivor is cast here, as without the list.
+layout(std430, binding = 13) buffer Survivors {
+    uint survivor_groups;
+    uint survivor_groups_y;
+    uint survivor_groups_z;
+    uint survivor_count;
+    uint survivors[];
+};
+uniform uint u_survivor_capacity;
+#endif
+#ifdef SPLAT_SKIP_LISTED
+// One bit per sphere: whether it is in the last frame's list.
+layout(std430, binding = 12) readonly buffer ListedBits { uint listed_bits[]; };
+#endif
 #if SPLAT_PASS == 1
 // Non-zero in each 8 x 8 tile where the resolve marked a pixel.
 layout(std430, binding = 7) readonly buffer TileMarks { uint tile_marks[]; };
@@ -100,9 +137,17 @@ uniform int u_tiles_x;
 #endif
 
 void main() {
+#ifdef SPLAT_LISTED
+    if (gl_GlobalInvocationID.x >= listed_count) return;
+    uint i = listed[gl_GlobalInvocationID.x];
+#else
     uvec2 group = groups[gl_WorkGroupID.x + u_group_offset];
     if (gl_LocalInvocationID.x >= group.y) return;
     uint i = group.x + gl_LocalInvocationID.x;
+#endif
+#ifdef SPLAT_SKIP_LISTED
+    if ((listed_bits[i >> 5] & (1u << (i & 31u))) != 0u) return;     // cast already, from the list
+#endif
 #if SPLAT_PASS == 1
     if ((won[i >> 5] & (1u << (i & 31u))) == 0u) return;     // before its bounds: most spheres end here
 #endif
@@ -142,6 +187,14 @@ void main() {
             }
         }
         if (hidden) return;
+#ifdef SPLAT_COMPACT
+        uint slot = atomicAdd(survivor_count, 1u);
+        if (slot < u_survivor_capacity) {
+            survivors[slot] = i;
+            if (slot % 64u == 0u) atomicAdd(survivor_groups, 1u);
+            return;
+        }
+#endif
     }
 #endif
 #if SPLAT_PASS == 1
