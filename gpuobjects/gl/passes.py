@@ -218,6 +218,7 @@ class SpherePass(Pass):
         self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
         self._seen: dict[tuple[int, int], dict] = {}
         self._big = None
+        self._survivors = None
 
     CELL_SPHERES = 256
     """About this many spheres per cell of the grid that orders the splat path's work."""
@@ -374,7 +375,6 @@ class SpherePass(Pass):
             self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
             self._commands = self.reserve(4 * 8 * len(windows))
             self._ties = self.reserve(16 + 16 * self.TIE_CAPACITY)
-            self._survivors = self.reserve(16 + 4 * min(self.count, self.SURVIVOR_CAPACITY))
         # the cells nearest first: their groups in that order, window by window
         cell_depth = (self._cell_centers - cam.eye) @ cam.forward
         groups = self._groups_flat[np.argsort(cell_depth[self._group_cells], kind="stable")]
@@ -400,10 +400,7 @@ class SpherePass(Pass):
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
         self._ties.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
         for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles, tile_marks,
-                                       self._commands, tile_list, self._ties, None, None, self._survivors),
-                                      start=1):
-            if buf is None:
-                continue
+                                       self._commands, tile_list, self._ties), start=1):
             buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
         view_from_object = gl_matrix(view.view_from(self.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
@@ -429,6 +426,10 @@ class SpherePass(Pass):
                                                        **late}) if compacted else None
         compact = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_COMPACT": None, **skip,
                                                      **late}) if self.COMPACT and compacted else None
+        if compacted and self._survivors is None:
+            self._survivors = self.reserve(16 + 4 * min(self.count, self.SURVIVOR_CAPACITY))
+        if compacted:
+            self._survivors.bind_to_storage_buffer(13)
         if listed:                          # first the spheres the last frame showed, unculled
             self.instances.bind_to_storage_buffer(0)
             seen["lists"][seen["last"]].bind_to_storage_buffer(11)
