@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
 import time
@@ -62,6 +63,8 @@ def cmd_render(args) -> int:
 def cmd_bench(args) -> int:
     if args.frames < 1 or args.warmup < 0:
         raise InputError("--frames must be >= 1 and --warmup >= 0")
+    if not math.isfinite(args.orbit):
+        raise InputError("--orbit must be a finite number of degrees")
     scene, camera = _scene_and_camera(args)
     t0 = time.perf_counter()
     renderer = _renderer(args)
@@ -71,13 +74,18 @@ def cmd_bench(args) -> int:
     renderer.draw(gpu_scene, camera, target)
     renderer.ctx.finish()
     first_frame_ms = (time.perf_counter() - t0) * 1e3
-    times = renderer.time_frames(gpu_scene, camera, target, args.frames, args.warmup)
+    cameras = None
+    if args.orbit:                      # the eye turning about the target, from the first frame's view on
+        from .viewer import orbit
+        cameras = [orbit(camera, math.radians(args.orbit * k), 0.0) for k in range(1, args.warmup + args.frames + 1)]
+    times = renderer.time_frames(gpu_scene, camera, target, args.frames, args.warmup, cameras=cameras)
     result = {
         "scene": str(scene.path),
         "width": camera.width,
         "height": camera.height,
         "frames": args.frames,
         "warmup": args.warmup,
+        "orbit_degrees": args.orbit,
         "median_ms": statistics.median(times),
         "min_ms": min(times),
         "max_ms": max(times),
@@ -96,7 +104,7 @@ def cmd_bench(args) -> int:
     else:
         print(f"{result['scene']}: {camera.width}x{camera.height}, median {result['median_ms']:.2f} ms "
               f"({result['fps']:.1f} fps), min {result['min_ms']:.2f}, max {result['max_ms']:.2f} ms over "
-              f"{args.frames} frames on {result['renderer']}")
+              f"{args.frames} frames on {result['renderer']}" + (f", turning {args.orbit:g} degrees a frame" if args.orbit else ""))
     gpu_scene.release()
     return 0
 
@@ -267,6 +275,10 @@ def build_parser() -> argparse.ArgumentParser:
     scene_args(bench)
     bench.add_argument("--frames", type=int, default=20)
     bench.add_argument("--warmup", type=int, default=3)
+    bench.add_argument("--orbit", type=float, default=0.0, metavar="DEGREES",
+                       help="turn the eye this many degrees about the target every frame, warm-up included "
+                            "(default 0: the scene's camera throughout); what the splat path keeps from the "
+                            "last frame is measured as it fares under motion")
     bench.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     bench.set_defaults(func=cmd_bench)
 

@@ -66,6 +66,7 @@ def test_bad_input_exits_2_with_located_message_and_writes_nothing(tmp_path):
     (["render", "missing.toml", "-o", "x.png"], "not found"),
     (["render", "-o", "x.png", "--height", "0"], "--height must be at least 1"),
     (["bench", "--frames", "0"], "--frames"),
+    (["bench", "--orbit", "nan"], "--orbit"),
 ])
 def test_bad_options_exit_2(tmp_path, args, words):
     r = run(*args, cwd=tmp_path)
@@ -90,6 +91,28 @@ def test_bench_json(tmp_path, renderer):
     assert result["objects"] == {"mesh": 3, "sphere": 3}
     assert result["frames"] == 3 and result["min_ms"] <= result["median_ms"] <= result["max_ms"]
     assert result["width"] == 128 and result["height"] == 80
+
+
+def test_bench_orbit_turns_the_eye_every_frame(tmp_path, renderer, monkeypatch):
+    r = run("bench", "--frames", 2, "--warmup", 1, "--json", "--width", 64, "--orbit", 30, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["orbit_degrees"] == 30.0
+    # each draw, warm-up first, gets its own camera: the eye 30 degrees further about the target
+    from gpuobjects import load_scene
+    from gpuobjects.viewer import orbit
+    sc = load_scene(default_scene_path())
+    cams = [orbit(sc.camera, np.radians(30.0 * k), 0.0) for k in range(1, 4)]
+    drawn = []
+    monkeypatch.setattr(type(renderer), "draw", lambda self, gpu, cam, target: drawn.append(cam.eye))
+    times = renderer.time_frames(None, sc.camera, None, 2, 1, cameras=cams)
+    assert len(times) == 2
+    np.testing.assert_array_equal(np.array(drawn), np.array([c.eye for c in cams]))
+    up = sc.camera.up / np.linalg.norm(sc.camera.up)
+    offsets = [c.eye - c.target for c in [sc.camera, *cams]]
+    flat = [o - (o @ up) * up for o in offsets]         # about the up axis: the same height, 30 degrees on
+    turns = [np.degrees(np.arccos(a @ b / np.linalg.norm(a) / np.linalg.norm(b))) for a, b in zip(flat, flat[1:])]
+    np.testing.assert_allclose(turns, 30.0, rtol=1e-9)
+    np.testing.assert_allclose([o @ up for o in offsets], offsets[0] @ up, rtol=1e-12)
 
 
 def test_bench_json_counts_the_shader_variants_of_the_figure_5_scene(tmp_path, renderer):

@@ -10,7 +10,6 @@ the set.
 
 from __future__ import annotations
 
-import dataclasses
 import gzip
 
 import numpy as np
@@ -23,6 +22,7 @@ from gpuobjects.gl.passes import SpherePass
 from gpuobjects.loaders import generate_points, load_points, pdb_element
 from gpuobjects.reference import unstable_pixels
 from gpuobjects.resources import scene_dir
+from gpuobjects.viewer import orbit
 from test_scene import CAMERA, error_of
 
 from conftest import interior
@@ -242,14 +242,6 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
         np.testing.assert_array_equal(frames[name].color, frames["full"].color)
 
 
-def _orbit(cam, degrees):
-    """``cam`` turned about its target's vertical axis."""
-    a = np.radians(degrees)
-    d = np.asarray(cam.eye, dtype=float) - np.asarray(cam.target, dtype=float)
-    d = np.array([d[0] * np.cos(a) + d[2] * np.sin(a), d[1], -d[0] * np.sin(a) + d[2] * np.cos(a)])
-    return dataclasses.replace(cam, eye=tuple(np.asarray(cam.target, dtype=float) + d))
-
-
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it"])
 @pytest.mark.parametrize("capacity", ["list", "full list"])
 def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, case, capacity, monkeypatch):
@@ -260,7 +252,8 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
     not, each is bit for bit the frame of a fresh draw without either."""
     sc = _scene(case)
     r = paths["splat"]
-    cams = [sc.camera, sc.camera, _orbit(sc.camera, 25.0), _orbit(sc.camera, 25.0), sc.camera]
+    turned = orbit(sc.camera, np.radians(25.0), 0.0)
+    cams = [sc.camera, sc.camera, turned, turned, sc.camera]
     monkeypatch.setattr(SpherePass, "TWO_PHASE", False)
     monkeypatch.setattr(SpherePass, "COMPACT", False)
     fresh = [r.render(sc, cam) for cam in cams[:3]]

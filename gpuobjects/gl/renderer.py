@@ -269,19 +269,23 @@ class Renderer:
         ctx.enable_direct(GL_CLIP_DISTANCE0)
 
     def time_frames(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, frames: int,
-                    warmup: int = 0) -> list[float]:
+                    warmup: int = 0, cameras=None) -> list[float]:
         """Milliseconds of ``frames`` draws after ``warmup`` untimed ones, each
         the wall clock around draw + glFinish (on llvmpipe GL time queries end
-        before the deferred rasterisation runs, so they would under-report)."""
+        before the deferred rasterisation runs, so they would under-report).
+        ``cameras``: a camera per draw, warm-up first, in place of ``camera``
+        (a moving view: ``gpuobjects bench --orbit``)."""
         import time
 
+        views = iter(cameras) if cameras is not None else None
         for _ in range(warmup):
-            self.draw(gpu_scene, camera, target)
+            self.draw(gpu_scene, next(views) if views else camera, target)
         self.ctx.finish()
         times = []
         for _ in range(frames):
+            view = next(views) if views else camera
             start = time.perf_counter()
-            self.draw(gpu_scene, camera, target)
+            self.draw(gpu_scene, view, target)
             self.ctx.finish()
             times.append((time.perf_counter() - start) * 1e3)
         return times
