@@ -426,8 +426,11 @@ class SpherePass(Pass):
                                                        **late}) if compacted else None
         compact = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_COMPACT": None, **skip,
                                                      **late}) if self.COMPACT and compacted else None
+        # (within one storage block, as the windows are)
+        survivors_capacity = min(self.count, self.SURVIVOR_CAPACITY,
+                                 (self.storage_limit - 16) // 4 if self.storage_limit else self.count)
         if compacted and self._survivors is None:
-            self._survivors = self.reserve(16 + 4 * min(self.count, self.SURVIVOR_CAPACITY))
+            self._survivors = self.reserve(16 + 4 * survivors_capacity)
         if compacted:
             self._survivors.bind_to_storage_buffer(13)
         if listed:                          # first the spheres the last frame showed, unculled
@@ -437,7 +440,6 @@ class SpherePass(Pass):
             cast_list.set(**common, u_group_offset=0, u_cull=0, u_sphere_base=0)
             cast_list.prog.run_indirect(seen["lists"][seen["last"]])
             self.ctx.memory_barrier()
-        survivors_capacity = min(self.count, self.SURVIVOR_CAPACITY)
         for w, ((base, owned), g0, g1) in enumerate(zip(windows, starts, ends)):
             if g1 == g0:
                 continue
