@@ -217,7 +217,8 @@ def test_splat_ties_beyond_their_list_go_through_the_repair(paths, monkeypatch):
 def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
     """A sparse set takes fewer culling phases than a dense one (its estimated
     overdraw is lower), and the frame is the same bit for bit with either
-    phases, or none."""
+    phases, or none, and with the work groups culled whole by their bounds or
+    not."""
     sparse = scene(CASES["perspective"][0], blob(1500, radius=0.01))
     dense = _scene("perspective")
     r = paths["splat"]
@@ -232,12 +233,15 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
             gpu.release()
     assert overdraw["sparse"] < SpherePass.CULL_OVERDRAW <= overdraw["dense"], overdraw
     frames = {}
-    for name, (phases, threshold) in {"full": (SpherePass.PHASES, 0.0), "thin": (SpherePass.PHASES, np.inf),
-                                      "none": ((0.0, 1.0), 0.0)}.items():
+    for name, (phases, threshold, groups) in {"full": (SpherePass.PHASES, 0.0, True),
+                                              "thin": (SpherePass.PHASES, np.inf, True),
+                                              "none": ((0.0, 1.0), 0.0, True),
+                                              "no group cull": (SpherePass.PHASES, 0.0, False)}.items():
         monkeypatch.setattr(SpherePass, "PHASES", phases)
         monkeypatch.setattr(SpherePass, "CULL_OVERDRAW", threshold)
+        monkeypatch.setattr(SpherePass, "GROUP_CULL", groups)
         frames[name] = r.render(dense)
-    for name in ("thin", "none"):
+    for name in ("thin", "none", "no group cull"):
         np.testing.assert_array_equal(frames[name].depth, frames["full"].depth)
         np.testing.assert_array_equal(frames[name].color, frames["full"].color)
 
@@ -288,6 +292,26 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
         gpu.release()
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_each_group_bound_holds_its_spheres(seed):
+    """The group cull skips a work group whose bounding sphere the tiles hide:
+    every sphere of the group must lie inside that bound, as the float32
+    numbers the GPU reads, with room for the GPU's rounding."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 5000))
+    centers = rng.normal(size=(n, 3)) * 10.0 ** rng.uniform(-3, 3) + rng.uniform(-1e3, 1e3, 3)
+    spheres = SphereSet(centers, rng.uniform(0.0, 1.0, n) * 10.0 ** rng.uniform(-4, 1))
+    packed = spheres.pack()[np.argsort(rng.integers(0, 7, n), kind="stable")]
+    firsts = np.arange(0, n, 64)
+    groups = np.stack([firsts, np.minimum(64, n - firsts)], axis=1).astype(np.uint32)
+    bounds = SpherePass._group_bounds(packed, groups).astype(np.float64)
+    of = np.repeat(np.arange(len(groups)), groups[:, 1])
+    p = packed.astype(np.float64)
+    reach = np.linalg.norm(p[:, :3] - bounds[of, :3], axis=1) + p[:, 3]
+    slack = bounds[of, 3] - reach
+    assert (slack > 0.0).all() and (slack >= 1e-6 * (bounds[of, 3] + np.abs(bounds[of, :3]).max(axis=1))).all()
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)
@@ -315,8 +339,10 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         # the spheres a frame shows, two lists of at most one per pixel and their bits
         seen = 2 * (16 + 4 * 80 * 64) + 2 * bits
         assert list(p._seen) == [(80, 64)]
+        # per group its bounding sphere, and the list of groups a group cull leaves
+        group_culls = 16 * groups // 8 + SpherePass.LIVE_OFFSET + groups
         assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + bits + groups \
-                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY + survivors + seen  # the repair's commands; the ties
+                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY + survivors + seen + group_culls  # the repair's commands; the ties
     finally:
         gpu.release()
 

@@ -183,6 +183,7 @@ class SpherePass(Pass):
     SPLAT = "passes/spheres_splat.comp"
     TILES = "passes/spheres_tiles.comp"
     TIES = "passes/spheres_ties.comp"
+    GROUPS = "passes/spheres_groups.comp"
     SEEN = "passes/spheres_seen.comp"
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
@@ -208,11 +209,15 @@ class SpherePass(Pass):
         """The set's sphere at each position of the GPU's copy (sorted by cell): the splat path's
         per-pixel index i + 1 names sphere ``order[i]``."""
         self._groups_flat = np.concatenate(self._cell_groups)
+        # each group's id beside its count (count | id << 8), for its bounding sphere
+        self._groups_flat[:, 1] |= np.arange(len(self._groups_flat), dtype=np.uint32) << 8
         # per cell, the sum of its spheres' squared radii (the frame's overdraw estimate)
         cell_of = np.repeat(np.arange(len(self._cell_groups)), [int(g[:, 1].sum()) for g in self._cell_groups])
         self._cell_r2 = np.bincount(cell_of, weights=obj.radii[order] ** 2, minlength=len(self._cell_groups))
         self._group_cells = np.repeat(np.arange(len(self._cell_groups)), [len(g) for g in self._cell_groups])
-        self.instances = self.buffer(obj.pack()[order])      # sorted by cell (the splat path's order)
+        packed = obj.pack()[order]
+        self.instances = self.buffer(packed)      # sorted by cell (the splat path's order)
+        self._bounds = self._group_bounds(packed, self._groups_flat)
         self.path = path
         self.max_side = float(max_side)
         self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
@@ -245,6 +250,20 @@ class SpherePass(Pass):
             firsts = np.arange(start, start + count, 64)
             groups.append(np.stack([firsts, np.minimum(64, start + count - firsts)], axis=1).astype(np.uint32))
         return order, centers, groups
+
+    @staticmethod
+    def _group_bounds(packed: np.ndarray, groups: np.ndarray) -> np.ndarray:
+        """(G, 4) float32: per group (the groups tile the sorted set in order), a sphere holding
+        every sphere of it (centre - anchor, radius), from the middle of their centres' box,
+        widened by 1e-5 of its reach for float32 rounding on the GPU."""
+        starts = groups[:, 0].astype(np.int64)
+        counts = (groups[:, 1] & 0xFF).astype(np.int64)
+        c = packed[:, :3].astype(np.float64)
+        mid = 0.5 * (np.minimum.reduceat(c, starts, axis=0) + np.maximum.reduceat(c, starts, axis=0))
+        reach = np.linalg.norm(c - np.repeat(mid, counts, axis=0), axis=1) + packed[:, 3]
+        radius = np.maximum.reduceat(reach, starts)
+        radius += 1e-5 * (radius + np.abs(mid).max(axis=1))
+        return np.concatenate([mid, radius[:, None]], axis=1).astype(np.float32)
 
     def reserve(self, size: int) -> moderngl.Buffer:
         buf = self.ctx.buffer(reserve=size)
@@ -325,6 +344,11 @@ class SpherePass(Pass):
     SURVIVOR_CAPACITY = 1 << 20
     """Entries of that list (4 bytes each); a survivor beyond them is cast by the cull's dispatch."""
 
+    GROUP_CULL = True
+    """Before each culled phase, its work groups culled whole by their bounding spheres
+    (``passes/spheres_groups.comp``); the rest run indirect."""
+    LIVE_OFFSET = 256
+
     TIE_CAPACITY = 4096
     """Ties (a sphere meeting a stored depth equal to its own) settled per frame by their own
     pass, 16 bytes each; beyond them, the whole frame goes through the repair."""
@@ -373,6 +397,10 @@ class SpherePass(Pass):
             self._big = self.reserve(16 + 4 * capacity)
             self._won = self.reserve(4 * (-(-self.count // 32)))
             self._groups = self.reserve(8 * sum(len(g) for g in self._cell_groups))
+            self._group_bounds_buffer = self.buffer(self._bounds)
+            # a culled phase's groups left by the group cull: its DispatchIndirectCommand, then
+            # (at 256 bytes, the largest storage-block offset alignment GL allows) the groups
+            self._live = self.reserve(self.LIVE_OFFSET + 8 * len(self._groups_flat))
             self._commands = self.reserve(4 * 8 * len(windows))
             self._ties = self.reserve(16 + 16 * self.TIE_CAPACITY)
         # the cells nearest first: their groups in that order, window by window
@@ -407,6 +435,9 @@ class SpherePass(Pass):
                                                           "u_depth_scale", "u_clip_from_view")}
         late = {"SPLAT_LATE_STORES": None} if self.LATE_STORES else {}
         reduce = self.programs.compute(self.TILES, view.defines)
+        group_cull = self.programs.compute(self.GROUPS, view.defines)
+        self._group_bounds_buffer.bind_to_storage_buffer(14)
+        self._live.bind_to_storage_buffer(15)
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=self.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
         rect = self._screen_rect(view)
@@ -447,24 +478,46 @@ class SpherePass(Pass):
             bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in phases})
             for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
                 cull = k > 0 or w > 0 or listed
-                if cull:
-                    reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
-                    reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
+                if not cull:
+                    splat.set(**common, u_group_offset=first, u_cull=0, u_sphere_base=base)
+                    splat.prog.run(last - first)
                     self.ctx.memory_barrier()
-                if cull and compact is not None:
+                    continue
+                reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
+                reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
+                self.ctx.memory_barrier()
+                if self.GROUP_CULL:
+                    # the groups whose bounds the tiles do not hide, then their spheres one by one
+                    self._live.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+                    group_cull.set(**camera_uniforms, u_view_from_object=view_from_object, u_tiles_x=tiles_x,
+                                   u_group_offset=first, u_group_count=last - first)
+                    group_cull.prog.run(-(-(last - first) // 64))
+                    self.ctx.memory_barrier()
+                    self._live.bind_to_storage_buffer(5, offset=self.LIVE_OFFSET)
+                    offset = 0
+
+                    def run(program):
+                        program.prog.run_indirect(self._live)
+                else:
+                    offset = first
+
+                    def run(program):
+                        program.prog.run(last - first)
+                if compact is not None:
                     # the survivors of the cull listed, then cast 64 to a group
                     self._survivors.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
-                    compact.set(**common, u_group_offset=first, u_cull=1, u_sphere_base=base,
+                    compact.set(**common, u_group_offset=offset, u_cull=1, u_sphere_base=base,
                                 u_survivor_capacity=survivors_capacity)
-                    compact.prog.run(last - first)
+                    run(compact)
                     self.ctx.memory_barrier()
                     self._survivors.bind_to_storage_buffer(11)
                     cast_list.set(**common, u_group_offset=0, u_cull=0, u_sphere_base=base)
                     cast_list.prog.run_indirect(self._survivors)
                 else:
-                    splat.set(**common, u_group_offset=first, u_cull=int(cull), u_sphere_base=base)
-                    splat.prog.run(last - first)
+                    splat.set(**common, u_group_offset=offset, u_cull=1, u_sphere_base=base)
+                    run(splat)
                 self.ctx.memory_barrier()
+                self._groups.bind_to_storage_buffer(5)
         # the ties the depth pass listed: the larger index where their depth stayed
         ties = self.programs.compute(self.TIES, view.defines)
         for base, owned in windows:

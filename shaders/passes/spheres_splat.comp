@@ -41,6 +41,7 @@
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
 #include <primitives/sphere_splat.glsl>
+#include <primitives/sphere_cull.glsl>
 
 
 layout(local_size_x = 64) in;
@@ -69,12 +70,10 @@ layout(std430, binding = 3) buffer Big {                                  // Dra
 };
 
 // Work groups run the spheres cell by cell, nearest cell first (the set is
-// stored sorted by cell; the order of its groups comes each frame).
-layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // first sphere, count (<= 64)
-// The farthest depth in each 8 x 8 tile after the phases before this one
-// (passes/spheres_tiles.comp): a sphere whose nearest point lies beyond it
-// in every tile it touches is hidden, and its rays are not cast.
-layout(std430, binding = 6) readonly buffer Tiles { uint tile_far[]; };
+// stored sorted by cell; the order of its groups comes each frame). Culled
+// phases run the groups passes/spheres_groups.comp left, in any order.
+// The tiles' farthest depths: primitives/sphere_cull.glsl.
+layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // first sphere, count (<= 64) | id << 8
 #if SPLAT_PASS == 0
 // Each tie (below): the sphere and its tied pixels' rectangle; and the work
 // groups of the pass that settles them (a DispatchIndirectCommand: 1 group
@@ -126,13 +125,10 @@ uniform uint u_sphere_base;
 uniform uint u_big_capacity;
 uniform float u_max_side;
 uniform bool u_cull;
-uniform int u_tiles_x;
 
 #ifdef DEPTH_FORWARD
-#define NEARER(a, b) ((a) < (b))
 #define KEEP_NEAREST atomicMin
 #else
-#define NEARER(a, b) ((a) > (b))
 #define KEEP_NEAREST atomicMax
 #endif
 
@@ -142,7 +138,7 @@ void main() {
     uint i = listed[gl_GlobalInvocationID.x];
 #else
     uvec2 group = groups[gl_WorkGroupID.x + u_group_offset];
-    if (gl_LocalInvocationID.x >= group.y) return;
+    if (gl_LocalInvocationID.x >= (group.y & 0xffu)) return;
     uint i = group.x + gl_LocalInvocationID.x;
 #endif
 #ifdef SPLAT_SKIP_LISTED
@@ -158,10 +154,8 @@ void main() {
     int bound = splat_box(cam, s, u_clip_from_view, lo, hi);
     if (bound == SPHERE_CULLED) return;                 // before near or beyond far
     bool whole_view = bound == SPHERE_VIEWPORT;
-    // pixel centres x + 0.5 inside [lo, hi], within the viewport
-    ivec2 first = max(ivec2(ceil(lo - 0.5)), ivec2(0));
-    ivec2 last = min(ivec2(floor(hi - 0.5)), ivec2(cam.resolution) - 1);
-    if (any(lessThan(last, first))) return;
+    ivec2 first, last;
+    if (!splat_pixels(cam, lo, hi, first, last)) return;
 #if SPLAT_PASS == 0
     if (whole_view || float(max(last.x - first.x, last.y - first.y) + 1) > u_max_side) {
         uint slot = atomicAdd(big_instances, 1u);
@@ -176,17 +170,7 @@ void main() {
 #endif
 #if SPLAT_PASS == 0
     if (u_cull) {
-        uint front_bits = floatBitsToUint(window_depth(cam, max(-s.center.z - s.radius, cam.near)));
-        bool hidden = true;
-        for (int ty = first.y >> 3; ty <= last.y >> 3 && hidden; ++ty) {
-            for (int tx = first.x >> 3; tx <= last.x >> 3; ++tx) {
-                if (!NEARER(tile_far[ty * u_tiles_x + tx], front_bits)) {
-                    hidden = false;
-                    break;
-                }
-            }
-        }
-        if (hidden) return;
+        if (splat_hidden(cam, s, first, last)) return;
 #ifdef SPLAT_COMPACT
         uint slot = atomicAdd(survivor_count, 1u);
         if (slot < u_survivor_capacity) {
