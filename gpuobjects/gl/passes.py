@@ -345,8 +345,9 @@ class SpherePass(Pass):
     """Entries of that list (4 bytes each); a survivor beyond them is cast by the cull's dispatch."""
 
     GROUP_CULL = True
-    """Before each culled phase, its work groups culled whole by their bounding spheres
-    (``passes/spheres_groups.comp``); the rest run indirect."""
+    """Before each phase, its work groups culled whole by their bounding spheres
+    (``passes/spheres_groups.comp``): out of view, and in culled phases hidden by the tiles;
+    the rest run indirect."""
     LIVE_OFFSET = 256
 
     TIE_CAPACITY = 4096
@@ -478,32 +479,31 @@ class SpherePass(Pass):
             bounds = sorted({int(g0 + round(f * (g1 - g0))) for f in phases})
             for k, (first, last) in enumerate(zip(bounds[:-1], bounds[1:])):
                 cull = k > 0 or w > 0 or listed
-                if not cull:
-                    splat.set(**common, u_group_offset=first, u_cull=0, u_sphere_base=base)
-                    splat.prog.run(last - first)
+                if cull:
+                    reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
+                    reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
                     self.ctx.memory_barrier()
-                    continue
-                reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
-                reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
-                self.ctx.memory_barrier()
                 if self.GROUP_CULL:
-                    # the groups whose bounds the tiles do not hide, then their spheres one by one
+                    # the groups whose bounds lie in view (and, culling, that the tiles do not
+                    # hide), then their spheres one by one
                     self._live.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
                     group_cull.set(**camera_uniforms, u_view_from_object=view_from_object, u_tiles_x=tiles_x,
-                                   u_group_offset=first, u_group_count=last - first)
+                                   u_group_offset=first, u_group_count=last - first, u_cull=int(cull))
                     group_cull.prog.run(-(-(last - first) // 64))
                     self.ctx.memory_barrier()
                     self._live.bind_to_storage_buffer(5, offset=self.LIVE_OFFSET)
-                    offset = 0
+                offset = 0 if self.GROUP_CULL else first
 
-                    def run(program):
+                def run(program):
+                    if self.GROUP_CULL:
                         program.prog.run_indirect(self._live)
-                else:
-                    offset = first
-
-                    def run(program):
+                    else:
                         program.prog.run(last - first)
-                if compact is not None:
+
+                if not cull:
+                    splat.set(**common, u_group_offset=offset, u_cull=0, u_sphere_base=base)
+                    run(splat)
+                elif compact is not None:
                     # the survivors of the cull listed, then cast 64 to a group
                     self._survivors.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
                     compact.set(**common, u_group_offset=offset, u_cull=1, u_sphere_base=base,

@@ -1,9 +1,10 @@
-// The splat path's group cull (passes/spheres_splat.comp): before a culled
+// The splat path's group cull (passes/spheres_splat.comp): before each
 // phase, one invocation per work group of spheres tests the group's
-// bounding sphere against the tiles' farthest depths
-// (primitives/sphere_cull.glsl). A group that it hides, or that lies wholly
-// before near or beyond far, is skipped whole; the others are listed for the
-// phase's indirect dispatch, which culls their spheres one by one as before.
+// bounding sphere: out of view (beside the viewport, wholly before near or
+// beyond far), or in a culled phase (u_cull) hidden by the tiles' farthest
+// depths (primitives/sphere_cull.glsl), the group is skipped whole; the
+// others are listed for the phase's indirect dispatch, which tests their
+// spheres one by one as before.
 // The bound holds every sphere of the group, so each of them would be
 // culled too: the list changes the work, not the frame.
 #include <common/camera.glsl>
@@ -30,6 +31,7 @@ layout(std430, binding = 15) buffer Live {
 uniform mat4 u_view_from_object;
 uniform uint u_group_offset;
 uniform uint u_group_count;
+uniform bool u_cull;
 
 void main() {
     uint g = gl_GlobalInvocationID.x;
@@ -43,6 +45,6 @@ void main() {
     if (bound == SPHERE_CULLED) return;
     ivec2 first, last;
     if (!splat_pixels(cam, lo, hi, first, last)) return;
-    if (bound == SPHERE_SQUARE && splat_hidden(cam, s, first, last)) return;
+    if (u_cull && bound == SPHERE_SQUARE && splat_hidden(cam, s, first, last)) return;
     live[atomicAdd(live_groups, 1u)] = group;
 }
