@@ -305,6 +305,7 @@ def test_each_group_bound_holds_its_spheres(seed):
     firsts = np.arange(0, n, 64)
     groups = np.stack([firsts, np.minimum(64, n - firsts)], axis=1).astype(np.uint32)
     bounds = SpherePass._group_bounds(packed, groups).astype(np.float64)
+    np.testing.assert_array_equal(SpherePass._group_bounds(packed, groups, chunk=5), bounds)   # chunk by chunk
     of = np.repeat(np.arange(len(groups)), groups[:, 1])
     p = packed.astype(np.float64)
     reach = np.linalg.norm(p[:, :3] - bounds[of, :3], axis=1) + p[:, 3]

@@ -252,18 +252,26 @@ class SpherePass(Pass):
         return order, centers, groups
 
     @staticmethod
-    def _group_bounds(packed: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    def _group_bounds(packed: np.ndarray, groups: np.ndarray, chunk: int = 1 << 14) -> np.ndarray:
         """(G, 4) float32: per group (the groups tile the sorted set in order), a sphere holding
         every sphere of it (centre - anchor, radius), from the middle of their centres' box,
-        widened by 1e-5 of its reach for float32 rounding on the GPU."""
-        starts = groups[:, 0].astype(np.int64)
-        counts = (groups[:, 1] & 0xFF).astype(np.int64)
-        c = packed[:, :3].astype(np.float64)
-        mid = 0.5 * (np.minimum.reduceat(c, starts, axis=0) + np.maximum.reduceat(c, starts, axis=0))
-        reach = np.linalg.norm(c - np.repeat(mid, counts, axis=0), axis=1) + packed[:, 3]
-        radius = np.maximum.reduceat(reach, starts)
-        radius += 1e-5 * (radius + np.abs(mid).max(axis=1))
-        return np.concatenate([mid, radius[:, None]], axis=1).astype(np.float32)
+        widened by 1e-5 of its reach for float32 rounding on the GPU. ``chunk`` groups at a time
+        (float64 temporaries of a whole 1e7 set would add 0.7 GB)."""
+        out = np.empty((len(groups), 4), dtype=np.float32)
+        for g0 in range(0, len(groups), chunk):
+            part = groups[g0:g0 + chunk]
+            base = int(part[0, 0])
+            counts = (part[:, 1] & 0xFF).astype(np.int64)
+            starts = part[:, 0].astype(np.int64) - base
+            spheres = packed[base:base + int(counts.sum())]
+            c = spheres[:, :3].astype(np.float64)
+            mid = 0.5 * (np.minimum.reduceat(c, starts, axis=0) + np.maximum.reduceat(c, starts, axis=0))
+            reach = np.linalg.norm(c - np.repeat(mid, counts, axis=0), axis=1) + spheres[:, 3]
+            radius = np.maximum.reduceat(reach, starts)
+            radius += 1e-5 * (radius + np.abs(mid).max(axis=1))
+            out[g0:g0 + chunk, :3] = mid
+            out[g0:g0 + chunk, 3] = radius
+        return out
 
     def reserve(self, size: int) -> moderngl.Buffer:
         buf = self.ctx.buffer(reserve=size)
