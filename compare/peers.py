@@ -6,7 +6,7 @@ For each sphere-set scene (default: the bunny, the ribosome-size set, the
 molecule and the million spheres) and the same points, radii, camera and
 resolution, the median frame time of
 
-* gpuobjects, both paths (instanced quads; the compute splat path);
+* gpuobjects, its three paths (instanced quads; points; the compute splat path);
 * VTK's ray-cast ``vtkOpenGLSphereMapper`` (PyPI ``vtk``; offscreen through
   EGL, ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``), ``Render()`` then
   ``glFinish``: with one sample per pixel, as gpuobjects draws, and with the
@@ -197,7 +197,7 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
     (obj,) = [o for o in sc.objects if o.TYPE in ("spheres", "sphere")]
     rows = []
     base = Renderer()
-    for path in ("quads", "splat"):
+    for path in ("quads", "points", "splat"):
         r = Renderer(base.ctx, sphere_path=path)
         gpu = r.prepare(sc)
         try:

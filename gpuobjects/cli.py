@@ -262,9 +262,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("scene", nargs="?", help="scene file (TOML); default: the embedded mixed_occlusion scene")
         p.add_argument("--width", type=int, help="override the scene's width in pixels")
         p.add_argument("--height", type=int, help="override the scene's height in pixels")
-        p.add_argument("--sphere-path", choices=("auto", "quads", "splat"), default="auto",
-                       help="how sphere sets are drawn: instanced quads, the compute splat path (GL 4.3), or "
-                            "auto (splat from 1,024 spheres where available)")
+        p.add_argument("--sphere-path", choices=("auto", "quads", "points", "splat"), default="auto",
+                       help="how sphere sets are drawn: instanced quads, one point per sphere (quads where "
+                            "GL would not draw the point whole), the compute splat path (GL 4.3), or auto "
+                            "(splat from 1,024 spheres where available, else points)")
 
     render = sub.add_parser("render", help="render one frame headless to PNG (sRGB) or EXR (RGBA + Z)")
     scene_args(render)

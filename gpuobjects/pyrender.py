@@ -198,7 +198,7 @@ class OffscreenRenderer:
     viewport_width, viewport_height : int
     point_size : float
         As pyrender's.
-    sphere_path : {"auto", "quads", "splat"}
+    sphere_path : {"auto", "quads", "points", "splat"}
         How sphere sets are drawn (:class:`gpuobjects.Renderer`).
 
     Use it as a context manager, or call :meth:`delete` when done.

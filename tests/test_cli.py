@@ -151,11 +151,11 @@ def test_bench_reports_the_sphere_path_it_was_told(tmp_path, renderer):
     from gpuobjects.resources import scene_dir
 
     scene = scene_dir() / "bunny_spheres.toml"
-    paths = ("quads", "splat") if renderer.has_compute else ("quads",)
+    paths = ("quads", "points", "splat") if renderer.has_compute else ("quads", "points")
     for path in paths:
         r = run("bench", scene, "--frames", 1, "--warmup", 0, "--json", "--width", 48, "--sphere-path", path,
                 cwd=tmp_path)
         assert r.returncode == 0, r.stderr
         assert json.loads(r.stdout)["sphere_paths"] == [path]
-    r = run("bench", scene, "--sphere-path", "points", cwd=tmp_path)
+    r = run("bench", scene, "--sphere-path", "sprites", cwd=tmp_path)
     assert r.returncode == 2 and "invalid choice" in r.stderr

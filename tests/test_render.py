@@ -8,7 +8,7 @@ import pytest
 
 from builders import GREY, RED, Camera, SphereSet, box_mesh, plane_mesh, scene, sphere
 from conftest import interior, normal_error_deg, relative_depth_error
-from gpuobjects import Material, render_reference
+from gpuobjects import Material, Renderer, render_reference
 from gpuobjects.reference import unstable_pixels
 
 pytestmark = pytest.mark.gl
@@ -131,14 +131,16 @@ def test_camera_inside_sphere_shows_far_side(renderer):
     assert frame.coverage.all()
 
 
+@pytest.mark.parametrize("path", ["quads", "points"])
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
-def test_sphere_crossing_near_plane_is_cut_cleanly(renderer, projection):
+def test_sphere_crossing_near_plane_is_cut_cleanly(renderer, projection, path):
     """The near plane cuts the sphere: where the front hit lies before near,
-    the far (inner) surface behind the cut is shown, as for a mesh."""
+    the far (inner) surface behind the cut is shown, as for a mesh (by the
+    points path too, which must leave such a sphere to its quads)."""
     cam = Camera(eye=[0.0, 0.0, 3.0], target=[0.0, 0.0, 0.0], projection=projection, view_height=3.0,
                  fov_y=50.0, near=2.6, far=10.0, resolution=(96, 80))
     sc = scene(cam, sphere([0.2, 0.0, 0.0], 1.0), plane_mesh(size=2.0, height=-0.2))
-    frame, ref, _ = check_against_twin(renderer, sc)
+    frame, ref, _ = check_against_twin(Renderer(renderer.ctx, sphere_path=path), sc)
     o, d = cam.world_rays()
     inner = (ref.normal.reshape(-1, 3) * d.reshape(-1, 3)).sum(-1).reshape(ref.depth.shape) > 0
     assert (inner & (ref.object_id == 1)).sum() > 50, "the cut should show the inside"

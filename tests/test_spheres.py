@@ -1,8 +1,8 @@
-"""Large sphere sets: both drawing paths against the twin, and the loaders.
+"""Large sphere sets: the three drawing paths against the twin, and the loaders.
 
-The instanced-quad path and the compute splat path must give the twin's
-depth (1e-6 relative, away from edges) and coverage (off the 1e-3 px band),
-and each other's colour within 1/255 off that band, in perspective and
+The instanced-quad path, the points path and the compute splat path must
+give the twin's depth (1e-6 relative, away from edges) and coverage (off
+the 1e-3 px band), and the quads' colour within 1/255 off that band, in perspective and
 orthographic, with wide spheres sent to the splat path's indirect draw,
 the eye inside a sphere, spheres cut by the near plane and a mesh through
 the set.
@@ -32,7 +32,7 @@ from conftest import interior
 def paths(renderer):
     if not renderer.has_compute:
         pytest.skip("no GL 4.3: the splat path is not available")
-    return {"quads": Renderer(renderer.ctx, sphere_path="quads"), "splat": Renderer(renderer.ctx, sphere_path="splat")}
+    return {path: Renderer(renderer.ctx, sphere_path=path) for path in ("quads", "points", "splat")}
 
 
 def blob(n=1500, seed=2, radius=0.09):
@@ -87,8 +87,9 @@ def test_every_path_matches_the_twin(paths, case):
         rel = np.abs(f.depth[same] - ref.depth[same]) / ref.depth[same]
         assert same.sum() > 150 and rel.max() <= DEPTH_TOLERANCE.get(case, 1e-6), (name, rel.max())
         assert np.isfinite(f.color).all()
-    off = ~band & (frames["quads"].object_id == frames["splat"].object_id)
-    assert np.abs(frames["quads"].color[off] - frames["splat"].color[off]).max() <= 1.0 / 255
+    for name in ("points", "splat"):
+        off = ~band & (frames["quads"].object_id == frames[name].object_id)
+        assert np.abs(frames["quads"].color[off] - frames[name].color[off]).max() <= 1.0 / 255, name
 
 
 def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths, monkeypatch):
@@ -313,14 +314,35 @@ def test_each_group_bound_holds_its_spheres(seed):
     assert (slack > 0.0).all() and (slack >= 1e-6 * (bounds[of, 3] + np.abs(bounds[of, :3]).max(axis=1))).all()
 
 
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "close: wide spheres and the near plane"])
+def test_points_path_draws_each_sphere_as_a_point_or_a_quad(paths, case, monkeypatch):
+    """The points path splits the set: points for the spheres GL draws whole
+    as a point, quads for the others (centre beside the viewport, too wide,
+    not beyond near). Each half alone covers part of the frame, most of it by
+    points where the spheres lie in view; together they cover all of it."""
+    sc = _scene(case)
+    r = paths["points"]
+    full = r.render(sc).coverage.astype(bool)
+    halves = {}
+    for half in ("points", "quads"):
+        monkeypatch.setattr(SpherePass, "POINTS_HALF", half)
+        halves[half] = r.render(sc).coverage.astype(bool)
+    assert not (halves["points"] & ~full).any() and not (halves["quads"] & ~full).any()
+    np.testing.assert_array_equal(halves["points"] | halves["quads"], full)
+    share = halves["points"].sum() / full.sum()
+    assert share > (0.2 if case.startswith("close") else 0.9), share
+    if case.startswith("close"):            # the wide and near spheres
+        assert halves["quads"].sum() > 0.2 * full.sum()
+
+
 def test_path_choice(renderer):
     small, large = blob(100), blob(5000)
     auto = Renderer(renderer.ctx)
-    want = "splat" if renderer.has_compute else "quads"
-    assert auto.sphere_path_for(small) == "quads" and auto.sphere_path_for(large) == want
+    want = "splat" if renderer.has_compute else "points"
+    assert auto.sphere_path_for(small) == "points" and auto.sphere_path_for(large) == want
     assert Renderer(renderer.ctx, sphere_path="quads").sphere_path_for(large) == "quads"
     with pytest.raises(ValueError, match="sphere_path"):
-        Renderer(renderer.ctx, sphere_path="points")
+        Renderer(renderer.ctx, sphere_path="sprites")
 
 
 def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):

@@ -180,6 +180,7 @@ class SpherePass(Pass):
 
     VERTEX = "passes/spheres.vert"
     FRAGMENT = "passes/spheres.frag"
+    POINTS = "passes/spheres_points.vert"
     SPLAT = "passes/spheres_splat.comp"
     TILES = "passes/spheres_tiles.comp"
     TIES = "passes/spheres_ties.comp"
@@ -192,7 +193,7 @@ class SpherePass(Pass):
     BIG_CAPACITY = 1 << 20
     CONSERVATIVE = True
     """Quads in front of their hits with depth_less declared (GLSL 4.20, perspective)."""
-    PATHS = ("quads", "splat")
+    PATHS = ("quads", "points", "splat")
 
     def __init__(self, ctx, programs, obj: SphereSet, object_id, path: str = "quads", max_side: float = 32.0,
                  storage_limit: int | None = None, *, raw):
@@ -224,6 +225,7 @@ class SpherePass(Pass):
         self._seen: dict[tuple[int, int], dict] = {}
         self._big = None
         self._survivors = None
+        self._max_point_size = None
 
     CELL_SPHERES = 256
     """About this many spheres per cell of the grid that orders the splat path's work."""
@@ -289,13 +291,35 @@ class SpherePass(Pass):
         conservative = self.CONSERVATIVE and self.ctx.version_code >= 420 and not view.camera.depth_forward
         if conservative:
             defines = {**defines, "CONSERVATIVE_DEPTH": None}
+        version = COMPUTE_VERSION if conservative else GLSL_VERSION
+        common = dict(**view.uniforms, **uniforms, u_object_id=self.object_id,
+                      u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
+        points = self.path == "points" and not extra_defines
+        if points and self._max_point_size is None:
+            self._max_point_size = float(self.ctx.info["GL_POINT_SIZE_RANGE"][1])
+        if points and self.POINTS_HALF != "quads":
+            # one point per sphere that GL draws whole as a point, then quads for the rest
+            program = self.programs.get(self.POINTS, self.FRAGMENT, {**view.defines, **defines}, version=version)
+            program.set(**common, u_max_point_size=self._max_point_size)
+            self.ctx.enable(moderngl.PROGRAM_POINT_SIZE)
+            try:
+                self.vertex_array(program, [(self.instances, "4f", "a_sphere")]).render(moderngl.POINTS,
+                                                                                       vertices=self.count)
+            finally:
+                self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
+        if points:
+            if self.POINTS_HALF == "points":
+                return
+            extra_defines = {"SPHERES_NOT_POINTS": None}
+            common["u_max_point_size"] = self._max_point_size
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
-                                    version=COMPUTE_VERSION if conservative else GLSL_VERSION)
-        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
-                    u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
+                                    version=version)
+        program.set(**common)
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
+    POINTS_HALF = None
+    """Tests: ``"points"`` or ``"quads"``, the points path draws that half of its set alone."""
     MARK_EVERY_PIXEL = False
     """Tests: the resolve marks every pixel, so that all go through the repair and its draw."""
     LATE_STORES = False

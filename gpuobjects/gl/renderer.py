@@ -69,14 +69,19 @@ class Renderer:
         context supports.
     shader_root : path, optional
         Folder of GLSL chunks (defaults to the shipped ``shaders/``).
-    sphere_path : {"auto", "quads", "splat"}
+    sphere_path : {"auto", "quads", "points", "splat"}
         How sphere sets are drawn (:class:`~gpuobjects.gl.passes.SpherePass`):
         ``auto`` takes the compute splat path for sets of at least
-        ``SPLAT_MIN_SPHERES`` where the context has GL 4.3, else instanced quads.
+        ``SPLAT_MIN_SPHERES`` where the context has GL 4.3, else points (one
+        per sphere, quads for the spheres GL would not draw whole as points)
+        from ``POINTS_MIN_SPHERES``, else instanced quads.
     """
 
-    SPHERE_PATHS = ("auto", "quads", "splat")
+    SPHERE_PATHS = ("auto", "quads", "points", "splat")
     SPLAT_MIN_SPHERES = 1024
+    POINTS_MIN_SPHERES = 64
+    """Below this many spheres, ``auto`` draws quads: the points path's second program and draw
+    (the quads for the spheres it leaves) cost more than its points save."""
 
     def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
                  sphere_path: str = "auto"):
@@ -103,7 +108,9 @@ class Renderer:
         """The path a sphere set is drawn by (see ``sphere_path``)."""
         if self.sphere_path != "auto":
             return self.sphere_path
-        return "splat" if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES else "quads"
+        if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES:
+            return "splat"
+        return "points" if len(obj) >= self.POINTS_MIN_SPHERES else "quads"
 
     @property
     def storage_block_limit(self) -> int:

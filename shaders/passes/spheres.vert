@@ -1,6 +1,12 @@
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <primitives/sphere.glsl>
+#ifdef SPHERES_NOT_POINTS
+// Beside the points path (passes/spheres_points.vert): the quads only for the
+// spheres it does not take, with a pixel to spare (sphere_as_point).
+#include <primitives/sphere_splat.glsl>
+uniform float u_max_point_size;
+#endif
 
 #ifdef SPHERES_PULLED
 // The splat path's wide spheres (passes/spheres_splat.comp): an indirect
@@ -31,6 +37,15 @@ void main() {
     vec4 packed_sphere = A_SPHERE;
     Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     v_sphere = vec4(s.center, s.radius);
+#ifdef SPHERES_NOT_POINTS
+    vec2 centre;
+    float size;
+    if (sphere_as_point(cam, s, u_clip_from_view, u_max_point_size, 1.0, centre, size)) {
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);     // a point draws it
+        gl_ClipDistance[0] = 1.0;
+        return;
+    }
+#endif
     gl_Position = sphere_bound_vertex(s, cam, u_clip_from_view, gl_VertexID);
     // The bound keeps its corners beyond near itself (or covers the viewport):
     // nothing to clip, but the near clip plane is enabled for every pass, and

@@ -52,6 +52,28 @@ int splat_box(Camera cam, Sphere s, mat4 clip_from_view, out vec2 lo, out vec2 h
     return SPHERE_SQUARE;
 }
 
+// The points path (passes/spheres_points.vert): a sphere drawn as one point,
+// a square of `size` pixels centred at window position `centre`, holding its
+// box of pixels with half a pixel to spare, where GL draws the whole of it:
+// its centre inside the viewport (GL drops a point whose centre it clips),
+// its size within the point size limit, wholly beyond near. `slack` (in
+// pixels) narrows both tests: the quads drawn beside the points
+// (passes/spheres.vert, SPHERES_NOT_POINTS) leave out only the spheres
+// taken with a pixel to spare, so that a rounding apart between the two
+// programs can draw a sphere twice (the same depth: the strict depth test
+// keeps one) but never drop one.
+bool sphere_as_point(Camera cam, Sphere s, mat4 clip_from_view, float max_size, float slack,
+                     out vec2 centre, out float size) {
+    vec2 lo, hi;
+    int bound = splat_box(cam, s, clip_from_view, lo, hi);
+    centre = 0.5 * (lo + hi);
+    size = max(hi.x - lo.x, hi.y - lo.y) + 1.0;
+    // (orthographic boxes do not test near: there the splat path's rays start at it)
+    return bound == SPHERE_SQUARE && -s.center.z - s.radius >= cam.near * (1.0 + 1e-4 * slack) &&
+           size + slack <= max_size &&
+           all(greaterThanEqual(centre, vec2(slack))) && all(lessThan(centre, cam.resolution - slack));
+}
+
 // Per sphere, what every pixel's cast shares.
 struct SplatSphere {
     Sphere s;           // view space
