@@ -157,10 +157,13 @@ class Pass:
 
 
 class SpherePass(Pass):
-    """A sphere set, one ``vec4`` (16 bytes) per sphere, by one of two paths.
+    """A sphere set, one ``vec4`` (16 bytes) per sphere, by one of three paths.
 
     * ``quads``: instanced quads (the paper's Algorithm 3 square per sphere),
       ray cast per fragment;
+    * ``points``: one point per sphere, the square around its box of pixels,
+      ray cast by the quads' fragment shader (``passes/spheres_points.vert``),
+      and the quads for the spheres GL would not draw whole as a point;
     * ``splat``: the compute path (``passes/spheres_splat.comp``): one
       invocation per sphere casts its box of pixels and keeps the nearest
       exact depth per pixel in a storage buffer, and the winning sphere's
@@ -175,7 +178,7 @@ class SpherePass(Pass):
       ``TIE_CAPACITY`` ties 16 bytes each, and up to ``BIG_CAPACITY`` wide
       spheres 4 bytes each (beyond it, the frame is drawn by quads as well).
 
-    Both give the same depth and coverage (tests/test_spheres.py).
+    All give the same depth and coverage (tests/test_spheres.py).
     """
 
     VERTEX = "passes/spheres.vert"
