@@ -528,29 +528,22 @@ class SpherePass(Pass):
                     self.ctx.memory_barrier()
                     self._live.bind_to_storage_buffer(5, offset=self.LIVE_OFFSET)
                 offset = 0 if self.GROUP_CULL else first
-
-                def run(program):
-                    if self.GROUP_CULL:
-                        program.prog.run_indirect(self._live)
-                    else:
-                        program.prog.run(last - first)
-
                 if not cull:
                     splat.set(**common, u_group_offset=offset, u_cull=0, u_sphere_base=base)
-                    run(splat)
+                    self._run_groups(splat, last - first)
                 elif compact is not None:
                     # the survivors of the cull listed, then cast 64 to a group
                     self._survivors.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
                     compact.set(**common, u_group_offset=offset, u_cull=1, u_sphere_base=base,
                                 u_survivor_capacity=survivors_capacity)
-                    run(compact)
+                    self._run_groups(compact, last - first)
                     self.ctx.memory_barrier()
                     self._survivors.bind_to_storage_buffer(11)
                     cast_list.set(**common, u_group_offset=0, u_cull=0, u_sphere_base=base)
                     cast_list.prog.run_indirect(self._survivors)
                 else:
                     splat.set(**common, u_group_offset=offset, u_cull=1, u_sphere_base=base)
-                    run(splat)
+                    self._run_groups(splat, last - first)
                 self.ctx.memory_barrier()
                 self._groups.bind_to_storage_buffer(5)
         # the ties the depth pass listed: the larger index where their depth stayed
@@ -611,6 +604,14 @@ class SpherePass(Pass):
             quads.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object,
                       u_sphere_base=base, u_sphere_owned=owned)
             self.vertex_array(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
+
+    def _run_groups(self, program, count: int) -> None:
+        """A depth pass over a phase's ``count`` groups: indirect over those the group cull left
+        (bound at 5 from ``LIVE_OFFSET`` on), or directly from ``u_group_offset``."""
+        if self.GROUP_CULL:
+            program.prog.run_indirect(self._live)
+        else:
+            program.prog.run(count)
 
     def _list_seen(self, view: View, seen: dict, rect) -> None:
         cam = view.camera
