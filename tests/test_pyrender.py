@@ -219,10 +219,11 @@ def test_lights_follow_pyrenders_scale():
     np.testing.assert_allclose(lights["point"].intensity, 9.0 / (np.pi * r2))
 
 
-@pytest.mark.parametrize("path", ["quads", "splat"])
-def test_sphere_sets_by_either_path_equal_the_twin(renderer, path):
-    """A 2,000-sphere set in pyrender's framebuffer, by quads and by the compute
-    splat path (its depth atomics run forward in pyrender's mapping)."""
+@pytest.mark.parametrize("path", ["quads", "points", "splat"])
+def test_sphere_sets_by_each_path_equal_the_twin(renderer, path):
+    """A 2,000-sphere set in pyrender's framebuffer, by quads, by points (at
+    pyrender's depth mapping) and by the compute splat path (its depth atomics
+    run forward in pyrender's mapping)."""
     from gpuobjects import SphereSet
 
     rng = np.random.default_rng(5)
