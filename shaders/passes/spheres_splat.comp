@@ -70,8 +70,8 @@ layout(std430, binding = 3) buffer Big {                                  // Dra
 };
 
 // Work groups run the spheres cell by cell, nearest cell first (the set is
-// stored sorted by cell; the order of its groups comes each frame). Culled
-// phases run the groups passes/spheres_groups.comp left, in any order.
+// stored sorted by cell; the order of its groups comes each frame). Each
+// phase runs the groups passes/spheres_groups.comp left, in any order.
 // The tiles' farthest depths: primitives/sphere_cull.glsl.
 layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // first sphere, count (<= 64) | id << 8
 #if SPLAT_PASS == 0
@@ -88,7 +88,8 @@ layout(std430, binding = 10) buffer Ties {
 uniform uint u_tie_capacity;
 #endif
 #ifdef SPLAT_LISTED
-// The spheres the last frame of this size showed, and their count.
+// A list of spheres and their count: the survivors of a cull (SPLAT_COMPACT),
+// or the spheres the last frame of this size showed (passes/spheres_seen.comp).
 layout(std430, binding = 11) readonly buffer Listed {
     uint listed_groups;
     uint listed_groups_y;
