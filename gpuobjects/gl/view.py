@@ -1,0 +1,154 @@
+"""What every draw pass shares: the per-frame :class:`View` (camera
+uniforms, lights, shader defines), a material's defines and uniforms, and the
+:class:`Pass` base class's buffer bookkeeping (gpuobjects/gl/passes.py holds
+the passes themselves)."""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..primitives.base import ViewTransform
+from .shaders import ProgramCache, gl_matrix
+
+ENV_UNIT = 0
+"""The texture unit the environment image is bound to (``EnvironmentPass``)."""
+
+
+def translate(offset) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = offset
+    return m
+
+
+class View:
+    """Per-frame state shared by all passes, computed in float64 on the CPU."""
+
+    def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
+                 background=(0.0, 0.0, 0.0), environment=None,
+                 output_gamma: float | None = None):
+        self.camera = camera
+        self.view_from_world = camera.view_from_world()
+        self.world_from_view = camera.world_from_view()
+        rotation = self.view_from_world[:3, :3]
+        colors, vectors, ambient = [], [], np.zeros(3)
+        for light in lights:
+            if light.type == "ambient":
+                ambient += light.radiance
+            elif light.type == "directional":
+                colors.append([*light.radiance, 0.0])
+                vectors.append([*(-(rotation @ np.asarray(light.vector))), 0.0])
+            else:
+                colors.append([*light.radiance, 0.0])
+                vectors.append([*(self.view_from_world @ np.array([*light.vector, 1.0]))[:3], 1.0])
+        self.transform = ViewTransform(self.view_from_world)
+        self.defines = {"NUM_LIGHTS": len(colors)}
+        if camera.orthographic:
+            self.defines["ORTHOGRAPHIC"] = None
+        elif camera.depth_mapping == "opengl":
+            self.defines["DEPTH_OPENGL"] = None
+        if camera.depth_forward:
+            self.defines["DEPTH_FORWARD"] = None
+        if output_gamma is not None:
+            self.defines["OUTPUT_GAMMA"] = float(output_gamma)
+        if normals:
+            self.defines["OUTPUT_NORMAL"] = None
+        self.mesh_defines = dict(self.defines)
+        if mesh_writes_depth:
+            self.mesh_defines["MESH_WRITES_DEPTH"] = None
+        self.uniforms = {
+            "u_half_extent": tuple(map(float, camera.half_extent)),
+            "u_resolution": (float(camera.width), float(camera.height)),
+            "u_near": float(camera.near),
+            "u_far": float(camera.far),
+            "u_depth_scale": float(camera.depth_scale),
+            "u_clip_from_view": gl_matrix(camera.clip_from_view()),
+            "u_world_from_view": gl_matrix(self.world_from_view[:3, :3]),
+            "u_ambient": tuple(map(float, ambient)),
+        }
+        if colors:
+            self.uniforms["u_light_color"] = np.array(colors)
+            self.uniforms["u_light_vector"] = np.array(vectors)
+        # What environment lookups need: the image (bound to its unit by the
+        # renderer each frame) or the background colour.
+        if environment is not None:
+            self.environment_defines = {"HAS_ENVMAP": None}
+            self.environment_uniforms = {"u_env_map": ENV_UNIT,
+                                         "u_env_intensity": float(environment.env.intensity)}
+        else:
+            self.environment_defines = {}
+            self.environment_uniforms = {"u_env_color": tuple(map(float, background))}
+
+    def view_from(self, world_from_object) -> np.ndarray:
+        """Camera-relative ``view_from_object`` in float64 (cast once, at upload to GL)."""
+        return self.view_from_world @ world_from_object
+
+
+def material_setup(view: View, material) -> tuple[dict, dict]:
+    """The shader defines and uniforms of ``material``: only the features it
+    uses (``USE_REFLECTION``, ``USE_REFRACTION`` and, with either, the
+    environment), so a plain material compiles none of that code."""
+    defines = {}
+    uniforms = {
+        "u_material_color": tuple(material.color),
+        "u_material_specular": float(material.specular),
+        "u_material_shininess": float(material.shininess),
+    }
+    if material.uses_reflection:
+        defines["USE_REFLECTION"] = None
+        uniforms["u_material_reflect"] = float(material.reflect)
+    if material.uses_refraction:
+        defines["USE_REFRACTION"] = None
+        uniforms["u_material_refract"] = float(material.refract)
+        uniforms["u_material_ior"] = float(material.ior)
+    if material.uses_environment:
+        defines.update(view.environment_defines)
+        uniforms.update(view.environment_uniforms)
+    return defines, uniforms
+
+
+class Pass:
+    """Common bookkeeping: buffers allocated (for memory accounting) and the object id.
+
+    ``RAY_CAST`` passes take extra shader defines in ``draw`` (``OUTPUT_SPANS``,
+    ``BOUND_ONLY``: tests and measurements); rasterised meshes do not.
+    """
+
+    RAY_CAST = False
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, obj, object_id: int):
+        self.ctx = ctx
+        self.programs = programs
+        self.obj = obj
+        self.object_id = object_id
+        self.buffers: list[moderngl.Buffer] = []
+        self.upload_bytes = 0
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def buffer(self, data: np.ndarray) -> moderngl.Buffer:
+        buf = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
+        self.buffers.append(buf)
+        self.upload_bytes += buf.size
+        return buf
+
+    def memory_bytes(self) -> int:
+        return sum(b.size for b in self.buffers)
+
+    def vertex_array(self, program, *args, **kwargs) -> moderngl.VertexArray:
+        """The vertex array binding this pass's buffers to ``program``, made once per program."""
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, *args, **kwargs)
+        return vao
+
+    def bound_only(self, view: "View") -> None:
+        """Draw only the bounding area, each fragment counting itself (ray-cast passes)."""
+        self.draw(view, BOUND_ONLY=None)
+
+    def release(self):
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for b in self.buffers:
+            b.release()
+        self.buffers.clear()
