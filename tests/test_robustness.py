@@ -129,7 +129,7 @@ def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, c
     # beyond the memory available
     monkeypatch.setattr(renderer_module.Renderer, "available_memory", lambda self: (200_000, "a test's limit"))
     status, err = run()
-    assert status == 2 and "need 526 KiB of GPU memory; 195 KiB is available (a test's limit)" in err
+    assert status == 2 and "need 713 KiB of GPU memory; 195 KiB is available (a test's limit)" in err
     assert not out.exists() and leftovers(tmp_path) == []
 
 

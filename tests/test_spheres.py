@@ -370,6 +370,31 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         gpu.release()
 
 
+@pytest.mark.parametrize("case", ["dense", "sparse", "windowed"])
+def test_splat_memory_estimate_bounds_what_the_path_allocates(paths, case):
+    """``check_limits`` refuses a scene by ``SpherePass.splat_memory``: it must
+    hold every buffer the splat path reserves, after frames that compact and
+    list (dense), that do neither (sparse), and window by window."""
+    spheres = blob(20000) if case != "sparse" else blob(20000, radius=0.005)
+    sc = scene(CASES["perspective"][0], spheres)
+    r = Renderer(paths["splat"].ctx, sphere_path="splat")
+    limit = 16 * 7000 if case == "windowed" else None
+    r._storage_limit = limit
+    gpu = r.prepare(sc)
+    try:
+        target = r.target(80, 64)
+        for _ in range(3):
+            r.draw(gpu, sc.camera, target)
+        (p,) = gpu.passes
+        assert (case == "windowed") == (len(p.windows()) > 1)
+        used = gpu.memory_bytes() - 16 * len(spheres)
+        bound = SpherePass.splat_memory(len(spheres), 80, 64, limit)
+        assert used <= bound <= 2 * used + 8 * 80 * 64 + 16 * SpherePass.TIE_CAPACITY, (used, bound)
+    finally:
+        gpu.release()
+        r.release()
+
+
 # -- loaders and scenes -----------------------------------------------------------------------
 PDB = """\
 HEADER    TEST

@@ -146,8 +146,8 @@ class Renderer:
                                  f"({_size(16 * 128)}); this GL context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE is "
                                  f"{_size(self.storage_block_limit)}: use --sphere-path quads",
                                  file=scene.path, where=f"object[{i}] (spheres)")
-            bytes_ = 16 * n + (8 * pixels + n // 8 + 4 * min(n, SpherePass.BIG_CAPACITY) + n // 4
-                               if path == "splat" else 0)
+            bytes_ = 16 * n + (SpherePass.splat_memory(n, camera.width, camera.height, self.storage_block_limit)
+                              if path == "splat" else 0)
             need += bytes_
             if largest is None or bytes_ > largest[1]:
                 largest = (i, bytes_)

@@ -86,6 +86,22 @@ class SpherePass(Pass):
         self._survivors = None
         self._max_point_size = None
 
+    @classmethod
+    def splat_memory(cls, count: int, width: int, height: int, storage_limit: int | None = None) -> int:
+        """An upper bound of the bytes the splat path allocates beside the spheres' 16 each, for
+        ``count`` spheres at ``width`` x ``height`` (bound in windows within ``storage_limit``):
+        what ``_draw_splat`` reserves, with the buffers only dense sets use (the survivors, the
+        shown spheres' lists) counted too."""
+        pixels, tiles = width * height, -(-width // 8) * -(-height // 8)
+        cells = int(np.clip(round((count / cls.CELL_SPHERES) ** (1.0 / 3.0)), 1, 32)) ** 3
+        groups = -(-count // 64) + cells                    # a partial group per cell at most
+        bits = 4 * -(-count // 32)
+        stride = (storage_limit // 16 - 64) // 64 * 64 if storage_limit else count
+        windows = -(-count // max(stride, 64)) if storage_limit and 16 * count > storage_limit else 1
+        return (8 * pixels + 12 * tiles + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
+                + 16 + 4 * min(count, cls.BIG_CAPACITY) + 32 * windows + 16 + 16 * cls.TIE_CAPACITY
+                + 16 + 4 * min(count, cls.SURVIVOR_CAPACITY) + 2 * (16 + 4 * min(count, pixels)) + 2 * bits)
+
     CELL_SPHERES = 256
     """About this many spheres per cell of the grid that orders the splat path's work."""
 
