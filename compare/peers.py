@@ -231,7 +231,8 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
 def markdown(rows, frames) -> str:
     renderer = next(r["renderer"] for r in rows if r.get("renderer"))
     sizes = sorted({tuple(r["size"]) for r in rows if "size" in r})
-    lines = [f"GL_RENDERER: {renderer}; {', '.join(f'{w} x {h}' for w, h in sizes)}, median of {frames} frames (pyrender: of {max(3, frames // 4)}); "
+    lines = [f"GL_RENDERER: {renderer}; {', '.join(f'{w} x {h}' for w, h in sizes)}, median of {frames} frames "
+             f"(pyrender: of {max(3, frames // 4)}); "
              f"{date.today()}; `python -m gpuobjects.compare.peers`. The targets count the one-sample rows: "
              "gpuobjects draws one sample per pixel.", "",
              "| scene | spheres | renderer | samples | median ms | fps | x our best |", "|---|---|---|---|---|---|---|"]

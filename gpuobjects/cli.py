@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from .errors import GpuObjectsError, InputError
+from .gl.renderer import Renderer
 from .outputs import staged_folder
 from .resources import default_scene_path
 
@@ -40,8 +41,6 @@ def _scene_and_camera(args):
 
 
 def _renderer(args):
-    from .gl.renderer import Renderer
-
     path = getattr(args, "sphere_path", "auto")
     try:
         return Renderer(sphere_path=path)
@@ -104,7 +103,8 @@ def cmd_bench(args) -> int:
     else:
         print(f"{result['scene']}: {camera.width}x{camera.height}, median {result['median_ms']:.2f} ms "
               f"({result['fps']:.1f} fps), min {result['min_ms']:.2f}, max {result['max_ms']:.2f} ms over "
-              f"{args.frames} frames on {result['renderer']}" + (f", turning {args.orbit:g} degrees a frame" if args.orbit else ""))
+              f"{args.frames} frames on {result['renderer']}"
+              + (f", turning {args.orbit:g} degrees a frame" if args.orbit else ""))
     gpu_scene.release()
     return 0
 
@@ -262,7 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("scene", nargs="?", help="scene file (TOML); default: the embedded mixed_occlusion scene")
         p.add_argument("--width", type=int, help="override the scene's width in pixels")
         p.add_argument("--height", type=int, help="override the scene's height in pixels")
-        p.add_argument("--sphere-path", choices=("auto", "quads", "points", "splat"), default="auto",
+        p.add_argument("--sphere-path", choices=Renderer.SPHERE_PATHS, default="auto",
                        help="how sphere sets are drawn: instanced quads, one point per sphere (quads where "
                             "GL would not draw the point whole), the compute splat path (GL 4.3), or auto "
                             "(splat from 1,024 spheres where available, else points)")

@@ -364,8 +364,9 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         assert list(p._seen) == [(80, 64)]
         # per group its bounding sphere, and the list of groups a group cull leaves
         group_culls = 16 * groups // 8 + SpherePass.LIVE_OFFSET + groups
+        # ... beside the repair's commands (32) and the ties' list
         assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + bits + groups \
-                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY + survivors + seen + group_culls  # the repair's commands; the ties
+                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY + survivors + seen + group_culls
     finally:
         gpu.release()
 
