@@ -11,6 +11,10 @@ from ..primitives import SphereSet
 from .shaders import COMPUTE_VERSION, GLSL_VERSION, gl_matrix
 from .view import Pass, View, material_setup, translate
 
+EMPTY_LIST = np.array([0, 1, 1, 0], dtype=np.uint32).tobytes()
+"""The header of an empty GPU-built list: a DispatchIndirectCommand of no groups (x = 0, y = z = 1),
+then the count."""
+
 
 class SpherePass(Pass):
     """A sphere set, one ``vec4`` (16 bytes) per sphere, by one of three paths.
@@ -334,7 +338,7 @@ class SpherePass(Pass):
         self.raw.fill_buffer(self._won, 0)
         self.raw.fill_buffer(tile_marks, 0)
         self._big.write(np.array([4, 0, 0, 0], dtype=np.uint32).tobytes())
-        self._ties.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+        self._ties.write(EMPTY_LIST)
         for binding, buf in enumerate((depth, index, self._big, self._won, self._groups, tiles, tile_marks,
                                        self._commands, tile_list, self._ties), start=1):
             buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
@@ -393,7 +397,7 @@ class SpherePass(Pass):
                 if self.GROUP_CULL:
                     # the groups whose bounds lie in view (and, culling, that the tiles do not
                     # hide), then their spheres one by one
-                    self._live.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+                    self._live.write(EMPTY_LIST)
                     group_cull.set(**camera_uniforms, u_view_from_object=view_from_object, u_tiles_x=tiles_x,
                                    u_group_offset=first, u_group_count=last - first, u_cull=int(cull))
                     group_cull.prog.run(-(-(last - first) // 64))
@@ -405,7 +409,7 @@ class SpherePass(Pass):
                     self._run_groups(splat, last - first)
                 elif compact is not None:
                     # the survivors of the cull listed, then cast 64 to a group
-                    self._survivors.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+                    self._survivors.write(EMPTY_LIST)
                     compact.set(**common, u_group_offset=offset, u_cull=1, u_sphere_base=base,
                                 u_survivor_capacity=survivors_capacity)
                     self._run_groups(compact, last - first)
@@ -489,7 +493,7 @@ class SpherePass(Pass):
         cam = view.camera
         write = 0 if seen["last"] is None else 1 - seen["last"]
         lst, bits = seen["lists"][write], seen["bits"][write]
-        lst.write(np.array([0, 1, 1, 0], dtype=np.uint32).tobytes())
+        lst.write(EMPTY_LIST)
         self.raw.fill_buffer(bits, 0)
         lst.bind_to_storage_buffer(11)
         bits.bind_to_storage_buffer(12)
