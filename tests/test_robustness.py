@@ -124,7 +124,13 @@ def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, c
     monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 1000))
     status, err = run("--sphere-path", "splat")
     assert status == 2 and "object[0] (spheres): the splat path binds the set in windows of at least 128" in err
-    assert "GL_MAX_SHADER_STORAGE_BLOCK_SIZE is 1000 bytes: use --sphere-path quads" in err
+    assert "GL_MAX_SHADER_STORAGE_BLOCK_SIZE is 1000 bytes: use --sphere-path points" in err
+    # auto takes the points path there
+    status, err = run()
+    assert status == 0 and out.exists()
+    from gpuobjects.scene import load_scene
+    assert renderer_module.Renderer().sphere_path_for(load_scene(scene).objects[0]) == "points"
+    out.unlink()
     monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 100_000))
     # beyond the memory available
     monkeypatch.setattr(renderer_module.Renderer, "available_memory", lambda self: (200_000, "a test's limit"))

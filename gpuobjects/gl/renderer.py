@@ -79,6 +79,10 @@ class Renderer:
 
     SPHERE_PATHS = ("auto", "quads", "points", "splat")
     SPLAT_MIN_SPHERES = 1024
+    SPLAT_MIN_BLOCK = 16 * 128
+    """The splat path binds a set in windows of at least 128 spheres: ``auto`` takes points where
+    GL_MAX_SHADER_STORAGE_BLOCK_SIZE is smaller (GL 4.3 asks for 16 MiB, so only a stand-in
+    limit or a broken driver)."""
     POINTS_MIN_SPHERES = 64
     """Below this many spheres, ``auto`` draws quads: the points path's second program and draw
     (the quads for the spheres it leaves) cost more than its points save."""
@@ -108,7 +112,7 @@ class Renderer:
         """The path a sphere set is drawn by (see ``sphere_path``)."""
         if self.sphere_path != "auto":
             return self.sphere_path
-        if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES:
+        if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES and self.storage_block_limit >= self.SPLAT_MIN_BLOCK:
             return "splat"
         return "points" if len(obj) >= self.POINTS_MIN_SPHERES else "quads"
 
@@ -141,10 +145,11 @@ class Renderer:
                 continue
             n = len(obj)
             path = self.sphere_path_for(obj)
-            if path == "splat" and self.storage_block_limit < 16 * 128:
+            if path == "splat" and self.storage_block_limit < self.SPLAT_MIN_BLOCK:
                 raise InputError(f"the splat path binds the set in windows of at least 128 spheres "
-                                 f"({_size(16 * 128)}); this GL context's GL_MAX_SHADER_STORAGE_BLOCK_SIZE is "
-                                 f"{_size(self.storage_block_limit)}: use --sphere-path quads",
+                                 f"({_size(self.SPLAT_MIN_BLOCK)}); this GL context's "
+                                 f"GL_MAX_SHADER_STORAGE_BLOCK_SIZE is {_size(self.storage_block_limit)}: use "
+                                 f"--sphere-path points (or auto, which takes points here)",
                                  file=scene.path, where=f"object[{i}] (spheres)")
             bytes_ = 16 * n + (SpherePass.splat_memory(n, camera.width, camera.height, self.storage_block_limit)
                               if path == "splat" else 0)
