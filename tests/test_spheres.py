@@ -19,6 +19,8 @@ from builders import Camera, plane_mesh, scene
 from gpuobjects import InputError, Renderer, SphereSet, load_scene, render_reference
 from gpuobjects.compare.stress import surface_ids
 from gpuobjects.gl.passes import SpherePass
+from gpuobjects.gl.sphere_cells import group_bounds
+from gpuobjects.gl.sphere_splat import SplatPath
 from gpuobjects.loaders import generate_points, load_points, pdb_element
 from gpuobjects.reference import unstable_pixels
 from gpuobjects.resources import scene_dir
@@ -100,11 +102,11 @@ def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths, mon
         target = r.target(sc.camera.width, sc.camera.height)
         r.draw(gpu, sc.camera, target)
         (p,) = gpu.passes
-        assert p.path == "splat" and 0 < p.wide_spheres() < len(sc.objects[0])
+        assert p.path == "splat" and 0 < p.splat.wide_spheres() < len(sc.objects[0])
         expected = target.read(sc.camera)
     finally:
         gpu.release()
-    monkeypatch.setattr(SpherePass, "BIG_CAPACITY", 4)       # the list overflows: quads draw the frame too
+    monkeypatch.setattr(SplatPath, "BIG_CAPACITY", 4)       # the list overflows: quads draw the frame too
     f = r.render(sc)
     np.testing.assert_array_equal(f.object_id, expected.object_id)
     ref = render_reference(sc)        # the two formulations round differently: compare away from edges
@@ -123,7 +125,7 @@ def test_a_set_beyond_one_storage_buffer_is_drawn_window_by_window(paths, case):
     windowed = Renderer(paths["splat"].ctx, sphere_path="splat")
     windowed._storage_limit = 16 * 1400
     gpu = windowed.prepare(sc)
-    windows = gpu.passes[0].windows()
+    windows = gpu.passes[0].splat.windows()
     gpu.release()
     assert windows == [(0, 1280), (1280, 220)]
     assert sum(owned for _, owned in windows) == len(sc.objects[0])
@@ -141,7 +143,7 @@ def _pixel_spheres(r, sc, marked=False):
     try:
         r.draw(gpu, sc.camera, r.target(sc.camera.width, sc.camera.height))
         (p,) = [p for p in gpu.passes if isinstance(p, SpherePass)]
-        raw = np.frombuffer(p._frame_buffers[(sc.camera.width, sc.camera.height)][1].read(), dtype=np.uint32)
+        raw = np.frombuffer(p.splat._frame_buffers[(sc.camera.width, sc.camera.height)][1].read(), dtype=np.uint32)
         index = (raw & 0x7FFFFFFF).astype(np.int64) - 1
         seen = np.where(index >= 0, p.order[np.maximum(index, 0)], -1)
         return (seen, int((raw >> 31).sum())) if marked else seen
@@ -191,7 +193,7 @@ def test_splat_repair_draws_the_same_frame(paths, case, fault, monkeypatch):
     else:
         sc = _scene(case)
     frame, seen = paths["splat"].render(sc), _pixel_spheres(paths["splat"], sc)
-    monkeypatch.setattr(SpherePass, fault, True)
+    monkeypatch.setattr(SplatPath, fault, True)
     faulty, marked = _pixel_spheres(paths["splat"], sc, marked=True)
     assert marked > 0.5 * (seen >= 0).sum()
     np.testing.assert_array_equal(faulty, seen)
@@ -206,7 +208,7 @@ def test_splat_ties_beyond_their_list_go_through_the_repair(paths, monkeypatch):
     and the frame and the sphere at each pixel stay those of a list that fits."""
     sc = scene(CASES["perspective"][0], _with_duplicates(blob(), np.arange(0, 1500, 3)))
     frame, seen = paths["splat"].render(sc), _pixel_spheres(paths["splat"], sc)
-    monkeypatch.setattr(SpherePass, "TIE_CAPACITY", 4)
+    monkeypatch.setattr(SplatPath, "TIE_CAPACITY", 4)
     overflowed, marked = _pixel_spheres(paths["splat"], sc, marked=True)
     assert marked == (seen >= 0).sum()
     np.testing.assert_array_equal(overflowed, seen)
@@ -229,18 +231,18 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
         try:
             (p,) = gpu.passes
             view = gpu.view(sc.camera, normals=False, mesh_writes_depth=False)
-            overdraw[name] = p._overdraw(view, p._screen_rect(view))
+            overdraw[name] = p.splat.overdraw(view, p.splat.screen_rect(view))
         finally:
             gpu.release()
-    assert overdraw["sparse"] < SpherePass.CULL_OVERDRAW <= overdraw["dense"], overdraw
+    assert overdraw["sparse"] < SplatPath.CULL_OVERDRAW <= overdraw["dense"], overdraw
     frames = {}
-    for name, (phases, threshold, groups) in {"full": (SpherePass.PHASES, 0.0, True),
-                                              "thin": (SpherePass.PHASES, np.inf, True),
+    for name, (phases, threshold, groups) in {"full": (SplatPath.PHASES, 0.0, True),
+                                              "thin": (SplatPath.PHASES, np.inf, True),
                                               "none": ((0.0, 1.0), 0.0, True),
-                                              "no group cull": (SpherePass.PHASES, 0.0, False)}.items():
-        monkeypatch.setattr(SpherePass, "PHASES", phases)
-        monkeypatch.setattr(SpherePass, "CULL_OVERDRAW", threshold)
-        monkeypatch.setattr(SpherePass, "GROUP_CULL", groups)
+                                              "no group cull": (SplatPath.PHASES, 0.0, False)}.items():
+        monkeypatch.setattr(SplatPath, "PHASES", phases)
+        monkeypatch.setattr(SplatPath, "CULL_OVERDRAW", threshold)
+        monkeypatch.setattr(SplatPath, "GROUP_CULL", groups)
         frames[name] = r.render(dense)
     for name in ("thin", "none", "no group cull"):
         np.testing.assert_array_equal(frames[name].depth, frames["full"].depth)
@@ -259,14 +261,14 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
     r = paths["splat"]
     turned = orbit(sc.camera, np.radians(25.0), 0.0)
     cams = [sc.camera, sc.camera, turned, turned, sc.camera]
-    monkeypatch.setattr(SpherePass, "TWO_PHASE", False)
-    monkeypatch.setattr(SpherePass, "COMPACT", False)
+    monkeypatch.setattr(SplatPath, "TWO_PHASE", False)
+    monkeypatch.setattr(SplatPath, "COMPACT", False)
     fresh = [r.render(sc, cam) for cam in cams[:3]]
     fresh = [fresh[0], fresh[0], fresh[2], fresh[2], fresh[0]]
-    monkeypatch.setattr(SpherePass, "TWO_PHASE", True)
-    monkeypatch.setattr(SpherePass, "COMPACT", True)
+    monkeypatch.setattr(SplatPath, "TWO_PHASE", True)
+    monkeypatch.setattr(SplatPath, "COMPACT", True)
     if capacity == "full list":
-        monkeypatch.setattr(SpherePass, "SURVIVOR_CAPACITY", 7)
+        monkeypatch.setattr(SplatPath, "SURVIVOR_CAPACITY", 7)
     gpu = r.prepare(sc)
     try:
         (p,) = [p for p in gpu.passes if isinstance(p, SpherePass)]
@@ -279,8 +281,8 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
             np.testing.assert_array_equal(f.depth, want.depth, err_msg=f"frame {k}")
             np.testing.assert_array_equal(f.color, want.color, err_msg=f"frame {k}")
             # the list the next frame starts from: each sphere some pixel holds, once
-            seen = p._seen[size]
-            index = np.frombuffer(p._frame_buffers[size][1].read(), dtype=np.uint32) & 0x7FFFFFFF
+            seen = p.splat._seen[size]
+            index = np.frombuffer(p.splat._frame_buffers[size][1].read(), dtype=np.uint32) & 0x7FFFFFFF
             shown = np.unique(index[index > 0]) - 1
             header = np.frombuffer(seen["lists"][seen["last"]].read(16), dtype=np.uint32)
             listed = np.frombuffer(seen["lists"][seen["last"]].read(4 * int(header[3]), offset=16), dtype=np.uint32)
@@ -305,8 +307,8 @@ def test_each_group_bound_holds_its_spheres(seed):
     packed = spheres.pack()[np.argsort(rng.integers(0, 7, n), kind="stable")]
     firsts = np.arange(0, n, 64)
     groups = np.stack([firsts, np.minimum(64, n - firsts)], axis=1).astype(np.uint32)
-    bounds = SpherePass._group_bounds(packed, groups).astype(np.float64)
-    np.testing.assert_array_equal(SpherePass._group_bounds(packed, groups, chunk=5), bounds)   # chunk by chunk
+    bounds = group_bounds(packed, groups).astype(np.float64)
+    np.testing.assert_array_equal(group_bounds(packed, groups, chunk=5), bounds)   # chunk by chunk
     of = np.repeat(np.arange(len(groups)), groups[:, 1])
     p = packed.astype(np.float64)
     reach = np.linalg.norm(p[:, :3] - bounds[of, :3], axis=1) + p[:, 3]
@@ -355,25 +357,25 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         # depth and index per pixel; per 8 x 8 tile its farthest depth, the repair's mark and list
         per_pixel = 8 * 80 * 64 + 12 * 10 * 8
         (p,) = gpu.passes
-        groups = 8 * sum(len(g) for g in p._cell_groups)      # (first, count) per work group of <= 64
-        assert groups <= 8 * (20000 // 64 + len(p._cell_groups))
+        groups = 8 * sum(len(g) for g in p.splat.cells.groups)      # (first, count) per work group of <= 64
+        assert groups <= 8 * (20000 // 64 + len(p.splat.cells.groups))
         bits = 4 * (-(-20000 // 32))
         survivors = 16 + 4 * 20000                                  # the culls' survivors
         # the spheres a frame shows, two lists of at most one per pixel and their bits
         seen = 2 * (16 + 4 * 80 * 64) + 2 * bits
-        assert list(p._seen) == [(80, 64)]
+        assert list(p.splat._seen) == [(80, 64)]
         # per group its bounding sphere, and the list of groups a group cull leaves
-        group_culls = 16 * groups // 8 + SpherePass.LIVE_OFFSET + groups
+        group_culls = 16 * groups // 8 + SplatPath.LIVE_OFFSET + groups
         # ... beside the repair's commands (32) and the ties' list
         assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + bits + groups \
-                + 32 + 16 + 16 * SpherePass.TIE_CAPACITY + survivors + seen + group_culls
+                + 32 + 16 + 16 * SplatPath.TIE_CAPACITY + survivors + seen + group_culls
     finally:
         gpu.release()
 
 
 @pytest.mark.parametrize("case", ["dense", "sparse", "windowed"])
 def test_splat_memory_estimate_bounds_what_the_path_allocates(paths, case):
-    """``check_limits`` refuses a scene by ``SpherePass.splat_memory``: it must
+    """``check_limits`` refuses a scene by ``SplatPath.splat_memory``: it must
     hold every buffer the splat path reserves, after frames that compact and
     list (dense), that do neither (sparse), and window by window."""
     spheres = blob(20000) if case != "sparse" else blob(20000, radius=0.005)
@@ -387,10 +389,10 @@ def test_splat_memory_estimate_bounds_what_the_path_allocates(paths, case):
         for _ in range(3):
             r.draw(gpu, sc.camera, target)
         (p,) = gpu.passes
-        assert (case == "windowed") == (len(p.windows()) > 1)
+        assert (case == "windowed") == (len(p.splat.windows()) > 1)
         used = gpu.memory_bytes() - 16 * len(spheres)
-        bound = SpherePass.splat_memory(len(spheres), 80, 64, limit)
-        assert used <= bound <= 2 * used + 8 * 80 * 64 + 16 * SpherePass.TIE_CAPACITY, (used, bound)
+        bound = SplatPath.splat_memory(len(spheres), 80, 64, limit)
+        assert used <= bound <= 2 * used + 8 * 80 * 64 + 16 * SplatPath.TIE_CAPACITY, (used, bound)
     finally:
         gpu.release()
         r.release()

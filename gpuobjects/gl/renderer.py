@@ -12,6 +12,7 @@ from ..primitives import Primitive
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
 from .frame import Frame, RenderTarget
 from .passes import PASSES, EnvironmentPass, SpherePass, View
+from .sphere_splat import SplatPath
 from .shaders import ProgramCache, ShaderLibrary
 
 DEPTH_MODES = ("auto", "clip_control", "frag_depth")
@@ -131,7 +132,7 @@ class Renderer:
         """Refuse, before any upload, what this context cannot hold: a frame beyond
         its size limit, a storage-buffer limit too small for the splat path's
         windows (a set beyond the limit is bound window by window,
-        :meth:`SpherePass.windows`), buffers beyond the memory available. Each
+        :meth:`SplatPath.windows`), buffers beyond the memory available. Each
         :class:`InputError` gives the limit and the value asked."""
         camera = camera or scene.camera
         self._check_resolution(camera.width, camera.height, file=scene.path, where="camera")
@@ -151,7 +152,7 @@ class Renderer:
                                  f"GL_MAX_SHADER_STORAGE_BLOCK_SIZE is {_size(self.storage_block_limit)}: use "
                                  f"--sphere-path points (or auto, which takes points here)",
                                  file=scene.path, where=f"object[{i}] (spheres)")
-            bytes_ = 16 * n + (SpherePass.splat_memory(n, camera.width, camera.height, self.storage_block_limit)
+            bytes_ = 16 * n + (SplatPath.splat_memory(n, camera.width, camera.height, self.storage_block_limit)
                               if path == "splat" else 0)
             need += bytes_
             if largest is None or bytes_ > largest[1]:
