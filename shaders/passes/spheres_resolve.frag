@@ -69,12 +69,12 @@ void main() {
     bool owned = id - 1u >= u_sphere_base && id - 1u - u_sphere_base < u_sphere_owned;
     if (!marked && !owned) discard;
     vec4 packed_sphere = spheres[owned ? id - 1u - u_sphere_base : 0u];
-    Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
+    Sphere s = splat_view_sphere(u_view_from_object, packed_sphere);
     uint z_bits = depth_bits[p];
     float d;
     bool hit_here = splat_view_depth(cam, splat_sphere(s), px, d);
 #ifndef RESOLVE_REPAIRED
-    if (marked || !hit_here || floatBitsToUint(window_depth(cam, d)) != z_bits) {
+    if (marked || !hit_here || splat_depth_bits(cam, d) != z_bits) {
         sphere_index[p] = INDEX_MARK;
         uint tile = uint((px.y >> 3) * u_tiles_x + (px.x >> 3));
         if (atomicExchange(tile_marks[tile], 1u) == 0u) {  // the first pixel marked in this tile

@@ -150,7 +150,7 @@ void main() {
 #endif
     Camera cam = scene_camera();
     vec4 packed_sphere = spheres[i - u_sphere_base];
-    Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
+    Sphere s = splat_view_sphere(u_view_from_object, packed_sphere);
     vec2 lo, hi;
     int bound = splat_box(cam, s, u_clip_from_view, lo, hi);
     if (bound == SPHERE_CULLED) return;                 // before near or beyond far
@@ -203,7 +203,7 @@ void main() {
         for (int x = first.x; x <= last.x; ++x) {
             float d;
             if (!splat_view_depth(cam, ss, ivec2(x, y), d)) continue;
-            uint bits = floatBitsToUint(window_depth(cam, d));
+            uint bits = splat_depth_bits(cam, d);
             uint p = uint(y * width + x);
 #if SPLAT_PASS == 0
             uint before = KEEP_NEAREST(depth_bits[p], bits);

@@ -33,7 +33,7 @@ uniform uint u_tie_capacity;
 // Whether the sphere's depth at the pixel is the stored one, bit for bit.
 bool splat_at(Camera cam, SplatSphere ss, ivec2 px, uint stored) {
     float d;
-    return splat_view_depth(cam, ss, px, d) && floatBitsToUint(window_depth(cam, d)) == stored;
+    return splat_view_depth(cam, ss, px, d) && splat_depth_bits(cam, d) == stored;
 }
 
 void main() {
@@ -44,7 +44,7 @@ void main() {
     if (i < u_sphere_base || i - u_sphere_base >= u_sphere_owned) return;
     Camera cam = scene_camera();
     vec4 packed_sphere = spheres[i - u_sphere_base];
-    SplatSphere ss = splat_sphere(Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w));
+    SplatSphere ss = splat_sphere(splat_view_sphere(u_view_from_object, packed_sphere));
     int width = int(cam.resolution.x);
     ivec2 first = ivec2(entry.y & 0xffffu, entry.y >> 16);
     ivec2 last = ivec2(entry.z & 0xffffu, entry.z >> 16);
@@ -60,8 +60,7 @@ void main() {
                 continue;
             }
             vec4 other = spheres[current - u_sphere_base];
-            Sphere o = Sphere((u_view_from_object * vec4(other.xyz, 1.0)).xyz, other.w);
-            if (splat_at(cam, splat_sphere(o), ivec2(x, y), depth_bits[p])) atomicMax(sphere_index[p], i + 1u);
+            if (splat_at(cam, splat_sphere(splat_view_sphere(u_view_from_object, other)), ivec2(x, y), depth_bits[p])) atomicMax(sphere_index[p], i + 1u);
         }
     }
 }

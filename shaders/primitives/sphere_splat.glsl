@@ -1,8 +1,8 @@
 // The splat path's depth of a sphere at one pixel centre (pixel px, its
 // centre px + 0.5), shared by the compute passes (passes/spheres_splat.comp)
 // and the resolve (passes/spheres_resolve.frag), which recomputes it to check
-// the index the depth pass left: the same expressions in both stages, so the
-// same bits.
+// the index the depth pass left: the same expressions in both stages, `precise`
+// (below), so the same bits.
 #include <common/camera.glsl>
 #include <primitives/sphere.glsl>
 
@@ -74,6 +74,31 @@ bool sphere_as_point(Camera cam, Sphere s, mat4 clip_from_view, float max_size, 
            all(greaterThanEqual(centre, vec2(slack))) && all(lessThan(centre, cam.resolution - slack));
 }
 
+// Every value the depth of a splat comes from is `precise` (GLSL 4.00): the
+// compute passes and the resolve must get the same bits from the same
+// expressions, and without it a GPU's compiler may fuse a multiply and an add
+// into one rounding in one stage and not in the other. (The points path
+// includes this file under GLSL 3.30 too, where the splat path does not run.)
+#if __VERSION__ >= 400
+#define SPLAT_PRECISE precise
+#else
+#define SPLAT_PRECISE
+#endif
+
+// The sphere of a set in view space, from its packed vec4 (centre - anchor,
+// radius).
+Sphere splat_view_sphere(mat4 view_from_object, vec4 packed_sphere) {
+    SPLAT_PRECISE vec3 center = (view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz;
+    return Sphere(center, packed_sphere.w);
+}
+
+// The bits of the window depth of view depth d, as the depth passes store
+// them and the resolve compares them.
+uint splat_depth_bits(Camera cam, float d) {
+    SPLAT_PRECISE float z = window_depth(cam, d);
+    return floatBitsToUint(z);
+}
+
 // Per sphere, what every pixel's cast shares.
 struct SplatSphere {
     Sphere s;           // view space
@@ -82,12 +107,14 @@ struct SplatSphere {
 };
 
 SplatSphere splat_sphere(Sphere s) {
-    float c_len = length(s.center);
-    return SplatSphere(s, (c_len - s.radius) * (c_len + s.radius), s.radius * s.radius);
+    SPLAT_PRECISE float c_len = length(s.center);
+    SPLAT_PRECISE float c_power = (c_len - s.radius) * (c_len + s.radius);
+    SPLAT_PRECISE float r2 = s.radius * s.radius;
+    return SplatSphere(s, c_power, r2);
 }
 
 // The view depth d of the visible hit, in [near, far]; false where there is none.
-bool splat_view_depth(Camera cam, SplatSphere ss, ivec2 px, out float d) {
+bool splat_view_depth(Camera cam, SplatSphere ss, ivec2 px, SPLAT_PRECISE out float d) {
     d = 0.0;
 #ifdef ORTHOGRAPHIC
     Ray ray = camera_ray(cam, vec2(px) + 0.5);
@@ -100,14 +127,14 @@ bool splat_view_depth(Camera cam, SplatSphere ss, ivec2 px, out float d) {
     // depth itself. Roots of |t D - c|^2 = r^2 in the stable forms: the
     // discriminant from the cross product (the closest approach), the near
     // root c_power / q, the far one q / |D|^2.
-    vec2 scale = 2.0 * cam.half_extent / cam.resolution;
-    vec3 dir = vec3((vec2(px) + 0.5) * scale - cam.half_extent, -1.0);
-    float a = dot(dir, dir);
-    float b = dot(dir, ss.s.center);
-    vec3 cr = cross(dir, ss.s.center);
-    float disc = a * ss.r2 - dot(cr, cr);
+    SPLAT_PRECISE vec2 scale = 2.0 * cam.half_extent / cam.resolution;
+    SPLAT_PRECISE vec3 dir = vec3((vec2(px) + 0.5) * scale - cam.half_extent, -1.0);
+    SPLAT_PRECISE float a = dot(dir, dir);
+    SPLAT_PRECISE float b = dot(dir, ss.s.center);
+    SPLAT_PRECISE vec3 cr = cross(dir, ss.s.center);
+    SPLAT_PRECISE float disc = a * ss.r2 - dot(cr, cr);
     if (disc < 0.0) return false;
-    float q = b + sqrt(disc);
+    SPLAT_PRECISE float q = b + sqrt(disc);
     d = ss.c_power / q;
     if (d < cam.near) d = q / a;
     return d >= cam.near && d <= cam.far;
