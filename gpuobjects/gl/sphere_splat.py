@@ -46,6 +46,7 @@ class _Frame:
     camera_uniforms: dict
     common: dict                # the depth passes' uniforms
     view_from_object: bytes
+    material: tuple             # the shading programs' defines and uniforms (material_setup)
 
 
 class SplatPath:
@@ -247,7 +248,8 @@ class SplatPath:
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=owner.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
-                      self.screen_rect(view), camera_uniforms, common, view_from_object)
+                      self.screen_rect(view), camera_uniforms, common, view_from_object,
+                      material_setup(view, owner.obj.material))
 
     def _cast(self, frame: _Frame) -> dict | None:
         """The depth passes. Returns the frame size's lists of shown spheres where this frame
@@ -352,7 +354,7 @@ class SplatPath:
         """The resolve, window by window, then the repair and its draw: no work unless the
         resolve marked a pixel."""
         owner, view, windows = self.owner, frame.view, frame.windows
-        defines, uniforms = material_setup(view, owner.obj.material)
+        defines, uniforms = frame.material
         shared = dict(**view.uniforms, **uniforms, u_object_id=owner.object_id,
                       u_view_from_object=frame.view_from_object, u_tiles_x=frame.tiles[0], u_windows=len(windows))
         self.ctx.scissor = frame.rect
@@ -390,7 +392,7 @@ class SplatPath:
         if self.count > self.BIG_CAPACITY and self.wide_spheres() > self.BIG_CAPACITY:
             owner.draw_raster(view)
             return
-        defines, uniforms = material_setup(view, owner.obj.material)
+        defines, uniforms = frame.material
         quads = self.programs.get(owner.VERTEX, owner.FRAGMENT,
                                   {**view.defines, **defines, "SPHERES_PULLED": None}, version=COMPUTE_VERSION)
         for base, owned in frame.windows:
