@@ -1,7 +1,7 @@
 """What every draw pass shares: the per-frame :class:`View` (camera
 uniforms, lights, shader defines), a material's defines and uniforms, and the
-:class:`Pass` base class's buffer bookkeeping (gpuobjects/gl/passes.py holds
-the passes themselves)."""
+:class:`Pass` base class's buffer bookkeeping (the passes themselves:
+gpuobjects/gl/passes.py, and sphere_pass.py with sphere_splat.py for sphere sets)."""
 
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ layout(std430, binding = 5) readonly buffer Groups { uvec2 groups[]; };    // fi
 // per group id: the bounding sphere of its spheres (centre - anchor, radius)
 layout(std430, binding = 14) readonly buffer GroupBounds { vec4 group_bounds[]; };
 // the groups left: a DispatchIndirectCommand (one work group each), then from
-// byte 256 (SpherePass.LIVE_OFFSET, where the depth pass binds them) the groups
+// byte 256 (SplatPath.LIVE_OFFSET, where the depth pass binds them) the groups
 layout(std430, binding = 15) buffer Live {
     uint live_groups;
     uint live_groups_y;
