@@ -17,7 +17,7 @@ import pytest
 
 from builders import Camera, plane_mesh, scene
 from gpuobjects import InputError, Renderer, SphereSet, load_scene, render_reference
-from gpuobjects.compare.stress import surface_ids
+from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.gl.passes import SpherePass
 from gpuobjects.gl.sphere_cells import group_bounds
 from gpuobjects.gl.sphere_splat import SplatPath

@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gpuobjects.compare import stress, textbook
+from gpuobjects.compare import stress_cells as cells, stress_checks as checks, textbook
 from gpuobjects.compare.sweep import surface_distance
 from gpuobjects.primitives import Conic, Csg, Parallelepiped, Sphere, SphereSet, Tetrahedron
 
@@ -41,13 +41,13 @@ def rays_at(obj, rng, n=32, near=(0.5, 3.0)):
 
 
 # -- the twin against mpmath -------------------------------------------------------------
-@pytest.mark.parametrize("kind", stress.KINDS)
+@pytest.mark.parametrize("kind", cells.KINDS)
 @pytest.mark.parametrize("degenerate", [False, True])
 def test_twin_agrees_with_mpmath(kind, degenerate):
-    if degenerate and kind not in stress.DEGENERATE:
+    if degenerate and kind not in cells.DEGENERATE:
         pytest.skip("no degenerate form")
     rng = np.random.default_rng(3)
-    obj = stress.shape(kind, 1.0, (0.3, -0.2, 0.1), degenerate)
+    obj = cells.shape(kind, 1.0, (0.3, -0.2, 0.1), degenerate)
     parts = [Sphere.make(c, r) for c, r in zip(obj.centers, obj.radii)] \
         if isinstance(obj, SphereSet) and not isinstance(obj, Sphere) else [obj]
     o, d, _, _ = rays_at(obj, rng, 24)
@@ -69,7 +69,7 @@ def test_twin_agrees_with_mpmath(kind, degenerate):
 def test_naive_float32_formulation_breaks_where_the_renderer_does_not(renderer):
     """The matrix has teeth: 1e7 from the origin, b^2 - 4ac in world float32
     loses the object; the robust renderer does not."""
-    row = stress.measure(renderer, stress.cell("sphere", "offset 1e7", 48))
+    row = checks.measure(renderer, cells.cell("sphere", "offset 1e7", 48))
     assert row["meets"]
     assert row["naive_coverage_wrong"] > 50 and row["naive_depth_rel"] > 1e-3
 
@@ -105,7 +105,7 @@ def _placed(kind, log_scale, log_offset, seed):
     log_offset = min(log_offset, log_scale + 8.0)      # keep >= 8 of float64's digits for the shape
     direction = rng.normal(size=3)
     offset = 10.0 ** log_offset * direction / np.linalg.norm(direction) if log_offset > 0.5 else np.zeros(3)
-    return stress.shape(kind, scale, offset), rng
+    return cells.shape(kind, scale, offset), rng
 
 
 def _first_hits(kind, log_scale, log_offset, seed):
@@ -117,7 +117,7 @@ def _first_hits(kind, log_scale, log_offset, seed):
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(kind=st.sampled_from(stress.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
+@given(kind=st.sampled_from(cells.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
 def test_twin_hits_lie_on_the_surface_with_unit_normals(kind, log_scale, log_offset, seed):
     obj, rng, o, d, c, size, t, n, hit = _first_hits(kind, log_scale, log_offset, seed)
     if not hit.any():
@@ -129,7 +129,7 @@ def test_twin_hits_lie_on_the_surface_with_unit_normals(kind, log_scale, log_off
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(kind=st.sampled_from(stress.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
+@given(kind=st.sampled_from(cells.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
 def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, log_scale, log_offset, seed):
     """From each hit, offset by 256 ulps of the coordinates (the ray's reach, the
     object's place and size) to the side the
@@ -161,32 +161,32 @@ def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, lo
 
 
 # -- the matrix on GL ----------------------------------------------------------------------
-CELLS = [(k, e) for k in stress.KINDS for e in stress.EXTREMES]
+CELLS = [(k, e) for k in cells.KINDS for e in cells.EXTREMES]
 
 
 @pytest.mark.parametrize("kind,extreme", CELLS, ids=[f"{k}-{e}".replace(" ", "_") for k, e in CELLS])
 def test_stress_cell(renderer, kind, extreme):
-    cell = stress.cell(kind, extreme, 64)
+    cell = cells.cell(kind, extreme, 64)
     if cell.scene is None:
         pytest.skip(cell.note)
-    row = stress.measure(renderer, cell, oracle_samples=16)
+    row = checks.measure(renderer, cell, oracle_samples=16)
     assert row["nonfinite_px"] == 0
-    assert row["oracle_disagree"] == 0 and row["oracle_rel"] <= stress.oracle_tolerance(kind, extreme)
-    if (kind, extreme) in stress.FLOAT32_LIMITED:
+    assert row["oracle_disagree"] == 0 and row["oracle_rel"] <= checks.oracle_tolerance(kind, extreme)
+    if (kind, extreme) in checks.FLOAT32_LIMITED:
         assert row["within_floor"], row
     else:
         assert row["meets"], row
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", stress.KINDS)
+@pytest.mark.parametrize("kind", cells.KINDS)
 def test_stress_matrix_at_256(renderer, kind):
     """The long run (``--run-slow``): the whole row at 256 x 256, 48 oracle rays per cell."""
-    for extreme in stress.EXTREMES:
-        cell = stress.cell(kind, extreme, 256)
+    for extreme in cells.EXTREMES:
+        cell = cells.cell(kind, extreme, 256)
         if cell.scene is None:
             continue
-        row = stress.measure(renderer, cell)
+        row = checks.measure(renderer, cell)
         assert row["nonfinite_px"] == 0 and row["oracle_disagree"] == 0, row
-        assert row["oracle_rel"] <= stress.oracle_tolerance(kind, extreme), row
-        assert row["within_floor"] if (kind, extreme) in stress.FLOAT32_LIMITED else row["meets"], row
+        assert row["oracle_rel"] <= checks.oracle_tolerance(kind, extreme), row
+        assert row["within_floor"] if (kind, extreme) in checks.FLOAT32_LIMITED else row["meets"], row
