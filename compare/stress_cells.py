@@ -19,7 +19,7 @@ from gpuobjects import Camera, Material, Mesh
 from gpuobjects.lighting import Light
 from gpuobjects.primitives import (Box, Circle, Cone, Conic, Csg, Cylinder, Parallelepiped, Parallelogram, Quadric,
                                    Sphere, SphereSet, Tetrahedron, Triangle)
-from gpuobjects.primitives.csg import parse_tree
+from gpuobjects.primitives.csg_tree import parse_tree
 from gpuobjects.scene import Scene
 
 from .sweep import silhouette_point, zoomed

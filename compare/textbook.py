@@ -29,7 +29,7 @@ import numpy as np
 
 from gpuobjects.primitives import (Box, Circle, Cone, Conic, Csg, Parallelepiped, Parallelogram, Quadric, Sphere,
                                    Tetrahedron, Triangle)
-from gpuobjects.primitives.csg import OPS
+from gpuobjects.primitives.csg_tree import OPS
 
 
 @dataclass(frozen=True)

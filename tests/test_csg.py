@@ -10,16 +10,8 @@ from hypothesis import strategies as st
 
 from gpuobjects import InputError, parse_scene
 from gpuobjects.primitives import Box, Csg, Cylinder, Sphere
-from gpuobjects.primitives.csg import (
-    MAX_LEAVES,
-    MAX_MASK_NODES,
-    Node,
-    compile_tree,
-    evaluate,
-    evaluate_masks,
-    mask_program,
-    parse_tree,
-)
+from gpuobjects.primitives.csg import MAX_LEAVES, MAX_MASK_NODES
+from gpuobjects.primitives.csg_tree import Node, compile_tree, evaluate, evaluate_masks, mask_program, parse_tree
 
 CAMERA = """
 [camera]

@@ -14,7 +14,7 @@ from conftest import erode, normal_error_deg
 from gpuobjects import Material, load_scene, render_reference
 from gpuobjects.environment import Environment, studio
 from gpuobjects.primitives import Box, Cone, Csg, Cylinder, Parallelepiped, Quadric, Sphere, Tetrahedron
-from gpuobjects.primitives.csg import parse_tree
+from gpuobjects.primitives.csg_tree import parse_tree
 from gpuobjects.reference import trace
 from gpuobjects.resources import scene_dir
 
@@ -110,7 +110,8 @@ def test_three_level_nesting_matches_twin(renderer):
 def test_tree_beyond_the_mask_program_runs_the_postfix_codes(renderer):
     """33 operations over three leaves named again and again: the shader's
     postfix evaluation (the mask program holds 32), against the twin."""
-    from gpuobjects.primitives.csg import MAX_MASK_NODES, Node
+    from gpuobjects.primitives.csg import MAX_MASK_NODES
+    from gpuobjects.primitives.csg_tree import Node
 
     node = Node("union", (Node("cube"), Node("ball")))
     for i in range(MAX_MASK_NODES):
