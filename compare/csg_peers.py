@@ -48,7 +48,7 @@ from ..images import write_frame
 from ..primitives import Box, Cone, Cylinder, Mesh, Parallelepiped, Quadric, Sphere, Tetrahedron
 from ..reference import render_reference, unstable_pixels
 from ..scene import load_scene
-from .sweep import edges
+from .metrics import edges
 from .tessellate import csg_mesh
 
 OPENSCAD_FOV = 22.5

@@ -12,7 +12,7 @@ silhouette (bisected on the float64 twin's coverage, or the hit under
   textured quad facing the camera shows it (the paper's Figure 2).
 
 At each factor every path's silhouette error against the twin is measured
-(pixels, to 1e-4 px by bisection, ``sweep.silhouette_error``). Outputs, each
+(pixels, to 1e-4 px by bisection, ``metrics.silhouette_error``). Outputs, each
 written to a temporary name and renamed: ``contact_sheet.png`` (rows: zoom
 factors; columns: paths, each labelled with its error), ``zoom.gif`` (the
 continuous zoom, the paths side by side), ``silhouette_error_vs_zoom.png``
@@ -33,7 +33,8 @@ from ..images import to_srgb8
 from ..reference import render_reference
 from .levels import subdivision_levels
 from ..outputs import atomic_write
-from .sweep import mesh_object, silhouette_error, silhouette_point, zoomed
+from .metrics import silhouette_error
+from .sweep import mesh_object, silhouette_point, zoomed
 
 
 SILHOUETTE_ANGLE = 37.0
@@ -69,7 +70,7 @@ def zoom_point(scene, camera, at=None) -> np.ndarray:
     x, y = at
     if not (0.0 <= x < camera.width and 0.0 <= y < camera.height):
         raise InputError(f"pixel ({x:g}, {y:g}) lies outside the {camera.width} x {camera.height} frame", key="--at")
-    from .sweep import rays_at
+    from .metrics import rays_at
 
     o, d = rays_at(camera, np.array([x]), np.array([y]))
     cos = d @ camera.forward

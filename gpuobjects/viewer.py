@@ -7,7 +7,7 @@ previous mesh level of the first GPU Object (its subdivision family, as
 in the working folder), ``Q`` or Esc quits. The readout (on the picture and
 in the title): path, frames per second, triangles, GPU memory, and the
 silhouette error estimate: for a mesh level its largest distance from the
-surface (measured once, ``compare.sweep.geometric_error``) over the size of
+surface (measured once, ``compare.metrics.geometric_error``) over the size of
 a pixel at the object's distance; 0 for the procedural path.
 
 Each frame is drawn by the same :class:`~gpuobjects.gl.renderer.Renderer`
@@ -138,7 +138,8 @@ class Viewer:
         self.subject_point = 0.5 * (np.asarray(lo) + hi)
         if subject.TYPE in ("spheres",):
             return paths
-        from .compare.sweep import geometric_error, mesh_object
+        from .compare.metrics import geometric_error
+        from .compare.sweep import mesh_object
         from .compare.zoom import pick_levels
 
         index = scene.objects.index(subject)

@@ -16,8 +16,8 @@ import trimesh
 from builders import Camera, scene
 from gpuobjects import Material
 from gpuobjects.compare.levels import decimation_levels, subdivision_levels, uv_sphere_levels
-from gpuobjects.compare.sweep import (Settings, cheapest, distance_to_mesh, geometric_error, mesh_object,
-                                      object_rows, silhouette_error, surface_distance)
+from gpuobjects.compare.metrics import distance_to_mesh, geometric_error, silhouette_error, surface_distance
+from gpuobjects.compare.sweep import Settings, cheapest, mesh_object, object_rows
 from gpuobjects.primitives import Box, Cylinder, Sphere
 from gpuobjects.resources import scene_dir
 

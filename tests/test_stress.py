@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gpuobjects.compare import stress_cells as cells, stress_checks as checks, textbook
-from gpuobjects.compare.sweep import surface_distance
+from gpuobjects.compare.metrics import surface_distance
 from gpuobjects.primitives import Conic, Csg, Parallelepiped, Sphere, SphereSet, Tetrahedron
 
 EPS = np.finfo(np.float64).eps
