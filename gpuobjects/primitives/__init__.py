@@ -20,9 +20,10 @@ from __future__ import annotations
 
 from .axial import Cone, Cylinder
 from .base import PRIM_VEC4S, Primitive
+from .conic import Conic
 from .csg import Csg
 from .mesh import Mesh
-from .planar import Circle, Conic, Parallelogram, Triangle
+from .planar import Circle, Parallelogram, Triangle
 from .polytope import Box, Parallelepiped, Tetrahedron
 from .quadric import Quadric
 from .sphere import Sphere, SphereSet
