@@ -7,7 +7,7 @@
 // view space), then the postfix program, four codes per vec4: a code below
 // 32 pushes that leaf's inside bit, 32/33/34 combine the top two
 // (union/intersection/difference); then, under CSG_MASKS (the number of
-// operations), the mask program (mask_program in csg.py): a word whose bit j
+// operations), the mask program (mask_program in csg_tree.py): a word whose bit j
 // marks operation j an intersection, then one vec4 of uint bits per
 // operation: its positive operands' leaf and operation masks, its negative
 // ones'. A uniform buffer (GL 3.1 core, 16 KB guaranteed: 32 leaves take

@@ -1,6 +1,6 @@
 // Conic region [x y 1] C [x y 1]^T <= 0 of a plane (ellipse, parabola,
 // hyperbola), clipped to |x| <= extent.x, |y| <= extent.y when unbounded;
-// twin Conic in gpuobjects/primitives/planar.py. Bound: the rectangle around
+// twin Conic in gpuobjects/primitives/conic.py. Bound: the rectangle around
 // the region (the ellipse's principal rectangle, or the extent), widened by
 // half a pixel.
 #include <common/primitive.glsl>
