@@ -33,6 +33,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import os
+import warnings
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
@@ -213,6 +214,7 @@ class OffscreenRenderer:
         self._uploaded = None       # (objects, GpuScene)
         self.renderer = None
         caller = self._egl.current()
+        made = False
         try:
             self._pyrender = pyrender.OffscreenRenderer(viewport_width, viewport_height, point_size)
             self._pyrender._platform.make_current()
@@ -220,11 +222,11 @@ class OffscreenRenderer:
             moderngl.init_context(_Loader(self._egl))
             self.ctx = moderngl.get_context()
             self.renderer = Renderer(self.ctx, depth_mode="frag_depth", sphere_path=sphere_path)
-        except BaseException:
+            made = True
+        finally:
             self._egl.make_current(caller)
-            self.delete()
-            raise
-        self._egl.make_current(caller)
+            if not made:        # whatever was made is freed, and the error goes on
+                self.delete()
 
     # -- pyrender's interface -------------------------------------------------
     @property
@@ -348,10 +350,10 @@ class OffscreenRenderer:
         self.delete()
 
     def __del__(self):
-        try:
+        if getattr(self, "_pyrender", None) is not None:
+            warnings.warn("gpuobjects.pyrender.OffscreenRenderer was not deleted: call delete() or use it "
+                          "as a context manager", ResourceWarning, stacklevel=2)
             self.delete()
-        except Exception:
-            pass
 
 
 def render(scene: "pyrender.Scene", objects=(), width: int = 640, height: int = 480, **kwargs):

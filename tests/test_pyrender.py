@@ -241,3 +241,32 @@ def test_sphere_sets_by_each_path_equal_the_twin(renderer, path):
     assert np.array_equal(is_red(color)[inside], theirs[inside])
     s = inside & theirs
     assert (np.abs(depth[s] - ref.depth[s]) / ref.depth[s]).max() < 1e-5
+
+
+def test_a_failed_or_forgotten_plugin_frees_its_context(renderer):
+    """A construction that fails (an unknown sphere path) frees what it made
+    and puts the caller's context back; one never deleted is deleted by the
+    garbage collector with a ResourceWarning, and the caller's frames stay the
+    same through both."""
+    import gc
+    import warnings
+
+    from builders import scene as build
+
+    small = build(Camera(EYE, TARGET, resolution=(48, 36)), SPHERE)
+    before = renderer.render(small)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(ValueError, match="sphere"):
+            gpr.OffscreenRenderer(W, H, sphere_path="nonsense")
+        gc.collect()
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
+    after_failure = renderer.render(small)
+    forgotten = gpr.OffscreenRenderer(W, H)
+    forgotten.render(pyrender_scene(CAMERAS["perspective"]()), [SPHERE])
+    with pytest.warns(ResourceWarning, match="not deleted"):
+        del forgotten
+        gc.collect()
+    after_leak = renderer.render(small)
+    for frame in (after_failure, after_leak):
+        assert np.array_equal(before.color, frame.color) and np.array_equal(before.depth, frame.depth)
