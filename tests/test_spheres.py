@@ -231,7 +231,7 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
         try:
             (p,) = gpu.passes
             view = gpu.view(sc.camera, normals=False, mesh_writes_depth=False)
-            overdraw[name] = p.splat.overdraw(view, p.splat.screen_rect(view))
+            overdraw[name] = p.splat.cells.overdraw(view.camera, view.screen_rect(*p.obj.bounds()))
         finally:
             gpu.release()
     assert overdraw["sparse"] < SplatPath.CULL_OVERDRAW <= overdraw["dense"], overdraw
@@ -281,7 +281,7 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
             np.testing.assert_array_equal(f.depth, want.depth, err_msg=f"frame {k}")
             np.testing.assert_array_equal(f.color, want.color, err_msg=f"frame {k}")
             # the list the next frame starts from: each sphere some pixel holds, once
-            seen = p.splat._seen[size]
+            seen = p.splat.shown.sizes[size]
             index = np.frombuffer(p.splat._frame_buffers[size][1].read(), dtype=np.uint32) & 0x7FFFFFFF
             shown = np.unique(index[index > 0]) - 1
             header = np.frombuffer(seen["lists"][seen["last"]].read(16), dtype=np.uint32)
@@ -363,7 +363,7 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         survivors = 16 + 4 * 20000                                  # the culls' survivors
         # the spheres a frame shows, two lists of at most one per pixel and their bits
         seen = 2 * (16 + 4 * 80 * 64) + 2 * bits
-        assert list(p.splat._seen) == [(80, 64)]
+        assert list(p.splat.shown.sizes) == [(80, 64)]
         # per group its bounding sphere, and the list of groups a group cull leaves
         group_culls = 16 * groups // 8 + SplatPath.LIVE_OFFSET + groups
         # ... beside the repair's commands (32) and the ties' list

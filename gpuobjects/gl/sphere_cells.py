@@ -1,7 +1,8 @@
 """The order a sphere set is stored and cast in by the splat path
 (gpuobjects/gl/sphere_splat.py): a grid of cells, each cell's spheres in work
 groups of up to 64, and a bounding sphere per group for the group cull
-(``passes/spheres_groups.comp``). Computed once per upload, on the CPU."""
+(``passes/spheres_groups.comp``). Computed once per upload, on the CPU; per
+frame, the overdraw estimate that picks the frame's culling phases."""
 
 from __future__ import annotations
 
@@ -58,6 +59,21 @@ class SetCells:
         r2 = np.bincount(cell_of, weights=obj.radii[order] ** 2, minlength=len(groups))
         group_cells = np.repeat(np.arange(len(groups)), [len(g) for g in groups])
         return cls(order, centers, groups, flat, group_cells, r2)
+
+    def overdraw(self, camera, rect) -> float:
+        """The spheres' projected area over the set's screen rectangle ``rect`` (x, y, w, h;
+        None: the whole view; :meth:`~gpuobjects.gl.view.View.screen_rect`). Perspective: per
+        cell, its squared radii at the cell's depth; orthographic: at scale."""
+        cam = camera
+        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
+        if cam.orthographic:
+            scale = cam.height / cam.view_height
+            projected = np.pi * scale ** 2 * self.r2.sum()
+        else:
+            depth = np.maximum((self.centers - cam.eye) @ cam.forward, cam.near)
+            focal = 0.5 * cam.height / np.tan(np.radians(cam.fov_y) / 2.0)
+            projected = np.pi * focal ** 2 * float((self.r2 / depth ** 2).sum())
+        return projected / max(area, 1.0)
 
 
 def group_bounds(packed: np.ndarray, groups: np.ndarray, chunk: int = 1 << 14) -> np.ndarray:

@@ -12,7 +12,7 @@ A frame, in order (:meth:`SplatPath.draw`):
 3. the ties (:meth:`SplatPath._settle_ties`);
 4. the resolve, which shades each pixel once and marks the pixels a lost race
    left wrong, then the repair of those (:meth:`SplatPath._resolve`);
-5. the spheres this frame showed, listed for the next (:meth:`SplatPath._list_seen`);
+5. the spheres this frame showed, listed for the next (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`);
 6. the wide spheres, by an indirect instanced-quad draw (:meth:`SplatPath._draw_wide`).
 """
 
@@ -25,12 +25,8 @@ import numpy as np
 
 from .shaders import COMPUTE_VERSION, gl_matrix
 from .sphere_cells import SetCells, group_bounds
-from .view import View, material_setup
-
-EMPTY_LIST = np.array([0, 1, 1, 0], dtype=np.uint32).tobytes()
-"""The header of an empty GPU-built list: a DispatchIndirectCommand of no groups (x = 0, y = z = 1),
-then the count."""
-
+from .sphere_seen import ShownSpheres
+from .view import EMPTY_LIST, View, material_setup
 
 @dataclass
 class _Frame:
@@ -69,7 +65,6 @@ class SplatPath:
     TILES = "passes/spheres_tiles.comp"
     TIES = "passes/spheres_ties.comp"
     GROUPS = "passes/spheres_groups.comp"
-    SEEN = "passes/spheres_seen.comp"
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
     REPAIR_TILES = "passes/spheres_tiles.vert"
@@ -91,10 +86,7 @@ class SplatPath:
     TWO_PHASE = True
     """Dense sets (see ``CULL_OVERDRAW``) drawn by one window: the spheres the last frame of the
     same size showed are cast first, unculled, and the rest after them against the tiles they
-    leave (``passes/spheres_seen.comp``); the frame is the same either way."""
-    SEEN_ROWS = 16
-    """Pixels of a column per invocation of ``passes/spheres_seen.comp`` (8: 1.24 ms on the
-    molecule; 16: 1.02; 32: 1.05)."""
+    leave (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`); the frame is the same either way."""
 
     COMPACT = True
     """Each culled phase in two dispatches: the cull lists the spheres it leaves, and the second
@@ -134,7 +126,7 @@ class SplatPath:
         self.bounds = group_bounds(packed, cells.flat)
         self._windows = None
         self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, ...]] = {}
-        self._seen: dict[tuple[int, int], dict] = {}
+        self.shown = ShownSpheres(owner, self.count)
         self._big = None
         self._survivors = None
 
@@ -185,7 +177,7 @@ class SplatPath:
         self._settle_ties(frame)
         self._resolve(frame)
         if seen is not None:                # the spheres this frame shows, for the next
-            self._list_seen(view, seen, frame.rect)
+            self.shown.record(view, seen, frame.rect)
         self._draw_wide(frame)
 
     def _begin(self, view: View) -> _Frame:
@@ -248,7 +240,7 @@ class SplatPath:
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=owner.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
-                      self.screen_rect(view), camera_uniforms, common, view_from_object,
+                      view.screen_rect(*self.owner.obj.bounds()), camera_uniforms, common, view_from_object,
                       material_setup(view, owner.obj.material))
 
     def _cast(self, frame: _Frame) -> dict | None:
@@ -261,14 +253,14 @@ class SplatPath:
         reduce = self.programs.compute(self.TILES, view.defines)
         group_cull = self.programs.compute(self.GROUPS, view.defines)
         rect = frame.rect
-        overdraw = self.overdraw(view, rect)
+        overdraw = self.cells.overdraw(cam, rect)
         dense = overdraw >= self.CULL_OVERDRAW
         phases = self.PHASES if dense else self.PHASES_THIN
         # dense sets of spheres of a few pixels and more: the culled phases compacted, and the spheres
         # the last frame showed drawn first (tiny spheres cost more in the extra passes than they save)
         area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
         compacted = dense and overdraw * area / self.count >= self.COMPACT_PIXELS
-        seen = self._seen_buffers((cam.width, cam.height), cam.width * cam.height) \
+        seen = self.shown.buffers((cam.width, cam.height)) \
             if compacted and self.TWO_PHASE and len(frame.windows) == 1 else None
         listed = seen is not None and seen["last"] is not None
         skip = {"SPLAT_SKIP_LISTED": None} if listed else {}
@@ -406,60 +398,3 @@ class SplatPath:
         if self._big is None:
             return 0
         return int(np.frombuffer(self._big.read(4, offset=4), dtype=np.uint32)[0])
-
-    # -- the shown spheres (two-phase occlusion culling) --------------------------
-    def _seen_buffers(self, size, pixels: int) -> dict:
-        """Per frame size: two lists of the spheres a frame showed (16 bytes of header, 4 per
-        entry: a sphere is listed once, for a pixel of its own, so at most ``min(spheres, pixels)``)
-        and their bits, one pair written while the other, the last frame's, is read."""
-        if size not in self._seen:
-            capacity = min(self.count, pixels)
-            words = -(-self.count // 32)
-            self._seen[size] = {"lists": [self.owner.reserve(16 + 4 * capacity) for _ in range(2)],
-                                "bits": [self.owner.reserve(4 * words) for _ in range(2)], "last": None}
-        return self._seen[size]
-
-    def _list_seen(self, view: View, seen: dict, rect) -> None:
-        cam = view.camera
-        write = 0 if seen["last"] is None else 1 - seen["last"]
-        lst, bits = seen["lists"][write], seen["bits"][write]
-        lst.write(EMPTY_LIST)
-        self.owner.raw.fill_buffer(bits, 0)
-        lst.bind_to_storage_buffer(11)
-        bits.bind_to_storage_buffer(12)
-        x, y, w, h = rect if rect is not None else (0, 0, cam.width, cam.height)
-        program = self.programs.compute(self.SEEN, {**view.defines, "SEEN_ROWS": self.SEEN_ROWS})
-        program.set(u_resolution=view.uniforms["u_resolution"], u_rect=(x, y, w, h))
-        self.ctx.memory_barrier()
-        program.prog.run(max(-(-(w * -(-h // self.SEEN_ROWS)) // 64), 1))
-        self.ctx.memory_barrier()
-        seen["last"] = write
-
-    # -- per-frame estimates ----------------------------------------------------------
-    def overdraw(self, view: View, rect) -> float:
-        """The spheres' projected area over the set's screen rectangle ``rect`` (``screen_rect``;
-        perspective: per cell, its squared radii at the cell's depth; orthographic: at scale)."""
-        cam = view.camera
-        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
-        if cam.orthographic:
-            scale = cam.height / cam.view_height
-            projected = np.pi * scale ** 2 * self.cells.r2.sum()
-        else:
-            depth = np.maximum((self.cells.centers - cam.eye) @ cam.forward, cam.near)
-            focal = 0.5 * cam.height / np.tan(np.radians(cam.fov_y) / 2.0)
-            projected = np.pi * focal ** 2 * float((self.cells.r2 / depth ** 2).sum())
-        return projected / max(area, 1.0)
-
-    def screen_rect(self, view: View):
-        """The pixels the set's bounding box can cover (x, y, w, h), or None for all."""
-        cam = view.camera
-        lo, hi = self.owner.obj.bounds()
-        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        v = corners @ view.view_from_world.T
-        if np.any(-v[:, 2] <= cam.near):
-            return None
-        clip = v @ cam.clip_from_view().T
-        px = (0.5 * clip[:, :2] / clip[:, 3:] + 0.5) * np.array([cam.width, cam.height])
-        x0, y0 = np.maximum(np.floor(px.min(axis=0)) - 1, 0).astype(int)
-        x1, y1 = np.minimum(np.ceil(px.max(axis=0)) + 1, [cam.width, cam.height]).astype(int)
-        return (int(x0), int(y0), max(int(x1 - x0), 0), max(int(y1 - y0), 0))

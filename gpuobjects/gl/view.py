@@ -14,6 +14,10 @@ from .shaders import ProgramCache, gl_matrix
 ENV_UNIT = 0
 """The texture unit the environment image is bound to (``EnvironmentPass``)."""
 
+EMPTY_LIST = np.array([0, 1, 1, 0], dtype=np.uint32).tobytes()
+"""The header of an empty GPU-built list (the splat path's): a DispatchIndirectCommand of no
+groups (x = 0, y = z = 1), then the count."""
+
 
 def translate(offset) -> np.ndarray:
     m = np.eye(4)
@@ -78,6 +82,20 @@ class View:
         else:
             self.environment_defines = {}
             self.environment_uniforms = {"u_env_color": tuple(map(float, background))}
+
+    def screen_rect(self, lo, hi):
+        """The pixels a world-space box from ``lo`` to ``hi`` can cover (x, y, w, h), one pixel
+        to spare each side, or None (all) where the box reaches the near plane."""
+        cam = self.camera
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        v = corners @ self.view_from_world.T
+        if np.any(-v[:, 2] <= cam.near):
+            return None
+        clip = v @ cam.clip_from_view().T
+        px = (0.5 * clip[:, :2] / clip[:, 3:] + 0.5) * np.array([cam.width, cam.height])
+        x0, y0 = np.maximum(np.floor(px.min(axis=0)) - 1, 0).astype(int)
+        x1, y1 = np.minimum(np.ceil(px.max(axis=0)) + 1, [cam.width, cam.height]).astype(int)
+        return (int(x0), int(y0), max(int(x1 - x0), 0), max(int(y1 - y0), 0))
 
     def view_from(self, world_from_object) -> np.ndarray:
         """Camera-relative ``view_from_object`` in float64 (cast once, at upload to GL)."""

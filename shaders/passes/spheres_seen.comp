@@ -7,7 +7,7 @@
 // list changes only which spheres are cast before which: the frame is the
 // same with any list.
 //
-// One invocation per SEEN_ROWS pixels of a column (gpuobjects/gl/sphere_splat.py
+// One invocation per SEEN_ROWS pixels of a column (gpuobjects/gl/sphere_seen.py
 // sets it), within the set's screen rectangle; a run of pixels held by one
 // sphere costs one atomic.
 #include <common/camera.glsl>
