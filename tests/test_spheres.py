@@ -14,12 +14,14 @@ import gzip
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from builders import Camera, plane_mesh, scene
 from gpuobjects import InputError, Renderer, SphereSet, load_scene, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.gl.passes import SpherePass
-from gpuobjects.gl.sphere_cells import group_bounds
+from gpuobjects.gl.sphere_cells import SetCells, group_bounds, point_groups
 from gpuobjects.gl.sphere_splat import SplatPath
 from gpuobjects.loaders import generate_points, load_points, pdb_element
 from gpuobjects.reference import unstable_pixels
@@ -314,6 +316,104 @@ def test_each_group_bound_holds_its_spheres(seed):
     reach = np.linalg.norm(p[:, :3] - bounds[of, :3], axis=1) + p[:, 3]
     slack = bounds[of, 3] - reach
     assert (slack > 0.0).all() and (slack >= 1e-6 * (bounds[of, 3] + np.abs(bounds[of, :3]).max(axis=1))).all()
+
+
+def as_point(cam, c, r, max_size, slack):
+    """``sphere_as_point`` (primitives/sphere_splat.glsl) in float64, per sphere: view-space
+    centres ``c`` (N, 3) and radii ``r`` (N,)."""
+    res = np.array([cam.width, cam.height], dtype=np.float64)
+    scale = 0.5 * res / cam.half_extent
+    depth = -c[:, 2]
+    if cam.orthographic:
+        lo = (c[:, :2] - r[:, None]) * scale + 0.5 * res
+        hi = (c[:, :2] + r[:, None]) * scale + 0.5 * res
+    else:
+        d, rr = np.maximum(depth, r * 1.5)[:, None], r[:, None]     # (d <= r fails the near test below)
+        t = np.sqrt(c[:, :2] ** 2 + (d - rr) * (d + rr))
+        lo = (t * c[:, :2] - rr * d) / (t * d + rr * c[:, :2]) * scale + 0.5 * res - 1.0 / 64.0
+        hi = (t * c[:, :2] + rr * d) / (t * d - rr * c[:, :2]) * scale + 0.5 * res + 1.0 / 64.0
+    centre, size = 0.5 * (lo + hi), (hi - lo).max(axis=1) + 1.0
+    return ((depth + r <= cam.far) & (depth - r >= cam.near * (1.0 + 1e-4 * slack)) & (size + slack <= max_size)
+            & np.all(centre >= slack, axis=1) & np.all(centre < res - slack, axis=1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), orthographic=st.booleans(), log_size=st.floats(-3.0, 3.0),
+       max_size=st.sampled_from([64.0, 255.0, 2047.0]))
+def test_points_path_quads_leave_out_only_groups_of_sure_points(seed, orthographic, log_size, max_size):
+    """The points path's quads skip a work group whose bound says every sphere of it is a
+    point (``point_groups``): each of its spheres, as the float32 numbers the GPU reads, must
+    pass the points' own test in float64 with a pixel to spare. Random sets seen from inside,
+    across the viewport's edges and through the near plane."""
+    rng = np.random.default_rng(seed)
+    size = 10.0 ** log_size
+    n = int(rng.integers(64, 3000))
+    offset = rng.uniform(-1e3, 1e3, 3) * size
+    centers = rng.normal(size=(n, 3)) * size + offset
+    spheres = SphereSet(centers, rng.uniform(0.05, 1.0, n) * size * 10.0 ** rng.uniform(-3, 0.0))
+    cells = SetCells.of(spheres, int(rng.integers(1, 300)))       # groups of the cells' order, as drawn
+    packed, groups = spheres.pack()[cells.order], cells.flat
+    bounds = group_bounds(packed, groups)
+    eye = offset + rng.normal(size=3) * size * 10.0 ** rng.uniform(-0.5, 1.5)
+    cam = Camera(eye=eye, target=offset + rng.normal(size=3) * 0.3 * size, fov_y=float(rng.uniform(20, 90)),
+                 near=size * 10.0 ** rng.uniform(-4, -1), far=size * 1e4, resolution=(int(rng.integers(16, 600)), 64),
+                 projection="orthographic" if orthographic else "perspective", view_height=3.0 * size)
+    view_from_object = cam.view_from_world() @ np.block([[np.eye(3), spheres.anchor[:, None]], [0, 0, 0, 1]])
+    sure = point_groups(bounds, view_from_object, cam, max_size)
+    of = np.repeat(np.arange(len(groups)), groups[:, 1] & 0xFF)
+    p = packed.astype(np.float64)
+    c = p[:, :3] @ view_from_object[:3, :3].T + view_from_object[:3, 3]
+    points = as_point(cam, c, p[:, 3], max_size, slack=1.0)
+    assert points[sure[of]].all()
+
+
+@pytest.mark.parametrize("orthographic", [False, True])
+def test_points_path_quads_leave_out_no_sphere_too_wide_for_a_point(orthographic):
+    """Spheres one to a group, their boxes of pixels growing through the point size limit:
+    a group is a sure point only where its sphere passes the points' test with a pixel to
+    spare, and the widest sure point is within a few pixels of the limit."""
+    n, max_size = 200, 64.0
+    centers = np.stack([np.linspace(-2.0, 2.0, n), np.zeros(n), np.zeros(n)], axis=1)
+    spheres = SphereSet(centers, np.linspace(0.3, 0.9, n))          # 34 to 100 pixels across
+    cam = Camera(eye=[0.0, 0.0, 10.0], target=[0, 0, 0], fov_y=30, near=0.1, far=100, resolution=(600, 300),
+                 projection="orthographic" if orthographic else "perspective", view_height=5.0)
+    packed = spheres.pack()
+    groups = np.stack([np.arange(n), np.ones(n)], axis=1).astype(np.uint32)
+    view_from_object = cam.view_from_world() @ np.block([[np.eye(3), spheres.anchor[:, None]], [0, 0, 0, 1]])
+    sure = point_groups(group_bounds(packed, groups), view_from_object, cam, max_size)
+    p = packed.astype(np.float64)
+    c = p[:, :3] @ view_from_object[:3, :3].T + view_from_object[:3, 3]
+    assert as_point(cam, c, p[:, 3], max_size, slack=1.0)[sure].all()
+    assert 0 < sure.sum() < n
+    widest = as_point(cam, c, p[:, 3], max_size - 6.0, slack=0.0)
+    assert sure[widest].all() and not sure.all()
+
+
+@pytest.mark.parametrize("skip", ["groups skipped", "runs merged", "none skipped"])
+def test_points_path_quads_skip_groups_of_points_only(paths, skip, monkeypatch):
+    """With the groups of sure points left out of its quads (their runs merged down to two,
+    or not), or none left out, the points path gives the quads' frame bit for bit, for a set
+    lying across the viewport's edge; the quads then cover a few runs of it, not all of it."""
+    monkeypatch.setattr(SpherePass, "SKIP_POINT_GROUPS", skip != "none skipped")
+    if skip == "runs merged":
+        monkeypatch.setattr(SpherePass, "MAX_QUAD_RUNS", 2)
+    cam = Camera(eye=[0.9, 0.3, 2.2], target=[0.6, 0, 0], fov_y=40, near=0.1, far=10, resolution=(80, 64))
+    sc = scene(cam, blob(5000, radius=0.03))
+    want = paths["quads"].render(sc)
+    got = paths["points"].render(sc)
+    np.testing.assert_array_equal(got.depth, want.depth)
+    np.testing.assert_array_equal(got.color, want.color)
+    gpu = paths["points"].prepare(sc)
+    try:
+        (p,) = gpu.passes
+        runs = p.quad_runs(gpu.view(cam, normals=False, mesh_writes_depth=False),
+                           float(p.ctx.info["GL_POINT_SIZE_RANGE"][1]))
+    finally:
+        gpu.release()
+    quads = sum(count for _, count in runs)
+    assert 0 < quads and len(runs) <= SpherePass.MAX_QUAD_RUNS, (quads, len(runs))
+    if skip == "groups skipped":
+        assert quads < 0.8 * 5000, quads
 
 
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "close: wide spheres and the near plane"])

@@ -76,6 +76,36 @@ class SetCells:
         return projected / max(area, 1.0)
 
 
+def point_groups(bounds: np.ndarray, view_from_object: np.ndarray, camera, max_size: float) -> np.ndarray:
+    """(G,) bool: the work groups (``bounds``, :func:`group_bounds`) all of whose spheres the
+    points path surely draws as points (``sphere_as_point`` in ``primitives/sphere_splat.glsl``,
+    with margins far beyond float32 rounding), so that its quads can leave them out. A sphere
+    inside a group's bounding sphere projects inside the bound's projection, so its box of
+    pixels lies inside the bound's box: the bound wholly beyond near and before far, its box
+    two pixels inside the viewport (each sphere's box, and so its centre, with it) and two
+    pixels under ``max_size`` wide, in float64 by ``splat_box``'s formulas."""
+    cam = camera
+    res = np.array([cam.width, cam.height], dtype=np.float64)
+    c = bounds[:, :3].astype(np.float64) @ view_from_object[:3, :3].T + view_from_object[:3, 3]
+    r = bounds[:, 3].astype(np.float64)
+    depth = -c[:, 2]
+    ok = (depth - r >= cam.near * (1.0 + 1e-3)) & (depth + r <= cam.far * (1.0 - 1e-3))
+    scale = 0.5 * res / cam.half_extent                                # pixels per unit of slope (or length)
+    if cam.orthographic:
+        lo = (c[:, :2] - r[:, None]) * scale + 0.5 * res
+        hi = (c[:, :2] + r[:, None]) * scale + 0.5 * res
+    else:
+        # the tangent lines through the eye per screen axis (Mara and McGuire 2013); where the
+        # near test fails the values are not used
+        d, rr = np.maximum(depth, r * (1.0 + 1e-3) + 1e-300)[:, None], r[:, None]
+        t = np.sqrt(c[:, :2] ** 2 + (d - rr) * (d + rr))
+        lo = (t * c[:, :2] - rr * d) / (t * d + rr * c[:, :2]) * scale + 0.5 * res
+        hi = (t * c[:, :2] + rr * d) / (t * d - rr * c[:, :2]) * scale + 0.5 * res
+    ok &= np.all(lo >= 2.0, axis=1) & np.all(hi <= res - 2.0, axis=1)
+    ok &= (hi - lo).max(axis=1) + 1.0 + 2.0 / 64.0 + 2.0 <= max_size
+    return ok
+
+
 def group_bounds(packed: np.ndarray, groups: np.ndarray, chunk: int = 1 << 14) -> np.ndarray:
     """(G, 4) float32: per group (the groups tile the sorted set in order), a sphere holding
     every sphere of it (centre - anchor, radius), from the middle of their centres' box,

@@ -4,10 +4,11 @@ points, or by the compute splat path (gpuobjects/gl/sphere_splat.py)."""
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 
 from ..primitives import SphereSet
 from .shaders import COMPUTE_VERSION, GLSL_VERSION, gl_matrix
-from .sphere_cells import SetCells
+from .sphere_cells import SetCells, group_bounds, point_groups
 from .sphere_splat import SplatPath
 from .view import Pass, View, material_setup, translate
 
@@ -37,6 +38,11 @@ class SpherePass(Pass):
     """Quads in front of their hits with depth_less declared (GLSL 4.20, perspective)."""
     PATHS = ("quads", "points", "splat")
 
+    SKIP_POINT_GROUPS = True
+    """The points path's quads leave out the cells whose spheres are all surely points (their
+    vertices would only cull themselves), in at most ``MAX_QUAD_RUNS`` draws."""
+    MAX_QUAD_RUNS = 64
+
     POINTS_HALF = None
     """Tests: ``"points"`` or ``"quads"``, the points path draws that half of its set alone."""
 
@@ -51,13 +57,15 @@ class SpherePass(Pass):
         self.max_side = float(max_side)
         self.count = len(obj)
         self.world_from_object = translate(obj.anchor)
-        cells = SetCells.of(obj, SplatPath.CELL_SPHERES)
+        cells = self.cells = SetCells.of(obj, SplatPath.CELL_SPHERES)
         self.order = cells.order
         """The set's sphere at each position of the GPU's copy (sorted by cell): the splat path's
         per-pixel index i + 1 names sphere ``order[i]``."""
         packed = obj.pack()[self.order]
         self.instances = self.buffer(packed)
         self.splat = SplatPath(self, cells, packed) if path == "splat" else None
+        self.group_bounds = group_bounds(packed, cells.flat) if path == "points" else None
+        """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
         self._max_point_size = None
 
     def reserve(self, size: int) -> moderngl.Buffer:
@@ -96,14 +104,38 @@ class SpherePass(Pass):
                                                                                        vertices=self.count)
             finally:
                 self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
+        runs = [(0, self.count)]
         if points:
             if self.POINTS_HALF == "points":
                 return
             extra_defines = {"SPHERES_NOT_POINTS": None}
             common["u_max_point_size"] = self._max_point_size
+            if self.SKIP_POINT_GROUPS:
+                runs = self.quad_runs(view, self._max_point_size)
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
                                     version=version)
         program.set(**common)
         vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
-        vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
+        location = program.prog["a_sphere"].location
+        for first, count in runs:
+            vao.bind(location, "f", self.instances, "4f", offset=16 * first, divisor=1)
+            vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
+
+    def quad_runs(self, view: View, max_point_size: float) -> list[tuple[int, int]]:
+        """(first sphere, count) of the runs of the set the points path's quads must cover: the
+        work groups whose spheres are not all surely points
+        (:func:`~gpuobjects.gl.sphere_cells.point_groups`), neighbours merged, and beyond
+        ``MAX_QUAD_RUNS`` runs the shortest gaps between them closed (their spheres' quad
+        vertices then run and cull themselves, as without the skip)."""
+        flat = self.cells.flat
+        need = ~point_groups(self.group_bounds, view.view_from(self.world_from_object), view.camera,
+                             max_point_size)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], need.astype(np.int8), [0]])))
+        first = flat[edges[0::2], 0].astype(np.int64)                  # groups tile the sorted set
+        last = edges[1::2] - 1
+        end = flat[last, 0].astype(np.int64) + (flat[last, 1] & 0xFF)
+        if len(first) > self.MAX_QUAD_RUNS:
+            keep = np.sort(np.argsort(first[1:] - end[:-1], kind="stable")[len(first) - self.MAX_QUAD_RUNS:])
+            first, end = first[np.concatenate([[0], keep + 1])], end[np.concatenate([keep, [len(end) - 1]])]
+        return [(int(a), int(b - a)) for a, b in zip(first, end)]
 
