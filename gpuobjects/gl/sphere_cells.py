@@ -1,8 +1,10 @@
 """The order a sphere set is stored and cast in by the splat path
 (gpuobjects/gl/sphere_splat.py): a grid of cells, each cell's spheres in work
 groups of up to 64, and a bounding sphere per group for the group cull
-(``passes/spheres_groups.comp``). Computed once per upload, on the CPU; per
-frame, the overdraw estimate that picks the frame's culling phases."""
+(``passes/spheres_groups.comp``) and for the points path's quads
+(:func:`point_groups`). Computed once per upload, on the CPU; per frame, the
+overdraw estimate that picks the frame's culling phases, and the groups the
+points path's quads can leave out."""
 
 from __future__ import annotations
 

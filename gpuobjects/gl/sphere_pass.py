@@ -39,8 +39,8 @@ class SpherePass(Pass):
     PATHS = ("quads", "points", "splat")
 
     SKIP_POINT_GROUPS = True
-    """The points path's quads leave out the cells whose spheres are all surely points (their
-    vertices would only cull themselves), in at most ``MAX_QUAD_RUNS`` draws."""
+    """The points path's quads leave out the work groups whose spheres are all surely points
+    (their vertices would only cull themselves), in at most ``MAX_QUAD_RUNS`` draws."""
     MAX_QUAD_RUNS = 64
 
     POINTS_HALF = None
