@@ -265,7 +265,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--sphere-path", choices=Renderer.SPHERE_PATHS, default="auto",
                        help="how sphere sets are drawn: instanced quads, one point per sphere (quads where "
                             "GL would not draw the point whole), the compute splat path (GL 4.3), or auto "
-                            "(splat from 1,024 spheres where available, else points)")
+                            "(splat from 4,096 spheres where available, else points)")
 
     render = sub.add_parser("render", help="render one frame headless to PNG (sRGB) or EXR (RGBA + Z)")
     scene_args(render)

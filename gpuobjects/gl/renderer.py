@@ -79,7 +79,11 @@ class Renderer:
     """
 
     SPHERE_PATHS = ("auto", "quads", "points", "splat")
-    SPLAT_MIN_SPHERES = 1024
+    SPLAT_MIN_SPHERES = 4096
+    """Below this many spheres ``auto`` takes points even where the splat path runs: the splat
+    path's clears, phases and full-screen resolve cost 10 to 18 ms a 512 x 512 frame on llvmpipe
+    even for a few spheres, and points drew 1,024 to 4,096 spheres of a few pixels 1.6 to 4.3
+    times faster (README, performance notes)."""
     SPLAT_MIN_BLOCK = 16 * 128
     """The splat path binds a set in windows of at least 128 spheres: ``auto`` takes points where
     GL_MAX_SHADER_STORAGE_BLOCK_SIZE is smaller (GL 4.3 asks for 16 MiB, so only a stand-in
