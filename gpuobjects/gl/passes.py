@@ -44,7 +44,7 @@ class MeshPass(Pass):
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)),
                     u_normal_view_from_object=gl_matrix(normal_view))
         # Unlit (only ambient light), the compiler drops the normal: skip its bytes
-        content = (self.vbo, "3f 3f", "a_position", "a_normal") if "a_normal" in program.prog else \
+        content = (self.vbo, "3f 3f", "a_position", "a_normal") if "a_normal" in program.members else \
             (self.vbo, "3f 12x", "a_position")
         vao = self.vertex_array(program, [content], index_buffer=self.ibo, index_element_size=4)
         vao.render(moderngl.TRIANGLES)
@@ -161,7 +161,7 @@ class EnvironmentPass:
         """Fill the frame with the environment seen along each primary ray
         (no depth test, no depth write; object id 0, alpha 0)."""
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **view.environment_defines})
-        program.set(**{k: v for k, v in view.uniforms.items() if k in program.prog or k in program.declared},
+        program.set(**{k: v for k, v in view.uniforms.items() if k in program.members or k in program.declared},
                     **view.environment_uniforms)
         vao = self._vaos.get(id(program))
         if vao is None:

@@ -242,6 +242,8 @@ class Program:
         # Names declared in the source, read once: a uniform the compiler
         # removed as unused is set silently, an undeclared one raises.
         self.declared = frozenset(re.findall(r"\buniform\s+\w+\s+(\w+)", source))
+        # moderngl's programs have no __contains__: ``name in prog`` walks every member
+        self.members = {name: prog[name] for name in prog}
 
     def set(self, **values) -> None:
         """Set uniforms by name.
@@ -252,16 +254,16 @@ class Program:
         (then the compiler removed it as unused, which is fine).
         """
         for name, value in values.items():
-            if name in self.prog:
+            uniform = self.members.get(name)
+            if uniform is not None:
                 if hasattr(value, "dtype"):
                     kind = "i4" if value.dtype.kind in "iub" else "f4"
-                    uniform = self.prog[name]
                     if value.ndim == 2 and value.shape[1] == uniform.dimension and uniform.array_length < len(value):
                         # the linker trims an array to the elements the code reads
                         value = value[:uniform.array_length]
                     uniform.write(np.ascontiguousarray(value, dtype=kind).tobytes())
                 else:
-                    self.prog[name].value = value
+                    uniform.value = value
             elif name not in self.declared:
                 raise ShaderError(f"no uniform named {name!r} in the program")
 
