@@ -45,63 +45,21 @@ import numpy as np
 
 from ..gl.renderer import Renderer
 from ..images import write_frame
-from ..primitives import Box, Cone, Cylinder, Mesh, Parallelepiped, Quadric, Sphere, Tetrahedron
+from ..primitives import Csg, Mesh
+from ..primitives.base import scad_matrix
 from ..reference import render_reference, unstable_pixels
 from ..scene import load_scene
 from .metrics import edges
-from .tessellate import csg_mesh
 
 OPENSCAD_FOV = 22.5
 Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 
 # -- OpenSCAD --------------------------------------------------------------------
-def _matrix(m3, t) -> str:
-    rows = [[*m3[i], t[i]] for i in range(3)] + [[0, 0, 0, 1]]
-    return "[" + ", ".join("[" + ", ".join(f"{v:.9g}" for v in r) + "]" for r in rows) + "]"
-
-
-def _frame_along(start, end):
-    z = (end - start) / np.linalg.norm(end - start)
-    x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
-    x /= np.linalg.norm(x)
-    return np.stack([x, np.cross(z, x), z], axis=1)
-
-
-def scad_leaf(leaf, segments: int) -> str:
-    fn = f"$fn = {segments}"
-    if isinstance(leaf, Sphere):
-        return f"translate([{', '.join(f'{v:.9g}' for v in leaf.center)}]) sphere(r = {leaf.radius:.9g}, {fn});"
-    if isinstance(leaf, Box):
-        return (f"multmatrix({_matrix(leaf.rotation, leaf.center)}) "
-                f"cube([{', '.join(f'{2 * h:.9g}' for h in leaf.half_extents)}], center = true);")
-    if isinstance(leaf, Parallelepiped):
-        return f"multmatrix({_matrix(leaf.edges.T, leaf.center)}) cube(1, center = true);"
-    if isinstance(leaf, Tetrahedron):
-        pts = ", ".join("[" + ", ".join(f"{v:.9g}" for v in p) + "]" for p in np.asarray(leaf.vertices))
-        return f"polyhedron(points = [{pts}], faces = [[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]]);"
-    if isinstance(leaf, (Cylinder, Cone)):
-        length = float(np.linalg.norm(leaf.end - leaf.start))
-        return (f"multmatrix({_matrix(_frame_along(leaf.start, leaf.end), leaf.start)}) "
-                f"cylinder(h = {length:.9g}, r1 = {leaf.start_radius:.9g}, r2 = {leaf.end_radius:.9g}, {fn});")
-    if isinstance(leaf, Quadric) and leaf.is_ellipsoid:
-        center, axes = leaf.ellipsoid
-        return f"multmatrix({_matrix(axes, center)}) sphere(r = 1, {fn});"
-    raise NotImplementedError(f"OpenSCAD has no {leaf.TYPE} clipped to a box")
-
-
 def scad_source(csg, segments: int) -> str:
-    leaves = {name: scad_leaf(leaf, segments) for name, leaf in zip(csg.names, csg.leaves)}
-
-    def node(n, indent):
-        pad = "    " * indent
-        if not n.args:
-            return pad + leaves[n.op]
-        inner = "\n".join(node(a, indent + 1) for a in n.args)
-        return f"{pad}{n.op}() {{\n{inner}\n{pad}}}"
-
+    """The CSG object as an OpenSCAD program (each leaf's ``openscad``, the tree as nested operations)."""
     return f"// {csg.name}: y-up scene coordinates turned to OpenSCAD's z-up\n" \
-           f"multmatrix({_matrix(Y_UP_TO_Z_UP, np.zeros(3))})\n{node(csg.tree, 1)}\n"
+           f"multmatrix({scad_matrix(Y_UP_TO_Z_UP, np.zeros(3))})\n{csg.openscad_tree(segments)}\n"
 
 
 def openscad_camera(camera) -> str:
@@ -229,7 +187,7 @@ def measure(scene, csg, size, segments, repeats, renderer) -> list[dict]:
                      image_ms=image_ms(renderer, alone, camera, size, repeats), depth=depth, miss=miss))
     start = time.perf_counter()
     try:
-        mesh = csg_mesh(csg, segments)
+        mesh = csg.tessellate(segments)
     except NotImplementedError as exc:
         rows.append(dict(path="mesh path (manifold3d + mesh pass)", detail=str(exc), triangles=None, setup_ms=None,
                          frame_ms=None, image_ms=None, depth=None, miss=None))
@@ -264,7 +222,7 @@ def table(scene_path, size=512, segments=64, repeats=9) -> str:
     def f(v, fmt):
         return "–" if v is None else format(v, fmt)
 
-    for csg in (o for o in scene.objects if o.TYPE == "csg"):
+    for csg in (o for o in scene.objects if o.TYPE == Csg.TYPE):
         for r in measure(scene, csg, size, segments, repeats, renderer):
             fps = None if r["frame_ms"] is None else 1e3 / r["frame_ms"]
             out.write(f"| {csg.name} | {r['path']} | {r['detail']} | {f(r['triangles'], 'd')} | "

@@ -191,7 +191,8 @@ def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | No
 
 
 def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[dict]:
-    from gpuobjects import Renderer, load_scene
+    from ..gl.renderer import Renderer
+    from ..scene import load_scene
 
     sc = load_scene(scene_path)
     (obj,) = [o for o in sc.objects if o.TYPE in ("spheres", "sphere")]
@@ -263,8 +264,8 @@ def main(argv=None) -> int:
             result = run_vtk(data, a.frames, samples=samples, coverage=a.coverage)
         print(json.dumps(result))
         return 0
-    from gpuobjects.errors import InputError
-    from gpuobjects.resources import scene_dir
+    from ..errors import InputError
+    from ..resources import scene_dir
 
     # a bare name is an example scene: `peers molecule` as the defaults are named
     scenes = [s if s.suffix or s.exists() else scene_dir() / f"{s}.toml" for s in a.scenes] or \

@@ -135,7 +135,7 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     from tqdm import tqdm
 
-    from gpuobjects import Renderer
+    from ..gl.renderer import Renderer
 
     kinds = [k for k in a.kinds.split(",") if k]
     extremes = [e for e in a.extremes.split(",") if e]

@@ -1,7 +1,7 @@
 """The stress matrix's cells: every primitive kind at every extreme, as a scene.
 
-:func:`shape` gives a kind's shape of a size and place, turned by a fixed
-rotation; :func:`cell` puts it at one extreme (tiny, huge, far, offset,
+:func:`shape` gives a kind's shape of a size and place (its ``example``, the
+catalogue the tests share), turned by a fixed rotation; :func:`cell` puts it at one extreme (tiny, huge, far, offset,
 near/far, grazing, camera inside or on it, cut by the near plane,
 orthographic and huge, near-degenerate) with its camera and lights. What is
 measured on a cell is :mod:`gpuobjects.compare.stress_checks`; the matrix
@@ -13,21 +13,16 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from gpuobjects import Camera, Material, Mesh
-from gpuobjects.lighting import Light
-from gpuobjects.primitives import (Box, Circle, Cone, Conic, Csg, Cylinder, Parallelepiped, Parallelogram, Quadric,
-                                   Sphere, SphereSet, Tetrahedron, Triangle)
-from gpuobjects.primitives.csg_tree import parse_tree
-from gpuobjects.scene import Scene
-
+from ..camera import Camera
+from ..lighting import Light, Material
+from ..primitives import KINDS as KIND_CLASSES, Mesh
+from ..scene import Scene
 from .sweep import silhouette_point, zoomed
 
-KINDS = ("sphere", "spheres", "quadric", "cylinder", "cone", "box", "parallelepiped", "tetrahedron",
-         "triangle", "parallelogram", "circle", "conic", "csg")
-PLANAR = ("triangle", "parallelogram", "circle", "conic")
-CURVED = ("sphere", "spheres", "quadric", "cylinder", "cone", "csg")
+BY_TYPE = {kind.TYPE: kind for kind in KIND_CLASSES}
+KINDS = tuple(BY_TYPE)
+"""Every GPU Object kind of the registry (gpuobjects/primitives/kinds.py), by scene type."""
 
 EXTREMES = {
     "reference": "size 1 at distance 3.2 sizes, near/far 1e3",
@@ -47,96 +42,33 @@ EXTREMES = {
     "degenerate": "near-degenerate shape (see the cell's note)",
 }
 
-DEGENERATE = {
-    "quadric": "ellipsoid with axis ratio 1e6 (1 : 1 : 1e-6)",
-    "cylinder": "radius / length = 1e-6, zoomed to the needle",
-    "cone": "apex in view, 10x zoom on it",
-    "box": "a sheet, thickness / width = 1.4e-6",
-    "parallelepiped": "thickness / width = 1e-6",
-    "tetrahedron": "a sliver: height / base = 1e-6",
-    "triangle": "a sliver: height / base = 1e-6, zoomed to it",
-    "parallelogram": "a sliver: height / width = 1e-6, zoomed to it",
-    "conic": "ellipse with axis ratio 1e6, zoomed to it",
-    "csg": "box minus a box whose face lies 1e-6 inside the first one's",
-}
+DEGENERATE = {kind.TYPE: kind.DEGENERATE for kind in KIND_CLASSES if kind.DEGENERATE}
+"""What each kind's near-degenerate example is (its ``DEGENERATE``)."""
 
 RED = Material("red", (0.9, 0.2, 0.15), 0.5, 40.0)
-BLUE = Material("blue", (0.2, 0.3, 0.85), 0.5, 60.0)
 GREY = Material("grey", (0.5, 0.5, 0.55), 0.1, 8.0)
 LIGHTS = (Light("ambient", intensity=0.1), Light("directional", vector=(-0.4, -1.0, -0.5)),
           Light("point", intensity=0.5, vector=(2.0, 3.0, 4.0)))
-ROTATION = Rotation.from_rotvec(np.radians(35.0) * np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)).as_matrix()
 VIEW = np.array([0.45, 0.55, 1.0]) / np.linalg.norm([0.45, 0.55, 1.0])
 
 
 # -- shapes ---------------------------------------------------------------------------
 def shape(kind: str, scale: float = 1.0, offset=(0.0, 0.0, 0.0), degenerate: bool = False):
-    """The kind's shape of size ~``scale`` (about 2 ``scale`` across), turned by a
-    fixed rotation and centred near ``offset``."""
-    offset = np.asarray(offset, dtype=np.float64)
+    """The kind's catalogue shape (its ``example``) of size ~``scale`` (about 2 ``scale``
+    across), turned by the catalogue's fixed rotation and centred near ``offset``."""
+    if kind not in BY_TYPE:
+        raise ValueError(f"unknown kind {kind!r}")
+    return BY_TYPE[kind].example(scale=scale, offset=offset, degenerate=degenerate, material=RED)
 
-    def pt(p):
-        return offset + scale * ROTATION @ np.asarray(p, dtype=np.float64)
 
-    def vec(v):
-        return scale * ROTATION @ np.asarray(v, dtype=np.float64)
+def is_planar(kind: str) -> bool:
+    """Not a solid: no inside to stand in, no surface to stand on."""
+    return not shape(kind).closed
 
-    if kind == "sphere":
-        return Sphere.make(pt([0, 0, 0]), scale, RED)
-    if kind == "spheres":
-        a = np.linspace(0.0, 4.0 * np.pi, 40)
-        local = np.stack([0.8 * np.cos(a), np.linspace(-0.9, 0.9, 40), 0.8 * np.sin(a)], axis=1)
-        return SphereSet(np.array([pt(p) for p in local]), np.full(40, 0.18 * scale), RED)
-    if kind == "quadric":
-        axes = [1.0, 1.0, 1e-6] if degenerate else [1.0, 0.6, 0.4]
-        q = np.diag([1.0 / a ** 2 for a in axes] + [-1.0])
-        t = np.eye(4)
-        t[:3, :3] = scale * ROTATION
-        ti = np.linalg.inv(t)
-        return Quadric(ti.T @ q @ ti, None, True, RED, origin=offset)
-    if kind == "cylinder":
-        return Cylinder.make(pt([0, -1, 0]), pt([0, 1, 0]), scale * (2e-6 if degenerate else 0.5), True, RED)
-    if kind == "cone":
-        return Cone(pt([0, -1, 0]), pt([0, 1, 0]), 0.8 * scale, 0.0 if degenerate else 0.2 * scale, True, RED)
-    if kind == "box":
-        half = [0.7, 0.5, 1e-6] if degenerate else [0.7, 0.5, 0.4]
-        return Box(pt([0, 0, 0]), scale * np.array(half), ROTATION, RED)
-    if kind == "parallelepiped":
-        third = [0.2, 0.1, 1e-6] if degenerate else [0.2, 0.1, 0.8]
-        return Parallelepiped(pt([-0.6, -0.5, -0.4 * (not degenerate)]), vec([1.2, 0, 0]), vec([0.3, 1.0, 0]),
-                              vec(third), RED)
-    if kind == "tetrahedron":
-        if degenerate:
-            return Tetrahedron([pt([0, 1e-6, 0]), pt([-0.9, 0, 0.5]), pt([0.9, 0, 0.5]), pt([0, 0, -0.9])], RED)
-        return Tetrahedron([pt([0, 1.0, 0]), pt([-0.9, -0.5, 0.5]), pt([0.9, -0.5, 0.5]), pt([0, -0.5, -0.9])], RED)
-    if kind == "triangle":
-        if degenerate:
-            return Triangle([pt([-1, 0, 0]), pt([1, 0, 0]), pt([0.2, 2e-6, 0])], RED)
-        return Triangle([pt([-1.0, -0.8, 0]), pt([1.1, -0.7, 0]), pt([0.1, 1.0, 0])], RED)
-    if kind == "parallelogram":
-        if degenerate:
-            return Parallelogram(pt([-0.9, 0, 0]), vec([1.8, 0, 0]), vec([0.3, 1.8e-6, 0]), RED)
-        return Parallelogram(pt([-0.9, -0.8, 0]), vec([1.8, 0.2, 0]), vec([0.5, 1.6, 0]), RED)
-    if kind == "circle":
-        return Circle(pt([0, 0, 0]), scale, ROTATION @ [0, 0, 1], RED)
-    if kind == "conic":
-        if degenerate:      # the unit circle in a frame squeezed 1e6 times along v
-            return Conic(pt([0, 0, 0]), vec([1, 0, 0]), vec([0, 1e-6, 0]), np.diag([1.0, 1.0, -1.0]), None, RED)
-        return Conic(pt([0, 0, 0]), vec([1, 0, 0]), vec([0, 1, 0]),
-                     [[1.0, 0.3, 0.1], [0.3, 2.5, 0.0], [0.1, 0.0, -1.0]], None, RED)
-    if kind == "csg":
-        if degenerate:
-            a = Box(pt([0, 0, 0]), scale * np.array([0.8, 0.6, 0.5]), ROTATION, RED)
-            b = Box(pt([0.3, 0.6 - 1e-6 - 0.3, 0]), scale * np.array([0.3, 0.3, 0.3]), ROTATION, BLUE)
-            return Csg((a, b), ("a", "b"), parse_tree("difference(a, b)"), material=RED)
-        leaves = (Box(pt([0, 0, 0]), scale * np.full(3, 0.75), ROTATION, RED),
-                  Sphere.make(pt([0, 0, 0]), scale, BLUE),
-                  Cylinder.make(pt([-1.2, 0, 0]), pt([1.2, 0, 0]), 0.45 * scale, True, GREY),
-                  Cylinder.make(pt([0, -1.2, 0]), pt([0, 1.2, 0]), 0.45 * scale, True, GREY),
-                  Cylinder.make(pt([0, 0, -1.2]), pt([0, 0, 1.2]), 0.45 * scale, True, GREY))
-        tree = parse_tree("difference(intersection(b, s), union(x, y, z))")
-        return Csg(leaves, ("b", "s", "x", "y", "z"), tree, material=RED)
-    raise ValueError(f"unknown kind {kind!r}")
+
+def is_curved(kind: str) -> bool:
+    """Grazed by zooming into its silhouette (a flat kind or a polytope grazes a face)."""
+    return shape(kind).flat_face() is None
 
 
 def plane_mesh(center, size, normal=(0.15, 1.0, 0.1)) -> Mesh:
@@ -213,7 +145,7 @@ def cell(kind: str, extreme: str, resolution: int = 128) -> Cell:
         return _grazing(kind, make(), res, scene)
     if extreme == "inside":
         obj = make()
-        if kind in PLANAR:
+        if is_planar(kind):
             return Cell(kind, extreme, None, "not a solid")
         eye = _inside_point(obj)
         if eye is None:
@@ -222,7 +154,7 @@ def cell(kind: str, extreme: str, resolution: int = 128) -> Cell:
         cam = Camera(eye, eye - VIEW, fov_y=90.0, near=1e-3 * rho, far=10.0 * rho, resolution=res)
         return Cell(kind, extreme, scene(cam, obj))
     if extreme == "on surface":
-        if kind in PLANAR:
+        if is_planar(kind):
             return Cell(kind, extreme, None, "edge-on: a flat shape seen from its own plane covers no pixel")
         obj = make()
         cam = framed(obj)
@@ -257,36 +189,22 @@ def cell(kind: str, extreme: str, resolution: int = 128) -> Cell:
             return Cell(kind, extreme, None, "no degenerate form")
         obj = make(degenerate=True)
         cam = framed(obj)
-        c, rho = _frame(obj)
-        if kind == "cylinder":
-            cam = zoomed(cam, c, rho / 4e-6)
-        elif kind in ("triangle", "parallelogram"):
-            cam = _edge_on_zoom(obj, cam, rho)
-        elif kind == "conic":
-            cam = zoomed(cam, c, rho / 6e-6)
-        elif kind == "cone":
-            cam = zoomed(cam, obj.end, 10.0)
+        focus = obj.degenerate_focus()
+        if focus is not None:
+            cam = zoomed(cam, *focus)
         return Cell(kind, extreme, scene(cam, obj), DEGENERATE[kind])
     raise ValueError(f"unknown extreme {extreme!r}")
 
 
-def _edge_on_zoom(obj, cam, rho):
-    """Zoom onto a sliver's middle so that its 1e-6 width spans tens of pixels."""
-    c = obj.vertices.mean(axis=0) if isinstance(obj, Triangle) else obj.corner + 0.5 * (obj.edge1 + obj.edge2)
-    return zoomed(cam, c, rho / 4e-6)
-
-
 def _grazing(kind, obj, res, scene):
     c, rho = _frame(obj)
-    if kind in CURVED:
+    face = obj.flat_face()
+    if face is None:
         cam = Camera(c + 3.2 * rho * VIEW, c, fov_y=40.0, near=0.01, far=10.0, resolution=res)
         point = silhouette_point(scene(cam, obj), cam)
         return Cell(kind, "grazing", scene(zoomed(cam, point, 1e5), obj))
     # a flat shape, or a polytope's face: seen from 2e-6 rad above its plane
-    if kind in PLANAR:
-        center, normal = _plane_center(obj), _plane_normal(obj)
-    else:
-        center, normal = _face(obj)
+    center, normal = face
     along = np.cross(normal, [0.3, 1.0, 0.2])
     along /= np.linalg.norm(along)
     elevation = 2e-6
@@ -296,48 +214,13 @@ def _grazing(kind, obj, res, scene):
     return Cell(kind, "grazing", scene(cam, obj))
 
 
-def _plane_center(obj):
-    """A point inside a flat shape (its bounds' centre may lie outside a triangle)."""
-    if isinstance(obj, Triangle):
-        return obj.vertices.mean(axis=0)
-    if isinstance(obj, Parallelogram):
-        return obj.corner + 0.5 * (obj.edge1 + obj.edge2)
-    if isinstance(obj, Circle):
-        return obj.center
-    return obj.plane_point(obj._rect[0][0])
-
-
-def _plane_normal(obj):
-    if isinstance(obj, Circle):
-        return obj.normal
-    if isinstance(obj, Triangle):
-        v = obj.vertices
-        n = np.cross(v[1] - v[0], v[2] - v[0])
-    elif isinstance(obj, Parallelogram):
-        n = np.cross(obj.edge1, obj.edge2)
-    else:
-        n = np.cross(obj.u, obj.v)
-    return n / np.linalg.norm(n)
-
-
-def _face(obj):
-    """(centre, outward normal) of one face of a polytope."""
-    if isinstance(obj, Box):
-        return obj.center + obj.axes[1] * obj.half_extents[1], obj.axes[1]
-    if isinstance(obj, Parallelepiped):
-        n, w = obj.slabs()
-        return obj.center + 0.5 * obj.edges[1] * np.sign(n[1] @ obj.edges[1]), n[1]
-    n, _ = obj.planes()
-    face = obj.FACES[0]
-    return obj.vertices[list(face)].mean(axis=0), n[0]
-
-
 def _inside_point(obj):
     c, rho = _frame(obj)
     rng = np.random.default_rng(7)
     pts = np.vstack([c[None], c + rng.uniform(-rho, rho, (4000, 3))])
-    if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):
-        return obj.centers[len(obj.centers) // 2] + 0.05 * obj.radii[0]
+    point = obj.interior_point()
+    if point is not None:
+        return point
     inside = np.flatnonzero(obj.contains(pts))
     return pts[inside[0]] if len(inside) else None
 

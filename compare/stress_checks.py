@@ -14,12 +14,9 @@ from dataclasses import replace
 import numpy as np
 from scipy import ndimage
 
-from gpuobjects.primitives import (Box, Circle, Cone, Conic, Csg, Parallelepiped, Parallelogram, Quadric, Sphere,
-                                   SphereSet, Tetrahedron, Triangle)
-from gpuobjects.reference import render_reference, unstable_pixels
-
+from ..reference import render_reference, unstable_pixels
 from . import textbook
-from .stress_cells import CURVED, Cell
+from .stress_cells import BY_TYPE, Cell
 
 TARGETS = {"depth_rel": 1e-6, "coverage": 0, "nonfinite": 0}
 _GRAZING = ("rays within 4e-6 rad of the tangent: the hit's t is ill-conditioned there, and the "
@@ -28,17 +25,12 @@ _ON_SURFACE = ("the eye on the surface: hits near the horizon lie at t ~ 2 r sin
                "float32 distance to the surface (2^-24 of the size) moves them by that over sin(angle)")
 _SLIVER = ("a 1e-6-wide sliver at 2.5e5x zoom: float32 vertices (2^-24 of their distance) move its "
            "long edges by percents of its width")
-FLOAT32_LIMITED = {
-    **{(k, "grazing"): _GRAZING for k in CURVED},
-    **{(k, "on surface"): _ON_SURFACE for k in CURVED},
-    **{(k, "degenerate"): _SLIVER for k in ("triangle", "parallelogram", "conic")},
-    ("csg", "inside"): "the eye inside the classic, its hits 1e-3 sizes away near the cylinders' seams: "
-                       "as 'on surface'",
-    ("spheres", "inside"): "the eye inside one sphere of an overlapping set, its neighbours cutting the wall "
-                           "seen from within at grazing angles near the seams (1.4e-6 at 256 x 256)",
-}
-"""Cells where float32 storage itself cannot meet a target, with the reason: they are held
-to :data:`FLOOR_FACTOR` times :func:`float32_floor` instead (README, docs/stress/stress.md)."""
+_REASONS = {"grazing": _GRAZING, "on surface": _ON_SURFACE, "degenerate": _SLIVER}
+FLOAT32_LIMITED = {(kind.TYPE, extreme): why or _REASONS[extreme]
+                   for kind in BY_TYPE.values() for extreme, why in kind.FLOAT32_LIMITED.items()}
+"""Cells where float32 storage itself cannot meet a target, with the reason (each kind's
+``FLOAT32_LIMITED``): they are held to :data:`FLOOR_FACTOR` times :func:`float32_floor`
+instead (docs/stress.md)."""
 
 
 def oracle_tolerance(kind: str, extreme: str) -> float:
@@ -80,13 +72,13 @@ def surface_ids(sc, ref):
     out = ref.object_id.astype(np.int64) * (1 << 40)
     cam = sc.camera
     for k, obj in enumerate(sc.objects):
-        if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):
-            rows = np.flatnonzero(ref.object_id.ravel() == k + 1)
-            o, d = cam.world_rays()
-            o, d = o.reshape(-1, 3)[rows], d.reshape(-1, 3)[rows]
-            cos = d @ cam.forward
-            which = obj.first_hit_index(o, d, cam.near / cos, cam.far / cos)[2]
-            out.ravel()[rows] += which + 1
+        if not obj.GPU_OBJECT:
+            continue
+        rows = np.flatnonzero(ref.object_id.ravel() == k + 1)
+        o, d = cam.world_rays()
+        o, d = o.reshape(-1, 3)[rows], d.reshape(-1, 3)[rows]
+        cos = d @ cam.forward
+        out.ravel()[rows] += obj.surface_index(o, d, cam.near / cos, cam.far / cos) + 1
     return out
 
 
@@ -98,17 +90,12 @@ def _naive(sc, cam):
     best = np.full(len(o), np.inf)
     ids = np.zeros(len(o), dtype=np.int32)
     for k, obj in enumerate(sc.objects):
-        if obj.TYPE == "mesh":
+        if not obj.GPU_OBJECT:
             continue
-        if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):
-            parts = [Sphere.make(c, r) for c, r in zip(obj.centers, obj.radii)]
-        else:
-            parts = [obj]
-        for part in parts:
-            t = textbook.first_hit(part, o, d, cam.near / cos, cam.far / cos, textbook.FLOAT32)
-            better = t < best
-            best[better] = t[better]
-            ids[better] = k + 1
+        t = textbook.first_hit(obj, o, d, cam.near / cos, cam.far / cos, textbook.FLOAT32)
+        better = t < best
+        best[better] = t[better]
+        ids[better] = k + 1
     depth = np.where(np.isfinite(best), best * cos, np.inf)
     bad = int((~np.isfinite(best) & (ids > 0)).sum())
     return depth.reshape(cam.height, cam.width), ids.reshape(cam.height, cam.width), bad
@@ -135,14 +122,9 @@ def oracle_check(sc, cam, ref, band, samples=48, seed=0):
     t_min, t_max = cam.near / cos, cam.far / cos
     A = textbook.exact()
     worst, disagree = 0.0, 0
-    obj = next(o_ for o_ in sc.objects if o_.TYPE != "mesh")
-    parts = [obj] if not (isinstance(obj, SphereSet) and not isinstance(obj, Sphere)) else \
-        [Sphere.make(c, r) for c, r in zip(obj.centers, obj.radii)]
-    exact = np.full(len(rows), np.inf)
-    twin = np.full(len(rows), np.inf)
-    for part in parts:
-        exact = np.minimum(exact, textbook.first_hit(part, o, d, t_min, t_max, A))
-        twin = np.minimum(twin, part.first_hit(o, d, t_min, t_max)[0])
+    obj = next(o_ for o_ in sc.objects if o_.GPU_OBJECT)
+    exact = textbook.first_hit(obj, o, d, t_min, t_max, A)
+    twin = obj.first_hit(o, d, t_min, t_max)[0]
     both = np.isfinite(exact) & np.isfinite(twin)
     if both.any():
         worst = float(np.max(np.abs(twin[both] - exact[both]) / exact[both]))
@@ -151,47 +133,13 @@ def oracle_check(sc, cam, ref, band, samples=48, seed=0):
 
 
 ULP = 2.0 ** -24
-POINTS = {SphereSet: ("centers",), Cone: ("start", "end"), Box: ("center",),
-          Parallelepiped: ("corner",), Tetrahedron: ("vertices",), Triangle: ("vertices",),
-          Parallelogram: ("corner",), Circle: ("center",), Conic: ("origin",)}
-VECTORS = {SphereSet: ("radii",), Cone: ("start_radius", "end_radius"), Box: ("half_extents",),
-           Parallelepiped: ("edge1", "edge2", "edge3"), Parallelogram: ("edge1", "edge2"),
-           Circle: ("radius",), Conic: ("u", "v")}
 
 
 def rounded_like_float32(obj, eye, rng):
-    """``obj`` with its parameters moved by one float32 rounding each, as the
-    GPU receives them: points by 2^-24 of their distance from the eye per
-    component, lengths and vectors by 2^-24 of themselves (random signs).
-    A quadric moves rigidly by the rounding of its centre; CSG leaves are
-    rounded one by one."""
-    if isinstance(obj, Csg):
-        return replace(obj, leaves=tuple(rounded_like_float32(leaf, eye, rng) for leaf in obj.leaves))
-    if isinstance(obj, Quadric):      # its frame rounded about its centre, its centre moved by a rounding
-        lo, hi = obj.bounds()
-        c = 0.5 * (np.asarray(lo) + hi)
-        cl = c - obj.origin
-        t = np.eye(4)
-        t[:3, :3] += ULP * rng.choice([-1.0, 1.0], (3, 3))
-        t[:3, 3] = cl - t[:3, :3] @ cl
-        ti = np.linalg.inv(t)
-        move = ULP * np.abs(c - eye) * rng.choice([-1.0, 1.0], 3)
-        box = None if obj.bounds_box is None else obj.bounds_box + move
-        return replace(obj, matrix=ti.T @ obj.matrix @ ti, bounds_box=box, origin=obj.origin + move)
-    changes = {}
-    for cls in type(obj).__mro__:
-        for name in POINTS.get(cls, ()):
-            p = np.asarray(getattr(obj, name), dtype=np.float64)
-            dist = np.linalg.norm(p - eye, axis=-1, keepdims=True)
-            changes[name] = p + ULP * dist * rng.choice([-1.0, 1.0], p.shape)
-        for name in VECTORS.get(cls, ()):
-            v = np.asarray(getattr(obj, name), dtype=np.float64)
-            changes[name] = v * (1.0 + ULP * rng.choice([-1.0, 1.0], v.shape))
-    if isinstance(obj, Cone) and "start_radius" in changes:
-        changes = {k: (float(v) if np.ndim(v) == 0 else v) for k, v in changes.items()}
-    if isinstance(obj, Circle):
-        changes["radius"] = float(changes["radius"])
-    return replace(obj, **changes) if changes else obj
+    """``obj`` with its parameters moved by one float32 rounding each, as the GPU
+    receives them (each kind's ``perturbed``: points by 2^-24 of their distance
+    from the eye per component, lengths and vectors by 2^-24 of themselves)."""
+    return obj.perturbed(eye, rng, ULP)
 
 
 def float32_floor(sc, ref, band, surfaces=None, trials=6, seed=0):
@@ -206,7 +154,7 @@ def float32_floor(sc, ref, band, surfaces=None, trials=6, seed=0):
     eye = sc.camera.eye
     worst_depth, worst_wrong = 0.0, 0
     for _ in range(trials):
-        objects = tuple(o if o.TYPE == "mesh" else rounded_like_float32(o, eye, rng) for o in sc.objects)
+        objects = tuple(rounded_like_float32(o, eye, rng) if o.GPU_OBJECT else o for o in sc.objects)
         r = render_reference(replace(sc, objects=objects))
         rel, wrong = _compare(r.depth, r.object_id, ref, band, surfaces)
         worst_depth, worst_wrong = max(worst_depth, rel), max(worst_wrong, wrong)
@@ -222,7 +170,7 @@ def measure(renderer, c: Cell, oracle_samples=48) -> dict:
     cam = sc.camera
     ref = render_reference(sc)
     frame = renderer.render(sc)
-    has_mesh = any(o.TYPE == "mesh" for o in sc.objects)
+    has_mesh = any(not o.GPU_OBJECT for o in sc.objects)
     band = unstable_pixels(sc, eps_px=1e-3, raster_eps_px=1.0 / 256 if has_mesh else None)
     covered = frame.object_id > 0
     nonfinite = int((covered & (~np.isfinite(frame.depth) | ~np.isfinite(frame.color).all(axis=2))).sum())
@@ -230,7 +178,7 @@ def measure(renderer, c: Cell, oracle_samples=48) -> dict:
     surfaces = surface_ids(sc, ref)
     depth_rel, wrong = _compare(frame.depth, frame.object_id, ref, band, surfaces)
     # the naive formulation has no meshes: compare it with the twin of the GPU Objects alone
-    alone = replace(sc, objects=tuple(o for o in sc.objects if o.TYPE != "mesh")) if has_mesh else sc
+    alone = replace(sc, objects=tuple(o for o in sc.objects if o.GPU_OBJECT)) if has_mesh else sc
     ref_alone = render_reference(alone) if has_mesh else ref
     band_alone = unstable_pixels(alone, eps_px=1e-3) if has_mesh else band
     n_depth, n_ids, n_bad = _naive(alone, cam)

@@ -14,8 +14,8 @@ Rows (one per object, path, level, zoom) hold DESIGN.md's columns:
 * ``geom_err_max``, ``geom_err_mean`` (mesh levels, zoom 1 rows): two-sided
   distance between the mesh and the true surface, in world units, relative
   to the object's bounding radius in ``geom_err_rel``: mesh vertices and face
-  centres to the surface by the primitive's distance (``metrics.surface_distance``),
-  and twin hits of 4096 random rays to the mesh (``metrics.distance_to_mesh``).
+  centres to the surface by the kind's ``distance``, and twin hits of 4096
+  random rays to the mesh (``primitives.meshing.geometric_error``).
 * ``memory_bytes``, ``upload_bytes``: the GL buffers the pass allocated, read
   back from the moderngl objects (192 bytes of uniforms per frame for a
   primitive are not a buffer: ``upload_bytes`` counts them as per-frame).
@@ -39,9 +39,10 @@ from scipy import ndimage
 
 from ..camera import Camera
 from ..primitives import Mesh
+from ..primitives.meshing import geometric_error
 from ..reference import render_reference
-from .levels import decimation_levels, subdivision_levels, uv_sphere_levels
-from .metrics import covered, geometric_error, image_metrics, rays_at
+from .levels import levels_of
+from .metrics import covered, image_metrics, rays_at
 
 COLUMNS = ("object", "type", "path", "family", "level", "triangles", "zoom", "silhouette_err_px",
            "silhouette_err_px_mean", "depth_err_rel_max", "normal_err_deg_max", "color_rmse", "geom_err_max",
@@ -74,7 +75,7 @@ def measure_frame(renderer, scene, camera, settings) -> dict:
         renderer.ctx.finish()
         times = renderer.time_frames(gpu, camera, target, settings.frames)
         frame = target.read(camera)
-        per_frame = sum(192 for p in gpu.passes if p.RAY_CAST and not p.buffers)
+        per_frame = sum(p.per_frame_upload_bytes for p in gpu.passes)
         return dict(frame=frame, memory_bytes=gpu.memory_bytes(), upload_bytes=gpu.upload_bytes() + per_frame,
                     vertices=3 * query.primitives, fragments=query.samples,
                     frame_ms=statistics.median(times), gl_ms=query.elapsed * 1e-6)
@@ -131,20 +132,21 @@ def zoomed(camera: Camera, point, zoom: float) -> Camera:
 
 
 # -- the sweep ---------------------------------------------------------------------
-def object_rows(renderer, scene, obj, settings: Settings, progress=None) -> list[dict]:
+def object_levels(obj, settings: Settings) -> list[tuple[str, str, object]]:
+    """The mesh levels the sweep draws of ``obj`` (:func:`~gpuobjects.compare.levels.levels_of`)."""
+    return levels_of(obj, settings.decimation, settings.max_triangles)
+
+
+def object_rows(renderer, scene, obj, settings: Settings, progress=None, levels=None) -> list[dict]:
+    """The rows of one object: the procedural path and every level (``levels``, default
+    :func:`object_levels`) at every zoom."""
     camera = scene.camera.with_resolution(*settings.resolution)
     alone = replace(scene, objects=(obj,), camera=camera)
     point = silhouette_point(alone, camera)
-    levels = [("subdivision", name, mesh) for name, mesh in subdivision_levels(obj)
-              if len(mesh.faces) <= settings.max_triangles]
-    if settings.decimation and obj.TYPE != "csg":
-        levels += [("decimation", name, mesh) for name, mesh in decimation_levels(obj, [(n, m) for _, n, m in levels])
-                   if "source" not in name]
-    levels += [("uv sphere", name, mesh) for name, mesh in uv_sphere_levels(obj)
-               if len(mesh.faces) <= settings.max_triangles]
+    levels = object_levels(obj, settings) if levels is None else levels
     base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
     rows = []
-    meshes = [(fam, name, mesh, mesh_object(mesh, _material_of(obj), name)) for fam, name, mesh in levels]
+    meshes = [(fam, name, mesh, Mesh.from_level(mesh, obj.surface_material, name)) for fam, name, mesh in levels]
     geometry = {}
     for fam, name, mesh, _ in meshes:
         geometry[(fam, name)] = geometric_error(obj, mesh)
@@ -174,18 +176,6 @@ def object_rows(renderer, scene, obj, settings: Settings, progress=None) -> list
             if progress:
                 progress()
     return rows
-
-
-def mesh_object(mesh, material=None, name="") -> Mesh:
-    """A level as the mesh path draws it: smooth vertex normals, split where
-    faces meet at more than 30 degrees (trimesh's smooth shading), so a
-    cylinder's rim or a box's edges are not rounded by averaged normals."""
-    shaded = mesh.smooth_shaded if len(mesh.faces) > 1 else mesh
-    return Mesh.from_trimesh(shaded, material=material, name=name)
-
-
-def _material_of(obj):
-    return obj.leaves[0].material if obj.TYPE == "csg" else obj.material
 
 
 def cheapest(rows, target_px: float) -> list[dict]:

@@ -30,11 +30,12 @@ import numpy as np
 
 from ..errors import InputError
 from ..images import to_srgb8
-from ..reference import render_reference
-from .levels import subdivision_levels
 from ..outputs import atomic_write
-from .metrics import silhouette_error
-from .sweep import mesh_object, silhouette_point, zoomed
+from ..primitives import Mesh
+from ..primitives.meshing import pick_levels
+from ..reference import render_reference
+from .metrics import rays_at, silhouette_error
+from .sweep import silhouette_point, zoomed
 
 
 SILHOUETTE_ANGLE = 37.0
@@ -55,7 +56,7 @@ class ZoomSettings:
 def subject(scene):
     """The first GPU Object (not a mesh) of the scene."""
     for obj in scene.objects:
-        if obj.TYPE != "mesh":
+        if obj.GPU_OBJECT:
             return obj
     raise InputError("the scene has no GPU Object to zoom into (only meshes)", file=scene.path)
 
@@ -70,25 +71,12 @@ def zoom_point(scene, camera, at=None) -> np.ndarray:
     x, y = at
     if not (0.0 <= x < camera.width and 0.0 <= y < camera.height):
         raise InputError(f"pixel ({x:g}, {y:g}) lies outside the {camera.width} x {camera.height} frame", key="--at")
-    from .metrics import rays_at
-
     o, d = rays_at(camera, np.array([x]), np.array([y]))
     cos = d @ camera.forward
     t = scene.objects[0].first_hit(o, d, camera.near / cos, camera.far / cos)[0][0]
     if not np.isfinite(t):
         raise InputError(f"pixel ({x:g}, {y:g}) does not show the object", key="--at")
     return o[0] + t * d[0]
-
-
-def pick_levels(obj, budgets):
-    """For each triangle budget, the subdivision level nearest it (each level once)."""
-    levels = subdivision_levels(obj)
-    chosen = []
-    for budget in budgets:
-        name, mesh = min(levels, key=lambda lv: abs(np.log(len(lv[1].faces) / budget)))
-        if name not in [n for n, _ in chosen]:
-            chosen.append((name, mesh))
-    return chosen
 
 
 def texture_view(texture, coverage, camera, zoomed_camera):
@@ -131,8 +119,7 @@ def run(renderer, scene, out_dir: Path, settings: ZoomSettings, progress=None) -
     camera = scene.camera
     alone = replace(scene, objects=(obj,))
     point = zoom_point(alone, camera, settings.at)
-    material = obj.leaves[0].material if obj.TYPE == "csg" else obj.material
-    levels = [(name, len(mesh.faces), mesh_object(mesh, material, name))
+    levels = [(name, len(mesh.faces), Mesh.from_level(mesh, obj.surface_material, name))
               for name, mesh in pick_levels(obj, settings.levels)]
     base = renderer.render(alone, camera)
     texture, texture_cov = base.color[..., :3], base.object_id > 0

@@ -191,8 +191,7 @@ def cmd_compare(args) -> int:
     import datetime
 
     from .compare.report import write_all
-    from .compare.sweep import Settings, cheapest, object_rows
-    from .compare.levels import subdivision_levels, uv_sphere_levels
+    from .compare.sweep import Settings, cheapest, object_levels, object_rows
 
     out = _output_folder(args.output)
     zooms = _zoom_factors(args.zooms)
@@ -201,7 +200,7 @@ def cmd_compare(args) -> int:
     if args.target_error is not None and not args.target_error > 0.0:
         raise InputError(f"--target-error must be > 0 pixels, got {args.target_error:g}")
     scene, camera = _scene_and_camera(args)
-    objects = [o for o in scene.objects if o.TYPE not in ("mesh", "spheres")]
+    objects = [o for o in scene.objects if o.MESH_LEVELS]
     if not objects:
         raise InputError("the scene has no GPU Object to compare (meshes and sphere sets are left out)",
                          file=scene.path)
@@ -213,16 +212,13 @@ def cmd_compare(args) -> int:
     rows = []
     from tqdm import tqdm
 
-    counts = [sum(len(m.faces) <= settings.max_triangles for _, m in subdivision_levels(o)) for o in objects]
-    total = sum(c * (2 if settings.decimation and o.TYPE != "csg" else 1) - (1 if settings.decimation and
-                                                                             o.TYPE != "csg" else 0)
-                + sum(len(m.faces) <= settings.max_triangles for _, m in uv_sphere_levels(o))
-                for c, o in zip(counts, objects))
-    with tqdm(total=total * len(zooms), desc="compare", unit="render", file=sys.stderr,
+    levels = [object_levels(o, settings) for o in objects]
+    with tqdm(total=sum(map(len, levels)) * len(zooms), desc="compare", unit="render", file=sys.stderr,
               disable=not sys.stderr.isatty() and not args.progress) as bar:
-        for obj in objects:
+        for obj, obj_levels in zip(objects, levels):
             bar.set_postfix_str(obj.name or obj.TYPE)
-            rows += object_rows(renderer, scene.with_camera(camera), obj, settings, progress=lambda: bar.update(1))
+            rows += object_rows(renderer, scene.with_camera(camera), obj, settings, progress=lambda: bar.update(1),
+                                levels=obj_levels)
     header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, zooms {', '.join(f'{z:g}' for z in zooms)}; "
               f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}.")
     target = cheapest(rows, args.target_error) if args.target_error is not None else None

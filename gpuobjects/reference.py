@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera
-from .primitives import SphereSet
 from .shading import interior_exit, refract, shade
 
 
@@ -122,20 +121,15 @@ def _transmitted(obj, origins, points, dirs, facing, entering, ior, camera):
         return out
     inward, total = refract(dirs[entering], facing[entering], 1.0 / ior)
     rows = np.flatnonzero(entering)
-    if obj.TYPE == "mesh":
+    if not obj.GPU_OBJECT:                              # a mesh: refracted at its surface, no way out
         out[rows] = inward
         return out
-    if not getattr(obj, "closed", False) and not isinstance(obj, SphereSet):
+    if not obj.closed:
         out[rows] = dirs[rows]                          # a thin sheet: straight through
         return out
     rows, inward = rows[~total], inward[~total]
-    if isinstance(obj, SphereSet):
-        cos = dirs[rows] @ camera.forward
-        _, _, which = obj.first_hit_index(origins[rows], dirs[rows], camera.near / cos, camera.far / cos)
-        hits = obj.hits_of(which)
-    else:
-        def hits(o, d, _):
-            return obj.hits(o, d)
+    cos = dirs[rows] @ camera.forward
+    hits = obj.first_surface(origins[rows], dirs[rows], camera.near / cos, camera.far / cos)
     out[rows] = interior_exit(hits, points[rows], inward, ior)[0]
     return out
 

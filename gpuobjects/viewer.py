@@ -7,7 +7,7 @@ previous mesh level of the first GPU Object (its subdivision family, as
 in the working folder), ``Q`` or Esc quits. The readout (on the picture and
 in the title): path, frames per second, triangles, GPU memory, and the
 silhouette error estimate: for a mesh level its largest distance from the
-surface (measured once, ``compare.metrics.geometric_error``) over the size of
+surface (measured once, ``primitives.meshing.geometric_error``) over the size of
 a pixel at the object's distance; 0 for the procedural path.
 
 Each frame is drawn by the same :class:`~gpuobjects.gl.renderer.Renderer`
@@ -129,24 +129,22 @@ class Viewer:
     # -- paths ----------------------------------------------------------------------
     def _paths(self, scene, budgets):
         """[(label, scene, triangles, geometric error (world) or 0, subject point)]."""
-        subject = next((o for o in scene.objects if o.TYPE not in ("mesh",)), None)
+        subject = next((o for o in scene.objects if o.GPU_OBJECT), None)
         paths = [("procedural", scene, 0, 0.0)]
         self.subject_point = None
         if subject is None:
             return paths
         lo, hi = subject.bounds()
         self.subject_point = 0.5 * (np.asarray(lo) + hi)
-        if subject.TYPE in ("spheres",):
+        if not subject.MESH_LEVELS:
             return paths
-        from .compare.metrics import geometric_error
-        from .compare.sweep import mesh_object
-        from .compare.zoom import pick_levels
+        from .primitives import Mesh
+        from .primitives.meshing import geometric_error, pick_levels
 
         index = scene.objects.index(subject)
-        material = subject.leaves[0].material if subject.TYPE == "csg" else subject.material
         for name, mesh in pick_levels(subject, budgets):
             objects = list(scene.objects)
-            objects[index] = mesh_object(mesh, material, name)
+            objects[index] = Mesh.from_level(mesh, subject.surface_material, name)
             err = geometric_error(subject, mesh, samples=4000)[0]
             paths.append((f"mesh {name}", replace(scene, objects=tuple(objects)), len(mesh.faces), err))
         return paths

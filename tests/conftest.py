@@ -1,11 +1,10 @@
-"""Shared fixtures: one headless GL context per session (moderngl's own test
-layout), helpers comparing a GL frame with the float64 twin."""
+"""Fixtures and options: one headless GL context per session (moderngl's own
+test layout). Helpers the tests share are in ``tests/support/``."""
 
 from __future__ import annotations
 
 import os
 
-import numpy as np
 import pytest
 
 
@@ -53,34 +52,3 @@ def fallback_renderer(renderer):
     r = Renderer(renderer.ctx, depth_mode="frag_depth")
     yield r
     r.release()
-
-
-def erode(mask: np.ndarray, pixels: int) -> np.ndarray:
-    """Pixels of ``mask`` whose (2p+1)^2 neighbourhood lies wholly in ``mask``."""
-    out = mask.copy()
-    h, w = mask.shape
-    padded = np.pad(mask, pixels, constant_values=False)
-    for di in range(-pixels, pixels + 1):
-        for dj in range(-pixels, pixels + 1):
-            out &= padded[pixels + di:pixels + di + h, pixels + dj:pixels + dj + w]
-    return out
-
-
-def interior(ids: np.ndarray, pixels: int = 1) -> np.ndarray:
-    """Pixels at least ``pixels`` away from any change of visible object (silhouettes, occlusion edges)."""
-    out = np.zeros(ids.shape, dtype=bool)
-    for k in np.unique(ids):
-        if k > 0:
-            out |= erode(ids == k, pixels)
-    return out
-
-
-def relative_depth_error(frame, ref, mask):
-    return np.abs(frame.depth[mask] - ref.depth[mask]) / ref.depth[mask]
-
-
-def normal_error_deg(frame, ref, mask):
-    a = frame.normal[mask].astype(np.float64)
-    a /= np.linalg.norm(a, axis=-1, keepdims=True)
-    cos = np.clip(np.einsum("rk,rk->r", a, ref.normal[mask]), -1.0, 1.0)
-    return np.degrees(np.arccos(cos))

@@ -3,22 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from gpuobjects.images import read_image
 from gpuobjects.resources import default_scene_path
+from support.cli import run
 
 pytestmark = pytest.mark.gl
-
-
-def run(*args, cwd, env=None):
-    return subprocess.run([sys.executable, "-m", "gpuobjects", *map(str, args)], cwd=cwd, capture_output=True,
-                          text=True, timeout=300, env={**os.environ, **(env or {})})
 
 
 def test_render_default_scene_png_from_any_folder(tmp_path, renderer):

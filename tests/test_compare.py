@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from builders import Camera, scene
-from gpuobjects import Material
-from gpuobjects.compare.levels import decimation_levels, subdivision_levels, uv_sphere_levels
-from gpuobjects.compare.metrics import distance_to_mesh, geometric_error, silhouette_error, surface_distance
-from gpuobjects.compare.sweep import Settings, cheapest, mesh_object, object_rows
+from support.scenes import Camera, scene
+from gpuobjects import Material, Mesh
+from gpuobjects.compare.metrics import silhouette_error
+from gpuobjects.compare.sweep import Settings, cheapest, object_rows
 from gpuobjects.primitives import Box, Cylinder, Sphere
+from gpuobjects.primitives.meshing import decimation_levels, distance_to_mesh, geometric_error
 from gpuobjects.resources import scene_dir
 
 
@@ -35,14 +35,14 @@ def sagitta(mesh, radius=1.0):
 @pytest.mark.parametrize("family", ["icosphere", "uv"])
 def test_sphere_chord_error_matches_the_analytic_formula(family):
     ball = Sphere.make([0.0, 0.0, 0.0], 1.0)
-    levels = subdivision_levels(ball) if family == "icosphere" else uv_sphere_levels(ball)
+    levels = ball.mesh_levels() if family == "icosphere" else ball.mesh_families()["uv sphere"]
     for name, mesh in levels[:6]:
         assert np.allclose(np.linalg.norm(mesh.vertices, axis=1), 1.0)        # inscribed
         measured = geometric_error(ball, mesh, samples=200000)[0]
         expected = sagitta(mesh)
         # vertices and face centres are sampled, not circumcentres: within 10 %, never above
         assert expected * 0.9 <= measured <= expected * (1 + 1e-9), (name, measured, expected)
-    ico0 = subdivision_levels(ball)[0][1]
+    ico0 = ball.mesh_levels()[0][1]
     r_in = np.sqrt(3.0) * (3.0 + np.sqrt(5.0)) / (3.0 * np.sqrt(10.0 + 2.0 * np.sqrt(5.0)))
     assert geometric_error(ball, ico0)[0] == pytest.approx(1.0 - r_in, rel=1e-9)   # icosahedron: 1 - inradius
 
@@ -50,7 +50,7 @@ def test_sphere_chord_error_matches_the_analytic_formula(family):
 def test_levels_span_six_decades_and_error_falls():
     for obj in (Sphere.make([0.0, 0.0, 0.0], 1.0), Cylinder.make([0, -1, 0], [0, 1, 0], 0.5),
                 Box([0.0, 0.0, 0.0], [0.5, 0.4, 0.3])):
-        levels = subdivision_levels(obj)
+        levels = obj.mesh_levels()
         tris = [len(m.faces) for _, m in levels]
         assert len(levels) >= 6 and tris[0] <= 20 and tris[-1] >= 5e5 and tris == sorted(tris)
         errs = [geometric_error(obj, m)[0] for _, m in levels[:5]]
@@ -60,17 +60,22 @@ def test_levels_span_six_decades_and_error_falls():
             assert all(b < a for a, b in zip(errs, errs[1:])), errs
     # a cylinder of n sections: the chord error r (1 - cos(pi / n)), exactly
     rod = Cylinder.make([0, -1, 0], [0, 1, 0], 0.5)
-    for name, mesh in subdivision_levels(rod)[:5]:
+    for name, mesh in rod.mesh_levels()[:5]:
         n = int(name.split()[0])
         assert geometric_error(rod, mesh)[0] == pytest.approx(0.5 * (1 - np.cos(np.pi / n)), rel=0.05), name
-    dec = decimation_levels(Sphere.make([0.0, 0.0, 0.0], 1.0), subdivision_levels(Sphere.make([0, 0, 0], 1.0))[:6])
-    assert [len(m.faces) for _, m in dec][:3] == [20, 80, 320] or len(dec) >= 5
+    # the decimated family: the densest level simplified to each coarser level's count, then the densest
+    levels = Sphere.make([0, 0, 0], 1.0).mesh_levels()[:6]
+    dec = decimation_levels(levels)
+    targets = [len(m.faces) for _, m in levels[:-1]]
+    got = [len(m.faces) for _, m in dec[:-1]]
+    assert len(got) == len(targets) and all(abs(g - t) <= 0.1 * t for g, t in zip(got, targets)), (got, targets)
+    assert dec[-1][1] is levels[-1][1]
 
 
 def test_distances():
     box = Box([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
     pts = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.5, 0.2, 0.0]])
-    assert np.allclose(surface_distance(box, pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
+    assert np.allclose(box.distance(pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
     mesh = trimesh.creation.box(extents=[2, 2, 2])
     assert np.allclose(distance_to_mesh(mesh, pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
 
@@ -103,8 +108,8 @@ def test_sweep_claims_and_memory_accounting(renderer):
     assert all(b["geom_err_max"] < a["geom_err_max"] for a, b in zip(at1, at1[1:]))
     # Memory: what the GL buffers hold, read back from the moderngl objects.
     for r in at1:
-        level = next(m for n, m in subdivision_levels(ball) if n == r["level"])
-        drawn = mesh_object(level)
+        level = next(m for n, m in ball.mesh_levels() if n == r["level"])
+        drawn = Mesh.from_level(level)
         gpu = renderer.prepare(scene(sc.camera, drawn))
         try:
             sizes = sum(b.size for p in gpu.passes for b in p.buffers)

@@ -14,7 +14,7 @@ from gpuobjects import Camera
 from gpuobjects.cli import main
 from gpuobjects.composite import PLATE_DEPTHS, camera_to_plate_depth, plate_to_camera_depth
 
-from conftest import interior
+from support.frames import interior
 
 W, H = 128, 96
 CAMERAS = {
@@ -119,7 +119,7 @@ def read_exr(path):
 @pytest.fixture(scope="module")
 def mesh_plate(renderer):
     """A plate from gpuobjects itself: a tilted plane mesh, camera depth."""
-    from builders import plane_mesh, scene
+    from support.scenes import plane_mesh, scene
 
     frame = renderer.render(scene(CAMERAS["perspective"], plane_mesh(size=3.0, height=0.0)))
     return frame
@@ -127,7 +127,7 @@ def mesh_plate(renderer):
 
 @pytest.mark.gl
 def test_composite_keeps_the_nearer_in_every_convention(tmp_path, renderer, mesh_plate):
-    from builders import plane_mesh
+    from support.scenes import plane_mesh
 
     from gpuobjects.scene import Scene, load_scene
 
@@ -162,7 +162,7 @@ def test_a_pyrender_plate_composited_equals_the_in_context_frame(tmp_path, rende
     composited with the sphere equals the plug-in's one-framebuffer frame."""
     pytest.importorskip("pyrender")
     from gpuobjects import pyrender as gpr
-    from test_pyrender import SPHERE, pyrender_scene
+    from support.pyrender_scene import SPHERE, pyrender_scene
     import pyrender
 
     scene = pyrender_scene(pyrender.PerspectiveCamera(yfov=np.radians(45.0), znear=0.5, zfar=30.0))
@@ -183,7 +183,7 @@ def test_a_pyrender_plate_composited_equals_the_in_context_frame(tmp_path, rende
     assert main(["composite", str(plate), str(scene_path), "-o", str(out)]) == 0
     px, _ = read_exr(out)
     encoded = np.round(255.0 * np.clip(px[..., :3], 0, 1) ** (1.0 / gpr.OUTPUT_GAMMA))
-    from test_pyrender import twin
+    from support.pyrender_scene import twin
     ts, camera = twin(scene, "perspective")
     from gpuobjects.reference import render_reference
 

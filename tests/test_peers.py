@@ -10,7 +10,7 @@ import importlib.util
 import numpy as np
 import pytest
 
-from builders import Camera, scene
+from support.scenes import Camera, scene
 from gpuobjects import SphereSet
 from gpuobjects.compare import peers
 from gpuobjects.loaders import generate_points

@@ -9,8 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gpuobjects import InputError, parse_scene
-from gpuobjects.primitives import OBJECT_TYPES, PRIMITIVES
-from shapes import CONVEX, PLANAR, make
+from support.catalogue import CONVEX, PLANAR, facing, make
 
 CAMERA = '[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n'
 
@@ -21,8 +20,8 @@ def _rays_at(obj, rng, scale, offset, n=64):
     center = 0.5 * (lo + hi)
     d = rng.normal(size=3)
     d /= np.linalg.norm(d)
-    if hasattr(obj, "normal"):          # planar: from within about 50 degrees of the normal
-        d = obj.normal + 0.8 * d
+    if facing(obj) is not None:          # planar: from within about 50 degrees of the normal
+        d = facing(obj) + 0.8 * d
         d /= np.linalg.norm(d)
     origins = np.tile(center + 5.0 * scale * d, (n, 1))
     targets = center + 0.6 * (hi - lo) * rng.uniform(-1.0, 1.0, (n, 3))
@@ -77,12 +76,8 @@ def test_planar_hits_lie_in_the_plane_and_inside_the_outline(kind, seed, log_sca
     assert hit.sum() >= 4
     p = o[hit] + t[hit, :1] * d[hit]
     lo, hi = obj.bounds()
-    point = 0.5 * (lo + hi) if kind != "triangle" else obj.vertices[0]
-    if hasattr(obj, "origin"):
-        point = obj.origin
-    if hasattr(obj, "corner"):
-        point = obj.corner
-    assert np.abs((p - point) @ obj.normal).max() <= 1e-9 * scale * 10.0
+    point, normal = obj.flat_face()
+    assert np.abs((p - point) @ normal).max() <= 1e-9 * scale * 10.0
     assert np.all(p >= lo - 1e-9 * scale) and np.all(p <= hi + 1e-9 * scale), "hit outside the bounds"
     np.testing.assert_allclose(np.linalg.norm(n[hit, 0], axis=-1), 1.0)
 
@@ -154,14 +149,6 @@ def test_degenerate_primitives_are_refused_with_file_object_and_key(table, key):
 def test_primitive_tables_parse(table, check):
     sc = parse_scene(f"{CAMERA}\n[[object]]\n{table}\n")
     assert check(sc.objects[0])
-
-
-def test_every_primitive_type_is_registered_with_a_shader_chunk():
-    from gpuobjects.resources import shader_dir
-
-    for cls in PRIMITIVES:
-        assert OBJECT_TYPES[cls.TYPE] is cls
-        assert (shader_dir() / "primitives" / f"{cls.SHADER}.glsl").is_file()
 
 
 @pytest.mark.parametrize("matrix, accepted", [

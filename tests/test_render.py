@@ -6,45 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from builders import GREY, RED, Camera, SphereSet, box_mesh, plane_mesh, scene, sphere
-from conftest import interior, normal_error_deg, relative_depth_error
+from support.scenes import GREY, RED, Camera, SphereSet, box_mesh, plane_mesh, scene, sphere
+from support.frames import check_against_twin, interior, relative_depth_error
 from gpuobjects import Material, Renderer, render_reference
 from gpuobjects.reference import unstable_pixels
 
 pytestmark = pytest.mark.gl
-
-
-def raster_band(renderer) -> float:
-    """Pixels a rasterised mesh edge may move: GL snaps vertices to 2**-GL_SUBPIXEL_BITS px."""
-    return 2.0 ** -int(renderer.ctx.info.get("GL_SUBPIXEL_BITS", 4))
-
-
-def check_against_twin(renderer, sc, *, depth_rtol=1e-5, min_pixels=200, color_tol=2.0 / 255.0,
-                       normal_deg=0.05, margin_px=1):
-    """Render ``sc`` on GL and in float64; assert the frame contract per pixel.
-
-    * coverage and visible object equal the twin's at every pixel whose
-      centre is not within 1e-3 px of a silhouette or occlusion edge;
-    * depth, normal and colour equal the twin's at pixels ``margin_px``
-      away from any such edge.
-    Returns (frame, reference, mask of compared pixels).
-    """
-    frame = renderer.render(sc, normals=True)
-    ref = render_reference(sc)
-    unstable = unstable_pixels(sc, raster_eps_px=raster_band(renderer))
-    mismatch = (frame.object_id != ref.object_id) & ~unstable
-    assert not mismatch.any(), (
-        f"{mismatch.sum()} pixels show another object than the twin, e.g. at {np.argwhere(mismatch)[:5].tolist()}")
-    mask = interior(ref.object_id, margin_px) & (ref.object_id > 0)
-    assert mask.sum() >= min_pixels, f"only {mask.sum()} pixels compared"
-    rel = relative_depth_error(frame, ref, mask)
-    assert rel.max() <= depth_rtol, f"depth error {rel.max():.3g} > {depth_rtol:g}"
-    assert normal_error_deg(frame, ref, mask).max() <= normal_deg
-    color_err = np.abs(frame.color[mask, :3] - ref.color[mask, :3]).max()
-    assert color_err <= color_tol, f"colour differs by {color_err * 255:.2f}/255"
-    assert np.all(np.isfinite(frame.color)) and np.all(frame.color[~frame.coverage, 3] == 0.0)
-    assert np.all(np.isinf(frame.depth[~frame.coverage]))
-    return frame, ref, mask
 
 
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])

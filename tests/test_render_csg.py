@@ -9,8 +9,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from builders import Camera, plane_mesh, scene
-from conftest import erode, normal_error_deg
+from support.scenes import Camera, plane_mesh, scene
+from support.frames import erode, normal_error_deg
 from gpuobjects import Material, load_scene, render_reference
 from gpuobjects.environment import Environment, studio
 from gpuobjects.primitives import Box, Cone, Csg, Cylinder, Parallelepiped, Quadric, Sphere, Tetrahedron
@@ -190,7 +190,7 @@ def test_thirty_two_leaves_and_many_objects(renderer):
 
 
 def test_reflection_and_refraction_through_csg(renderer):
-    from test_render_shading import compare_colour
+    from support.frames import compare_colour
 
     mirror = Material("m", (0.3, 0.3, 0.3), 0.5, 60.0, 0.6)
     glass = Material("g", (0.9, 0.95, 1.0), 0.5, 60.0, 0.0, 0.9, 1.5)

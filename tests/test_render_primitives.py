@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from builders import LIGHTS, Camera, scene
+from support.scenes import LIGHTS, Camera, box_mesh, plane_mesh, scene
 from gpuobjects import render_reference
 from gpuobjects.primitives import Box, Cylinder, Quadric, Tetrahedron
 from gpuobjects.reference import unstable_pixels
-from shapes import CLOSED, KINDS, camera_for, make, tilted_plane
-from test_render import check_against_twin
+from support.catalogue import CLOSED, LABELS, camera_for, facing, make, tilted_plane
+from support.frames import check_against_twin
 
 pytestmark = pytest.mark.gl
 
@@ -20,30 +20,26 @@ SCALES = [10.0 ** k for k in range(-3, 4)]          # seven decades
 
 
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
-@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("kind", LABELS)
 def test_primitive_matches_twin_over_seven_decades(renderer, kind, projection):
     """Depth <= 1e-5 relative, normals <= 0.01 degree, coverage exact off the
     1e-3 px band, at one random pose per scale; every other pose also cut
     by a tilted mesh plane, so the mixing with meshes is checked too."""
-    rng = np.random.default_rng([KINDS.index(kind), projection == "orthographic"])
-    checked = 0
+    rng = np.random.default_rng([LABELS.index(kind), projection == "orthographic"])
     for i, s in enumerate(SCALES):
         offset = s * rng.uniform(-20.0, 20.0, 3)
         obj = make(kind, rng, s, offset)
-        cam = camera_for(rng, s, offset, projection, facing=getattr(obj, "normal", None))
+        cam = camera_for(rng, s, offset, projection, facing=facing(obj))
         objects = (obj, tilted_plane(rng, s, offset)) if i % 2 else (obj,)
         frame, ref, mask = check_against_twin(renderer, scene(cam, *objects), depth_rtol=1e-5, normal_deg=0.01,
                                               min_pixels=40)
         assert (mask & (ref.object_id == 1)).sum() >= 40, f"scale {s:g}: the primitive is barely visible"
-        checked += 1
-    assert checked == len(SCALES)
 
 
 @pytest.mark.parametrize("kind", CLOSED)
 def test_spans_bracket_the_twins(renderer, kind):
     """Entry and exit of the first (and second) span per pixel equal the twin's."""
     rng = np.random.default_rng(100 + CLOSED.index(kind))
-    checked = 0
     for s in (1e-2, 1.0, 1e2):
         offset = s * rng.uniform(-5.0, 5.0, 3)
         obj = make(kind, rng, s, offset)
@@ -65,8 +61,6 @@ def test_spans_bracket_the_twins(renderer, kind):
         err = np.abs(gl[both] - twin[both]) / np.maximum(np.abs(twin[both]), s)
         assert err.max() <= 1e-5, f"span end off by {err.max():.3g} (relative)"
         assert np.all(gl[..., 0][both[..., 0]] <= gl[..., 1][both[..., 1]] + 1e-6 * s * 10)
-        checked += 1
-    assert checked == 3
 
 
 @pytest.mark.parametrize("obj", [
@@ -86,7 +80,7 @@ def test_camera_inside_a_solid_sees_its_inner_faces(renderer, obj):
 
 
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
-@pytest.mark.parametrize("kind", ["box", "ellipsoid", "cylinder", "cone", "tetrahedron", "hyperboloid"])
+@pytest.mark.parametrize("kind", ["box", "quadric ellipsoid", "cylinder", "cone", "tetrahedron", "quadric hyperboloid"])
 def test_primitive_crossing_the_near_plane_is_cut_cleanly(renderer, kind, projection):
     rng = np.random.default_rng(7)
     obj = make(kind, rng, 1.0, (0.0, 0.0, 0.0))
@@ -100,8 +94,6 @@ def test_primitive_crossing_the_near_plane_is_cut_cleanly(renderer, kind, projec
 
 def test_primitives_beside_meshes_occlude_both_ways(renderer):
     """A box in front of a mesh plane and a mesh box in front of a cylinder, one frame."""
-    from builders import box_mesh, plane_mesh
-
     cam = Camera(eye=[0.0, 1.2, 6.0], target=[0.0, 0.2, 0.0], fov_y=40.0, resolution=(120, 80))
     sc = scene(cam, plane_mesh(size=3.0, height=-0.5), Box([-1.0, 0.0, 1.0], [0.5, 0.5, 0.5], [0, 1, 0, 25]),
                Cylinder.make([1.2, -0.5, -0.5], [1.2, 1.2, -0.5], 0.6), box_mesh([1.0, 0.2, 0.8], [0.6, 0.6, 0.6]))
@@ -116,7 +108,7 @@ def test_bounding_areas_are_tight_and_never_the_whole_screen(renderer):
     (an open hyperboloid in its box and a cone seen along its axis are the loosest)."""
     rng = np.random.default_rng(3)
     cam = Camera(eye=[1.5, 2.0, 5.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(160, 120))
-    for kind in KINDS:
+    for kind in LABELS:
         obj = make(kind, rng)
         sc = scene(cam, obj)
         fragments = renderer.bound_fragments(sc)[1]

@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 import trimesh
 
-from builders import LIGHTS, Camera, scene, sphere
-from conftest import erode, interior
-from gpuobjects import Material, Mesh, render_reference
+from support.scenes import LIGHTS, Camera, box_mesh, plane_mesh, scene, sphere
+from support.frames import compare_colour, interior
+from support.tolerances import SHADING_TOL as TOL
+from gpuobjects import Material, Mesh
 from gpuobjects.environment import Environment, studio, texel_directions
 from gpuobjects.primitives import Box, Circle, Quadric
 from gpuobjects.reference import trace
 from gpuobjects.shading import interior_exit, refract
-from shapes import CLOSED, make
+from support.catalogue import CLOSED, make
 
 pytestmark = pytest.mark.gl
 
-TOL = 1.0 / 255.0
 GLASS = Material("glass", (0.9, 0.95, 1.0), 0.5, 60.0, 0.0, 0.9, 1.5)
 MIRROR = Material("mirror", (0.0, 0.0, 0.0), 0.0, 1.0, 1.0, 0.0, 1.5)
 
@@ -38,34 +38,6 @@ def analytic_environment(width=256, height=128) -> Environment:
 
 def with_environment(sc, env):
     return replace(sc, environment=env)
-
-
-def twin_color_unstable(sc, ref, eps_px=1e-3, tol=TOL):
-    """Pixels whose twin colour changes by more than ``tol`` within
-    ``eps_px`` of the centre: where a refracted path crosses an edge of the
-    solid inside, a float32 caster may take the other side."""
-    out = np.zeros(ref.object_id.shape, dtype=bool)
-    for a in np.arange(4) * (np.pi / 2) + np.pi / 4:
-        other = render_reference(sc, offset=(eps_px * np.cos(a), eps_px * np.sin(a)))
-        out |= np.abs(other.color[..., :3] - ref.color[..., :3]).max(axis=-1) > tol
-        out |= other.object_id != ref.object_id
-    return out
-
-
-def compare_colour(renderer, sc, *, margin_px=2, min_fraction=0.9, tol=TOL):
-    """GL colour equals the twin's within ``tol`` at every pixel ``margin_px``
-    from an edge whose twin colour is stable; returns (frame, ref, compared)."""
-    frame = renderer.render(sc)
-    ref = render_reference(sc)
-    inside = interior(ref.object_id, margin_px) & (ref.object_id > 0)
-    background = erode(ref.object_id == 0, margin_px)
-    stable = ~twin_color_unstable(sc, ref)
-    compared = (inside | background) & stable
-    assert compared[inside].mean() >= min_fraction, f"only {compared[inside].mean():.1%} of inner pixels stable"
-    err = np.abs(frame.color[..., :3] - ref.color[..., :3]).max(axis=-1)
-    assert err[compared].max() <= tol, (
-        f"colour off by {err[compared].max() * 255:.2f}/255 at {np.argwhere(err > tol)[:4].tolist()}")
-    return frame, ref, compared
 
 
 def test_environment_background_matches_twin(renderer):
@@ -107,7 +79,7 @@ def test_refraction_through_each_closed_primitive_matches_twin(renderer, kind):
     compare_colour(renderer, sc, min_fraction=0.8)
 
 
-@pytest.mark.parametrize("kind", ["circle", "open cylinder", "mesh sphere"])
+@pytest.mark.parametrize("kind", ["circle", "cylinder open", "mesh sphere"])
 def test_refraction_of_thin_surfaces_and_meshes_matches_twin(renderer, kind):
     """Surfaces without inside pass light straight through; a mesh refracts
     once, at the surface the fragment stage sees."""
@@ -197,8 +169,6 @@ def test_eye_inside_a_glass_sphere_matches_twin(renderer):
 def test_mixed_scene_meshes_and_primitives_share_the_environment(renderer):
     """A reflective mesh plane under a glass sphere and a mirror ellipsoid."""
     cam = Camera(eye=[0.0, 1.6, 5.0], target=[0.0, 0.0, 0.0], fov_y=45.0, resolution=(96, 64))
-    from builders import plane_mesh
-
     floor = plane_mesh(size=3.0, height=-1.0, material=Material("floor", (0.4, 0.4, 0.4), 0.2, 20.0, 0.3))
     # (x - 1.3)^2 / 0.5^2 + y^2 / 0.9^2 + z^2 / 0.5^2 <= 1
     a = np.diag([4.0, 1.0 / 0.81, 4.0])
@@ -235,8 +205,6 @@ def programs_of(renderer, sc):
 
 def test_plain_scene_compiles_no_environment_or_refraction_code(renderer):
     cam = Camera(eye=[0.0, 0.0, 4.0], target=[0.0, 0.0, 0.0], resolution=(32, 24))
-    from builders import box_mesh
-
     plain = scene(cam, sphere([0.0, 0.0, 0.0], 1.0), box_mesh([1.0, 0.0, 0.0], [0.5, 0.5, 0.5]),
                   make("box", np.random.default_rng(0)))
     programs = programs_of(renderer, plain)

@@ -5,6 +5,7 @@ the value asked."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -14,6 +15,7 @@ import numpy as np
 import OpenImageIO as oiio
 import pytest
 
+from gpuobjects import Renderer
 from gpuobjects.cli import main
 from gpuobjects.resources import default_scene_path
 
@@ -100,9 +102,15 @@ def test_two_processes_render_at_the_same_time(tmp_path):
     assert leftovers(tmp_path) == []
 
 
-def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, capsys, monkeypatch):
-    from gpuobjects.gl import renderer as renderer_module
+def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, capsys, monkeypatch, renderer):
+    """Another machine's limits, stood in for this context's (``Limits.read``): each refusal names
+    the limit and the value asked, and nothing is written."""
+    from dataclasses import replace
 
+    from gpuobjects.gl.device import Limits
+    from gpuobjects.scene import load_scene
+
+    read = Limits.read
     scene = tmp_path / "s.toml"
     scene.write_text("""[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nresolution = [64, 64]\n
 [[object]]\ntype = "spheres"\ngenerate = "blob"\ncount = 20000\nradius = 0.01\n""")
@@ -112,30 +120,34 @@ def test_limits_are_refused_before_work_with_the_limit_and_the_value(tmp_path, c
         status = main(["render", str(scene), "-o", str(out), *args])
         return status, capsys.readouterr().err.strip()
 
+    def stand_in(**changes):
+        monkeypatch.setattr(Limits, "read", classmethod(lambda cls, ctx, raw: replace(read(ctx, raw), **changes)))
+
     # GL's own maximum frame size, as this context reports it
-    status, err = run("--width", "20000", "--height", "8")
-    assert status == 2 and "resolution 20000 x 8 exceeds this GL context's limit of 16384 x 16384" in err
+    side = renderer.max_resolution()
+    status, err = run("--width", str(side + 1), "--height", "8")
+    assert status == 2 and f"resolution {side + 1} x 8 exceeds this GL context's limit of {side} x {side}" in err
     # a sphere set beyond one storage buffer: the splat path binds it window by window
-    monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 100_000))
+    stand_in(storage_block=100_000)
     status, err = run("--sphere-path", "splat")
     assert status == 0 and out.exists()
     out.unlink()
     # ... unless the limit cannot hold a window
-    monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 1000))
+    stand_in(storage_block=1000)
     status, err = run("--sphere-path", "splat")
     assert status == 2 and "object[0] (spheres): the splat path binds the set in windows of at least 128" in err
     assert "GL_MAX_SHADER_STORAGE_BLOCK_SIZE is 1000 bytes: use --sphere-path points" in err
     # auto takes the points path there
     status, err = run()
     assert status == 0 and out.exists()
-    from gpuobjects.scene import load_scene
-    assert renderer_module.Renderer().sphere_path_for(load_scene(scene).objects[0]) == "points"
+    assert Renderer().sphere_path_for(load_scene(scene).objects[0]) == "points"
     out.unlink()
-    monkeypatch.setattr(renderer_module.Renderer, "storage_block_limit", property(lambda self: 100_000))
-    # beyond the memory available
-    monkeypatch.setattr(renderer_module.Renderer, "available_memory", lambda self: (200_000, "a test's limit"))
+    # beyond the memory available: the need is at least the frame's attachments and 16 bytes a sphere
+    stand_in(storage_block=100_000, memory=(200_000, "a test's limit"))
     status, err = run()
-    assert status == 2 and "need 713 KiB of GPU memory; 195 KiB is available (a test's limit)" in err
+    match = re.search(r"need ([\d.]+) KiB of GPU memory; ([\d.]+) KiB is available \(a test's limit\)", err)
+    assert status == 2 and match, err
+    assert float(match.group(1)) * 1024 >= 64 * 64 * 24 + 16 * 20000 > 200_000 and float(match.group(2)) == 195
     assert not out.exists() and leftovers(tmp_path) == []
 
 
@@ -155,14 +167,14 @@ def test_csg_beyond_its_leaf_limit_is_refused(tmp_path, capsys):
 def test_an_unlit_scene_renders_what_the_twin_does(renderer):
     """Found by the fuzzer: with only ambient light the compiler drops the mesh
     normal, and binding it failed. Colour = albedo * ambient everywhere."""
-    from builders import Camera, plane_mesh, scene, sphere
+    from support.scenes import Camera, plane_mesh, scene, sphere
 
     from gpuobjects.lighting import Light
     from gpuobjects.reference import render_reference
 
     s = scene(Camera([0.0, 1.0, 4.0], [0.0, 0.0, 0.0], resolution=(48, 32)), plane_mesh(), sphere([0, 0.3, 0], 0.5),
               lights=(Light("ambient", intensity=0.5),))
-    from conftest import interior
+    from support.frames import interior
 
     frame, ref = renderer.render(s), render_reference(s)
     hit = interior(ref.object_id, 1)

@@ -7,30 +7,7 @@ import pytest
 
 from gpuobjects import InputError, load_scene, parse_scene
 from gpuobjects.resources import scene_dir
-
-CAMERA = """
-[camera]
-eye = [0.0, 0.0, 5.0]
-target = [0.0, 0.0, 0.0]
-resolution = [64, 48]
-"""
-SPHERE = """
-[[object]]
-type = "sphere"
-center = [0.0, 0.0, 0.0]
-radius = 1.0
-"""
-
-
-def error_of(text, tmp_path=None) -> InputError:
-    path = (tmp_path / "bad.toml") if tmp_path else None
-    with pytest.raises(InputError) as info:
-        if path is not None:
-            path.write_text(text)
-            load_scene(path)
-        else:
-            parse_scene(text, "bad.toml")
-    return info.value
+from support.scenes import CAMERA, SPHERE, error_of, error_of_file
 
 
 def test_example_scenes_load():
@@ -130,12 +107,6 @@ def test_unreadable_environment_image(tmp_path):
     (tmp_path / "s.toml").write_text(CAMERA + '[environment]\nfile = "sky.exr"\n' + SPHERE)
     err = error_of_file(tmp_path / "s.toml")
     assert err.where == "environment" and err.key == "file" and "sky.exr" in err.message
-
-
-def error_of_file(path) -> InputError:
-    with pytest.raises(InputError) as info:
-        load_scene(path)
-    return info.value
 
 
 def test_broken_toml():

@@ -13,7 +13,7 @@ from gpuobjects.environment import (Environment, direction_to_uv, sample_bilinea
                                     texel_directions, uv_to_direction)
 from gpuobjects.images import read_environment, write_environment
 from gpuobjects.primitives import Box, Quadric
-from gpuobjects.primitives.sphere import paired_sphere_hits
+from gpuobjects.primitives.spheres import paired_sphere_hits
 from gpuobjects.shading import dielectric_fresnel, interior_exit, reflect, refract, schlick
 
 iors = st.floats(1.0001, 4.0)

@@ -17,9 +17,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from builders import Camera, plane_mesh, scene
+from support.scenes import Camera, plane_mesh, scene
 from gpuobjects import InputError, Renderer, SphereSet, load_scene, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
+from gpuobjects.gl.device import PointsOptions, SplatOptions
 from gpuobjects.gl.passes import SpherePass
 from gpuobjects.gl.sphere_cells import SetCells, group_bounds, point_groups
 from gpuobjects.gl.sphere_splat import SplatPath
@@ -27,9 +28,9 @@ from gpuobjects.loaders import generate_points, load_points, pdb_element
 from gpuobjects.reference import unstable_pixels
 from gpuobjects.resources import scene_dir
 from gpuobjects.viewer import orbit
-from test_scene import CAMERA, error_of
+from support.scenes import CAMERA, error_of
 
-from conftest import interior
+from support.frames import interior
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +97,12 @@ def test_every_path_matches_the_twin(paths, case):
         assert np.abs(frames["quads"].color[off] - frames[name].color[off]).max() <= 1.0 / 255, name
 
 
-def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths, monkeypatch):
+def splat(renderer, **options) -> Renderer:
+    """A splat-path renderer on the same context with these :class:`SplatOptions`."""
+    return Renderer(renderer.ctx, sphere_path="splat", splat=SplatOptions(**options))
+
+
+def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths):
     sc = _scene("close: wide spheres and the near plane")
     r = paths["splat"]
     gpu = r.prepare(sc)
@@ -108,8 +114,7 @@ def test_splat_path_sends_wide_spheres_to_quads_and_survives_overflow(paths, mon
         expected = target.read(sc.camera)
     finally:
         gpu.release()
-    monkeypatch.setattr(SplatPath, "BIG_CAPACITY", 4)       # the list overflows: quads draw the frame too
-    f = r.render(sc)
+    f = splat(r, big_capacity=4).render(sc)                  # the list overflows: quads draw the frame too
     np.testing.assert_array_equal(f.object_id, expected.object_id)
     ref = render_reference(sc)        # the two formulations round differently: compare away from edges
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id > 0)
@@ -124,8 +129,7 @@ def test_a_set_beyond_one_storage_buffer_is_drawn_window_by_window(paths, case):
     very same frame as with the whole set bound."""
     sc = _scene(case)
     whole = paths["splat"].render(sc)
-    windowed = Renderer(paths["splat"].ctx, sphere_path="splat")
-    windowed._storage_limit = 16 * 1400
+    windowed = paths["splat"].with_limits(storage_block=16 * 1400)
     gpu = windowed.prepare(sc)
     windows = gpu.passes[0].splat.windows()
     gpu.release()
@@ -145,7 +149,7 @@ def _pixel_spheres(r, sc, marked=False):
     try:
         r.draw(gpu, sc.camera, r.target(sc.camera.width, sc.camera.height))
         (p,) = [p for p in gpu.passes if isinstance(p, SpherePass)]
-        raw = np.frombuffer(p.splat._frame_buffers[(sc.camera.width, sc.camera.height)][1].read(), dtype=np.uint32)
+        raw = p.splat.pixel_words((sc.camera.width, sc.camera.height))
         index = (raw & 0x7FFFFFFF).astype(np.int64) - 1
         seen = np.where(index >= 0, p.order[np.maximum(index, 0)], -1)
         return (seen, int((raw >> 31).sum())) if marked else seen
@@ -171,8 +175,7 @@ def test_splat_ties_resolve_to_the_later_sphere_every_frame(paths):
     first_copies = set(dup.tolist())
     assert (seen >= len(base)).sum() > 500                   # the copies are seen...
     assert not np.isin(seen, list(first_copies)).any()        # ...and never their first copy
-    windowed = Renderer(paths["splat"].ctx, sphere_path="splat")
-    windowed._storage_limit = 16 * 1400                      # the copies in the second window
+    windowed = paths["splat"].with_limits(storage_block=16 * 1400)      # the copies in the second window
     try:
         np.testing.assert_array_equal(_pixel_spheres(windowed, sc), seen)
     finally:
@@ -184,8 +187,8 @@ def test_splat_ties_resolve_to_the_later_sphere_every_frame(paths):
 
 
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it", "duplicates"])
-@pytest.mark.parametrize("fault", ["MARK_EVERY_PIXEL", "LATE_STORES"])
-def test_splat_repair_draws_the_same_frame(paths, case, fault, monkeypatch):
+@pytest.mark.parametrize("fault", ["mark_every_pixel", "late_stores"])
+def test_splat_repair_draws_the_same_frame(paths, case, fault):
     """Every pixel marked by the resolve, or every index left as lost races
     would leave it (the resolve must find each wrong one), then settled by the
     repair pass and its tile draw: the very frame, and the very sphere at each
@@ -195,31 +198,31 @@ def test_splat_repair_draws_the_same_frame(paths, case, fault, monkeypatch):
     else:
         sc = _scene(case)
     frame, seen = paths["splat"].render(sc), _pixel_spheres(paths["splat"], sc)
-    monkeypatch.setattr(SplatPath, fault, True)
-    faulty, marked = _pixel_spheres(paths["splat"], sc, marked=True)
+    faulty_renderer = splat(paths["splat"], **{fault: True})
+    faulty, marked = _pixel_spheres(faulty_renderer, sc, marked=True)
     assert marked > 0.5 * (seen >= 0).sum()
     np.testing.assert_array_equal(faulty, seen)
-    f = paths["splat"].render(sc)
+    f = faulty_renderer.render(sc)
     np.testing.assert_array_equal(f.object_id, frame.object_id)
     np.testing.assert_array_equal(f.depth, frame.depth)
     np.testing.assert_array_equal(f.color, frame.color)
 
 
-def test_splat_ties_beyond_their_list_go_through_the_repair(paths, monkeypatch):
+def test_splat_ties_beyond_their_list_go_through_the_repair(paths):
     """More ties than the list holds: the whole frame goes through the repair,
     and the frame and the sphere at each pixel stay those of a list that fits."""
     sc = scene(CASES["perspective"][0], _with_duplicates(blob(), np.arange(0, 1500, 3)))
     frame, seen = paths["splat"].render(sc), _pixel_spheres(paths["splat"], sc)
-    monkeypatch.setattr(SplatPath, "TIE_CAPACITY", 4)
-    overflowed, marked = _pixel_spheres(paths["splat"], sc, marked=True)
+    small = splat(paths["splat"], tie_capacity=4)
+    overflowed, marked = _pixel_spheres(small, sc, marked=True)
     assert marked == (seen >= 0).sum()
     np.testing.assert_array_equal(overflowed, seen)
-    f = paths["splat"].render(sc)
+    f = small.render(sc)
     np.testing.assert_array_equal(f.depth, frame.depth)
     np.testing.assert_array_equal(f.color, frame.color)
 
 
-def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
+def test_splat_culling_phases_never_change_the_frame(paths):
     """A sparse set takes fewer culling phases than a dense one (its estimated
     overdraw is lower), and the frame is the same bit for bit with either
     phases, or none, and with the work groups culled whole by their bounds or
@@ -236,16 +239,14 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
             overdraw[name] = p.splat.cells.overdraw(view.camera, view.screen_rect(*p.obj.bounds()))
         finally:
             gpu.release()
-    assert overdraw["sparse"] < SplatPath.CULL_OVERDRAW <= overdraw["dense"], overdraw
+    default = SplatOptions()
+    assert overdraw["sparse"] < default.cull_overdraw <= overdraw["dense"], overdraw
     frames = {}
-    for name, (phases, threshold, groups) in {"full": (SplatPath.PHASES, 0.0, True),
-                                              "thin": (SplatPath.PHASES, np.inf, True),
+    for name, (phases, threshold, groups) in {"full": (default.phases, 0.0, True),
+                                              "thin": (default.phases, np.inf, True),
                                               "none": ((0.0, 1.0), 0.0, True),
-                                              "no group cull": (SplatPath.PHASES, 0.0, False)}.items():
-        monkeypatch.setattr(SplatPath, "PHASES", phases)
-        monkeypatch.setattr(SplatPath, "CULL_OVERDRAW", threshold)
-        monkeypatch.setattr(SplatPath, "GROUP_CULL", groups)
-        frames[name] = r.render(dense)
+                                              "no group cull": (default.phases, 0.0, False)}.items():
+        frames[name] = splat(r, phases=phases, cull_overdraw=threshold, group_cull=groups).render(dense)
     for name in ("thin", "none", "no group cull"):
         np.testing.assert_array_equal(frames[name].depth, frames["full"].depth)
         np.testing.assert_array_equal(frames[name].color, frames["full"].color)
@@ -253,7 +254,7 @@ def test_splat_culling_phases_never_change_the_frame(paths, monkeypatch):
 
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it"])
 @pytest.mark.parametrize("capacity", ["list", "full list"])
-def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, case, capacity, monkeypatch):
+def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, case, capacity):
     """A dense set of spheres of a few pixels: each frame lists the spheres it
     shows, once each; the next frame of the same size casts them first, then
     the rest culled, the survivors of each cull compacted (or, beyond the
@@ -263,14 +264,10 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
     r = paths["splat"]
     turned = orbit(sc.camera, np.radians(25.0), 0.0)
     cams = [sc.camera, sc.camera, turned, turned, sc.camera]
-    monkeypatch.setattr(SplatPath, "TWO_PHASE", False)
-    monkeypatch.setattr(SplatPath, "COMPACT", False)
-    fresh = [r.render(sc, cam) for cam in cams[:3]]
+    plain = splat(r, two_phase=False, compact=False)
+    fresh = [plain.render(sc, cam) for cam in cams[:3]]
     fresh = [fresh[0], fresh[0], fresh[2], fresh[2], fresh[0]]
-    monkeypatch.setattr(SplatPath, "TWO_PHASE", True)
-    monkeypatch.setattr(SplatPath, "COMPACT", True)
-    if capacity == "full list":
-        monkeypatch.setattr(SplatPath, "SURVIVOR_CAPACITY", 7)
+    r = splat(r, two_phase=True, compact=True, **({"survivor_capacity": 7} if capacity == "full list" else {}))
     gpu = r.prepare(sc)
     try:
         (p,) = [p for p in gpu.passes if isinstance(p, SpherePass)]
@@ -284,7 +281,7 @@ def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, 
             np.testing.assert_array_equal(f.color, want.color, err_msg=f"frame {k}")
             # the list the next frame starts from: each sphere some pixel holds, once
             seen = p.splat.shown.sizes[size]
-            index = np.frombuffer(p.splat._frame_buffers[size][1].read(), dtype=np.uint32) & 0x7FFFFFFF
+            index = p.splat.pixel_words(size) & 0x7FFFFFFF
             shown = np.unique(index[index > 0]) - 1
             header = np.frombuffer(seen["lists"][seen["last"]].read(16), dtype=np.uint32)
             listed = np.frombuffer(seen["lists"][seen["last"]].read(4 * int(header[3]), offset=16), dtype=np.uint32)
@@ -390,34 +387,32 @@ def test_points_path_quads_leave_out_no_sphere_too_wide_for_a_point(orthographic
 
 
 @pytest.mark.parametrize("skip", ["groups skipped", "runs merged", "none skipped"])
-def test_points_path_quads_skip_groups_of_points_only(paths, skip, monkeypatch):
+def test_points_path_quads_skip_groups_of_points_only(paths, skip):
     """With the groups of sure points left out of its quads (their runs merged down to two,
     or not), or none left out, the points path gives the quads' frame bit for bit, for a set
     lying across the viewport's edge; the quads then cover a few runs of it, not all of it."""
-    monkeypatch.setattr(SpherePass, "SKIP_POINT_GROUPS", skip != "none skipped")
-    if skip == "runs merged":
-        monkeypatch.setattr(SpherePass, "MAX_QUAD_RUNS", 2)
+    options = PointsOptions(skip_point_groups=skip != "none skipped", max_quad_runs=2 if skip == "runs merged" else 64)
+    points = Renderer(paths["points"].ctx, sphere_path="points", points=options)
     cam = Camera(eye=[0.9, 0.3, 2.2], target=[0.6, 0, 0], fov_y=40, near=0.1, far=10, resolution=(80, 64))
     sc = scene(cam, blob(5000, radius=0.03))
     want = paths["quads"].render(sc)
-    got = paths["points"].render(sc)
+    got = points.render(sc)
     np.testing.assert_array_equal(got.depth, want.depth)
     np.testing.assert_array_equal(got.color, want.color)
-    gpu = paths["points"].prepare(sc)
+    gpu = points.prepare(sc)
     try:
         (p,) = gpu.passes
-        runs = p.quad_runs(gpu.view(cam, normals=False, mesh_writes_depth=False),
-                           float(p.ctx.info["GL_POINT_SIZE_RANGE"][1]))
+        runs = p.quad_runs(gpu.view(cam, normals=False, mesh_writes_depth=False), points.limits.max_point_size)
     finally:
         gpu.release()
     quads = sum(count for _, count in runs)
-    assert 0 < quads and len(runs) <= SpherePass.MAX_QUAD_RUNS, (quads, len(runs))
+    assert 0 < quads and len(runs) <= options.max_quad_runs, (quads, len(runs))
     if skip == "groups skipped":
         assert quads < 0.8 * 5000, quads
 
 
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "close: wide spheres and the near plane"])
-def test_points_path_draws_each_sphere_as_a_point_or_a_quad(paths, case, monkeypatch):
+def test_points_path_draws_each_sphere_as_a_point_or_a_quad(paths, case):
     """The points path splits the set: points for the spheres GL draws whole
     as a point, quads for the others (centre beside the viewport, too wide,
     not beyond near). Each half alone covers part of the frame, most of it by
@@ -427,8 +422,8 @@ def test_points_path_draws_each_sphere_as_a_point_or_a_quad(paths, case, monkeyp
     full = r.render(sc).coverage.astype(bool)
     halves = {}
     for half in ("points", "quads"):
-        monkeypatch.setattr(SpherePass, "POINTS_HALF", half)
-        halves[half] = r.render(sc).coverage.astype(bool)
+        alone = Renderer(r.ctx, sphere_path="points", points=PointsOptions(half=half))
+        halves[half] = alone.render(sc).coverage.astype(bool)
     assert not (halves["points"] & ~full).any() and not (halves["quads"] & ~full).any()
     np.testing.assert_array_equal(halves["points"] | halves["quads"], full)
     share = halves["points"].sum() / full.sum()
@@ -466,9 +461,10 @@ def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
         assert list(p.splat.shown.sizes) == [(80, 64)]
         # per group its bounding sphere, and the list of groups a group cull leaves
         group_culls = 16 * groups // 8 + SplatPath.LIVE_OFFSET + groups
+        tie_capacity = SplatOptions().tie_capacity
         # ... beside the repair's commands (32) and the ties' list
         assert gpu.memory_bytes() == 16 * 20000 + per_pixel + 16 + 4 * 20000 + bits + groups \
-                + 32 + 16 + 16 * SplatPath.TIE_CAPACITY + survivors + seen + group_culls
+                + 32 + 16 + 16 * tie_capacity + survivors + seen + group_culls
     finally:
         gpu.release()
 
@@ -481,8 +477,9 @@ def test_splat_memory_estimate_bounds_what_the_path_allocates(paths, case):
     spheres = blob(20000) if case != "sparse" else blob(20000, radius=0.005)
     sc = scene(CASES["perspective"][0], spheres)
     r = Renderer(paths["splat"].ctx, sphere_path="splat")
-    limit = 16 * 7000 if case == "windowed" else None
-    r._storage_limit = limit
+    if case == "windowed":
+        r = r.with_limits(storage_block=16 * 7000)
+    limit = r.limits.storage_block
     gpu = r.prepare(sc)
     try:
         target = r.target(80, 64)
@@ -492,7 +489,7 @@ def test_splat_memory_estimate_bounds_what_the_path_allocates(paths, case):
         assert (case == "windowed") == (len(p.splat.windows()) > 1)
         used = gpu.memory_bytes() - 16 * len(spheres)
         bound = SplatPath.splat_memory(len(spheres), 80, 64, limit)
-        assert used <= bound <= 2 * used + 8 * 80 * 64 + 16 * SplatPath.TIE_CAPACITY, (used, bound)
+        assert used <= bound <= 2 * used + 8 * 80 * 64 + 16 * SplatOptions().tie_capacity, (used, bound)
     finally:
         gpu.release()
         r.release()

@@ -16,12 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from gpuobjects.compare import stress_cells as cells, stress_checks as checks, textbook
-from gpuobjects.compare.metrics import surface_distance
-from gpuobjects.primitives import Conic, Csg, Parallelepiped, Sphere, SphereSet, Tetrahedron
 
 EPS = np.finfo(np.float64).eps
 
@@ -48,16 +46,10 @@ def test_twin_agrees_with_mpmath(kind, degenerate):
         pytest.skip("no degenerate form")
     rng = np.random.default_rng(3)
     obj = cells.shape(kind, 1.0, (0.3, -0.2, 0.1), degenerate)
-    parts = [Sphere.make(c, r) for c, r in zip(obj.centers, obj.radii)] \
-        if isinstance(obj, SphereSet) and not isinstance(obj, Sphere) else [obj]
     o, d, _, _ = rays_at(obj, rng, 24)
     t_min, t_max = np.zeros(len(o)), np.full(len(o), np.inf)
-    exact = np.full(len(o), np.inf)
-    twin = np.full(len(o), np.inf)
-    A = textbook.exact()
-    for part in parts:
-        exact = np.minimum(exact, textbook.first_hit(part, o, d, t_min, t_max, A))
-        twin = np.minimum(twin, part.first_hit(o, d, t_min, t_max)[0])
+    exact = textbook.first_hit(obj, o, d, t_min, t_max, textbook.exact())
+    twin = obj.first_hit(o, d, t_min, t_max)[0]
     assert np.array_equal(np.isfinite(exact), np.isfinite(twin))
     hit = np.isfinite(exact)
     assert hit.any()
@@ -75,26 +67,6 @@ def test_naive_float32_formulation_breaks_where_the_renderer_does_not(renderer):
 
 
 # -- properties of the twin ---------------------------------------------------------------
-def residual(obj, p):
-    """Distance from points ``p`` on ``obj``'s surface to that surface (exact on it)."""
-    if isinstance(obj, Csg):
-        return np.min([residual(leaf, p) for leaf in obj.leaves], axis=0)
-    if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):
-        return np.min([np.abs(np.linalg.norm(p - c, axis=1) - r) for c, r in zip(obj.centers, obj.radii)],
-                      axis=0)
-    if isinstance(obj, Parallelepiped):
-        n, w = obj.slabs()
-        m = (p - obj.center) @ n.T
-        return np.min(np.abs(np.abs(m) - w), axis=1)
-    if isinstance(obj, Tetrahedron):
-        n, w = obj.planes()
-        return np.min(np.abs(p @ n.T - w), axis=1)
-    if isinstance(obj, Conic):
-        n = np.cross(obj.u, obj.v)
-        return np.abs((p - obj.origin) @ (n / np.linalg.norm(n)))
-    return surface_distance(obj, p)
-
-
 scales = st.floats(-6.0, 6.0)
 offsets = st.floats(0.0, 7.0)
 
@@ -120,11 +92,10 @@ def _first_hits(kind, log_scale, log_offset, seed):
 @given(kind=st.sampled_from(cells.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
 def test_twin_hits_lie_on_the_surface_with_unit_normals(kind, log_scale, log_offset, seed):
     obj, rng, o, d, c, size, t, n, hit = _first_hits(kind, log_scale, log_offset, seed)
-    if not hit.any():
-        return
+    assume(hit.any())
     p = o[hit] + t[hit, None] * d[hit]
     scale = np.abs(o[hit]).max(axis=1) + t[hit] + np.abs(c).max() + size
-    assert np.all(residual(obj, p) <= 256 * EPS * scale)
+    assert np.all(obj.distance(p) <= 256 * EPS * scale)
     assert np.allclose(np.linalg.norm(n[hit], axis=1), 1.0, rtol=0.0, atol=1e-12)
 
 
@@ -132,13 +103,13 @@ def test_twin_hits_lie_on_the_surface_with_unit_normals(kind, log_scale, log_off
 @given(kind=st.sampled_from(cells.KINDS), log_scale=scales, log_offset=offsets, seed=st.integers(0, 2**31))
 def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, log_scale, log_offset, seed):
     """From each hit, offset by 256 ulps of the coordinates (the ray's reach, the
-    object's place and size) to the side the
-    new ray leaves into, a ray at least 6 degrees off the tangent plane finds
-    no crossing within 100 offsets or 1e-8 of the size: the hit lay on the
-    surface, not beyond it."""
+    object's place and size) to the side the new ray leaves into, a ray at least
+    6 degrees off the tangent plane finds no crossing within 100 offsets or 1e-8
+    of the size: the hit lay on the surface, not beyond it. A solid's rays leave
+    outward (an inward ray from near an edge meets the next face at any distance);
+    a sheet's, to either side."""
     obj, rng, o, d, c, size, t, n, hit = _first_hits(kind, log_scale, log_offset, seed)
-    if not hit.any():
-        return
+    assume(hit.any())
     p, n = o[hit] + t[hit, None] * d[hit], n[hit]
     reach = np.abs(o[hit]).max(axis=1) + t[hit]          # p = o + t d carries ulps of this
     w = rng.normal(size=p.shape)
@@ -146,15 +117,13 @@ def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, lo
     along = np.einsum("rk,rk->r", w, n)
     w -= np.where(np.abs(along) < 0.1, along - np.copysign(0.1, along + 1e-300), 0.0)[:, None] * n
     w /= np.linalg.norm(w, axis=1, keepdims=True)
+    if obj.closed:
+        w *= np.sign(np.einsum("rk,rk->r", w, n))[:, None]
     side = np.sign(np.einsum("rk,rk->r", w, n))
     offset = 256 * EPS * (reach + np.abs(c).max() + size)
     q = p + (side * offset)[:, None] * n
-    if isinstance(obj, SphereSet) and not isinstance(obj, Sphere):     # the same surface: the sphere hit
-        which = obj.first_hit_index(o[hit], d[hit], np.zeros(len(p)), np.full(len(p), np.inf))[2]
-        ts = np.stack([Sphere.make(obj.centers[k], obj.radii[k]).hits(q[i:i + 1], w[i:i + 1])[0][0]
-                       for i, k in enumerate(which)])
-    else:
-        ts, _ = obj.hits(q, w)
+    same = obj.first_surface(o[hit], d[hit], np.zeros(len(p)), np.full(len(p), np.inf))    # (a set: the sphere hit)
+    ts, _ = same(q, w, np.arange(len(q)))
     with np.errstate(invalid="ignore"):
         ahead = np.where(ts > 0.0, ts, np.inf).min(axis=1)
     assert np.all(ahead > np.maximum(100 * offset, 1e-8 * size)), (ahead / offset).min()

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from builders import Camera, plane_mesh
-from gpuobjects.primitives.sphere import intersect_spheres
+from support.scenes import Camera, plane_mesh
+from gpuobjects.primitives.spheres import intersect_spheres
 
 log_magnitude = st.floats(min_value=-6.0, max_value=6.0)
 unit = st.floats(min_value=-1.0, max_value=1.0)

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from gpuobjects import Renderer, load_scene
-from gpuobjects.compare.sweep import mesh_object
-from gpuobjects.compare.zoom import pick_levels
+from gpuobjects import Mesh
+from gpuobjects.primitives.meshing import pick_levels
 from gpuobjects.resources import default_scene_path
 from gpuobjects.images import read_image, to_srgb8
 from gpuobjects.viewer import dolly, orbit, pan, pixel_size
 
-from conftest import interior
+from support.frames import interior
 
 pytestmark = pytest.mark.gl
 XVFB = shutil.which("xvfb-run")
@@ -53,7 +53,7 @@ def test_screenshot_equals_the_headless_render(tmp_path, renderer, show):
     if show:
         subject = next(o for o in scene.objects if o.TYPE != "mesh")
         name, mesh = pick_levels(subject, (100, 2000))[show - 1]
-        objects = [mesh_object(mesh, subject.material, name) if o is subject else o for o in scene.objects]
+        objects = [Mesh.from_level(mesh, subject.material, name) if o is subject else o for o in scene.objects]
         scene = replace(scene, objects=tuple(objects))
     expected, ids = _headless(scene, 160, 100, Renderer(renderer.ctx))
     keep = interior(ids, 1) | (ids == 0)

@@ -9,9 +9,10 @@ import pytest
 from PIL import Image
 
 from gpuobjects import load_scene
-from gpuobjects.compare.zoom import ZoomSettings, pick_levels, run, texture_view
+from gpuobjects.compare.zoom import ZoomSettings, run, texture_view
+from gpuobjects.primitives.meshing import pick_levels
 from gpuobjects.resources import scene_dir
-from test_cli import run as cli
+from support.cli import run as cli
 
 pytestmark = pytest.mark.gl
 

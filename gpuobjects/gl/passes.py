@@ -1,9 +1,11 @@
 """The draw passes. Each owns the GPU buffers of one scene object and draws
 it into the bound :class:`RenderTarget` with the depth test on.
 
-A pass is built once per scene upload (``prepare``) and drawn every frame
-with a :class:`View`: the camera's per-frame uniforms and shader defines.
-New object types add a pass class and register it in ``PASSES``.
+A pass is built once per scene upload (``prepare``) as
+``PASSES[obj.DRAWN_BY](device, obj, object_id)`` and drawn every frame with a
+:class:`View`: the camera's per-frame uniforms and shader defines. A new
+analytic kind needs no pass: the generic :class:`PrimitivePass` draws it
+from its layout and chunk.
 """
 
 from __future__ import annotations
@@ -12,9 +14,11 @@ import moderngl
 import numpy as np
 
 from ..lighting import Material
-from ..primitives import PRIMITIVES, Csg, Mesh, Primitive
+from ..primitives import Csg, Mesh, Primitive
 from ..primitives.base import ViewTransform
-from .shaders import ProgramCache, gl_matrix
+from ..primitives.layout import PRIM_VEC4S
+from .device import Device, VertexArrays
+from .shaders import gl_matrix
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
 
@@ -28,13 +32,17 @@ class MeshPass(Pass):
     VERTEX = "passes/mesh.vert"
     FRAGMENT = "passes/mesh.frag"
 
-    def __init__(self, ctx, programs, obj: Mesh, object_id):
-        super().__init__(ctx, programs, obj, object_id)
+    def __init__(self, device: Device, obj: Mesh, object_id):
+        super().__init__(device, obj, object_id)
         vertices, indices = obj.pack()
         self.vbo = self.buffer(vertices)
         self.ibo = self.buffer(indices)
         self.world_from_object = obj.world_from_object @ translate(obj.anchor)
         self.normal_world_from_object = obj.normal_world_from_object
+
+    @classmethod
+    def memory_need(cls, device, obj: Mesh, camera, where) -> int:
+        return 24 * len(obj.vertices) + 12 * len(obj.faces)
 
     def draw(self, view: View) -> None:
         defines, uniforms = material_setup(view, self.obj.material)
@@ -65,10 +73,11 @@ class PrimitivePass(Pass):
     VERTEX = "passes/primitive.vert"
     FRAGMENT = "passes/primitive.frag"
     RAY_CAST = True
+    per_frame_upload_bytes = 16 * PRIM_VEC4S
 
-    def __init__(self, ctx, programs, obj: Primitive, object_id):
-        super().__init__(ctx, programs, obj, object_id)
-        self.chunks = (f"primitives/{obj.SHADER}.glsl",)
+    def __init__(self, device: Device, obj: Primitive, object_id):
+        super().__init__(device, obj, object_id)
+        self.chunks = (obj.shader_chunk,)
         self.prim_defines = obj.shader_defines()
 
     def program(self, view: View, material_defines=None, **extra):
@@ -98,8 +107,8 @@ class CsgPass(Pass):
     RAY_CAST = True
     BINDING = 0                         # uniform block binding point
 
-    def __init__(self, ctx, programs, obj: Csg, object_id):
-        super().__init__(ctx, programs, obj, object_id)
+    def __init__(self, device: Device, obj: Csg, object_id):
+        super().__init__(device, obj, object_id)
         self.data = self.buffer(obj.gpu_rows(ViewTransform(np.eye(4))))
         self.defines = obj.shader_defines()
         self.chunks = obj.shader_chunks
@@ -140,15 +149,15 @@ class EnvironmentPass:
     FRAGMENT = "passes/background.frag"
     UNIT = ENV_UNIT
 
-    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, env):
-        self.ctx = ctx
-        self.programs = programs
+    def __init__(self, device: Device, env):
+        ctx = self.ctx = device.ctx
+        self.programs = device.programs
         self.env = env
         w, h = env.size
         self.texture = ctx.texture((w, h), 3, np.ascontiguousarray(env.pixels).tobytes(), dtype="f4")
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.upload_bytes = w * h * 3 * 4
-        self._vaos: dict[int, moderngl.VertexArray] = {}
+        self.vaos = VertexArrays(ctx)
 
     def memory_bytes(self) -> int:
         w, h = self.texture.size
@@ -163,17 +172,12 @@ class EnvironmentPass:
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **view.environment_defines})
         program.set(**{k: v for k, v in view.uniforms.items() if k in program.members or k in program.declared},
                     **view.environment_uniforms)
-        vao = self._vaos.get(id(program))
-        if vao is None:
-            vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, [])
-        vao.render(moderngl.TRIANGLES, vertices=3)
+        self.vaos.get(program, []).render(moderngl.TRIANGLES, vertices=3)
 
     def release(self) -> None:
-        for vao in self._vaos.values():
-            vao.release()
-        self._vaos.clear()
+        self.vaos.release()
         self.texture.release()
 
 
-PASSES = {"sphere": SpherePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass,
-          **{cls.TYPE: PrimitivePass for cls in PRIMITIVES}}
+PASSES = {"primitive": PrimitivePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass}
+"""The pass of each ``DRAWN_BY`` (:class:`~gpuobjects.primitives.base.GpuObject`)."""

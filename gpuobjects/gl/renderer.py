@@ -3,26 +3,21 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import moderngl
 import numpy as np
 
 from ..camera import Camera
 from ..errors import InputError
-from ..primitives import Primitive
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
+from .device import SPHERE_PATHS, Device, Limits, PassOptions, PointsOptions, SplatOptions
 from .frame import Frame, RenderTarget
-from .passes import PASSES, EnvironmentPass, SpherePass, View
-from .sphere_splat import SplatPath
+from .passes import PASSES, EnvironmentPass, View
 from .shaders import ProgramCache, ShaderLibrary
+from .sphere_pass import SpherePass, _size
 
 DEPTH_MODES = ("auto", "clip_control", "frag_depth")
-
-
-def _size(n: int) -> str:
-    for unit, scale in (("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
-        if n >= scale:
-            return f"{n / scale:.3g} {unit}"
-    return f"{n} bytes"
 
 
 class GpuScene:
@@ -71,102 +66,94 @@ class Renderer:
     shader_root : path, optional
         Folder of GLSL chunks (defaults to the shipped ``shaders/``).
     sphere_path : {"auto", "quads", "points", "splat"}
-        How sphere sets are drawn (:class:`~gpuobjects.gl.passes.SpherePass`):
-        ``auto`` takes the compute splat path for sets of at least
-        ``SPLAT_MIN_SPHERES`` where the context has GL 4.3, else points (one
-        per sphere, quads for the spheres GL would not draw whole as points)
-        from ``POINTS_MIN_SPHERES``, else instanced quads.
+        How sphere sets are drawn (:meth:`SpherePass.path_for`, :class:`PassOptions`).
+    splat, points : SplatOptions, PointsOptions
+        The sphere paths' choices (tests vary them; the defaults are the measured fastest).
+    limits : Limits, optional
+        This context's limits, as read from it by default; a stand-in (``dataclasses.replace``
+        of :meth:`Limits.read`) shows what another machine's limits would do.
     """
 
-    SPHERE_PATHS = ("auto", "quads", "points", "splat")
-    SPLAT_MIN_SPHERES = 4096
-    """Below this many spheres ``auto`` takes points even where the splat path runs: the splat
-    path's clears, phases and full-screen resolve cost 10 to 18 ms a 512 x 512 frame on llvmpipe
-    even for a few spheres, and points drew 1,024 to 4,096 spheres of a few pixels 1.6 to 4.3
-    times faster (README, performance notes)."""
-    SPLAT_MIN_BLOCK = 16 * 128
-    """The splat path binds a set in windows of at least 128 spheres: ``auto`` takes points where
-    GL_MAX_SHADER_STORAGE_BLOCK_SIZE is smaller (GL 4.3 asks for 16 MiB, so only a stand-in
-    limit or a broken driver)."""
-    POINTS_MIN_SPHERES = 64
-    """Below this many spheres, ``auto`` draws quads: the points path's second program and draw
-    (the quads for the spheres it leaves) cost more than its points save."""
+    SPHERE_PATHS = SPHERE_PATHS
 
     def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
-                 sphere_path: str = "auto"):
+                 sphere_path: str = "auto", splat: SplatOptions = SplatOptions(),
+                 points: PointsOptions = PointsOptions(), limits: Limits | None = None):
         if sphere_path not in self.SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {self.SPHERE_PATHS}, got {sphere_path!r}")
         if depth_mode not in DEPTH_MODES:
             raise ValueError(f"depth_mode must be one of {DEPTH_MODES}, got {depth_mode!r}")
         self.ctx = ctx or get_context()
         self.raw = RawGL(self.ctx)
+        limits = limits or Limits.read(self.ctx, self.raw)
         if depth_mode == "auto":
-            depth_mode = "clip_control" if self.raw.has_clip_control else "frag_depth"
-        if depth_mode == "clip_control" and not self.raw.has_clip_control:
+            depth_mode = "clip_control" if limits.clip_control else "frag_depth"
+        if depth_mode == "clip_control" and not limits.clip_control:
             raise RuntimeError("this GL context has no glClipControl (GL 4.5 or ARB_clip_control)")
         self.depth_mode = depth_mode
+        if sphere_path == "splat" and not limits.has_compute:
+            raise RuntimeError(f"the splat path needs GL 4.3; this context is {limits.version}")
         self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
+        self.device = Device(self.ctx, self.raw, self.programs, limits,
+                             PassOptions(sphere_path=sphere_path, splat=splat, points=points))
         self._targets: dict[tuple, RenderTarget] = {}
-        self.has_compute = self.ctx.version_code >= 430
-        if sphere_path == "splat" and not self.has_compute:
-            raise RuntimeError(f"the splat path needs GL 4.3; this context is {self.ctx.version_code}")
-        self.sphere_path = sphere_path
-        self._storage_limit = None
+
+    @property
+    def limits(self) -> Limits:
+        return self.device.limits
+
+    @property
+    def sphere_path(self) -> str:
+        return self.device.options.sphere_path
+
+    @property
+    def has_compute(self) -> bool:
+        return self.limits.has_compute
+
+    def with_limits(self, **changes) -> "Renderer":
+        """A renderer on the same context whose limits differ by ``changes`` (fields of :class:`Limits`)."""
+        options = self.device.options
+        return Renderer(self.ctx, depth_mode=self.depth_mode, shader_root=self.programs.library.root,
+                        sphere_path=options.sphere_path, splat=options.splat, points=options.points,
+                        limits=replace(self.limits, **changes))
 
     def sphere_path_for(self, obj) -> str:
         """The path a sphere set is drawn by (see ``sphere_path``)."""
-        if self.sphere_path != "auto":
-            return self.sphere_path
-        if self.has_compute and len(obj) >= self.SPLAT_MIN_SPHERES and self.storage_block_limit >= self.SPLAT_MIN_BLOCK:
-            return "splat"
-        return "points" if len(obj) >= self.POINTS_MIN_SPHERES else "quads"
+        return SpherePass.path_for(self.device, obj.as_sphere_set())
 
     @property
     def storage_block_limit(self) -> int:
         """GL_MAX_SHADER_STORAGE_BLOCK_SIZE, bytes (0 without GL 4.3)."""
-        if self._storage_limit is None:
-            self._storage_limit = self.raw.storage_block_limit()
-        return self._storage_limit
+        return self.limits.storage_block
 
     def available_memory(self) -> tuple[int, str] | None:
         """(bytes, source) free for GL buffers now, None where the driver does not say."""
-        return self.raw.available_memory()
+        return self.device.available_memory()
 
     def check_limits(self, scene, camera: Camera | None = None) -> None:
         """Refuse, before any upload, what this context cannot hold: a frame beyond
-        its size limit, a storage-buffer limit too small for the splat path's
-        windows (a set beyond the limit is bound window by window,
-        :meth:`SplatPath.windows`), buffers beyond the memory available. Each
-        :class:`InputError` gives the limit and the value asked."""
+        its size limit, an object its pass cannot hold (a storage-buffer limit too
+        small for the splat path's windows), buffers beyond the memory available.
+        Each :class:`InputError` gives the limit and the value asked."""
         camera = camera or scene.camera
         self._check_resolution(camera.width, camera.height, file=scene.path, where="camera")
         pixels = camera.width * camera.height
         need = pixels * (4 * 4 + 4 + 4)            # colour RGBA32F, ids, depth (normals add 16)
         largest = None
         for i, obj in enumerate(scene.objects):
-            if obj.TYPE != "spheres":
-                if obj.TYPE == "mesh":
-                    need += 24 * len(obj.vertices) + 12 * len(obj.faces)     # MeshPass's buffers
-                continue
-            n = len(obj)
-            path = self.sphere_path_for(obj)
-            if path == "splat" and self.storage_block_limit < self.SPLAT_MIN_BLOCK:
-                raise InputError(f"the splat path binds the set in windows of at least 128 spheres "
-                                 f"({_size(self.SPLAT_MIN_BLOCK)}); this GL context's "
-                                 f"GL_MAX_SHADER_STORAGE_BLOCK_SIZE is {_size(self.storage_block_limit)}: use "
-                                 f"--sphere-path points (or auto, which takes points here)",
-                                 file=scene.path, where=f"object[{i}] (spheres)")
-            bytes_ = 16 * n + (SplatPath.splat_memory(n, camera.width, camera.height, self.storage_block_limit)
-                              if path == "splat" else 0)
+            where = f"object[{i}] ({obj.TYPE})"
+            try:
+                bytes_ = PASSES[obj.DRAWN_BY].memory_need(self.device, obj, camera, where)
+            except InputError as exc:
+                raise exc.located(file=scene.path) from None
             need += bytes_
-            if largest is None or bytes_ > largest[1]:
-                largest = (i, bytes_)
+            if obj.GPU_OBJECT and bytes_ and (largest is None or bytes_ > largest[1]):
+                largest = (where, bytes_)
         available = self.available_memory()
         if available is not None and need > available[0]:
-            where = f"object[{largest[0]}] (spheres)" if largest else "camera"
             raise InputError(f"the frame and the scene's buffers need {_size(need)} of GPU memory; "
                              f"{_size(available[0])} is available ({available[1]})", file=scene.path,
-                             where=where, key=None if largest else "resolution")
+                             where=largest[0] if largest else "camera", key=None if largest else "resolution")
 
     @property
     def gl_renderer(self) -> str:
@@ -178,24 +165,17 @@ class Renderer:
         environment = None
         if scene.environment is not None and "envmap" in scene.features:
             w, h = scene.environment.size
-            limit = int(self.ctx.info["GL_MAX_TEXTURE_SIZE"])
+            limit = self.limits.max_texture
             if w > limit or h > limit:
                 raise InputError(f"environment image {w} x {h} exceeds this GL context's texture limit "
                                  f"of {limit} ({self.gl_renderer})", file=scene.environment.path, key="file")
-            environment = EnvironmentPass(self.ctx, self.programs, scene.environment)
-        passes = []
-        for i, obj in enumerate(scene.objects):
-            if obj.TYPE in ("sphere", "spheres"):
-                passes.append(SpherePass(self.ctx, self.programs, obj, i + 1, path=self.sphere_path_for(obj),
-                                         storage_limit=self.storage_block_limit, raw=self.raw))
-            else:
-                passes.append(PASSES[obj.TYPE](self.ctx, self.programs, obj, i + 1))
+            environment = EnvironmentPass(self.device, scene.environment)
+        passes = [PASSES[obj.DRAWN_BY](self.device, obj, i + 1) for i, obj in enumerate(scene.objects)]
         return GpuScene(scene, passes, environment)
 
     def max_resolution(self) -> int:
         """The largest frame side this context can render (texture and viewport limits)."""
-        info = self.ctx.info
-        return int(min(info["GL_MAX_TEXTURE_SIZE"], *info["GL_MAX_VIEWPORT_DIMS"]))
+        return self.limits.max_resolution
 
     def _check_resolution(self, width: int, height: int, **where) -> None:
         limit = self.max_resolution()
@@ -354,7 +334,7 @@ class Renderer:
         scene's single closed primitive, per pixel, NaN where none (``OUTPUT_SPANS``).
         ``t`` is the distance along the pixel's unit view ray."""
         camera = camera or scene.camera
-        objs = [o for o in scene.objects if isinstance(o, Primitive) and o.closed]
+        objs = [o for o in scene.objects if o.DRAWN_BY == "primitive" and o.closed]
         if len(scene.objects) != 1 or not objs:
             raise ValueError("spans() needs a scene of exactly one closed primitive")
         gpu_scene = self.prepare(scene)

@@ -28,6 +28,7 @@ import moderngl
 import numpy as np
 
 from ..errors import ShaderError
+from ..primitives import generated
 from ..resources import shader_dir
 
 GLSL_VERSION = "#version 330 core"
@@ -89,12 +90,28 @@ class Source:
 
 class ShaderLibrary:
     """Chunks under one root folder: ``root``, else ``$GPUOBJECTS_SHADERS`` (a
-    folder of edited chunks, for shader work), else the shipped ``shaders/``."""
+    folder of edited chunks, for shader work), else the shipped ``shaders/``;
+    and the chunks generated from Python declarations (include names under
+    ``generated/`` and ``layout/``: :mod:`gpuobjects.primitives.generated`)."""
 
-    def __init__(self, root: Path | None = None):
+    def __init__(self, root: Path | None = None, generated_chunk=generated.chunk):
         if root is None and os.environ.get("GPUOBJECTS_SHADERS"):
             root = Path(os.environ["GPUOBJECTS_SHADERS"])
         self.root = Path(root) if root is not None else shader_dir()
+        self.generated_chunk = generated_chunk
+
+    def text(self, name: str, stack=()) -> str:
+        """The source of chunk ``name`` (generated or read); ShaderError when there is none."""
+        where = f" (included from {stack[-1]})" if stack else ""
+        if name.startswith(generated.PREFIXES):
+            text = self.generated_chunk(name)
+            if text is None:
+                raise ShaderError(f"unknown generated shader chunk <{name}>{where}")
+            return text
+        path = (self.root / name).resolve()
+        if self.root.resolve() not in path.parents or not path.is_file():
+            raise ShaderError(f"unknown shader chunk <{name}>{where}; looked in {self.root}")
+        return path.read_text(encoding="utf-8")
 
     def assemble(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = (),
                  version: str = GLSL_VERSION) -> Source:
@@ -119,15 +136,12 @@ class ShaderLibrary:
             raise ShaderError(f"include cycle: {' -> '.join(stack + (name,))}")
         if name in seen:
             return
-        path = (self.root / name).resolve()
-        if self.root.resolve() not in path.parents or not path.is_file():
-            where = f" (included from {stack[-1]})" if stack else ""
-            raise ShaderError(f"unknown shader chunk <{name}>{where}; looked in {self.root}")
+        text = self.text(name, stack)
         seen.add(name)
         # One entry per open conditional: True/False (decided here: taken or
         # not, its directives dropped) or None (left to GLSL, kept verbatim).
         conditions: list[bool | None] = []
-        for lineno, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        for lineno, line in enumerate(text.splitlines(), 1):
             active = all(c is not False for c in conditions)
             d = _DIRECTIVE.match(line)
             if d:
@@ -201,13 +215,13 @@ class ProgramCache:
             program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks), version)
         return program
 
-    def compute(self, entry: str, defines: dict | None = None) -> "Program":
+    def compute(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = ()) -> "Program":
         """A compute program (GLSL 4.30), cached like the others."""
         defines = dict(defines or {})
-        key = (entry, None, (), tuple(sorted((k, str(v)) for k, v in defines.items())), COMPUTE_VERSION)
+        key = (entry, None, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), COMPUTE_VERSION)
         program = self._programs.get(key)
         if program is None:
-            source = self.library.assemble(entry, defines, version=COMPUTE_VERSION)
+            source = self.library.assemble(entry, defines, tuple(chunks), version=COMPUTE_VERSION)
             try:
                 shader = self.ctx.compute_shader(source.text)
             except moderngl.Error as exc:

@@ -6,6 +6,7 @@ rest against the tight tiles they leave; the frame is the same either way."""
 
 from __future__ import annotations
 
+from .device import Buffers, Device
 from .view import EMPTY_LIST, View
 
 
@@ -18,8 +19,9 @@ class ShownSpheres:
     """Pixels of a column per invocation of ``passes/spheres_seen.comp`` (8: 1.24 ms on the
     molecule; 16: 1.02; 32: 1.05)."""
 
-    def __init__(self, owner, count: int):
-        self.owner = owner
+    def __init__(self, device: Device, buffers: Buffers, count: int):
+        self.device = device
+        self.store = buffers
         self.count = count
         self.sizes: dict[tuple[int, int], dict] = {}
 
@@ -30,8 +32,8 @@ class ShownSpheres:
         if size not in self.sizes:
             capacity = min(self.count, size[0] * size[1])
             words = -(-self.count // 32)
-            self.sizes[size] = {"lists": [self.owner.reserve(16 + 4 * capacity) for _ in range(2)],
-                                "bits": [self.owner.reserve(4 * words) for _ in range(2)], "last": None}
+            self.sizes[size] = {"lists": [self.store.reserve(16 + 4 * capacity) for _ in range(2)],
+                                "bits": [self.store.reserve(4 * words) for _ in range(2)], "last": None}
         return self.sizes[size]
 
     def record(self, view: View, seen: dict, rect) -> None:
@@ -41,13 +43,13 @@ class ShownSpheres:
         write = 0 if seen["last"] is None else 1 - seen["last"]
         lst, bits = seen["lists"][write], seen["bits"][write]
         lst.write(EMPTY_LIST)
-        self.owner.raw.fill_buffer(bits, 0)
+        self.device.raw.fill_buffer(bits, 0)
         lst.bind_to_storage_buffer(11)
         bits.bind_to_storage_buffer(12)
         x, y, w, h = rect if rect is not None else (0, 0, cam.width, cam.height)
-        program = self.owner.programs.compute(self.SEEN, {**view.defines, "SEEN_ROWS": self.SEEN_ROWS})
+        program = self.device.programs.compute(self.SEEN, {**view.defines, "SEEN_ROWS": self.SEEN_ROWS})
         program.set(u_resolution=view.uniforms["u_resolution"], u_rect=(x, y, w, h))
-        ctx = self.owner.ctx
+        ctx = self.device.ctx
         ctx.memory_barrier()
         program.prog.run(max(-(-(w * -(-h // self.SEEN_ROWS)) // 64), 1))
         ctx.memory_barrier()

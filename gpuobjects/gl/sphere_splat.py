@@ -23,10 +23,32 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from ..lighting import Material
+from .device import Buffers, Device, SplatOptions, VertexArrays
 from .shaders import COMPUTE_VERSION, gl_matrix
 from .sphere_cells import SetCells, group_bounds
 from .sphere_seen import ShownSpheres
 from .view import EMPTY_LIST, View, material_setup
+
+QUADS = ("passes/spheres.vert", "passes/spheres.frag")
+"""The sphere quads' programs (the quads path, and the splat path's wide spheres)."""
+
+
+@dataclass(frozen=True)
+class UploadedSet:
+    """A sphere set as its pass uploaded it, what the splat path draws from: the
+    spheres' buffer (one vec4 each, in the cells' order), their count, float64
+    ``world_from_object`` (the anchor), material, object id, world bounds, the
+    cells and the packed array itself."""
+
+    instances: moderngl.Buffer
+    count: int
+    world_from_object: np.ndarray
+    material: Material
+    object_id: int
+    bounds: tuple
+    cells: SetCells
+    packed: np.ndarray
 
 @dataclass
 class _Frame:
@@ -46,7 +68,8 @@ class _Frame:
 
 
 class SplatPath:
-    """The splat path of one :class:`~gpuobjects.gl.sphere_pass.SpherePass`: one
+    """The splat path of one sphere set (:class:`UploadedSet`, drawn by
+    :class:`~gpuobjects.gl.sphere_pass.SpherePass`): one
     invocation per sphere casts its box of pixels and keeps the nearest exact
     depth per pixel in a storage buffer, and the winning sphere's index beside
     it; a full-screen pass checks that index against the depth, shades each
@@ -55,7 +78,8 @@ class SplatPath:
     indirect passes (``passes/spheres_ties.comp``; the repair,
     ``SPLAT_PASS 1``), so the result never depends on timing. Spheres wider
     than ``max_side`` pixels (or not wholly beyond near) go to an indirect
-    instanced-quad draw. Needs GL 4.3; its storage: :meth:`splat_memory`.
+    instanced-quad draw. Needs GL 4.3; its storage: :meth:`splat_memory`; its
+    choices: :class:`~gpuobjects.gl.device.SplatOptions`.
 
     Keeps state between frames (the spheres each frame size last showed); the
     frames do not depend on it.
@@ -69,82 +93,44 @@ class SplatPath:
     FULL_SCREEN = "passes/background.vert"
     REPAIR_TILES = "passes/spheres_tiles.vert"
 
-    BIG_CAPACITY = 1 << 20
-    """Wide spheres listed for the quads, 4 bytes each; beyond them, the frame is drawn by quads as well."""
-
-    CELL_SPHERES = 256
-    """About this many spheres per cell of the grid that orders the splat path's work."""
-
-    PHASES = (0.0, 1.0 / 16.0, 0.25, 0.5, 1.0)
-    """Fractions of the work groups (nearest cells first) after which the tiles' farthest depths
-    are gathered, and the groups after that skip the spheres those tiles already hide."""
-    PHASES_THIN = (0.0, 0.25, 1.0)
-    """The phases of a set whose spheres' projected area is under ``CULL_OVERDRAW`` times its
-    screen rectangle: little of it can be hidden, and each phase costs a pass over the tiles."""
-    CULL_OVERDRAW = 6.0
-
-    TWO_PHASE = True
-    """Dense sets (see ``CULL_OVERDRAW``) drawn by one window: the spheres the last frame of the
-    same size showed are cast first, unculled, and the rest after them against the tiles they
-    leave (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`); the frame is the same either way."""
-
-    COMPACT = True
-    """Each culled phase in two dispatches: the cull lists the spheres it leaves, and the second
-    casts them 64 to a work group (``SPLAT_COMPACT``)."""
-    COMPACT_PIXELS = 12.0
-    """Compaction and the two phases only where a sphere covers this many pixels on average
-    (estimated per frame): measured, the molecule's 124 and 99,130 spheres' 60 gain a third of the
-    frame; the million's 3 and the bunny's 16 (not dense) lose time to the extra passes."""
-    SURVIVOR_CAPACITY = 1 << 20
-    """Entries of that list (4 bytes each); a survivor beyond them is cast by the cull's dispatch."""
-
-    GROUP_CULL = True
-    """Before each phase, its work groups culled whole by their bounding spheres
-    (``passes/spheres_groups.comp``): out of view, and in culled phases hidden by the tiles;
-    the rest run indirect."""
     LIVE_OFFSET = 256
     """Where the group cull's list starts in its buffer, after its DispatchIndirectCommand: the
     largest storage-block offset alignment GL allows."""
 
-    TIE_CAPACITY = 4096
-    """Ties (a sphere meeting a stored depth equal to its own) settled per frame by their own
-    pass, 16 bytes each; beyond them, the whole frame goes through the repair."""
-
-    MARK_EVERY_PIXEL = False
-    """Tests: the resolve marks every pixel, so that all go through the repair and its draw."""
-    LATE_STORES = False
-    """Tests: the depth pass stores every sphere's index at every pixel it hits (but ties), as if
-    each store had landed last after a lost race; the resolve must mark every pixel left with a
-    wrong index."""
-
-    def __init__(self, owner, cells: SetCells, packed: np.ndarray):
-        self.owner = owner
-        self.ctx = owner.ctx
-        self.programs = owner.programs
-        self.cells = cells
-        self.count = len(packed)
-        self.bounds = group_bounds(packed, cells.flat)
+    def __init__(self, device: Device, buffers: Buffers, spheres: UploadedSet, options: SplatOptions):
+        self.device = device
+        self.ctx = device.ctx
+        self.programs = device.programs
+        self.buffers = buffers
+        self.spheres = spheres
+        self.options = options
+        self.storage_limit = device.limits.storage_block if device.limits.has_compute else None
+        self.cells = spheres.cells
+        self.count = spheres.count
+        self.bounds = group_bounds(spheres.packed, self.cells.flat)
+        self.vaos = VertexArrays(device.ctx)
         self._windows = None
         self._frame_buffers: dict[tuple[int, int], tuple[moderngl.Buffer, ...]] = {}
-        self.shown = ShownSpheres(owner, self.count)
+        self.shown = ShownSpheres(device, buffers, self.count)
         self._big = None
         self._survivors = None
 
     @classmethod
-    def splat_memory(cls, count: int, width: int, height: int, storage_limit: int | None = None) -> int:
+    def splat_memory(cls, count: int, width: int, height: int, storage_limit: int | None = None,
+                     options: SplatOptions = SplatOptions()) -> int:
         """An upper bound of the bytes the splat path allocates beside the spheres' 16 each, for
         ``count`` spheres at ``width`` x ``height`` (bound in windows within ``storage_limit``):
         what :meth:`draw` reserves, with the buffers only dense sets use (the survivors, the
         shown spheres' lists) counted too."""
         pixels, tiles = width * height, -(-width // 8) * -(-height // 8)
-        cells = int(np.clip(round((count / cls.CELL_SPHERES) ** (1.0 / 3.0)), 1, 32)) ** 3
+        cells = int(np.clip(round((count / options.cell_spheres) ** (1.0 / 3.0)), 1, 32)) ** 3
         groups = -(-count // 64) + cells                    # a partial group per cell at most
         bits = 4 * -(-count // 32)
         stride = (storage_limit // 16 - 64) // 64 * 64 if storage_limit else count
         windows = -(-count // max(stride, 64)) if storage_limit and 16 * count > storage_limit else 1
         return (8 * pixels + 12 * tiles + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
-                + 16 + 4 * min(count, cls.BIG_CAPACITY) + 32 * windows + 16 + 16 * cls.TIE_CAPACITY
-                + 16 + 4 * min(count, cls.SURVIVOR_CAPACITY) + 2 * (16 + 4 * min(count, pixels)) + 2 * bits)
+                + 16 + 4 * min(count, options.big_capacity) + 32 * windows + 16 + 16 * options.tie_capacity
+                + 16 + 4 * min(count, options.survivor_capacity) + 2 * (16 + 4 * min(count, pixels)) + 2 * bits)
 
     # -- windows ----------------------------------------------------------------
     def windows(self) -> list[tuple[int, int]]:
@@ -158,7 +144,7 @@ class SplatPath:
 
     def _split_windows(self) -> list[tuple[int, int]]:
         n = self.count
-        limit = self.owner.storage_limit
+        limit = self.storage_limit
         if limit is None or 16 * n <= limit:
             return [(0, n)]
         stride = (limit // 16 - 64) // 64 * 64
@@ -168,42 +154,44 @@ class SplatPath:
 
     def _bind_window(self, base: int, owned: int) -> None:
         size = 16 * min(owned + 64, self.count - base)
-        self.owner.instances.bind_to_storage_buffer(0, offset=16 * base, size=size)
+        self.spheres.instances.bind_to_storage_buffer(0, offset=16 * base, size=size)
 
     # -- the frame --------------------------------------------------------------
-    def draw(self, view: View) -> None:
+    def draw(self, view: View) -> bool:
+        """Draw the frame; True where the wide spheres' list overflowed and the whole
+        set must be drawn by quads as well (only possible beyond ``big_capacity`` spheres)."""
         frame = self._begin(view)
         seen = self._cast(frame)
         self._settle_ties(frame)
         self._resolve(frame)
         if seen is not None:                # the spheres this frame shows, for the next
             self.shown.record(view, seen, frame.rect)
-        self._draw_wide(frame)
+        return self._draw_wide(frame)
 
     def _begin(self, view: View) -> _Frame:
         """The frame size's buffers, the groups in this frame's order, the clears and bindings."""
-        owner, cam = self.owner, view.camera
+        buffers, cam, opt = self.buffers, view.camera, self.options
         size = (cam.width, cam.height)
         tiles_x, tiles_y = -(-cam.width // 8), -(-cam.height // 8)
         if size not in self._frame_buffers:
-            self._frame_buffers[size] = (owner.reserve(4 * cam.width * cam.height),
-                                         owner.reserve(4 * cam.width * cam.height),
-                                         owner.reserve(4 * tiles_x * tiles_y),
-                                         owner.reserve(4 * tiles_x * tiles_y),
-                                         owner.reserve(4 * tiles_x * tiles_y))
+            self._frame_buffers[size] = (buffers.reserve(4 * cam.width * cam.height),
+                                         buffers.reserve(4 * cam.width * cam.height),
+                                         buffers.reserve(4 * tiles_x * tiles_y),
+                                         buffers.reserve(4 * tiles_x * tiles_y),
+                                         buffers.reserve(4 * tiles_x * tiles_y))
         depth, index, tiles, tile_marks, tile_list = self._frame_buffers[size]
-        capacity = min(self.count, self.BIG_CAPACITY)
+        capacity = min(self.count, opt.big_capacity)
         windows = self.windows()
         if self._big is None:
-            self._big = owner.reserve(16 + 4 * capacity)
-            self._won = owner.reserve(4 * (-(-self.count // 32)))
-            self._groups = owner.reserve(8 * len(self.cells.flat))
-            self._group_bounds = owner.buffer(self.bounds)
+            self._big = buffers.reserve(16 + 4 * capacity)
+            self._won = buffers.reserve(4 * (-(-self.count // 32)))
+            self._groups = buffers.reserve(8 * len(self.cells.flat))
+            self._group_bounds = buffers.upload(self.bounds)
             # a culled phase's groups left by the group cull: its DispatchIndirectCommand, then
             # (at LIVE_OFFSET) the groups
-            self._live = owner.reserve(self.LIVE_OFFSET + 8 * len(self.cells.flat))
-            self._commands = owner.reserve(4 * 8 * len(windows))
-            self._ties = owner.reserve(16 + 16 * self.TIE_CAPACITY)
+            self._live = buffers.reserve(self.LIVE_OFFSET + 8 * len(self.cells.flat))
+            self._commands = buffers.reserve(4 * 8 * len(windows))
+            self._ties = buffers.reserve(16 + 16 * opt.tie_capacity)
         # the cells nearest first: their groups in that order, window by window
         cell_depth = (self.cells.centers - cam.eye) @ cam.forward
         groups = self.cells.flat[np.argsort(cell_depth[self.cells.group_cells], kind="stable")]
@@ -222,7 +210,7 @@ class SplatPath:
                                              np.stack([ends - starts, np.zeros_like(ends), np.ones_like(ends)],
                                                       axis=1).astype(np.uint32).ravel()]).tobytes())
         # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
-        raw = owner.raw
+        raw = self.device.raw
         raw.fill_buffer(depth, int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32)))
         raw.fill_buffer(index, 0)
         raw.fill_buffer(self._won, 0)
@@ -234,14 +222,14 @@ class SplatPath:
             buf.bind_to_storage_buffer(binding)      # binding 0, the spheres: a window at a time
         self._group_bounds.bind_to_storage_buffer(14)
         self._live.bind_to_storage_buffer(15)
-        view_from_object = gl_matrix(view.view_from(owner.world_from_object))
+        view_from_object = gl_matrix(view.view_from(self.spheres.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
                                                           "u_depth_scale", "u_clip_from_view")}
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
-                      u_max_side=owner.max_side, u_tiles_x=tiles_x, u_tie_capacity=self.TIE_CAPACITY)
+                      u_max_side=opt.max_side, u_tiles_x=tiles_x, u_tie_capacity=opt.tie_capacity)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
-                      view.screen_rect(*self.owner.obj.bounds()), camera_uniforms, common, view_from_object,
-                      material_setup(view, owner.obj.material))
+                      view.screen_rect(*self.spheres.bounds), camera_uniforms, common, view_from_object,
+                      material_setup(view, self.spheres.material))
 
     def _cast(self, frame: _Frame) -> dict | None:
         """The depth passes. Returns the frame size's lists of shown spheres where this frame
@@ -249,35 +237,36 @@ class SplatPath:
         view, cam = frame.view, frame.view.camera
         tiles_x, tiles_y = frame.tiles
         camera_uniforms, common = frame.camera_uniforms, frame.common
-        late = {"SPLAT_LATE_STORES": None} if self.LATE_STORES else {}
+        opt = self.options
+        late = {"SPLAT_LATE_STORES": None} if opt.late_stores else {}
         reduce = self.programs.compute(self.TILES, view.defines)
         group_cull = self.programs.compute(self.GROUPS, view.defines)
         rect = frame.rect
         overdraw = self.cells.overdraw(cam, rect)
-        dense = overdraw >= self.CULL_OVERDRAW
-        phases = self.PHASES if dense else self.PHASES_THIN
+        dense = overdraw >= opt.cull_overdraw
+        phases = opt.phases if dense else opt.phases_thin
         # dense sets of spheres of a few pixels and more: the culled phases compacted, and the spheres
         # the last frame showed drawn first (tiny spheres cost more in the extra passes than they save)
         area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
-        compacted = dense and overdraw * area / self.count >= self.COMPACT_PIXELS
+        compacted = dense and overdraw * area / self.count >= opt.compact_pixels
         seen = self.shown.buffers((cam.width, cam.height)) \
-            if compacted and self.TWO_PHASE and len(frame.windows) == 1 else None
+            if compacted and opt.two_phase and len(frame.windows) == 1 else None
         listed = seen is not None and seen["last"] is not None
         skip = {"SPLAT_SKIP_LISTED": None} if listed else {}
         splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, **skip, **late})
         cast_list = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_LISTED": None,
                                                        **late}) if compacted else None
         compact = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_COMPACT": None, **skip,
-                                                     **late}) if self.COMPACT and compacted else None
+                                                     **late}) if opt.compact and compacted else None
         # (within one storage block, as the windows are)
-        limit = self.owner.storage_limit
-        survivors_capacity = min(self.count, self.SURVIVOR_CAPACITY, (limit - 16) // 4 if limit else self.count)
+        limit = self.storage_limit
+        survivors_capacity = min(self.count, opt.survivor_capacity, (limit - 16) // 4 if limit else self.count)
         if compacted and self._survivors is None:
-            self._survivors = self.owner.reserve(16 + 4 * survivors_capacity)
+            self._survivors = self.buffers.reserve(16 + 4 * survivors_capacity)
         if compacted:
             self._survivors.bind_to_storage_buffer(13)
         if listed:                          # first the spheres the last frame showed, unculled
-            self.owner.instances.bind_to_storage_buffer(0)
+            self.spheres.instances.bind_to_storage_buffer(0)
             seen["lists"][seen["last"]].bind_to_storage_buffer(11)
             seen["bits"][seen["last"]].bind_to_storage_buffer(12)
             cast_list.set(**common, u_group_offset=0, u_cull=0, u_sphere_base=0)
@@ -294,7 +283,7 @@ class SplatPath:
                     reduce.set(**camera_uniforms, u_tiles_x=tiles_x)
                     reduce.prog.run(-(-tiles_x // 8), -(-tiles_y // 8))
                     self.ctx.memory_barrier()
-                if self.GROUP_CULL:
+                if opt.group_cull:
                     # the groups whose bounds lie in view (and, culling, that the tiles do not
                     # hide), then their spheres one by one
                     self._live.write(EMPTY_LIST)
@@ -303,7 +292,7 @@ class SplatPath:
                     group_cull.prog.run(-(-(last - first) // 64))
                     self.ctx.memory_barrier()
                     self._live.bind_to_storage_buffer(5, offset=self.LIVE_OFFSET)
-                offset = 0 if self.GROUP_CULL else first
+                offset = 0 if opt.group_cull else first
                 if not cull:
                     splat.set(**common, u_group_offset=offset, u_cull=0, u_sphere_base=base)
                     self._run_groups(splat, last - first)
@@ -327,7 +316,7 @@ class SplatPath:
     def _run_groups(self, program, count: int) -> None:
         """A depth pass over a phase's ``count`` groups: indirect over those the group cull left
         (bound at 5 from ``LIVE_OFFSET`` on), or directly from ``u_group_offset``."""
-        if self.GROUP_CULL:
+        if self.options.group_cull:
             program.prog.run_indirect(self._live)
         else:
             program.prog.run(count)
@@ -338,26 +327,26 @@ class SplatPath:
         for base, owned in frame.windows:
             self._bind_window(base, owned)
             ties.set(**frame.camera_uniforms, u_view_from_object=frame.view_from_object, u_sphere_base=base,
-                     u_sphere_owned=owned, u_tie_capacity=self.TIE_CAPACITY)
+                     u_sphere_owned=owned, u_tie_capacity=self.options.tie_capacity)
             ties.prog.run_indirect(self._ties)
         self.ctx.memory_barrier()
 
     def _resolve(self, frame: _Frame) -> None:
         """The resolve, window by window, then the repair and its draw: no work unless the
         resolve marked a pixel."""
-        owner, view, windows = self.owner, frame.view, frame.windows
+        view, windows, opt = frame.view, frame.windows, self.options
         defines, uniforms = frame.material
-        shared = dict(**view.uniforms, **uniforms, u_object_id=owner.object_id,
+        shared = dict(**view.uniforms, **uniforms, u_object_id=self.spheres.object_id,
                       u_view_from_object=frame.view_from_object, u_tiles_x=frame.tiles[0], u_windows=len(windows))
         self.ctx.scissor = frame.rect
         try:
-            mark_all = {"RESOLVE_MARK_ALL": None} if self.MARK_EVERY_PIXEL else {}
+            mark_all = {"RESOLVE_MARK_ALL": None} if opt.mark_every_pixel else {}
             resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
                                         version=COMPUTE_VERSION)
             for base, owned in windows:
                 self._bind_window(base, owned)
-                resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=self.TIE_CAPACITY)
-                owner.vertex_array(resolve, []).render(moderngl.TRIANGLES, vertices=3)
+                resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
+                self.vaos.get(resolve, []).render(moderngl.TRIANGLES, vertices=3)
             self.ctx.memory_barrier()
             repair = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
             for w, ((base, owned), g0) in enumerate(zip(windows, frame.starts)):
@@ -371,27 +360,33 @@ class SplatPath:
             for w, (base, owned) in enumerate(windows):
                 self._bind_window(base, owned)
                 repaired.set(**shared, u_sphere_base=base, u_sphere_owned=owned)
-                owner.vertex_array(repaired, []).render_indirect(self._commands, moderngl.TRIANGLE_STRIP, count=1,
+                self.vaos.get(repaired, []).render_indirect(self._commands, moderngl.TRIANGLE_STRIP, count=1,
                                                                  first=w)
         finally:
             self.ctx.scissor = None
 
-    def _draw_wide(self, frame: _Frame) -> None:
+    def _draw_wide(self, frame: _Frame) -> bool:
         """The spheres wider than ``max_side`` by indirect instanced quads, their count left on
         the GPU (no read back, no stall); where their list overflowed (only possible beyond
-        ``BIG_CAPACITY`` spheres), the whole set by quads."""
-        owner, view = self.owner, frame.view
-        if self.count > self.BIG_CAPACITY and self.wide_spheres() > self.BIG_CAPACITY:
-            owner.draw_raster(view)
-            return
+        ``big_capacity`` spheres), nothing: True asks the pass to draw the whole set by quads."""
+        view, capacity = frame.view, self.options.big_capacity
+        if self.count > capacity and self.wide_spheres() > capacity:
+            return True
         defines, uniforms = frame.material
-        quads = self.programs.get(owner.VERTEX, owner.FRAGMENT,
+        quads = self.programs.get(*QUADS,
                                   {**view.defines, **defines, "SPHERES_PULLED": None}, version=COMPUTE_VERSION)
         for base, owned in frame.windows:
             self._bind_window(base, owned)
-            quads.set(**view.uniforms, **uniforms, u_object_id=owner.object_id,
+            quads.set(**view.uniforms, **uniforms, u_object_id=self.spheres.object_id,
                       u_view_from_object=frame.view_from_object, u_sphere_base=base, u_sphere_owned=owned)
-            owner.vertex_array(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
+            self.vaos.get(quads, []).render_indirect(self._big, moderngl.TRIANGLE_STRIP, count=1)
+        return False
+
+    def pixel_words(self, size: tuple[int, int]) -> np.ndarray:
+        """The last frame of ``size``'s per-pixel words (uint32, row-major from the bottom row): the
+        winning sphere's position in the GPU's copy + 1 (0: none) in the low 31 bits, the resolve's
+        repair mark in the top bit (what the tests read of a frame's decisions)."""
+        return np.frombuffer(self._frame_buffers[size][1].read(), dtype=np.uint32)
 
     def wide_spheres(self) -> int:
         """How many spheres the last frame sent to the quads (reads the GPU's counter)."""

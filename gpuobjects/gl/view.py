@@ -1,7 +1,7 @@
 """What every draw pass shares: the per-frame :class:`View` (camera
 uniforms, lights, shader defines), a material's defines and uniforms, and the
-:class:`Pass` base class's buffer bookkeeping (the passes themselves:
-gpuobjects/gl/passes.py, and sphere_pass.py with sphere_splat.py for sphere sets)."""
+:class:`Pass` base class (the passes themselves: gpuobjects/gl/passes.py, and
+sphere_pass.py with sphere_splat.py for sphere sets)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import moderngl
 import numpy as np
 
 from ..primitives.base import ViewTransform
-from .shaders import ProgramCache, gl_matrix
+from .device import Buffers, Device, VertexArrays
+from .shaders import gl_matrix
 
 ENV_UNIT = 0
 """The texture unit the environment image is bound to (``EnvironmentPass``)."""
@@ -126,47 +127,53 @@ def material_setup(view: View, material) -> tuple[dict, dict]:
 
 
 class Pass:
-    """Common bookkeeping: buffers allocated (for memory accounting) and the object id.
+    """What every pass shares: the :class:`~gpuobjects.gl.device.Device` it draws with,
+    its object and id, the buffers it allocated (memory accounting) and its vertex arrays.
 
-    ``RAY_CAST`` passes take extra shader defines in ``draw`` (``OUTPUT_SPANS``,
-    ``BOUND_ONLY``: tests and measurements); rasterised meshes do not.
+    A pass is built as ``PassClass(device, obj, object_id)`` for the object's
+    ``DRAWN_BY`` (:data:`gpuobjects.gl.passes.PASSES`). ``RAY_CAST`` passes take
+    extra shader defines in ``draw`` (``OUTPUT_SPANS``, ``BOUND_ONLY``: tests and
+    measurements); rasterised meshes do not.
     """
 
     RAY_CAST = False
+    per_frame_upload_bytes = 0
+    """Bytes sent every frame besides the buffers (a primitive's uniform parameters)."""
 
-    def __init__(self, ctx: moderngl.Context, programs: ProgramCache, obj, object_id: int):
-        self.ctx = ctx
-        self.programs = programs
+    def __init__(self, device: Device, obj, object_id: int):
+        self.device = device
+        self.ctx = device.ctx
+        self.programs = device.programs
         self.obj = obj
         self.object_id = object_id
-        self.buffers: list[moderngl.Buffer] = []
-        self.upload_bytes = 0
-        self._vaos: dict[int, moderngl.VertexArray] = {}
+        self.buffers = Buffers(device.ctx)
+        self.vaos = VertexArrays(device.ctx)
+
+    @classmethod
+    def memory_need(cls, device: Device, obj, camera, where: str) -> int:
+        """Bytes of GPU memory the pass will allocate for ``obj`` at ``camera``'s size
+        (``Renderer.check_limits``); raises InputError naming ``where`` for what the
+        context cannot hold at all."""
+        return 0
+
+    @property
+    def upload_bytes(self) -> int:
+        return self.buffers.upload_bytes
 
     def buffer(self, data: np.ndarray) -> moderngl.Buffer:
-        buf = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
-        self.buffers.append(buf)
-        self.upload_bytes += buf.size
-        return buf
+        return self.buffers.upload(data)
 
     def memory_bytes(self) -> int:
-        return sum(b.size for b in self.buffers)
+        return self.buffers.memory_bytes()
 
     def vertex_array(self, program, *args, **kwargs) -> moderngl.VertexArray:
         """The vertex array binding this pass's buffers to ``program``, made once per program."""
-        vao = self._vaos.get(id(program))
-        if vao is None:
-            vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, *args, **kwargs)
-        return vao
+        return self.vaos.get(program, *args, **kwargs)
 
     def bound_only(self, view: "View") -> None:
         """Draw only the bounding area, each fragment counting itself (ray-cast passes)."""
         self.draw(view, BOUND_ONLY=None)
 
     def release(self):
-        for vao in self._vaos.values():
-            vao.release()
-        self._vaos.clear()
-        for b in self.buffers:
-            b.release()
-        self.buffers.clear()
+        self.vaos.release()
+        self.buffers.release()

@@ -1,36 +1,50 @@
 """GPU Objects and meshes: frozen dataclasses with validation, GPU packing
 and a float64 twin of every intersection routine.
 
-Each object type registers the class that parses its ``[[object]]`` table.
-A class provides:
-
-* ``TYPE`` (the scene ``type`` string) and ``from_fields(fields, context)``;
-* ``first_hit(origins, dirs, t_min, t_max) -> (t, normal, geometric)``:
-  the float64 twin, vectorised over rays (R, 3); ``t`` is (R,) with +inf for
-  a miss, ``normal`` (R, 3) the outward unit shading normal at the hit and
-  ``geometric`` (R, 3) the normal that decides which side is seen;
-* ``bounds() -> (lo, hi)``: world-space axis-aligned bounds, float64.
-
-The analytic primitives (:class:`~gpuobjects.primitives.base.Primitive`)
-also give ``hits`` (every crossing along the line) and, when closed,
-``spans`` (entry/exit pairs for CSG).
+Every GPU Object kind implements the protocol of
+:class:`~gpuobjects.primitives.base.GpuObject` (scene reading, GPU layout,
+twin, mesh levels, distance, the stress catalogue's example, the textbook
+formulation); the analytic kinds are registered in
+:mod:`gpuobjects.primitives.kinds`, and :data:`KINDS` adds the sphere set and
+CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
 """
 
 from __future__ import annotations
 
-from .axial import Cone, Cylinder
-from .base import PRIM_VEC4S, Primitive
+from .base import GpuObject, Primitive
+from .box import Box
+from .circle import Circle
+from .cone import Cone
 from .conic import Conic
 from .csg import Csg
+from .cylinder import Cylinder
+from .kinds import CSG_KINDS, PRIMITIVES
+from .layout import PRIM_VEC4S
 from .mesh import Mesh
-from .planar import Circle, Parallelogram, Triangle
-from .polytope import Box, Parallelepiped, Tetrahedron
+from .parallelepiped import Parallelepiped
+from .parallelogram import Parallelogram
 from .quadric import Quadric
-from .sphere import Sphere, SphereSet
+from .sphere import Sphere
+from .spheres import SphereSet
+from .tetrahedron import Tetrahedron
+from .triangle import Triangle
 
-PRIMITIVES = (Circle, Conic, Triangle, Parallelogram, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron)
-OBJECT_TYPES = {cls.TYPE: cls for cls in (Sphere, SphereSet, Mesh, *PRIMITIVES, Csg)}
+KINDS = (*PRIMITIVES, SphereSet, Csg)
+"""Every GPU Object kind: the analytic ones, sphere sets and CSG."""
+OBJECT_TYPES = {cls.TYPE: cls for cls in (*KINDS, Mesh)}
+"""Scene ``type`` -> the class that reads its ``[[object]]`` table."""
 
-__all__ = ["Box", "Circle", "Cone", "Conic", "Csg", "Cylinder", "Mesh", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S",
-           "Parallelepiped", "Parallelogram", "Primitive", "Quadric", "Sphere", "SphereSet", "Tetrahedron",
-           "Triangle"]
+
+def catalogue() -> list[tuple[str, type, str]]:
+    """(label, kind, variant) of every shape of the shared catalogue: each kind's
+    examples (the tests' shapes and the stress matrix's)."""
+    out = []
+    for kind in KINDS:
+        for variant in kind.EXAMPLES:
+            out.append((f"{kind.TYPE} {variant}".strip(), kind, variant))
+    return out
+
+
+__all__ = ["Box", "CSG_KINDS", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "KINDS", "Mesh",
+           "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
+           "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]

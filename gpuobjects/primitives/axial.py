@@ -1,29 +1,21 @@
-"""Finite cylinders and cones (truncated cones) along an axis segment.
+"""What cylinders and cones (truncated cones) share: the solid ``|p_perp| <= r(s)``
+between the planes through ``start`` and ``end`` perpendicular to the axis,
+``r`` linear from ``r0`` at ``start`` to ``r1`` at ``end``.
 
-Both are the solid ``|p_perp| <= r(s)`` between the planes through ``start``
-and ``end`` perpendicular to the axis, with ``r`` linear from
-``start_radius`` to ``end_radius`` (a cylinder has one radius). Capped by
-default (a closed solid, usable in CSG); ``capped = false`` leaves the tube
-open and shows its inside.
-
+Functions of plain data, used by :mod:`gpuobjects.primitives.cylinder` and
+:mod:`gpuobjects.primitives.cone` (the GLSL twin: ``shaders/primitives/axial.glsl``).
 Twin and GLSL solve the same quadratic in the stable form, after moving the
 ray origin to the ray's closest approach to the axis midpoint so the
-coefficients have the object's scale, not the distance's. GPU layout:
-``(mid, half_length), (axis, capped), (start_radius, end_radius)``.
-Bounding area: the screen-space rectangle along the projected axis that
-holds the octagons around both caps (a billboard along the axis).
+coefficients have the object's scale, not the distance's.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from ..errors import InputError
-from ..lighting import Material
-from .base import (Primitive, ViewTransform, clipped_region_hits, dot, normalized, pack, quadratic_region,
-                   slab_interval, vec3)
+from . import naive
+from .base import perturb, scad_matrix
+from .geometry import clipped_region_hits, dot, normalized, quadratic_region, slab_interval
 
 
 def axial_hits(origins, dirs, start, end, r0, r1, capped):
@@ -61,111 +53,138 @@ def axial_hits(origins, dirs, start, end, r0, r1, capped):
     return t + tc[:, None], n
 
 
-@dataclass(frozen=True, eq=False)
-class Cone(Primitive):
-    """A truncated cone: ``start``, ``end`` (3,), ``start_radius``, ``end_radius`` >= 0
-    (not both 0; a 0 radius is an apex), ``capped`` (default true)."""
+def axial_contains(points, start, end, r0, r1):
+    """(N,) bool: points inside the solid (capped or not, the tube's solid)."""
+    axis = end - start
+    length = np.linalg.norm(axis)
+    a = axis / length
+    rel = points - 0.5 * (start + end)
+    s = rel @ a
+    perp = np.linalg.norm(rel - s[:, None] * a, axis=1)
+    return (np.abs(s) <= 0.5 * length) & (perp <= 0.5 * (r0 + r1) + (r1 - r0) / length * s)
 
-    TYPE = "cone"
-    SHADER = "cone"
-    STRUCT = "Cone"
-    bound_vertices = 6
 
-    start: np.ndarray
-    end: np.ndarray
-    start_radius: float
-    end_radius: float
-    capped: bool = True
-    material: Material = field(default_factory=Material)
-    name: str = ""
+def axial_bounds(start, end, r0, r1):
+    a = (end - start) / np.linalg.norm(end - start)
+    spread = np.sqrt(np.maximum(0.0, 1.0 - a * a))
+    lo = np.minimum(start - r0 * spread, end - r1 * spread)
+    hi = np.maximum(start + r0 * spread, end + r1 * spread)
+    return lo, hi
 
-    def __post_init__(self):
-        object.__setattr__(self, "start", vec3(self.start, "start"))
-        object.__setattr__(self, "end", vec3(self.end, "end"))
-        length = np.linalg.norm(self.end - self.start)
-        if not length > 1e-14 * max(np.abs(self.start).max(), np.abs(self.end).max()):
-            raise InputError("start and end are the same point: the axis has zero length", key="end")
-        for key in ("start_radius", "end_radius"):
-            r = getattr(self, key)
-            if not (np.isfinite(r) and r >= 0.0):
-                raise InputError(f"must be finite and >= 0, got {r:g}", key=key)
-            object.__setattr__(self, key, float(r))
-        if self.start_radius == 0.0 and self.end_radius == 0.0:
-            raise InputError("both radii are 0: the cone is a line segment", key="end_radius")
 
-    @classmethod
-    def _read(cls, f):
-        return dict(start=f.vector("start", 3), end=f.vector("end", 3),
-                    start_radius=f.number("start_radius", minimum=0.0),
-                    end_radius=f.number("end_radius", minimum=0.0), capped=f.boolean("capped", True))
+def axial_layout_values(view, start, end) -> dict:
+    """The slots both layouts share: the axis segment's midpoint, half length and unit axis, view space."""
+    axis = end - start
+    length = np.linalg.norm(axis)
+    return dict(mid=view.point(0.5 * (start + end)), half_length=0.5 * length, axis=view.vector(axis / length))
+
+
+def _segment_distance(q, a, b):
+    """Distance from 2D points q (N, 2) to the segment a-b."""
+    ab = b - a
+    t = np.clip(((q - a) @ ab) / max(ab @ ab, 1e-300), 0.0, 1.0)
+    return np.linalg.norm(q - (a + t[:, None] * ab), axis=1)
+
+
+def axial_distance(points, start, end, r0, r1, capped):
+    """Exact distance to the surface: in the half-plane of (distance along the
+    axis, distance from it) the surface is the trapezoid's outline, and its
+    segments' distances are exact."""
+    p = np.asarray(points, dtype=np.float64)
+    axis = end - start
+    length = np.linalg.norm(axis)
+    a = axis / length
+    rel = p - start
+    s = rel @ a
+    radial = np.linalg.norm(rel - s[:, None] * a, axis=1)
+    q = np.stack([s, radial], axis=1)
+    d = _segment_distance(q, np.array([0.0, r0]), np.array([length, r1]))
+    if capped:
+        d = np.minimum(d, _segment_distance(q, np.array([0.0, 0.0]), np.array([0.0, r0])))
+        d = np.minimum(d, _segment_distance(q, np.array([length, 0.0]), np.array([length, r1])))
+    return d
+
+
+def axial_textbook(o, d, A, start, end, r0, r1, capped):
+    """The textbook quadratic of the cone's lateral surface from ``start``, and the caps' planes."""
+    a = naive.vec(start, A)
+    axis = np.asarray(end, dtype=np.float64) - start
+    length = float(np.linalg.norm(axis))
+    w = naive.vec(axis / length, A)
+    L = A.scalar(length)
+    r0, r1 = A.scalar(r0), A.scalar(r1)
+    k = (r1 - r0) / L
+    oa = naive.sub(o, a)
+    h0, hd = naive.dot(oa, w), naive.dot(d, w)
+    qa = naive.dot(d, d) - hd * hd - k * k * hd * hd
+    qb = 2 * (naive.dot(oa, d) - h0 * hd - k * hd * (r0 + k * h0))
+    qc = naive.dot(oa, oa) - h0 * h0 - (r0 + k * h0) * (r0 + k * h0)
+    out = []
+    for t in naive.quadratic(qa, qb, qc, A):
+        p, finite = naive.point(o, d, t)
+        h = naive.dot(naive.sub(p, a), w)
+        out.append(naive.keep(t, finite & (h >= 0) & (h <= L) & (r0 + k * h >= 0), A))
+    if capped:
+        for level, r in ((A.scalar(0.0), r0), (L, r1)):
+            t = (level - h0) / naive.safe(hd)
+            p, finite = naive.point(o, d, t)
+            pa = naive.sub(p, a)
+            h = naive.dot(pa, w)
+            radial = naive.dot(pa, pa) - h * h
+            out.append(naive.keep(t, (hd != 0) & finite & (radial <= r * r), A))
+    return out
+
+
+def frame_along(start, end) -> np.ndarray:
+    """(3, 3) columns x, y, z: a right-handed frame whose z runs from ``start`` to ``end``."""
+    z = (end - start) / np.linalg.norm(end - start)
+    x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+def axial_openscad(start, end, r0, r1, segments) -> str:
+    length = float(np.linalg.norm(end - start))
+    return (f"multmatrix({scad_matrix(frame_along(start, end), start)}) "
+            f"cylinder(h = {length:.9g}, r1 = {r0:.9g}, r2 = {r1:.9g}, $fn = {segments});")
+
+
+class AxialSolid:
+    """The methods the cone and the cylinder share, written once over ``start``, ``end``,
+    ``radii`` (r0, r1) and ``capped`` (a mixin of behaviour, not a kind: neither kind is
+    the other's subclass, so no test of the one's class holds for the other)."""
 
     @property
     def closed(self) -> bool:
         return self.capped
 
-    @property
-    def radii(self) -> tuple[float, float]:
-        return self.start_radius, self.end_radius
-
     def hits(self, origins, dirs):
         return axial_hits(origins, dirs, self.start, self.end, *self.radii, self.capped)
 
     def contains(self, points):
-        """(N,) bool: points inside the solid (capped or not, the tube's solid)."""
-        axis = self.end - self.start
-        length = np.linalg.norm(axis)
-        a = axis / length
-        rel = points - 0.5 * (self.start + self.end)
-        s = rel @ a
-        perp = np.linalg.norm(rel - s[:, None] * a, axis=1)
-        r0, r1 = self.radii
-        return (np.abs(s) <= 0.5 * length) & (perp <= 0.5 * (r0 + r1) + (r1 - r0) / length * s)
+        return axial_contains(points, self.start, self.end, *self.radii)
 
     def bounds(self):
-        a = (self.end - self.start) / np.linalg.norm(self.end - self.start)
-        spread = np.sqrt(np.maximum(0.0, 1.0 - a * a))
-        r0, r1 = self.radii
-        lo = np.minimum(self.start - r0 * spread, self.end - r1 * spread)
-        hi = np.maximum(self.start + r0 * spread, self.end + r1 * spread)
-        return lo, hi
+        return axial_bounds(self.start, self.end, *self.radii)
 
-    def gpu_params(self, view: ViewTransform):
-        axis = self.end - self.start
-        length = np.linalg.norm(axis)
-        r0, r1 = self.radii
-        return pack([*view.point(0.5 * (self.start + self.end)), 0.5 * length],
-                    [*view.vector(axis / length), float(self.capped)], [r0, r1])
+    def distance(self, points):
+        return axial_distance(points, self.start, self.end, *self.radii, self.capped)
 
+    def mesh_levels(self):
+        """``tessellate`` at 4 to 262,144 sections."""
+        from .meshing import SECTIONS
 
-@dataclass(frozen=True, eq=False)
-class Cylinder(Cone):
-    """A cylinder: ``start``, ``end`` (3,), ``radius`` > 0, ``capped`` (default true)."""
+        return [(f"{n} sections", self.tessellate(n)) for n in SECTIONS]
 
-    TYPE = "cylinder"
-    SHADER = "cylinder"
-    STRUCT = "Cylinder"
+    def openscad(self, segments):
+        return axial_openscad(self.start, self.end, *self.radii, segments)
 
-    start_radius: float = 1.0
-    end_radius: float = 1.0
+    def textbook_crossings(self, o, d, A):
+        return axial_textbook(o, d, A, self.start, self.end, *self.radii, self.capped)
 
-    @classmethod
-    def make(cls, start, end, radius, capped=True, material=None, name=""):
-        if not (np.isfinite(radius) and radius > 0.0):
-            raise InputError(f"must be finite and > 0, got {radius:g}", key="radius")
-        return cls(start, end, radius, radius, capped, material or Material(), name)
-
-    @property
-    def radius(self) -> float:
-        return self.start_radius
-
-    @classmethod
-    def _read(cls, f):
-        return dict(start=f.vector("start", 3), end=f.vector("end", 3), radius=f.positive("radius"),
-                    capped=f.boolean("capped", True))
-
-    @classmethod
-    def _build(cls, **kwargs):
-        return cls.make(**kwargs)
+    def perturbed(self, eye, rng, ulp):
+        return perturb(self, eye, rng, ulp, points=("start", "end"), lengths=self.RADIUS_FIELDS)
 
 
-__all__ = ["Cone", "Cylinder", "axial_hits"]
+__all__ = ["AxialSolid", "axial_bounds", "axial_contains", "axial_distance", "axial_hits", "axial_layout_values",
+           "axial_openscad", "axial_textbook", "frame_along"]

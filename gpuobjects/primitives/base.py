@@ -1,143 +1,46 @@
-"""What every analytic GPU Object shares: the base class, float64 geometry
-helpers used by the twins, and the GPU packing convention.
+"""The protocol every GPU Object kind implements, and the base of the analytic ones.
 
-GPU layout: each primitive packs into ``PRIM_VEC4S`` ``vec4`` values in
-*view space* (camera-relative, computed on the CPU in float64 and cast to
-float32 once), uploaded as ``uniform vec4 u_prim[PRIM_VEC4S]`` and unpacked
-by ``unpack_<name>()`` in ``shaders/primitives/<name>.glsl``. The same
-layout will be read from a buffer for CSG.
+A kind is one class in one module (``gpuobjects/primitives/<type>.py``)
+with one GLSL chunk (``shaders/primitives/<type>.glsl``), registered in
+:mod:`gpuobjects.primitives.kinds`. :class:`GpuObject` lists what it declares;
+every caller (the renderer, the twin, ``compare``, the stress matrix, ``zoom``,
+``view``) goes through it, never through a test of the class
+(docs/architecture.md, docs/adding-a-primitive.md).
+
+* **Scene**: ``TYPE`` and ``from_fields(fields, context)``.
+* **GPU**: ``DRAWN_BY`` (the pass that draws it: ``"primitive"``,
+  ``"spheres"``, ``"csg"``); for the primitive pass also ``LAYOUT`` (its
+  parameters, :mod:`gpuobjects.primitives.layout`), ``gpu_params(view)`` and
+  ``bound_vertices``.
+* **Twin** (float64, vectorised over rays): ``first_hit``, ``bounds``; the
+  analytic kinds ``hits`` and, when ``closed``, ``contains`` and ``spans``.
+* **Mesh path** (``compare``, ``zoom``, ``view``): ``mesh_levels()``,
+  ``mesh_families()``, ``distance(points)`` and, for CSG leaves,
+  ``tessellate(segments)`` and ``openscad(segments)`` (the CSG peers).
+* **Stress matrix**: ``example(...)``, the kind's shape of the shared catalogue
+  (also the tests' shapes); ``perturbed(eye, rng, ulp)``, its float32 rounding;
+  ``textbook_crossings(o, d, A)``, the naive formulation in any arithmetic
+  (:mod:`gpuobjects.primitives.naive`); ``flat_face()``.
 
 Twin convention: ``hits(origins, dirs)`` returns every crossing of the
 surface along the whole line ``origins + t dirs`` (``t`` of any sign),
 sorted, padded with +inf, and the outward unit normal at each. For a closed
 solid the crossings alternate entry, exit, so consecutive pairs are the
-spans later CSG combines (:meth:`Primitive.spans`).
+spans CSG combines (:meth:`Primitive.spans`).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..errors import InputError
+from .geometry import first_in_range, rotation_matrix
 
-PRIM_VEC4S = 12         # must equal PRIM_VEC4S in shaders/common/primitive.glsl
-
-
-# -- small float64 helpers ------------------------------------------------------
-def vec3(value, key) -> np.ndarray:
-    v = np.asarray(value, dtype=np.float64).reshape(3)
-    if not np.all(np.isfinite(v)):
-        raise InputError(f"must be finite, got {v.tolist()}", key=key)
-    return v
-
-
-def unit(v, key, what="vector") -> np.ndarray:
-    v = vec3(v, key)
-    n = np.linalg.norm(v)
-    if not n > 0.0:
-        raise InputError(f"the {what} must not be zero", key=key)
-    return v / n
-
-
-def basis(n) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors completing unit ``n`` to a right-handed orthonormal frame."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(n, helper)
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(n, e1)
-
-
-def rotation_matrix(value, key="rotation") -> np.ndarray:
-    """A rotation from a 3 x 3 orthonormal matrix or ``[ax, ay, az, degrees]`` (axis and angle)."""
-    m = np.asarray(value, dtype=np.float64)
-    if m.shape == (4,):
-        axis = unit(m[:3], key, "rotation axis")
-        a = np.radians(m[3])
-        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-        return np.eye(3) + np.sin(a) * k + (1.0 - np.cos(a)) * (k @ k)
-    if m.shape != (3, 3) or not np.all(np.isfinite(m)):
-        raise InputError("must be a 3 x 3 rotation matrix or [axis x, y, z, angle in degrees]", key=key)
-    if not np.allclose(m @ m.T, np.eye(3), atol=1e-6) or np.linalg.det(m) < 0.0:
-        raise InputError("must be a proper rotation (orthonormal, determinant +1)", key=key)
-    return m
-
-
-def dot(a, b):
-    return np.einsum("...k,...k->...", a, b)
-
-
-def normalized(v):
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-def quadratic_region(a, bh, c):
-    """Where ``a t^2 + 2 bh t + c <= 0`` along a line, for arrays of coefficients.
-
-    Returns ``(lo0, hi0, lo1, hi1)`` (R,): the set is ``[lo0, hi0] U [lo1, hi1]``
-    with +-inf ends and NaN for an empty piece. Roots by the stable quadratic
-    ``q = -(bh + sign(bh) sqrt(bh^2 - a c)); t = q / a, c / q``.
-    """
-    disc = bh * bh - a * c
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.sqrt(np.maximum(disc, 0.0))
-        q = -(bh + np.copysign(s, bh))
-        ra = np.where(q == 0.0, 0.0, c / q)
-        rb = q / a
-        t0 = np.minimum(ra, rb)
-        t1 = np.maximum(ra, rb)
-        lin = -c / (2.0 * bh)
-    nan = np.full(np.shape(a), np.nan)
-    inf = np.full(np.shape(a), np.inf)
-    real = disc >= 0.0
-    pos, neg, zero = a > 0.0, a < 0.0, a == 0.0
-    lo0 = np.where(pos & real, t0, np.where(neg, -inf, nan))
-    hi0 = np.where(pos & real, t1, np.where(neg & real, t0, np.where(neg, inf, nan)))
-    lo1 = np.where(neg & real, t1, nan)
-    hi1 = np.where(neg & real, inf, nan)
-    # a == 0: the linear case 2 bh t + c <= 0
-    lo0 = np.where(zero, np.where(bh < 0.0, lin, np.where((bh == 0.0) & (c <= 0.0), -inf,
-                                                               np.where(bh > 0.0, -inf, nan))), lo0)
-    hi0 = np.where(zero, np.where(bh > 0.0, lin, np.where((bh == 0.0) & (c > 0.0), nan, inf)), hi0)
-    return lo0, hi0, lo1, hi1
-
-
-def slab_interval(num_lo, num_hi, den):
-    """``t`` range where ``num_lo <= t * den <= num_hi`` (a slab crossed by a line).
-
-    Returns (lo, hi, lo_is_upper): ``lo_is_upper`` tells, per ray, whether the
-    entry is through the upper plane (``+`` side) rather than the lower one.
-    Empty where den == 0 and the line lies outside: (nan, nan).
-    """
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ta = num_lo / den
-        tb = num_hi / den
-    lo = np.minimum(ta, tb)
-    hi = np.maximum(ta, tb)
-    parallel = den == 0.0
-    inside = (num_lo <= 0.0) & (num_hi >= 0.0)
-    lo = np.where(parallel, np.where(inside, -np.inf, np.nan), lo)
-    hi = np.where(parallel, np.where(inside, np.inf, np.nan), hi)
-    return lo, hi, den < 0.0
-
-
-def first_in_range(t, n, t_min, t_max):
-    """From sorted hits ``t`` (R, K) pick the first in [t_min, t_max]; (t (R,), n (R, 3))."""
-    with np.errstate(invalid="ignore"):
-        ok = (t >= t_min[:, None]) & (t <= t_max[:, None])
-    k = np.argmax(ok, axis=1)
-    rows = np.arange(len(t))
-    found = ok[rows, k]
-    best = np.where(found, t[rows, k], np.inf)
-    normal = np.where(found[:, None], n[rows, k], np.nan)
-    return best, normal
-
-
-def sort_hits(t, n):
-    """Sort hits (R, K) by t, NaN treated as +inf, normals along."""
-    t = np.where(np.isnan(t), np.inf, t)
-    order = np.argsort(t, axis=1, kind="stable")
-    return np.take_along_axis(t, order, axis=1), np.take_along_axis(n, order[..., None], axis=1)
+DEFAULT_ROTATION = rotation_matrix([1.0, 2.0, 3.0, 35.0])
+"""The catalogue's fixed turn (35 degrees about (1, 2, 3)): no face or axis of an example lies
+along a world axis (the stress matrix's shapes)."""
 
 
 class ViewTransform:
@@ -184,33 +87,204 @@ class ViewTransform:
         return self.rotation @ np.asarray(v, dtype=np.float64)
 
 
-def pack(*rows) -> np.ndarray:
-    """``PRIM_VEC4S`` x 4 float32 from up to ``PRIM_VEC4S`` rows of <= 4 numbers each."""
-    out = np.zeros((PRIM_VEC4S, 4), dtype=np.float64)
-    for i, row in enumerate(rows):
-        row = np.ravel(np.asarray(row, dtype=np.float64))
-        out[i, :len(row)] = row
-    return out.astype(np.float32)
+def located(exc: InputError, f) -> InputError:
+    """``exc`` with the file and object of the Fields ``f`` it arose from."""
+    return exc.located(file=f.file, where=f.where)
 
 
-# -- the base class ---------------------------------------------------------------
-class Primitive:
-    """Base of the analytic GPU Objects drawn by the generic primitive pass.
+class Placement:
+    """Where a catalogue example stands: ``point(p)`` and ``vector(v)`` map the kind's
+    unit-size local coordinates by ``offset + scale * rotation``."""
 
-    Subclasses are frozen dataclasses with ``material`` and ``name`` fields
-    and define:
+    def __init__(self, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None):
+        self.scale = float(scale)
+        self.offset = np.asarray(offset, dtype=np.float64).reshape(3)
+        self.rotation = DEFAULT_ROTATION if rotation is None else np.asarray(rotation, dtype=np.float64)
 
-    * ``TYPE`` (scene type), ``SHADER`` (``shaders/primitives/<SHADER>.glsl``),
-      ``STRUCT`` (its GLSL struct name);
-    * ``hits(origins, dirs)``, ``gpu_params(view)``, ``bounds()``;
-    * ``bound_vertices`` (vertices of its bounding area, drawn as triangles);
-    * ``closed`` (a solid: spans are defined, CSG may use it).
-    """
+    def point(self, p) -> np.ndarray:
+        return self.offset + self.scale * self.rotation @ np.asarray(p, dtype=np.float64)
+
+    def vector(self, v) -> np.ndarray:
+        return self.scale * self.rotation @ np.asarray(v, dtype=np.float64)
+
+    def direction(self, v) -> np.ndarray:
+        return self.rotation @ np.asarray(v, dtype=np.float64)
+
+
+def perturb(obj, eye, rng, ulp, points=(), lengths=()):
+    """``obj`` with its parameters moved by one float32 rounding each, as the GPU
+    receives them: each named point by ``ulp`` of its distance from the eye per
+    component, each named length or vector by ``ulp`` of itself (random signs)."""
+    changes = {}
+    for name in points:
+        p = np.asarray(getattr(obj, name), dtype=np.float64)
+        dist = np.linalg.norm(p - eye, axis=-1, keepdims=True)
+        changes[name] = p + ulp * dist * rng.choice([-1.0, 1.0], p.shape)
+    for name in lengths:
+        value = getattr(obj, name)
+        v = np.asarray(value, dtype=np.float64)
+        moved = v * (1.0 + ulp * rng.choice([-1.0, 1.0], v.shape))
+        changes[name] = float(moved) if np.ndim(value) == 0 else moved
+    return replace(obj, **changes)
+
+
+def scad_matrix(m3, t) -> str:
+    """An OpenSCAD ``multmatrix`` argument: the 3 x 3 ``m3`` and translation ``t``."""
+    rows = [[*m3[i], t[i]] for i in range(3)] + [[0, 0, 0, 1]]
+    return "[" + ", ".join("[" + ", ".join(f"{v:.9g}" for v in r) + "]" for r in rows) + "]"
+
+
+def distance_to_triangles(points, triangles) -> np.ndarray:
+    """Exact distance from points (N, 3) to the nearest of ``triangles`` (T, 3, 3): a flat-faced
+    surface's distance (trimesh's closest point on each triangle)."""
+    import trimesh
+
+    p = np.asarray(points, dtype=np.float64)
+    tri = np.broadcast_to(triangles, (len(p), *np.shape(triangles))).reshape(-1, 3, 3)
+    rep = np.repeat(p, len(triangles), axis=0)
+    closest = trimesh.triangles.closest_point(tri, rep)
+    return np.linalg.norm(closest - rep, axis=1).reshape(len(p), -1).min(axis=1)
+
+
+def distance_by_hits(obj, points) -> np.ndarray:
+    """Distance to the surface from points near it: the nearest crossing of six
+    axis lines through each point (an upper bound, tight near the surface)."""
+    p = np.asarray(points, dtype=np.float64)
+    best = np.full(len(p), np.inf)
+    for axis in np.vstack([np.eye(3), -np.eye(3)]):
+        d = np.broadcast_to(axis, p.shape).copy()
+        t, _ = obj.hits(p, d)
+        t = np.where(t >= 0.0, t, np.inf)
+        best = np.minimum(best, t.min(axis=1))
+    return best
+
+
+class GpuObject:
+    """The protocol of a GPU Object kind (see the module). The defaults here are
+    what a kind may leave out; a method that raises ``NotImplementedError``
+    here must be given by every kind (``tests/test_protocol.py`` checks)."""
 
     TYPE = ""
-    SHADER = ""
-    STRUCT = ""
+    GPU_OBJECT = True
+    DRAWN_BY = ""
+    CSG_LEAF = False
+    """A closed instance may be a CSG leaf (its chunk gives ``hits_<name>``)."""
+    EXAMPLES: tuple[str, ...] = ("",)
+    """The variants :meth:`example` builds, the first the default."""
+    DEGENERATE: str | None = None
+    """What the near-degenerate example is (the stress matrix's 'degenerate' cell), or None."""
+    MESH_LEVELS = True
+    """Whether ``compare`` tessellates it (sets are left out)."""
+    DECIMATION = True
+    """Whether ``compare`` derives a decimated family from its densest level."""
+    FLOAT32_LIMITED: dict[str, str | None] = {}
+    """Stress-matrix extremes where float32 storage itself cannot meet the targets, with the
+    reason (None: the extreme's usual one, compare/stress_checks.py)."""
     closed = False
+
+    # -- scene ----------------------------------------------------------------------
+    @classmethod
+    def from_fields(cls, f, context):
+        raise NotImplementedError(f"{cls.__name__} does not read scene tables")
+
+    @property
+    def surface_material(self):
+        """The material its mesh levels are drawn with."""
+        return self.material
+
+    # -- the twin ---------------------------------------------------------------------
+    def bounds(self):
+        raise NotImplementedError(f"{type(self).__name__} has no bounds")
+
+    def first_hit(self, origins, dirs, t_min, t_max):
+        raise NotImplementedError(f"{type(self).__name__} has no twin")
+
+    def surface_index(self, origins, dirs, t_min, t_max) -> np.ndarray:
+        """Which of its surfaces each ray sees first (a set: the sphere), 0 for a single surface."""
+        return np.zeros(len(origins), dtype=np.int64)
+
+    def contains(self, points):
+        raise TypeError(f"{self.TYPE} is not a solid")
+
+    def first_surface(self, origins, dirs, t_min, t_max):
+        """``hits(o, d, rows)``: the crossings of the surface each ray meets first (refraction's
+        way out, :func:`gpuobjects.shading.interior_exit`): the one surface here, for a set the
+        sphere each ray hits (``rows`` index the rays given here)."""
+        def hits(o, d, _rows):
+            return self.hits(o, d)
+        return hits
+
+    # -- the mesh path -------------------------------------------------------------------
+    def mesh_levels(self) -> list:
+        """(name, trimesh.Trimesh) coarse to fine, outward normals: the subdivision family."""
+        raise NotImplementedError(f"no mesh levels for {self.TYPE}")
+
+    def mesh_families(self) -> dict:
+        """Further families of levels beside the subdivision one, by name (default none)."""
+        return {}
+
+    def distance(self, points) -> np.ndarray:
+        """(N,) unsigned distance from points to the surface (mesh levels' geometric error)."""
+        raise NotImplementedError(f"no distance to {self.TYPE}")
+
+    def tessellate(self, segments: int = 64):
+        """One closed, outward-oriented trimesh of ``segments`` facets around a circle
+        (CSG leaves: the mesh path's booleans)."""
+        raise NotImplementedError(f"no tessellation of {self.TYPE}")
+
+    def openscad(self, segments: int) -> str:
+        """The OpenSCAD statement drawing it (the CSG peers benchmark)."""
+        raise NotImplementedError(f"OpenSCAD has no {self.TYPE} like this one")
+
+    # -- the stress matrix ------------------------------------------------------------------
+    @classmethod
+    def example(cls, variant: str = "", *, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None, jitter=(1.0, 1.0, 1.0),
+                degenerate: bool = False, material=None):
+        """The kind's shape in the catalogue: about 2 ``scale`` across, turned by
+        ``rotation`` (default :data:`DEFAULT_ROTATION`) about ``offset``, its
+        proportions scaled by ``jitter`` (3,) (the tests draw it at random), or its
+        near-degenerate form (:attr:`DEGENERATE`)."""
+        raise NotImplementedError(f"{cls.__name__} has no example")
+
+    def perturbed(self, eye, rng, ulp):
+        """This object with each parameter moved by one float32 rounding (:func:`perturb`)."""
+        raise NotImplementedError(f"{self.TYPE} has no float32 rounding model")
+
+    def textbook_crossings(self, o, d, A) -> list:
+        """Every crossing along the lines by the naive formulas, in arithmetic ``A``
+        (list of (R,) arrays, +inf where none)."""
+        raise NotImplementedError(f"no textbook formulation of {self.TYPE}")
+
+    def textbook_first_hit(self, o, d, t_min, t_max, A):
+        """The nearest textbook crossing in [t_min, t_max] (in ``A``, +inf on a miss)."""
+        from .naive import first_in_range as naive_first
+
+        return naive_first(self.textbook_crossings(o, d, A), t_min, t_max, A)
+
+    def flat_face(self):
+        """(a point inside a flat face, its outward unit normal) for flat kinds and
+        polytopes (the stress matrix grazes it), None for curved ones."""
+        return None
+
+    def interior_point(self):
+        """A point inside the solid to stand the eye in (the stress matrix's 'inside' cell), or
+        None to have one found by sampling ``contains``."""
+        return None
+
+    def degenerate_focus(self):
+        """(point, zoom) the stress matrix's degenerate cell zooms into, or None (the framed view)."""
+        return None
+
+
+class Primitive(GpuObject):
+    """An analytic GPU Object drawn by the generic primitive pass.
+
+    Subclasses are frozen dataclasses with ``material`` and ``name`` fields and
+    give ``LAYOUT``, ``hits``, ``gpu_params``, ``bounds`` and ``bound_vertices``
+    (vertices of its bounding area, drawn as triangles)."""
+
+    DRAWN_BY = "primitive"
+    LAYOUT = None
 
     def first_hit(self, origins, dirs, t_min, t_max):
         t, n = self.hits(origins, dirs)
@@ -229,13 +303,17 @@ class Primitive:
 
     def shader_defines(self) -> dict:
         """The defines binding the generic primitive pass to this primitive's chunk."""
-        name = self.SHADER
-        defines = {"PRIM_TYPE": self.STRUCT, "PRIM_UNPACK": f"unpack_{name}",
+        name = self.LAYOUT.name
+        defines = {"PRIM_TYPE": self.LAYOUT.struct, "PRIM_UNPACK": f"unpack_{name}",
                    "PRIM_INTERSECT": f"intersect_{name}", "PRIM_BOUND": f"{name}_bound_vertex"}
         if self.closed:
             defines["PRIM_SPANS"] = f"spans_{name}"
             defines["PRIM_HITS"] = f"hits_{name}"
         return defines
+
+    @property
+    def shader_chunk(self) -> str:
+        return f"primitives/{self.LAYOUT.name}.glsl"
 
     # -- scene files --------------------------------------------------------------
     @classmethod
@@ -255,92 +333,9 @@ class Primitive:
     def _build(cls, **kwargs):
         return cls(**kwargs)
 
-
-def located(exc: InputError, f) -> InputError:
-    """``exc`` with the file and object of the Fields ``f`` it arose from."""
-    return exc.located(file=f.file, where=f.where)
+    def distance(self, points) -> np.ndarray:
+        return distance_by_hits(self, points)
 
 
-# -- solids: a lateral region clipped to a slab or a box ------------------------
-def box_interval(origins, dirs, center, axes, half):
-    """Where lines cross an oriented box: (lo, hi, n_lo, n_hi).
-
-    ``axes`` (3, 3) rows are the box's unit axes, ``half`` (3,) its half
-    extents. ``n_lo``/``n_hi`` (R, 3) are the outward normals of the faces
-    entered and left. NaN where the line misses.
-    """
-    rel = origins - center
-    lo = np.full(len(origins), -np.inf)
-    hi = np.full(len(origins), np.inf)
-    n_lo = np.full((len(origins), 3), np.nan)
-    n_hi = np.full((len(origins), 3), np.nan)
-    for i in range(3):
-        o_i = rel @ axes[i]
-        d_i = dirs @ axes[i]
-        a, b, upper = slab_interval(-half[i] - o_i, half[i] - o_i, d_i)
-        entry_n = np.where(upper[:, None], axes[i], -axes[i])
-        with np.errstate(invalid="ignore"):
-            better_lo = a > lo
-            better_hi = b < hi
-        n_lo = np.where(better_lo[:, None], entry_n, n_lo)
-        n_hi = np.where(better_hi[:, None], -entry_n, n_hi)
-        lo = np.where(better_lo | np.isnan(a), a, lo)
-        hi = np.where(better_hi | np.isnan(b), b, hi)
-    with np.errstate(invalid="ignore"):
-        empty = ~(lo <= hi)
-    lo[empty] = hi[empty] = np.nan
-    return lo, hi, n_lo, n_hi
-
-
-def planes_interval(origins, dirs, normals, offsets):
-    """Where lines lie inside the convex set ``normals[i] . x <= offsets[i]``: (lo, hi, n_lo, n_hi)."""
-    lo = np.full(len(origins), -np.inf)
-    hi = np.full(len(origins), np.inf)
-    n_lo = np.full((len(origins), 3), np.nan)
-    n_hi = np.full((len(origins), 3), np.nan)
-    empty = np.zeros(len(origins), dtype=bool)
-    for n, w in zip(normals, offsets):
-        num = w - origins @ n
-        den = dirs @ n
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = num / den
-        entering = den < 0.0
-        leaving = den > 0.0
-        empty |= (den == 0.0) & (num < 0.0)
-        better_lo = entering & (t > lo)
-        better_hi = leaving & (t < hi)
-        lo = np.where(better_lo, t, lo)
-        hi = np.where(better_hi, t, hi)
-        n_lo = np.where(better_lo[:, None], n, n_lo)
-        n_hi = np.where(better_hi[:, None], n, n_hi)
-    empty |= ~(lo <= hi)
-    lo[empty] = hi[empty] = np.nan
-    return lo, hi, n_lo, n_hi
-
-
-def clipped_region_hits(pieces, clip, lateral_normal, capped):
-    """Crossings of (lateral region) clipped to ``clip = (lo, hi, n_lo, n_hi)``.
-
-    ``pieces``: [(lo, hi), ...] from :func:`quadratic_region`. Capped: the
-    boundary of the solid (lateral surface inside the clip, clip faces
-    inside the lateral region). Open: only the lateral surface inside the clip.
-    Returns sorted (t (R, K), n (R, K, 3)).
-    """
-    s0, s1, n0, n1 = clip
-    ts, ns = [], []
-    for lo, hi in pieces:
-        with np.errstate(invalid="ignore"):
-            if capped:
-                a = np.maximum(lo, s0)
-                b = np.minimum(hi, s1)
-                ok = a <= b
-                na = np.where((lo >= s0)[:, None], lateral_normal(a), n0)
-                nb = np.where((hi <= s1)[:, None], lateral_normal(b), n1)
-                ts += [np.where(ok, a, np.nan), np.where(ok, b, np.nan)]
-                ns += [na, nb]
-            else:
-                for end in (lo, hi):
-                    ok = np.isfinite(end) & (end >= s0) & (end <= s1)
-                    ts.append(np.where(ok, end, np.nan))
-                    ns.append(lateral_normal(end))
-    return sort_hits(np.stack(ts, axis=1), np.stack(ns, axis=1))
+__all__ = ["DEFAULT_ROTATION", "GpuObject", "Placement", "Primitive", "ViewTransform", "distance_by_hits",
+           "distance_to_triangles", "located", "perturb", "scad_matrix"]

@@ -10,12 +10,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import InputError
 from ..lighting import Material
-from .base import Primitive, ViewTransform, pack, vec3
+from . import naive
+from .base import Placement, Primitive, ViewTransform, perturb
+from .geometry import vec3
+from .layout import Layout, Slot
 from .planar import dual_basis, one_hit, plane_hit
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 CONIC_RTOL = 1e-14
@@ -54,14 +62,23 @@ class Conic(Primitive):
     ``matrix`` C is 3 x 3 symmetric and non-singular. An ellipse (the 2 x 2
     part positive definite) is bounded and needs no ``extent``; a parabola
     or hyperbola region, or the outside of an ellipse, is unbounded and must
-    give one. GPU: ``(origin, ex), (u*, ey), (v*, clipped), C (6 numbers)
-    and the number of bounding rectangles, then each rectangle (centre, two
-    half axes)``: one, or two for the two branches of a hyperbola.
+    give one. GPU (:attr:`LAYOUT`): the plane's origin and dual vectors, C,
+    and the bounding rectangles (centre, two half axes): one, or two for the
+    two branches of a hyperbola.
     """
 
     TYPE = "conic"
-    SHADER = "conic"
-    STRUCT = "Conic"
+    EXAMPLES = ("ellipse", "parabola", "hyperbola")
+    DEGENERATE = "ellipse with axis ratio 1e6, zoomed to it"
+    FLOAT32_LIMITED = {"degenerate": None}
+    LAYOUT = Layout("conic", "Conic", Slot("origin", "vec3", doc="view space: point (x, y) is origin + x u + y v"),
+                    Slot("extent", "vec2"), Slot("dual_u", "vec3", doc="x = dot(p - origin, dual_u)"),
+                    Slot("dual_v", "vec3"), Slot("clipped", "bool"),
+                    Slot("c0", "vec3", doc="C00, C01, C02 (C normalised to max |C| = 1)"),
+                    Slot("c1", "vec3", doc="C11, C12, C22"),
+                    Slot("rects", "int", doc="bounding rectangles: 1, or 2 for a hyperbola's branches"),
+                    Slot("rect_center", "vec3", 2, doc="view space"), Slot("rect_a", "vec3", 2),
+                    Slot("rect_b", "vec3", 2))
     bound_vertices = 12
 
     origin: np.ndarray
@@ -244,14 +261,146 @@ class Conic(Primitive):
     def gpu_params(self, view: ViewTransform):
         us, vs = dual_basis(self.u, self.v)
         c = self.matrix
-        ex, ey = self.extent if self.extent is not None else (0.0, 0.0)
-        rects = []
+        centers, rect_a, rect_b = [], [], []
         for center, a, b in self._rect:
-            rects += [view.point(self.plane_point(center)), view.vector(a[0] * self.u + a[1] * self.v),
-                      view.vector(b[0] * self.u + b[1] * self.v)]
-        return pack([*view.point(self.origin), ex], [*view.vector(us), ey],
-                    [*view.vector(vs), float(self.extent is not None)],
-                    [c[0, 0], c[0, 1], c[0, 2], c[1, 1]], [c[1, 2], c[2, 2], float(len(self._rect))], *rects)
+            centers.append(view.point(self.plane_point(center)))
+            rect_a.append(view.vector(a[0] * self.u + a[1] * self.v))
+            rect_b.append(view.vector(b[0] * self.u + b[1] * self.v))
+        pad = [np.zeros(3)] * (2 - len(self._rect))
+        return self.LAYOUT.pack(origin=view.point(self.origin),
+                                extent=self.extent if self.extent is not None else (0.0, 0.0),
+                                dual_u=view.vector(us), dual_v=view.vector(vs), clipped=float(self.extent is not None),
+                                c0=[c[0, 0], c[0, 1], c[0, 2]], c1=[c[1, 1], c[1, 2], c[2, 2]],
+                                rects=float(len(self._rect)), rect_center=centers + pad, rect_a=rect_a + pad,
+                                rect_b=rect_b + pad)
+
+    # -- the mesh path -------------------------------------------------------------------
+    def distance(self, points):
+        """The distance off the plane, and in it, where the point lies outside the region,
+        the first-order |f| / |grad f| to the conic (exact on the curve) or the distance
+        to the extent's box edge where that is nearer."""
+        p = np.asarray(points, dtype=np.float64) - self.origin
+        off = p @ self.normal
+        us, vs = dual_basis(self.u, self.v)
+        x, y = p @ us, p @ vs
+        m = self.matrix
+        f = self.f(x, y)
+        grad = 2.0 * np.stack([m[0, 0] * x + m[0, 1] * y + m[0, 2], m[0, 1] * x + m[1, 1] * y + m[1, 2]], axis=1)
+        world = grad[:, :1] * us + grad[:, 1:] * vs          # the in-plane gradient in world units
+        outside = np.maximum(f, 0.0) / np.maximum(np.linalg.norm(world, axis=1), 1e-300)
+        if self.extent is not None:
+            box = np.maximum(np.abs(x) - self.extent[0], 0.0) * np.linalg.norm(self.u) + \
+                np.maximum(np.abs(y) - self.extent[1], 0.0) * np.linalg.norm(self.v)
+            outside = np.maximum(outside, box)
+        return np.hypot(off, outside)
+
+    def mesh_levels(self):
+        """Marching squares on grids of 8 to 8,192 cells, and the 512 grid's contours refined
+        onto the curve 16 to 256 times, coarse to fine."""
+        levels = [(f"grid {n}", conic_mesh(self, n)) for n in (8, 32, 128, 512, 2048, 8192)] + \
+            [(f"grid 512 x {k} on the curve", conic_mesh(self, 512, k)) for k in (16, 64, 256)]
+        return sorted(levels, key=lambda level: len(level[1].faces))
+
+    # -- the catalogue ------------------------------------------------------------------
+    @classmethod
+    def example(cls, variant="", *, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None, jitter=(1.0, 1.0, 1.0),
+                degenerate=False, material=None):
+        at = Placement(scale, offset, rotation)
+        material = material or Material()
+        o, u, v = at.point([0, 0, 0]), at.vector([1, 0, 0]), at.vector([0, 1, 0])
+        if degenerate:      # the unit circle in a frame squeezed 1e6 times along v
+            return cls(o, u, at.vector([0, 1e-6, 0]), np.diag([1.0, 1.0, -1.0]), None, material)
+        if variant == "parabola":
+            return cls(o, u, v, [[0.0, 0.0, -0.5], [0.0, 1.0, 0.0], [-0.5, 0.0, -0.8]], [1.2, 1.1 * jitter[0]],
+                       material)
+        if variant == "hyperbola":
+            return cls(o, u, v, [[-1.0, 0.0, 0.0], [0.0, 1.5, 0.0], [0.0, 0.0, 0.05]], [1.3, 1.0 * jitter[0]],
+                       material)
+        return cls(o, u, v, [[1.0, 0.3, 0.1], [0.3, 2.5 * jitter[0], 0.0], [0.1, 0.0, -1.0]], None, material)
+
+    def degenerate_focus(self):
+        lo, hi = self.bounds()
+        return 0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo)) / 6e-6
+
+    def perturbed(self, eye, rng, ulp):
+        return perturb(self, eye, rng, ulp, points=("origin",), lengths=("u", "v"))
+
+    def textbook_crossings(self, o, d, A):
+        t, ok, p = naive.plane(self.origin, self.normal, o, d, A)
+        u, v, n = naive.vec(self.u, A), naive.vec(self.v, A), naive.vec(self.normal, A)
+        vn, nu = naive.cross(v, n), naive.cross(n, u)
+        rel = naive.sub(p, naive.vec(self.origin, A))
+        x = naive.dot(rel, vn) / naive.dot(u, vn)
+        y = naive.dot(rel, nu) / naive.dot(v, nu)
+        m = [[A.scalar(c) for c in row] for row in self.matrix]
+        f = m[0][0] * x * x + 2 * m[0][1] * x * y + m[1][1] * y * y + 2 * (m[0][2] * x + m[1][2] * y) + m[2][2]
+        inside = ok & (f <= 0)
+        if self.extent is not None:
+            ex, ey = (A.scalar(e) for e in self.extent)
+            inside = inside & (abs(x) <= ex) & (abs(y) <= ey)
+        return [naive.keep(t, inside, A)]
+
+    def flat_face(self):
+        return self.plane_point(self._rect[0][0]), self.normal
+
+
+def conic_mesh(c: Conic, n: int, refine: int = 1) -> trimesh.Trimesh:
+    """The conic's region on an n x n grid of its rectangles by marching squares, triangulated
+    as a fan of each contour around its centroid (regions are star-shaped from it here).
+    ``refine`` > 1 splits every contour edge that many times and moves the new
+    points onto the conic (Newton along the gradient of f), so levels beyond
+    what a grid can hold stay on the curve."""
+    import trimesh
+
+    from skimage.measure import find_contours
+
+    tris = []
+    for mid, a, b in c._bounding_rect():
+        half = np.abs(a) + np.abs(b)
+        lo, hi = mid - 1.02 * half, mid + 1.02 * half
+        xs = np.linspace(lo[0], hi[0], n)
+        ys = np.linspace(lo[1], hi[1], n)
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        field_ = np.maximum(c.f(gx.ravel(), gy.ravel()).reshape(n, n), -1.0)
+        if c.extent is not None:
+            ex, ey = c.extent
+            field_ = np.maximum(field_, np.maximum(np.abs(gx) - ex, np.abs(gy) - ey))
+        for contour in find_contours(field_, 0.0):
+            px = lo[0] + contour[:, 0] * (hi[0] - lo[0]) / (n - 1)
+            py = lo[1] + contour[:, 1] * (hi[1] - lo[1]) / (n - 1)
+            if refine > 1:
+                s = np.arange(refine) / refine
+                px = np.concatenate([(1 - s) * a + s * b for a, b in zip(px[:-1], px[1:])] + [px[-1:]])
+                py = np.concatenate([(1 - s) * a + s * b for a, b in zip(py[:-1], py[1:])] + [py[-1:]])
+                px, py = _onto_conic(c, px, py)
+            cx, cy = px.mean(), py.mean()
+            for i in range(len(px) - 1):
+                tris.append([(cx, cy), (px[i], py[i]), (px[i + 1], py[i + 1])])
+    tris = np.asarray(tris)
+    world = c.origin + tris[..., :1] * c.u + tris[..., 1:] * c.v
+    mesh = trimesh.Trimesh(world.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3), process=True)
+    normal = np.cross(c.u, c.v)
+    flip = mesh.face_normals @ normal < 0
+    mesh.faces[flip] = mesh.faces[flip][:, ::-1]
+    return mesh
+
+
+def _onto_conic(c: Conic, x, y, iterations=3):
+    """Points moved onto f(x, y) = 0 along the gradient, except where the
+    extent's box edge is nearer (those stay: they are the region's border)."""
+    m = c.matrix
+    for _ in range(iterations):
+        f = c.f(x, y)
+        gx = 2.0 * (m[0, 0] * x + m[0, 1] * y + m[0, 2])
+        gy = 2.0 * (m[0, 1] * x + m[1, 1] * y + m[1, 2])
+        gg = np.where(gx * gx + gy * gy > 0, gx * gx + gy * gy, 1.0)
+        nx, ny = x - f * gx / gg, y - f * gy / gg
+        if c.extent is not None:
+            ex, ey = c.extent
+            border = (np.abs(x) >= ex * (1 - 1e-9)) | (np.abs(y) >= ey * (1 - 1e-9))
+            nx, ny = np.where(border, x, nx), np.where(border, y, ny)
+        x, y = nx, ny
+    return x, y
 
 
 __all__ = ["Conic"]

@@ -38,16 +38,22 @@ where the leaf is left while the solid is entered or the other way round
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import InputError
 from ..fields import Fields
 from ..lighting import Material
-from .base import ViewTransform
+from .base import GpuObject, Placement, ViewTransform
+from .box import Box
 from .csg_tree import (MaskNode, Node, compile_tree, evaluate, flat_negatives, mask_program, or_bits, parse_tree,
                        stack_depth, tree_box, tree_names)
+from .csg_walk import crossings, naive_first_hit, walk
+from .cylinder import Cylinder
+from .kinds import CSG_KINDS
+from .layout import CSG_PARAMS_AT, CSG_ROW, PRIM_VEC4S
+from .sphere import Sphere
 
 MAX_LEAVES = 32
 """Leaves per CSG object: the inside state is one bit per leaf in a 32-bit word."""
@@ -60,20 +66,19 @@ the GPU casts from the ray's point nearest the object (``ray_near``), so its cro
 errors of a few float32 ulps of the size at any distance; a window relative to ``t`` merged
 everything 1e6 sizes away, and features thinner than 1e-5 ``t`` anywhere."""
 
-LEAF_TYPES = {"sphere": 1, "quadric": 2, "cylinder": 3, "cone": 4, "box": 5, "parallelepiped": 6, "tetrahedron": 7}
-"""Leaf type ids in the CSG uniform buffer (row header)."""
+LEAF_TYPES = {kind.TYPE: i + 1 for i, kind in enumerate(CSG_KINDS)}
+"""Leaf type ids in the CSG uniform buffer (row header), in the registry's order
+(:data:`gpuobjects.primitives.kinds.CSG_KINDS`)."""
+_LEAF_KINDS = {kind.TYPE: kind for kind in CSG_KINDS}
 
-TEXELS = 16
-"""vec4 per row of the CSG uniform buffer: header, two of material, PRIM_VEC4S of parameters."""
-PARAMS_AT = 3
-CODES_PER_ROW = 4 * TEXELS
+CODES_PER_ROW = 4 * CSG_ROW
 MAX_MASK_NODES = 32
 """Operations in a mask program: one bit each in the shader's 32-bit results word."""
 
 
 # -- the object -------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
-class Csg:
+class Csg(GpuObject):
     """A CSG object: ``leaves`` (closed primitives, each with its material),
     their ``names``, and the tree over them (``tree``: a :class:`Node`), or
     the paper's flat form (``flat = True``: the tree is
@@ -81,7 +86,14 @@ class Csg:
     counting as Algorithm 4 does)."""
 
     TYPE = "csg"
+    DRAWN_BY = "csg"
+    DECIMATION = False
     closed = True
+    EXAMPLES = ("classic",)
+    DEGENERATE = "box minus a box whose face lies 1e-6 inside the first one's"
+    FLOAT32_LIMITED = {"grazing": None, "on surface": None,
+                       "inside": "the eye inside the classic, its hits 1e-3 sizes away near the cylinders' seams: "
+                                 "as 'on surface'"}
 
     leaves: tuple
     names: tuple
@@ -95,7 +107,7 @@ class Csg:
             raise InputError(f"a CSG object holds at most {MAX_LEAVES} shapes, this one has {len(self.leaves)}",
                              key="shapes")
         for leaf, name in zip(self.leaves, self.names):
-            if leaf.TYPE not in LEAF_TYPES or not getattr(leaf, "closed", False):
+            if not type(leaf).CSG_LEAF or not leaf.closed:
                 what = f"an open {leaf.TYPE}" if leaf.TYPE in LEAF_TYPES else f"a {leaf.TYPE}"
                 raise InputError(f"shape '{name}' is {what}; CSG takes closed solids: "
                                  f"{', '.join(LEAF_TYPES)} (quadrics bounded and capped, axial solids capped)",
@@ -122,8 +134,6 @@ class Csg:
     # -- scene files ------------------------------------------------------------
     @classmethod
     def from_fields(cls, f: Fields, context) -> "Csg":
-        from . import OBJECT_TYPES
-
         material = context.material(f)
         name = f.string("name", "")
         shapes = f.table.get("shapes")
@@ -140,7 +150,7 @@ class Csg:
             sub = Fields(table, file=f.file, where=where)
             kind = sub.string("type", choices=tuple(LEAF_TYPES))
             sub.where = f"{where} ({kind})"
-            leaf = OBJECT_TYPES[kind].from_fields(sub, _DefaultMaterial(context, material))
+            leaf = _LEAF_KINDS[kind].from_fields(sub, _DefaultMaterial(context, material))
             leaves.append(leaf)
             names.append(key)
         flat = f.has("positive") or f.has("negative")
@@ -188,106 +198,12 @@ class Csg:
 
     # -- the twin ---------------------------------------------------------------
     def crossings(self, origins, dirs):
-        """Every leaf crossing along each line, sorted: t (R, K), leaf (R, K), normals (R, K, 3)."""
-        ts, ns, ids = [], [], []
-        for i, leaf in enumerate(self.leaves):
-            t, n = leaf.hits(origins, dirs)
-            ts.append(t)
-            ns.append(n)
-            ids.append(np.full(t.shape, i))
-        t = np.concatenate(ts, axis=1)
-        n = np.concatenate(ns, axis=1)
-        ids = np.concatenate(ids, axis=1)
-        order = np.argsort(t, axis=1, kind="stable")
-        rows = np.arange(len(t))[:, None]
-        return t[rows, order], ids[rows, order], n[rows, order]
+        """Every leaf crossing along each line, sorted (:func:`~gpuobjects.primitives.csg_walk.crossings`)."""
+        return crossings(self, origins, dirs)
 
     def walk(self, origins, dirs, t_from=None):
-        """The CSG solid's boundary crossings along each ray: t (R, M) sorted
-        (+inf padded), the visible leaf (R, M; -1 padded) and the solid's
-        outward normals (R, M, 3). From ``t_from`` (R,) on, with the state
-        there from the crossings before it; the whole line when None."""
-        t, ids, n = self.crossings(origins, dirs)
-        r, k = t.shape
-        if t_from is None:
-            t_from = np.full(r, -np.inf)
-        state = np.zeros(r, dtype=np.uint64)
-        before = t < t_from[:, None]
-        for j in range(k):
-            bit = np.left_shift(np.uint64(1), ids[:, j].astype(np.uint64))
-            state = np.where(before[:, j] & np.isfinite(t[:, j]), state ^ bit, state)
-        inside = evaluate(self.codes, state)
-        out_t = np.full((r, k), np.inf)
-        out_leaf = np.full((r, k), -1)
-        out_n = np.zeros((r, k, 3))
-        count = np.zeros(r, dtype=np.int64)
-        rows = np.arange(r)
-        active = ~before & np.isfinite(t)
-        j = before.sum(axis=1)        # t is sorted: the crossings before t_from are a prefix
-        # Walk group by group; every ray advances one group per step.
-        while True:
-            live = j < k
-            live[live] = active[rows[live], j[live]]
-            if not live.any():
-                break
-            idx = rows[live]
-            jj = j[live]
-            t0 = t[idx, jj]
-            window = t0 + self.merge_window
-            after = state[idx].copy()
-            end = jj.copy()
-            members = []
-            while True:
-                go = end < k
-                go[go] = (t[idx[go], end[go]] <= window[go]) & active[idx[go], end[go]]
-                if not go.any():
-                    break
-                bit = np.left_shift(np.uint64(1), ids[idx[go], end[go]].astype(np.uint64))
-                after[go] ^= bit
-                members.append((go.copy(), end.copy()))
-                end[go] += 1
-            inside_after = evaluate(self.codes, after)
-            changed = inside_after != inside[idx]
-            if changed.any():
-                # Of the members whose leaf alone changes the state, the
-                # lowest leaf (first in t among its own); else the lowest leaf.
-                pick = jj.copy()
-                best = np.full(len(idx), np.iinfo(np.int64).max)
-                fallback = jj.copy()
-                fallback_leaf = np.full(len(idx), np.iinfo(np.int64).max)
-                for go, at in members:
-                    rows_go = np.flatnonzero(go)
-                    leaf_at = ids[idx[rows_go], at[rows_go]]
-                    lower = leaf_at < fallback_leaf[rows_go]
-                    fallback[rows_go[lower]] = at[rows_go[lower]]
-                    fallback_leaf[rows_go[lower]] = leaf_at[lower]
-                    cand = go & changed
-                    if not cand.any():
-                        continue
-                    rows_c = np.flatnonzero(cand)
-                    leaf_c = ids[idx[rows_c], at[rows_c]]
-                    bit = np.left_shift(np.uint64(1), leaf_c.astype(np.uint64))
-                    flips = evaluate(self.codes, state[idx[rows_c]] ^ bit) != inside[idx[rows_c]]
-                    better = flips & (leaf_c < best[rows_c])
-                    pick[rows_c[better]] = at[rows_c[better]]
-                    best[rows_c[better]] = leaf_c[better]
-                none = best == np.iinfo(np.int64).max
-                pick[none] = fallback[none]
-                c = np.flatnonzero(changed)
-                ri, pj = idx[c], pick[c]
-                leaf_n = n[ri, pj]
-                leaf_entering = np.einsum("rk,rk->r", leaf_n, dirs[ri]) < 0.0
-                csg_entering = ~inside[ri]
-                sign = np.where(leaf_entering == csg_entering, 1.0, -1.0)
-                out_t[ri, count[ri]] = t[ri, pj]
-                out_leaf[ri, count[ri]] = ids[ri, pj]
-                out_n[ri, count[ri]] = sign[:, None] * leaf_n
-                count[ri] += 1
-            state[idx] = after
-            inside[idx] = inside_after
-            j[idx] = end
-        m = max(1, int(count.max()))
-        return out_t[:, :m], out_leaf[:, :m], out_n[:, :m]
+        """The solid's boundary crossings along each ray (:func:`~gpuobjects.primitives.csg_walk.walk`)."""
+        return walk(self, origins, dirs, t_from)
 
     def hits(self, origins, dirs):
         t, _, n = self.walk(origins, dirs)
@@ -321,7 +237,7 @@ class Csg:
         return program if len(program) <= MAX_MASK_NODES else None
 
     def gpu_rows(self, view: ViewTransform) -> np.ndarray:
-        """(rows, TEXELS, 4) float32: per leaf a header (type id, sign for the
+        """(rows, CSG_ROW, 4) float32: per leaf a header (type id, sign for the
         flat form), its material and its view-space parameters; then the
         postfix program, four codes per vec4; then the mask program when
         there is one (raw uint32 bits: a word of which operations are
@@ -329,29 +245,27 @@ class Csg:
         n = len(self.leaves)
         code_rows = -(-len(self.codes) // CODES_PER_ROW)
         masks = self.masks or ()
-        mask_rows = -(-(1 + len(masks)) // TEXELS) if masks else 0
-        out = np.zeros((n + code_rows + mask_rows, TEXELS, 4), dtype=np.float32)
+        mask_rows = -(-(1 + len(masks)) // CSG_ROW) if masks else 0
+        out = np.zeros((n + code_rows + mask_rows, CSG_ROW, 4), dtype=np.float32)
         negative = flat_negatives(self.tree) if self.flat else set()
         for i, (leaf, name) in enumerate(zip(self.leaves, self.names)):
             m = leaf.material
             out[i, 0] = (LEAF_TYPES[leaf.TYPE], -1.0 if name in negative else 1.0, 0.0, 0.0)
             out[i, 1] = (*m.color, m.specular)
             out[i, 2] = (m.shininess, m.reflect, m.refract, m.ior)
-            out[i, PARAMS_AT:PARAMS_AT + 12] = leaf.gpu_params(view)
+            out[i, CSG_PARAMS_AT:CSG_PARAMS_AT + PRIM_VEC4S] = leaf.gpu_params(view)
         codes = np.zeros(code_rows * CODES_PER_ROW, dtype=np.float32)
         codes[:len(self.codes)] = self.codes
-        out[n:n + code_rows] = codes.reshape(code_rows, TEXELS, 4)
+        out[n:n + code_rows] = codes.reshape(code_rows, CSG_ROW, 4)
         if masks:
-            words = np.zeros((mask_rows * TEXELS, 4), dtype=np.uint32)
+            words = np.zeros((mask_rows * CSG_ROW, 4), dtype=np.uint32)
             words[0, 0] = or_bits(1 << j for j, m in enumerate(masks) if m.every)
             words[1:1 + len(masks)] = [(m.leaves_pos, m.nodes_pos, m.leaves_neg, m.nodes_neg) for m in masks]
-            out[n + code_rows:] = words.view(np.float32).reshape(mask_rows, TEXELS, 4)
+            out[n + code_rows:] = words.view(np.float32).reshape(mask_rows, CSG_ROW, 4)
         return out
 
     def bound_box(self):
         """The tree's AABB as a :class:`Box` (its back faces are the bounding area)."""
-        from .polytope import Box
-
         lo, hi = self.box
         return Box(0.5 * (lo + hi), np.maximum(0.5 * (hi - lo), 1e-30), np.eye(3))
 
@@ -371,9 +285,77 @@ class Csg:
 
     @property
     def shader_chunks(self) -> tuple[str, ...]:
-        from . import OBJECT_TYPES
+        return tuple(f"primitives/{_LEAF_KINDS[k].LAYOUT.name}.glsl" for k in self.leaf_types)
 
-        return tuple(f"primitives/{OBJECT_TYPES[k].SHADER}.glsl" for k in self.leaf_types)
+    # -- the mesh path -------------------------------------------------------------------
+    @property
+    def surface_material(self):
+        return self.leaves[0].material
+
+    def mesh_levels(self):
+        return [(f"{n} segments", self.tessellate(n)) for n in (8, 16, 32, 64, 128, 256)]
+
+    def tessellate(self, segments=64):
+        """The tree evaluated on the leaves' meshes (trimesh's booleans on manifold3d)."""
+        import trimesh
+
+        meshes = {name: leaf.tessellate(segments) for name, leaf in zip(self.names, self.leaves)}
+        ops = {"union": trimesh.boolean.union, "intersection": trimesh.boolean.intersection,
+               "difference": trimesh.boolean.difference}
+
+        def build(node):
+            if not node.args:
+                return meshes[node.op]
+            return ops[node.op]([build(a) for a in node.args], engine="manifold")
+
+        return build(self.tree)
+
+    def distance(self, points):
+        """The nearest leaf surface's distance: exact on the solid's surface, which lies on its leaves'."""
+        return np.min([leaf.distance(points) for leaf in self.leaves], axis=0)
+
+    def openscad_tree(self, segments) -> str:
+        """The tree as nested OpenSCAD operations over its leaves' statements."""
+        leaves = {name: leaf.openscad(segments) for name, leaf in zip(self.names, self.leaves)}
+
+        def node(n, indent):
+            pad = "    " * indent
+            if not n.args:
+                return pad + leaves[n.op]
+            inner = "\n".join(node(a, indent + 1) for a in n.args)
+            return f"{pad}{n.op}() {{\n{inner}\n{pad}}}"
+
+        return node(self.tree, 1)
+
+    # -- the catalogue ------------------------------------------------------------------
+    @classmethod
+    def example(cls, variant="", *, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None, jitter=(1.0, 1.0, 1.0),
+                degenerate=False, material=None):
+        """The classic (cube and sphere) minus three bores; degenerate: a box minus a box
+        whose face lies 1e-6 inside the first one's."""
+        at = Placement(scale, offset, rotation)
+        red = material or Material("red", (0.9, 0.2, 0.15), 0.5, 40.0)
+        blue = Material("blue", (0.2, 0.3, 0.85), 0.5, 60.0)
+        grey = Material("grey", (0.5, 0.5, 0.55), 0.1, 8.0)
+        if degenerate:
+            a = Box(at.point([0, 0, 0]), scale * np.array([0.8, 0.6, 0.5]), at.rotation, red)
+            b = Box(at.point([0.3, 0.6 - 1e-6 - 0.3, 0]), scale * np.array([0.3, 0.3, 0.3]), at.rotation, blue)
+            return cls((a, b), ("a", "b"), parse_tree("difference(a, b)"), material=red)
+        leaves = (Box(at.point([0, 0, 0]), scale * np.full(3, 0.75), at.rotation, red),
+                  Sphere(at.point([0, 0, 0]), scale * jitter[0], blue),
+                  *(Cylinder(at.point(-1.2 * e), at.point(1.2 * e), 0.45 * scale, True, grey) for e in np.eye(3)))
+        return cls(leaves, ("b", "s", "x", "y", "z"), parse_tree("difference(intersection(b, s), union(x, y, z))"),
+                   material=red)
+
+    def perturbed(self, eye, rng, ulp):
+        """Each leaf rounded by itself."""
+        return replace(self, leaves=tuple(leaf.perturbed(eye, rng, ulp) for leaf in self.leaves))
+
+    def textbook_crossings(self, o, d, A):
+        return [t for leaf in self.leaves for t in leaf.textbook_crossings(o, d, A)]
+
+    def textbook_first_hit(self, o, d, t_min, t_max, A):
+        return naive_first_hit(self, o, d, t_min, t_max, A)
 
 
 class _DefaultMaterial:

@@ -31,6 +31,9 @@ class Mesh:
     """
 
     TYPE = "mesh"
+    GPU_OBJECT = False
+    DRAWN_BY = "mesh"
+    MESH_LEVELS = False
 
     vertices: np.ndarray
     faces: np.ndarray
@@ -61,6 +64,14 @@ class Mesh:
         return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(mesh.vertex_normals),
                    np.eye(4) if world_from_object is None else world_from_object,
                    material or Material(), name)
+
+    @classmethod
+    def from_level(cls, mesh, material=None, name="") -> "Mesh":
+        """A mesh level as the mesh path draws it: smooth vertex normals, split where
+        faces meet at more than 30 degrees (trimesh's smooth shading), so a
+        cylinder's rim or a box's edges are not rounded by averaged normals."""
+        shaded = mesh.smooth_shaded if len(mesh.faces) > 1 else mesh
+        return cls.from_trimesh(shaded, material=material, name=name)
 
     # -- GPU ------------------------------------------------------------------
     @functools.cached_property

@@ -16,23 +16,27 @@ Two kinds, chosen from ``Q`` and ``bounds``:
   only the quadric surface inside the box.
 
 The outward normal is the gradient ``Q [x 1]^T`` (xyz part): ``Q <= 0`` is
-inside. GPU layout, ellipsoid: ``(center, 1), M columns``; clipped:
-``(anchor, 0), (A_xx, A_yy, A_zz, k), (A_xy, A_xz, A_yz, capped), (q, 0),
-box half axes`` with ``f(anchor + y) = y.A y + 2 q.y + k``.
+inside. GPU layout (:data:`Quadric.LAYOUT`): an ellipsoid's centre and the columns of
+M; a clipped quadric's box centre (the anchor), ``A``, ``q``, ``k`` with
+``f(anchor + y) = y.A y + 2 q.y + k``, and the box's half axes.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import InputError
 from ..lighting import Material
-from .base import (Primitive, ViewTransform, box_interval, clipped_region_hits, dot, normalized, pack,
-                   quadratic_region, sort_hits)
-from .sphere import intersect_spheres
+from . import naive
+from .base import Placement, Primitive, ViewTransform, scad_matrix
+from .geometry import box_interval, clipped_region_hits, dot, normalized, quadratic_region, sort_hits
+from .layout import Layout, Slot
+from .meshing import affine, ellipsoid_levels, icosphere_subdivisions, uv_levels
+from .quadric_mesh import marching_quadric, refined_quadric
+from .spheres import intersect_spheres
 
 
 def _canonical(q, box):
@@ -68,8 +72,20 @@ class Quadric(Primitive):
     of ~1e14, of which float64 keeps 1e-2."""
 
     TYPE = "quadric"
-    SHADER = "quadric"
-    STRUCT = "Quadric"
+    CSG_LEAF = True
+    EXAMPLES = ("ellipsoid", "hyperboloid", "open hyperboloid")
+    DEGENERATE = "ellipsoid with axis ratio 1e6 (1 : 1 : 1e-6)"
+    FLOAT32_LIMITED = {"grazing": None, "on surface": None}
+    LAYOUT = Layout("quadric", "Quadric",
+                    Slot("anchor", "vec3", doc="view space: ellipsoid centre, or box centre"),
+                    Slot("ellipsoid", "bool"),
+                    Slot("m", "vec3", 3, doc="ellipsoid: orthogonal semi-axes (the columns of M)"),
+                    Slot("a_diag", "vec3", doc="clipped: A_xx, A_yy, A_zz (quadric_a)"),
+                    Slot("k", "float"),
+                    Slot("a_off", "vec3", doc="clipped: A_xy, A_xz, A_yz"),
+                    Slot("capped", "bool"),
+                    Slot("q", "vec3"),
+                    Slot("half_axis", "vec3", 3, doc="clipped: the box's half axes"))
 
     matrix: np.ndarray
     bounds_box: np.ndarray | None = None
@@ -232,14 +248,127 @@ class Quadric(Primitive):
     def gpu_params(self, view: ViewTransform):
         if self.is_ellipsoid:
             center, m = self.ellipsoid
-            return pack([*view.point(center), 1.0], *(view.vector(m[:, i]) for i in range(3)))
+            return self.LAYOUT.pack(anchor=view.point(center), ellipsoid=1.0,
+                                    m=[view.vector(m[:, i]) for i in range(3)])
         anchor, a, q, k = self.local
         r = view.rotation
         av = r @ a @ r.T
         half = 0.5 * (self.bounds_box[1] - self.bounds_box[0])
-        return pack([*view.point(anchor), 0.0], [av[0, 0], av[1, 1], av[2, 2], k],
-                    [av[0, 1], av[0, 2], av[1, 2], float(self.capped)], r @ q,
-                    *(r[:, i] * half[i] for i in range(3)))
+        return self.LAYOUT.pack(anchor=view.point(anchor), a_diag=[av[0, 0], av[1, 1], av[2, 2]], k=k,
+                                a_off=[av[0, 1], av[0, 2], av[1, 2]], capped=float(self.capped), q=r @ q,
+                                half_axis=[r[:, i] * half[i] for i in range(3)])
+
+    # -- the mesh path -------------------------------------------------------------------
+    def mesh_levels(self):
+        if self.is_ellipsoid:
+            return ellipsoid_levels(*self.ellipsoid)
+        return [(f"grid {n}", marching_quadric(self, n)) for n in (8, 16, 32, 64, 128, 256)] + \
+            [("grid 256 subdivided", refined_quadric(self, 256, 1))]
+
+    def mesh_families(self):
+        return {"uv sphere": uv_levels(*self.ellipsoid)} if self.is_ellipsoid else {}
+
+    def distance(self, points):
+        """|f| / |grad f|, first order (exact on the tangent plane, where tessellation
+        error lives), or the distance to the box where that is nearer (capped)."""
+        p = np.asarray(points, dtype=np.float64)
+        g = np.linalg.norm(2.0 * self.gradient(p), axis=1)
+        d = np.abs(self.f(p)) / np.maximum(g, 1e-300)
+        if self.bounds_box is not None:
+            lo, hi = self.bounds_box
+            box = np.max(np.maximum(lo - p, p - hi), axis=1)
+            d = np.where(np.abs(box) < d, np.abs(box), d) if self.capped else d
+        return d
+
+    def tessellate(self, segments=64):
+        import trimesh
+
+        if self.is_ellipsoid:
+            center, axes = self.ellipsoid
+            return trimesh.creation.icosphere(icosphere_subdivisions(segments), 1.0).apply_transform(
+                affine(axes, center))
+        return marching_quadric(self, max(16, min(256, segments)))       # a grid of ``segments`` cells
+
+    def openscad(self, segments):
+        if not self.is_ellipsoid:
+            raise NotImplementedError("OpenSCAD has no quadric clipped to a box")
+        center, axes = self.ellipsoid
+        return f"multmatrix({scad_matrix(axes, center)}) sphere(r = 1, $fn = {segments});"
+
+    # -- the catalogue ------------------------------------------------------------------
+    @classmethod
+    def example(cls, variant="", *, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None, jitter=(1.0, 1.0, 1.0),
+                degenerate=False, material=None):
+        at = Placement(scale, offset, rotation)
+        material = material or Material()
+        t = np.eye(4)
+        t[:3, :3] = at.scale * at.rotation
+        ti = np.linalg.inv(t)
+        if variant in ("", "ellipsoid") or degenerate:
+            axes = [1.0, 1.0, 1e-6] if degenerate else [jitter[0], 0.6 * jitter[1], 0.4 * jitter[2]]
+            q = np.diag([1.0 / a ** 2 for a in axes] + [-1.0])
+            return cls(ti.T @ q @ ti, None, True, material, origin=at.offset)
+        q = np.diag([1.0, 1.0, -1.0 * jitter[0], -0.25])
+        corners = np.array([at.point(c) for c in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3)])
+        box = np.stack([corners.min(axis=0), corners.max(axis=0)])
+        return cls(ti.T @ q @ ti, box, variant == "hyperboloid", material, origin=at.offset)
+
+    def perturbed(self, eye, rng, ulp):
+        """Its frame rounded about its centre, its centre moved by a rounding."""
+        lo, hi = self.bounds()
+        c = 0.5 * (np.asarray(lo) + hi)
+        cl = c - self.origin
+        t = np.eye(4)
+        t[:3, :3] += ulp * rng.choice([-1.0, 1.0], (3, 3))
+        t[:3, 3] = cl - t[:3, :3] @ cl
+        ti = np.linalg.inv(t)
+        move = ulp * np.abs(c - eye) * rng.choice([-1.0, 1.0], 3)
+        box = None if self.bounds_box is None else self.bounds_box + move
+        return replace(self, matrix=ti.T @ self.matrix @ ti, bounds_box=box, origin=self.origin + move)
+
+    def textbook_crossings(self, o, d, A):
+        """The homogeneous quadratic in the matrix's own coordinates, roots clipped to the box."""
+        q = [[A.scalar(v) for v in row] for row in self.matrix]
+        origin = naive.vec(self.origin, A)
+        o = naive.sub(o, origin)
+        oh = (o[0], o[1], o[2], A.scalar(1.0))
+        dh = (d[0], d[1], d[2], A.scalar(0.0))
+        roots = naive.quadratic(_form(q, dh, dh), 2 * _form(q, dh, oh), _form(q, oh, oh), A)
+        if self.bounds_box is None:
+            return roots
+        lo, hi = naive.sub(naive.vec(self.bounds_box[0], A), origin), naive.sub(naive.vec(self.bounds_box[1], A), origin)
+
+        def in_box(p, skip=None):
+            ok = True
+            for i in range(3):
+                if i != skip:
+                    ok = ok & (p[i] >= lo[i]) & (p[i] <= hi[i])
+            return ok
+
+        out = []
+        for t in roots:
+            p, finite = naive.point(o, d, t)
+            out.append(naive.keep(t, finite & in_box(p), A))
+        if self.capped:
+            for i in range(3):
+                for bound in (lo[i], hi[i]):
+                    t = (bound - o[i]) / naive.safe(d[i])
+                    p, finite = naive.point(o, d, t)
+                    ph = (p[0], p[1], p[2], A.scalar(1.0))
+                    out.append(naive.keep(t, (d[i] != 0) & in_box(p, skip=i) & (_form(q, ph, ph) <= 0), A))
+        return out
+
+
+def _form(q, x, y):
+    """x^T Q y for homogeneous 4-vectors given as 4-tuples."""
+    total = 0
+    for i in range(4):
+        row = 0
+        for j in range(4):
+            if q[i][j] != 0:
+                row = row + q[i][j] * y[j]
+        total = total + x[i] * row
+    return total
 
 
 __all__ = ["Quadric"]

@@ -1,9 +1,9 @@
-"""Spheres: one (``type = "sphere"``) or a large set (``type = "spheres"``).
+"""One sphere (``type = "sphere"``): ``center``, ``radius`` > 0.
 
-GPU layout: one ``vec4`` per sphere, 16 bytes: centre relative to the
-object's float64 anchor (xyz, float32) and radius (w). The anchor is folded
-into the camera-relative ``view_from_object`` matrix on the CPU in float64,
-so world offsets far from the origin cost no float32 precision.
+Drawn by the sphere-set pass as a set of one (:meth:`Sphere.as_sphere_set`);
+as a CSG leaf by its chunk ``shaders/primitives/sphere.glsl``, in the
+stable forms (the closest-approach discriminant, the stable quadratic) that
+the twin here shares with sphere sets (:func:`~gpuobjects.primitives.spheres.paired_sphere_hits`).
 """
 
 from __future__ import annotations
@@ -12,258 +12,102 @@ import functools
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from ..errors import InputError
-from ..fields import Fields
 from ..lighting import Material
-from .. import loaders
-
-
-def intersect_spheres(origins, dirs, centers, radii):
-    """Both hits of rays with spheres, float64, in the stable forms.
-
-    Parameters
-    ----------
-    origins, dirs : (R, 3) float64
-        Rays; ``dirs`` must be unit length.
-    centers : (S, 3) float64
-    radii : (S,) float64
-
-    Returns
-    -------
-    t0, t1 : (R, S) float64
-        Entry and exit ``t`` (t0 <= t1); NaN where the ray misses.
-
-    Notes
-    -----
-    The discriminant comes from the closest-approach vector
-    ``v = f - (f.d) d`` (Ray Tracing Gems ch. 7, pbrt-v4) as
-    ``(r - |v|)(r + |v|)``, and the roots from the stable quadratic
-    ``q = -(b + sign(b) sqrt(D)); t0 = c / q, t1 = q`` (half-b form, a = 1).
-    """
-    f = origins[:, None, :] - centers[None, :, :]               # (R, S, 3)
-    b = np.einsum("rsk,rk->rs", f, dirs)                         # f . d
-    v = f - b[..., None] * dirs[:, None, :]
-    vlen = np.linalg.norm(v, axis=-1)
-    r = radii[None, :]
-    disc = (r - vlen) * (r + vlen)
-    flen = np.linalg.norm(f, axis=-1)
-    c = (flen - r) * (flen + r)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.sqrt(disc)
-        q = -(b + np.copysign(s, b))
-        ta = c / q
-        tb = q
-        # q == 0 only when b == 0 and the ray grazes: both roots are 0 there.
-        ta = np.where(q == 0.0, 0.0, ta)
-    t0 = np.minimum(ta, tb)
-    t1 = np.maximum(ta, tb)
-    miss = ~(disc >= 0.0)
-    t0[miss] = np.nan
-    t1[miss] = np.nan
-    return t0, t1
-
-
-def _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, chunk=64):
-    n = origins.shape[0]
-    best_t = np.full(n, np.inf)
-    best_s = np.full(n, -1, dtype=np.int64)
-    for start in range(0, len(centers), chunk):
-        c = centers[start:start + chunk]
-        t0, t1 = intersect_spheres(origins, dirs, c, radii[start:start + chunk])
-        lo = t_min[:, None]
-        hi = t_max[:, None]
-        with np.errstate(invalid="ignore"):
-            t = np.where(t0 >= lo, t0, np.where(t1 >= lo, t1, np.inf))
-            t = np.where(t <= hi, t, np.inf)
-        k = np.argmin(t, axis=1)
-        tk = t[np.arange(n), k]
-        better = tk < best_t
-        best_t[better] = tk[better]
-        best_s[better] = start + k[better]
-    normal = np.full((n, 3), np.nan)
-    hit = best_s >= 0
-    p = origins[hit] + best_t[hit, None] * dirs[hit]
-    normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
-    normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
-    return best_t, normal, best_s
-
-
-def paired_sphere_hits(origins, dirs, centers, radii):
-    """Both crossings of ray ``i`` with sphere ``i``: ``t`` (R, 2), +inf on a
-    miss, and outward unit normals (R, 2, 3) (the ``Primitive.hits`` layout)."""
-    f = origins - centers
-    b = np.einsum("rk,rk->r", f, dirs)
-    v = f - b[:, None] * dirs
-    vlen = np.linalg.norm(v, axis=-1)
-    disc = (radii - vlen) * (radii + vlen)
-    flen = np.linalg.norm(f, axis=-1)
-    c = (flen - radii) * (flen + radii)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        q = -(b + np.copysign(np.sqrt(disc), b))
-        ta = np.where(q == 0.0, 0.0, c / q)
-    t = np.sort(np.stack([ta, q], axis=1), axis=1)
-    t[~(disc >= 0.0)] = np.inf
-    with np.errstate(invalid="ignore"):
-        n = origins[:, None, :] + t[..., None] * dirs[:, None, :] - centers[:, None, :]
-        n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    n[~np.isfinite(t)] = 0.0
-    return t, n
+from .base import Placement, Primitive, perturb
+from .geometry import vec3
+from .layout import Layout, Slot
+from .meshing import ellipsoid_levels, icosphere_subdivisions, uv_levels
+from .spheres import SphereSet, paired_sphere_hits, sphere_textbook
 
 
 @dataclass(frozen=True, eq=False)
-class SphereSet:
-    """A set of spheres drawn in one instanced call.
+class Sphere(Primitive):
+    """A sphere: ``center`` (3,), ``radius`` > 0."""
 
-    Parameters
-    ----------
-    centers : (N, 3) float64
-    radii : (N,) float64, all > 0
-    material : Material
-    """
+    TYPE = "sphere"
+    DRAWN_BY = "spheres"
+    CSG_LEAF = True
+    closed = True
+    LAYOUT = Layout("sphere", "Sphere", Slot("center", "vec3", doc="view space"), Slot("radius", "float"))
+    FLOAT32_LIMITED = {"grazing": None, "on surface": None}
 
-    TYPE = "spheres"
-
-    centers: np.ndarray
-    radii: np.ndarray
+    center: np.ndarray
+    radius: float
     material: Material = field(default_factory=Material)
     name: str = ""
 
     def __post_init__(self):
-        centers = np.ascontiguousarray(self.centers, dtype=np.float64).reshape(-1, 3)
-        radii = np.broadcast_to(np.asarray(self.radii, dtype=np.float64), (len(centers),)).copy()
-        if len(centers) == 0:
-            raise InputError("a sphere set needs at least one sphere", key="centers")
-        if not np.all(np.isfinite(centers)):
-            raise InputError(f"{int((~np.isfinite(centers)).any(axis=1).sum())} centre(s) are not finite",
-                             key="centers")
-        if not np.all(np.isfinite(radii)) or np.any(radii <= 0.0):
-            bad = int(np.argmax(~(np.isfinite(radii) & (radii > 0.0))))
-            raise InputError(f"radius must be finite and > 0 (sphere {bad} has {radii[bad]:g})", key="radius")
-        object.__setattr__(self, "centers", centers)
-        object.__setattr__(self, "radii", radii)
-
-    def __len__(self):
-        return len(self.centers)
-
-    @functools.cached_property
-    def anchor(self) -> np.ndarray:
-        """float64 origin of the float32 offsets uploaded to the GPU."""
-        lo, hi = self.bounds()
-        return 0.5 * (lo + hi)
-
-    def pack(self) -> np.ndarray:
-        """(N, 4) float32: centre - anchor, radius. 16 bytes per sphere."""
-        out = np.empty((len(self), 4), dtype=np.float32)
-        out[:, :3] = self.centers - self.anchor
-        out[:, 3] = self.radii
-        return out
-
-    @functools.cached_property
-    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return ((self.centers - self.radii[:, None]).min(axis=0),
-                (self.centers + self.radii[:, None]).max(axis=0))
-
-    def bounds(self):
-        """The box around every sphere, (lo, hi) float64; computed once (a pass asks
-        every frame, and for 1e6 spheres the reduction took 68 ms)."""
-        lo, hi = self._bounds
-        return lo.copy(), hi.copy()
-
-    def first_hit(self, origins, dirs, t_min, t_max):
-        t, normal, _ = _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
-        return t, normal, normal
-
-    def first_hit_index(self, origins, dirs, t_min, t_max):
-        """``first_hit``'s ``t`` and normal, and the index of the sphere hit (-1 on a miss)."""
-        return _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
-
-    def hits_of(self, index):
-        """A ``hits(origins, dirs, rows)`` callable: the crossings of each ray
-        with sphere ``index[rows]`` (see :func:`gpuobjects.shading.interior_exit`)."""
-        centers, radii = self.centers[index], self.radii[index]
-
-        def hits(origins, dirs, rows):
-            return paired_sphere_hits(origins, dirs, centers[rows], radii[rows])
-        return hits
+        object.__setattr__(self, "center", vec3(self.center, "center"))
+        r = float(self.radius)
+        if not (np.isfinite(r) and r > 0.0):
+            raise InputError(f"radius must be finite and > 0 (sphere 0 has {r:g})", key="radius")
+        object.__setattr__(self, "radius", r)
 
     @classmethod
-    def from_fields(cls, f: Fields, context) -> "SphereSet":
-        material = context.material(f)
-        sources = [k for k in ("file", "centers", "generate") if f.has(k)]
-        if len(sources) > 1:
-            raise f.error(sources[1], f"give one of 'file', 'centers' or 'generate', not {' and '.join(sources)}")
-        if f.has("file"):
-            centers, file_radii = loaders.load_points(f.path("file"))
-        elif f.has("generate"):
-            kind = f.string("generate", choices=loaders.GENERATORS)
-            count = f.integer("count", minimum=1)
-            if count > loaders.MAX_GENERATED:
-                raise f.error("count", f"at most {loaders.MAX_GENERATED:,} spheres are generated, asked {count:,}")
-            centers = loaders.generate_points(kind, count, f.integer("seed", 0, minimum=0),
-                                              f.positive("extent", 1.0))
-            file_radii = None
-        else:
-            centers, file_radii = f.points("centers"), None
-        if f.has("radius"):
-            value = f.table["radius"]
-            if isinstance(value, list):
-                radii = f.vector("radius", len(centers))
-            else:
-                radii = np.full(len(centers), f.positive("radius"))
-        elif file_radii is not None:
-            radii = file_radii
-        else:
-            raise f.error("radius", "is required (the point file has no per-sphere radii)")
-        name = f.string("name", "")
-        f.finish()
-        try:
-            return cls(centers, radii, material, name)
-        except InputError as exc:
-            raise exc.located(file=f.file, where=f.where) from None
+    def make(cls, center, radius, material=None, name=""):
+        return cls(center, radius, material or Material(), name)
 
+    @classmethod
+    def _read(cls, f):
+        return dict(center=f.vector("center", 3), radius=f.positive("radius"))
 
-@dataclass(frozen=True, eq=False)
-class Sphere(SphereSet):
-    """One sphere: ``center`` (3,), ``radius`` > 0. Drawn as a set of one."""
+    @functools.cached_property
+    def sphere_set(self) -> SphereSet:
+        return SphereSet(self.center.reshape(1, 3), np.array([self.radius]), self.material, self.name)
 
-    TYPE = "sphere"
-    SHADER = "sphere"           # as a CSG leaf: shaders/primitives/sphere.glsl
-    STRUCT = "Sphere"
-    closed = True
+    def as_sphere_set(self) -> SphereSet:
+        """What the sphere-set pass draws: a set of this one sphere."""
+        return self.sphere_set
 
+    # -- the twin ---------------------------------------------------------------------
     def hits(self, origins, dirs):
-        """Both crossings of each line (the ``Primitive.hits`` layout: t (R, 2), normals (R, 2, 3))."""
+        """Both crossings of each line (t (R, 2), normals (R, 2, 3))."""
         return paired_sphere_hits(origins, dirs, np.broadcast_to(self.center, origins.shape),
                                   np.full(len(origins), self.radius))
+
+    def first_hit(self, origins, dirs, t_min, t_max):
+        return self.sphere_set.first_hit(origins, dirs, t_min, t_max)
 
     def contains(self, points):
         return np.linalg.norm(points - self.center, axis=-1) <= self.radius
 
+    def bounds(self):
+        return self.center - self.radius, self.center + self.radius
+
     def gpu_params(self, view):
-        """The generic ``PRIM_VEC4S`` layout (a CSG leaf): (centre in view space, radius)."""
-        from .base import pack
+        return self.LAYOUT.pack(center=view.point(self.center), radius=self.radius)
 
-        return pack([*view.point(self.center), self.radius])
+    # -- the mesh path -------------------------------------------------------------------
+    def mesh_levels(self):
+        return ellipsoid_levels(self.center, self.radius * np.eye(3))
 
+    def mesh_families(self):
+        return {"uv sphere": uv_levels(self.center, self.radius * np.eye(3))}
+
+    def distance(self, points):
+        return np.abs(np.linalg.norm(np.asarray(points) - self.center, axis=1) - self.radius)
+
+    def tessellate(self, segments=64):
+        import trimesh
+
+        return trimesh.creation.icosphere(icosphere_subdivisions(segments), self.radius).apply_translation(self.center)
+
+    def openscad(self, segments):
+        return f"translate([{', '.join(f'{v:.9g}' for v in self.center)}]) sphere(r = {self.radius:.9g}, $fn = {segments});"
+
+    # -- the catalogue ------------------------------------------------------------------
     @classmethod
-    def make(cls, center, radius, material=None, name=""):
-        return cls(np.asarray(center, dtype=np.float64).reshape(1, 3), np.array([float(radius)]),
-                   material or Material(), name)
+    def example(cls, variant="", *, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None, jitter=(1.0, 1.0, 1.0),
+                degenerate=False, material=None):
+        at = Placement(scale, offset, rotation)
+        return cls(at.point([0, 0, 0]), scale * jitter[0], material or Material())
 
-    @property
-    def center(self) -> np.ndarray:
-        return self.centers[0]
+    def perturbed(self, eye, rng, ulp):
+        return perturb(self, eye, rng, ulp, points=("center",), lengths=("radius",))
 
-    @property
-    def radius(self) -> float:
-        return float(self.radii[0])
+    def textbook_crossings(self, o, d, A):
+        return sphere_textbook(self.center, self.radius, o, d, A)
 
-    @classmethod
-    def from_fields(cls, f: Fields, context) -> "Sphere":
-        material = context.material(f)
-        center = f.vector("center", 3)
-        radius = f.positive("radius")
-        name = f.string("name", "")
-        f.finish()
-        return cls.make(center, radius, material, name)
+
+__all__ = ["Sphere"]

@@ -1,10 +1,11 @@
 // What every analytic primitive shares: the packed parameter block, the
 // sorted list of crossings along a line, spans for CSG, and the robust
-// helpers (stable quadratic regions, slabs). Twin: gpuobjects/primitives/base.py.
+// helpers (stable quadratic regions, slabs). Twin: gpuobjects/primitives/geometry.py.
 #include <common/camera.glsl>
 #include <common/hit.glsl>
+// PRIM_VEC4S, the vec4 per primitive, and the other shared constants: gpuobjects/primitives/layout.py
+#include <generated/constants.glsl>
 
-#define PRIM_VEC4S 12           // vec4 per primitive; = PRIM_VEC4S in base.py
 #define MAX_HITS 4
 const float T_INF = 3.0e38;     // an end of a line (GLSL 3.30 has no inf literal)
 const vec2 EMPTY_PIECE = vec2(T_INF, -T_INF);

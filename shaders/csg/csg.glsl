@@ -1,9 +1,12 @@
 // CSG evaluation per ray, twin: gpuobjects/primitives/csg.py (Csg.walk).
 // Needs CSG_LEAVES and CSG_NODES, a CSG_HAS_<TYPE> define for each leaf type
-// present, and those primitives' chunks included before this one.
+// present, and those primitives' chunks included before this one; the loop
+// over leaf kinds is generated from the registry (generated/csg_leaves.glsl,
+// gpuobjects/primitives/generated.py), the row layout's constants too
+// (CSG_ROW, CSG_PARAMS_AT, PRIM_VEC4S: generated/constants.glsl).
 //
-// The uniform buffer CsgData holds one row of 16 vec4 per leaf (0: type id,
-// flat-form sign; 1, 2: material; 3..14: the leaf's PRIM_VEC4S parameters in
+// The uniform buffer CsgData holds one row of CSG_ROW vec4 per leaf (0: type id,
+// flat-form sign; 1, 2: material; from CSG_PARAMS_AT: the leaf's PRIM_VEC4S parameters in
 // view space), then the postfix program, four codes per vec4: a code below
 // 32 pushes that leaf's inside bit, 32/33/34 combine the top two
 // (union/intersection/difference); then, under CSG_MASKS (the number of
@@ -15,11 +18,9 @@
 #include <common/primitive.glsl>
 #include <lighting/surface.glsl>
 
-#define CSG_PARAMS_AT 3
 #define CSG_CROSSINGS (MAX_HITS * CSG_LEAVES)
 uniform float u_csg_merge;          // Csg.merge_window: crossings this close are one event
 
-#define CSG_ROW 16
 #define CSG_CODE_ROWS ((CSG_NODES + 4 * CSG_ROW - 1) / (4 * CSG_ROW))
 #ifdef CSG_MASKS
 #define CSG_MASKS_AT (CSG_ROW * (CSG_LEAVES + CSG_CODE_ROWS))
@@ -43,7 +44,7 @@ vec4 csg_texel(int x, int y) {
 Csg load_csg() {
     Csg c;
     for (int j = 0; j < CSG_NODES; ++j) {
-        vec4 v = csg_texel((j / 4) % 16, CSG_LEAVES + j / 64);
+        vec4 v = csg_texel((j / 4) % CSG_ROW, CSG_LEAVES + j / (4 * CSG_ROW));
         int lane = j % 4;
         c.codes[j] = int(lane == 0 ? v.x : lane == 1 ? v.y : lane == 2 ? v.z : v.w);
     }
@@ -62,48 +63,7 @@ vec4[PRIM_VEC4S] csg_params(int leaf) {
     return p;
 }
 
-// Leaves are ordered by type: CSG_<TYPE>_BEGIN <= leaf < CSG_<TYPE>_END.
-// One loop per type present calls that type's code alone; a per-leaf
-// dispatch on the type would run every type's code masked on SIMD lanes.
-#define CSG_FOR_EACH_TYPE(RUN) \
-    RUN_SPHERE(RUN) RUN_QUADRIC(RUN) RUN_CYLINDER(RUN) RUN_CONE(RUN) RUN_BOX(RUN) RUN_PARALLELEPIPED(RUN) \
-    RUN_TETRAHEDRON(RUN)
-#ifdef CSG_HAS_SPHERE
-#define RUN_SPHERE(RUN) RUN(CSG_SPHERE_BEGIN, CSG_SPHERE_END, hits_sphere, unpack_sphere)
-#else
-#define RUN_SPHERE(RUN)
-#endif
-#ifdef CSG_HAS_QUADRIC
-#define RUN_QUADRIC(RUN) RUN(CSG_QUADRIC_BEGIN, CSG_QUADRIC_END, hits_quadric, unpack_quadric)
-#else
-#define RUN_QUADRIC(RUN)
-#endif
-#ifdef CSG_HAS_CYLINDER
-#define RUN_CYLINDER(RUN) RUN(CSG_CYLINDER_BEGIN, CSG_CYLINDER_END, hits_cylinder, unpack_cylinder)
-#else
-#define RUN_CYLINDER(RUN)
-#endif
-#ifdef CSG_HAS_CONE
-#define RUN_CONE(RUN) RUN(CSG_CONE_BEGIN, CSG_CONE_END, hits_cone, unpack_cone)
-#else
-#define RUN_CONE(RUN)
-#endif
-#ifdef CSG_HAS_BOX
-#define RUN_BOX(RUN) RUN(CSG_BOX_BEGIN, CSG_BOX_END, hits_box, unpack_box)
-#else
-#define RUN_BOX(RUN)
-#endif
-#ifdef CSG_HAS_PARALLELEPIPED
-#define RUN_PARALLELEPIPED(RUN) RUN(CSG_PARALLELEPIPED_BEGIN, CSG_PARALLELEPIPED_END, hits_parallelepiped, \
-                                    unpack_parallelepiped)
-#else
-#define RUN_PARALLELEPIPED(RUN)
-#endif
-#ifdef CSG_HAS_TETRAHEDRON
-#define RUN_TETRAHEDRON(RUN) RUN(CSG_TETRAHEDRON_BEGIN, CSG_TETRAHEDRON_END, hits_tetrahedron, unpack_tetrahedron)
-#else
-#define RUN_TETRAHEDRON(RUN)
-#endif
+#include <generated/csg_leaves.glsl>
 
 // The crossings of one leaf (once per visible pixel, for its normal).
 #define CSG_LEAF_HITS(BEGIN, END, HITS, UNPACK) \

@@ -1,6 +1,7 @@
 // Truncated cones (cylinders when both radii agree): the solid
 // |p_perp| <= r(s) between the end planes. Twin axial_hits in
-// gpuobjects/primitives/axial.py; cylinder.glsl and cone.glsl wrap it.
+// gpuobjects/primitives/axial.py; cylinder.glsl and cone.glsl build an Axial
+// from their own layouts and call it.
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
@@ -12,10 +13,6 @@ struct Axial {
     float r0;           // radius at start (mid - half_length axis)
     float r1;           // radius at end
 };
-
-Axial unpack_axial(vec4 p[PRIM_VEC4S]) {
-    return Axial(p[0].xyz, p[0].w, p[1].xyz, p[1].w != 0.0, p[2].x, p[2].y);
-}
 
 // The quadratic is set up after moving the origin to the ray's closest
 // approach to the midpoint, so its coefficients have the object's scale.

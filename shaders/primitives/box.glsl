@@ -4,19 +4,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Box {
-    vec3 center;        // view space
-    vec3 axis[3];       // unit
-    vec3 half_extents;
-    vec3 ref;           // the slabs: lo[i] <= dot(axis[i], x - ref) <= hi[i] (slab_hits)
-    vec3 lo;
-    vec3 hi;
-};
-
-Box unpack_box(vec4 p[PRIM_VEC4S]) {
-    return Box(p[0].xyz, vec3[3](p[1].xyz, p[2].xyz, p[3].xyz), vec3(p[1].w, p[2].w, p[3].w),
-               p[4].xyz, vec3(p[5].x, p[5].z, p[6].x), vec3(p[5].y, p[5].w, p[6].y));
-}
+#include <layout/box.glsl>
 
 Hits hits_box(Ray r, Box b) {
     return slab_hits(r, b.ref, b.axis, b.lo, b.hi);

@@ -3,15 +3,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Circle {
-    vec3 center;        // view space
-    float radius;
-    vec3 normal;        // unit, outward
-};
-
-Circle unpack_circle(vec4 p[PRIM_VEC4S]) {
-    return Circle(p[0].xyz, p[0].w, p[1].xyz);
-}
+#include <layout/circle.glsl>
 
 bool intersect_circle(Ray r, Circle c, vec2 t_range, out Hit h) {
     h = Hit(0.0, c.normal);

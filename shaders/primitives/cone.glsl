@@ -1,27 +1,24 @@
 // Cone (truncated, or with an apex where a radius is 0): twin Cone in
-// gpuobjects/primitives/axial.py (shared solver in axial.glsl).
+// gpuobjects/primitives/cone.py (shared solver in axial.glsl).
 #include <primitives/axial.glsl>
+#include <layout/cone.glsl>
 
-struct Cone {
-    Axial shape;
-};
-
-Cone unpack_cone(vec4 p[PRIM_VEC4S]) {
-    return Cone(unpack_axial(p));
+Axial cone_axial(Cone c) {
+    return Axial(c.mid, c.half_length, c.axis, c.capped, c.r0, c.r1);
 }
 
 Hits hits_cone(Ray r, Cone c) {
-    return axial_hits(r, c.shape);
+    return axial_hits(r, cone_axial(c));
 }
 
 bool intersect_cone(Ray r, Cone c, vec2 t_range, out Hit h) {
-    return hits_first(axial_hits(r, c.shape), t_range, h);
+    return hits_first(axial_hits(r, cone_axial(c)), t_range, h);
 }
 
 int spans_cone(Ray r, Cone c, out Span s[2]) {
-    return hits_spans(axial_hits(r, c.shape), s);
+    return hits_spans(axial_hits(r, cone_axial(c)), s);
 }
 
 BoundVertex cone_bound_vertex(Cone c, Camera cam, mat4 clip_from_view, int vertex) {
-    return axial_bound_vertex(c.shape, cam, vertex);
+    return axial_bound_vertex(cone_axial(c), cam, vertex);
 }

@@ -6,25 +6,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Conic {
-    vec3 origin;        // view space: point (x, y) is origin + x u + y v
-    vec2 extent;
-    vec3 dual_u;        // x = dot(p - origin, dual_u)
-    vec3 dual_v;
-    bool clipped;
-    vec3 c0;            // C00, C01, C02 (C normalised to max |C| = 1)
-    vec3 c1;            // C11, C12, C22
-    int rects;          // bounding rectangles: 1, or 2 for a hyperbola's branches
-    vec3 rect_center[2];// view space
-    vec3 rect_a[2];
-    vec3 rect_b[2];
-};
-
-Conic unpack_conic(vec4 p[PRIM_VEC4S]) {
-    return Conic(p[0].xyz, vec2(p[0].w, p[1].w), p[1].xyz, p[2].xyz, p[2].w != 0.0,
-                 p[3].xyz, vec3(p[3].w, p[4].xy), int(p[4].z), vec3[2](p[5].xyz, p[8].xyz),
-                 vec3[2](p[6].xyz, p[9].xyz), vec3[2](p[7].xyz, p[10].xyz));
-}
+#include <layout/conic.glsl>
 
 float conic_value(Conic q, float x, float y) {
     return q.c0.x * x * x + 2.0 * q.c0.y * x * y + q.c1.x * y * y

@@ -1,20 +1,12 @@
-// Cylinder: twin Cylinder in gpuobjects/primitives/axial.py (shared solver in axial.glsl).
+// Cylinder: twin Cylinder in gpuobjects/primitives/cylinder.py (shared solver in axial.glsl).
 #include <primitives/axial.glsl>
-
-struct Cylinder {
-    Axial shape;        // r0 == r1
-};
-
-Cylinder unpack_cylinder(vec4 p[PRIM_VEC4S]) {
-    return Cylinder(unpack_axial(p));
-}
+#include <layout/cylinder.glsl>
 
 // axial_hits with equal radii, written out: the same closest-approach
 // quadratic (with k = 0 its coefficients are identical), one lateral piece
 // only, and the crossings stored at fixed places instead of inserted. This
 // is the form CSG leans on: three bores cost what one did before.
-Hits hits_cylinder(Ray r, Cylinder c) {
-    Axial s = c.shape;
+Hits hits_cylinder(Ray r, Cylinder s) {
     Hits hs = no_hits();
     vec3 a = s.axis;
     vec3 f = r.origin - s.mid;
@@ -25,7 +17,7 @@ Hits hits_cylinder(Ray r, Cylinder c) {
     vec3 fp = fs - fa * a;
     vec3 dp = r.dir - da * a;
     vec2 p0, p1;
-    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.r0 * s.r0, p0, p1);
+    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, p0, p1);
     if (p0.x > p0.y) return hs;                 // a = |dp|^2 >= 0: one piece at most
     vec2 clip;
     bool upper;
@@ -60,5 +52,5 @@ int spans_cylinder(Ray r, Cylinder c, out Span s[2]) {
 }
 
 BoundVertex cylinder_bound_vertex(Cylinder c, Camera cam, mat4 clip_from_view, int vertex) {
-    return axial_bound_vertex(c.shape, cam, vertex);
+    return axial_bound_vertex(Axial(c.mid, c.half_length, c.axis, c.capped, c.radius, c.radius), cam, vertex);
 }

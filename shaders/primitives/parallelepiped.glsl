@@ -3,21 +3,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Parallelepiped {
-    vec3 center;        // view space
-    vec3 normal[3];     // unit face normals: |dot(normal[i], x - center)| <= width[i]
-    vec3 width;
-    vec3 half_edge[3];  // edge_i / 2
-    vec3 ref;           // the slabs: lo[i] <= dot(normal[i], x - ref) <= hi[i] (slab_hits)
-    vec3 lo;
-    vec3 hi;
-};
-
-Parallelepiped unpack_parallelepiped(vec4 p[PRIM_VEC4S]) {
-    return Parallelepiped(p[0].xyz, vec3[3](p[1].xyz, p[2].xyz, p[3].xyz), vec3(p[1].w, p[2].w, p[3].w),
-                          vec3[3](p[4].xyz, p[5].xyz, p[6].xyz),
-                          p[7].xyz, vec3(p[8].x, p[8].z, p[9].x), vec3(p[8].y, p[8].w, p[9].y));
-}
+#include <layout/parallelepiped.glsl>
 
 // Which faces the line passes through is decided from the corners (two
 // watertight triangle tests per face), where it meets them from the slabs'

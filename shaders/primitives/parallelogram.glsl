@@ -3,18 +3,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Parallelogram {
-    vec3 corner;        // view space
-    vec3 edge1;
-    vec3 edge2;
-    vec3 dual1;         // dot(p - corner, dual_i) = edge coordinate i of p
-    vec3 dual2;
-    vec3 normal;        // unit, formed in float64
-};
-
-Parallelogram unpack_parallelogram(vec4 p[PRIM_VEC4S]) {
-    return Parallelogram(p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz, p[4].xyz, p[5].xyz);
-}
+#include <layout/parallelogram.glsl>
 
 bool intersect_parallelogram(Ray r, Parallelogram q, vec2 t_range, out Hit h) {
     vec3 n = q.normal;

@@ -11,30 +11,13 @@
 #include <common/bounds.glsl>
 #include <primitives/sphere.glsl>
 
-struct Quadric {
-    vec3 anchor;        // view space: ellipsoid centre, or box centre
-    bool ellipsoid;
-    vec3 m[3];          // ellipsoid: orthogonal semi-axes (the columns of M)
-    mat3 a;             // clipped: quadratic part (symmetric)
-    float k;
-    bool capped;
-    vec3 q;
-    vec3 half_axis[3];  // clipped: the box's half axes
-};
+#include <layout/quadric.glsl>
 
-Quadric unpack_quadric(vec4 p[PRIM_VEC4S]) {
-    Quadric s;
-    s.anchor = p[0].xyz;
-    s.ellipsoid = p[0].w != 0.0;
-    s.m = vec3[3](p[1].xyz, p[2].xyz, p[3].xyz);
-    s.a = mat3(p[1].x, p[2].x, p[2].y,
-               p[2].x, p[1].y, p[2].z,
-               p[2].y, p[2].z, p[1].z);
-    s.k = p[1].w;
-    s.capped = p[2].w != 0.0;
-    s.q = p[3].xyz;
-    s.half_axis = vec3[3](p[4].xyz, p[5].xyz, p[6].xyz);
-    return s;
+// The clipped quadric's quadratic part A (symmetric) from its diagonal and off-diagonal slots.
+mat3 quadric_a(Quadric s) {
+    return mat3(s.a_diag.x, s.a_off.x, s.a_off.y,
+                s.a_off.x, s.a_diag.y, s.a_off.z,
+                s.a_off.y, s.a_off.z, s.a_diag.z);
 }
 
 // M^-1 x for orthogonal columns m[i]: rows m[i] / |m[i]|^2.
@@ -63,12 +46,13 @@ Hits hits_quadric(Ray r, Quadric s) {
         }
         return hs;
     }
+    mat3 a = quadric_a(s);
     vec3 f = r.origin - s.anchor;
     float tc = -dot(f, r.dir);
     vec3 fs = f + tc * r.dir;
-    vec3 ad = s.a * r.dir;
+    vec3 ad = a * r.dir;
     vec2 p0, p1;
-    quadratic_region(dot(r.dir, ad), dot(r.dir, s.a * fs + s.q), dot(fs, s.a * fs) + 2.0 * dot(s.q, fs) + s.k,
+    quadratic_region(dot(r.dir, ad), dot(r.dir, a * fs + s.q), dot(fs, a * fs) + 2.0 * dot(s.q, fs) + s.k,
                      p0, p1);
     vec3 n[3];
     vec3 w;
@@ -81,8 +65,8 @@ Hits hits_quadric(Ray r, Quadric s) {
     if (!slabs3(fs, r.dir, n, -w, w, clip, c0, c1)) return hs;
     vec2 pieces[2] = vec2[2](p0, p1);
     for (int i = 0; i < 2; ++i) {
-        vec3 g0 = normalize(s.a * (fs + pieces[i].x * r.dir) + s.q);
-        vec3 g1 = normalize(s.a * (fs + pieces[i].y * r.dir) + s.q);
+        vec3 g0 = normalize(a * (fs + pieces[i].x * r.dir) + s.q);
+        vec3 g1 = normalize(a * (fs + pieces[i].y * r.dir) + s.q);
         add_clipped_piece(hs, pieces[i], g0, g1, clip, c0, c1, s.capped);
     }
     hits_shift(hs, tc);

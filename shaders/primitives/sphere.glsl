@@ -5,15 +5,7 @@
 #include <common/hit.glsl>
 #include <common/primitive.glsl>
 
-struct Sphere {
-    vec3 center;        // view space
-    float radius;
-};
-
-// The generic parameter layout (a CSG leaf): (centre, radius).
-Sphere unpack_sphere(vec4 p[PRIM_VEC4S]) {
-    return Sphere(p[0].xyz, p[0].w);
-}
+#include <layout/sphere.glsl>
 
 // Both roots of |o + t d - c| = r, t0 <= t1. False on a miss.
 // Discriminant from the closest-approach vector (Ray Tracing Gems ch. 7),

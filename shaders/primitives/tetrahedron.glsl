@@ -3,18 +3,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Tetrahedron {
-    vec3 vertex[4];     // view space, positively oriented
-    vec4 plane[4];      // outward unit normal, offset: inside where dot(n, x - ref) <= w
-    vec3 incenter;      // centre of the inscribed sphere (for the bound's margin)
-    float inradius;
-    vec3 ref;           // the view's reference point (the eye, or a far object's anchor; see slab_hits)
-};
-
-Tetrahedron unpack_tetrahedron(vec4 p[PRIM_VEC4S]) {
-    return Tetrahedron(vec3[4](p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz), vec4[4](p[4], p[5], p[6], p[7]),
-                       vec3(p[0].w, p[1].w, p[2].w), p[3].w, p[8].xyz);
-}
+#include <layout/tetrahedron.glsl>
 
 // Which faces the line passes through is decided from the vertices (the
 // watertight triangle test), where it meets them from the planes (offsets

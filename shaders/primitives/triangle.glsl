@@ -5,16 +5,7 @@
 #include <common/primitive.glsl>
 #include <common/bounds.glsl>
 
-struct Triangle {
-    vec3 v0;            // view space, counter-clockwise seen from the normal's side
-    vec3 v1;
-    vec3 v2;
-    vec3 normal;        // unit, formed in float64 (float32's cross product of a sliver's edges is off by percents)
-};
-
-Triangle unpack_triangle(vec4 p[PRIM_VEC4S]) {
-    return Triangle(p[0].xyz, p[1].xyz, p[2].xyz, p[3].xyz);
-}
+#include <layout/triangle.glsl>
 
 bool intersect_triangle(Ray r, Triangle tri, vec2 t_range, out Hit h) {
     h = Hit(0.0, tri.normal);

@@ -1,13 +1,15 @@
-"""Small scenes built in code for the tests."""
+"""Small scenes built in code, and scene-file snippets with the error they raise."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import trimesh
 
 from gpuobjects import Camera, Material, Mesh, Sphere, SphereSet
+from gpuobjects.errors import InputError
 from gpuobjects.lighting import Light
-from gpuobjects.scene import Scene
+from gpuobjects.scene import Scene, load_scene, parse_scene
 
 LIGHTS = (
     Light("ambient", intensity=0.1),
@@ -16,6 +18,19 @@ LIGHTS = (
 )
 RED = Material("red", (0.9, 0.2, 0.15), 0.5, 40.0)
 GREY = Material("grey", (0.5, 0.5, 0.55), 0.1, 8.0)
+
+CAMERA = """
+[camera]
+eye = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+resolution = [64, 48]
+"""
+SPHERE = """
+[[object]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+"""
 
 
 def plane_mesh(size=4.0, height=0.0, material=GREY, offset=(0.0, 0.0, 0.0)) -> Mesh:
@@ -43,4 +58,23 @@ def sphere(center, radius, material=RED) -> Sphere:
     return Sphere.make(center, radius, material)
 
 
-__all__ = ["Camera", "GREY", "LIGHTS", "RED", "SphereSet", "box_mesh", "plane_mesh", "scene", "sphere"]
+def error_of(text, tmp_path=None) -> InputError:
+    """The InputError a scene text raises (read from ``tmp_path/bad.toml`` when given)."""
+    path = (tmp_path / "bad.toml") if tmp_path else None
+    with pytest.raises(InputError) as info:
+        if path is not None:
+            path.write_text(text)
+            load_scene(path)
+        else:
+            parse_scene(text, "bad.toml")
+    return info.value
+
+
+def error_of_file(path) -> InputError:
+    with pytest.raises(InputError) as info:
+        load_scene(path)
+    return info.value
+
+
+__all__ = ["CAMERA", "Camera", "GREY", "LIGHTS", "RED", "SPHERE", "SphereSet", "box_mesh", "error_of", "error_of_file",
+           "plane_mesh", "scene", "sphere"]

@@ -1,0 +1,225 @@
+"""What every pass draws with: one :class:`Device` (the GL context, the GL calls
+moderngl lacks, the program cache, the context's :class:`Limits` and the
+frozen options of the passes), and the :class:`Buffers` a pass owns.
+
+Options are frozen dataclasses passed to the renderer (``Renderer(splat=
+SplatOptions(...))``); tests vary a pass by passing them, never by patching
+a class (docs/architecture.md, "Passes").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from .context import RawGL
+from .shaders import ProgramCache
+
+SPHERE_PATHS = ("auto", "quads", "points", "splat")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What this GL context can hold, read from it once (:meth:`read`).
+
+    version : GL version code (330, 450, ...)
+    storage_block : GL_MAX_SHADER_STORAGE_BLOCK_SIZE, bytes (0 without GL 4.3)
+    max_texture : GL_MAX_TEXTURE_SIZE
+    max_viewport : GL_MAX_VIEWPORT_DIMS
+    max_point_size : the largest point size (GL_POINT_SIZE_RANGE)
+    max_samples : GL_MAX_SAMPLES
+    clip_control : glClipControl (GL 4.5 or ARB_clip_control)
+    renderer : GL_RENDERER
+    memory : a stand-in for the memory available to GL buffers, (bytes, source), or None to
+        ask the driver each time (:meth:`Device.available_memory`)
+    """
+
+    version: int
+    storage_block: int
+    max_texture: int
+    max_viewport: tuple[int, int]
+    max_point_size: float
+    max_samples: int
+    clip_control: bool
+    renderer: str
+    memory: tuple[int, str] | None = None
+
+    @classmethod
+    def read(cls, ctx: moderngl.Context, raw: RawGL) -> "Limits":
+        info = ctx.info
+        return cls(version=ctx.version_code, storage_block=raw.storage_block_limit(),
+                   max_texture=int(info["GL_MAX_TEXTURE_SIZE"]),
+                   max_viewport=tuple(int(v) for v in info["GL_MAX_VIEWPORT_DIMS"]),
+                   max_point_size=float(info["GL_POINT_SIZE_RANGE"][1]), max_samples=int(info["GL_MAX_SAMPLES"]),
+                   clip_control=raw.has_clip_control, renderer=info.get("GL_RENDERER", "unknown"))
+
+    @property
+    def has_compute(self) -> bool:
+        """Compute shaders and storage buffers (GL 4.3)."""
+        return self.version >= 430
+
+    @property
+    def max_resolution(self) -> int:
+        """The largest frame side (texture and viewport limits)."""
+        return min(self.max_texture, *self.max_viewport)
+
+
+@dataclass(frozen=True)
+class SplatOptions:
+    """How the compute splat path of a sphere set works (:class:`~gpuobjects.gl.sphere_splat.SplatPath`).
+    Every choice leaves the frame the same (tests/test_spheres.py holds them to it);
+    the defaults are the measured fastest (docs/performance.md)."""
+
+    cell_spheres: int = 256
+    """About this many spheres per cell of the grid that orders the work."""
+    big_capacity: int = 1 << 20
+    """Wide spheres listed for the quads, 4 bytes each; beyond them, the frame is drawn by quads as well."""
+    phases: tuple[float, ...] = (0.0, 1.0 / 16.0, 0.25, 0.5, 1.0)
+    """Fractions of the work groups (nearest cells first) after which the tiles' farthest depths
+    are gathered, and the groups after that skip the spheres those tiles already hide."""
+    phases_thin: tuple[float, ...] = (0.0, 0.25, 1.0)
+    """The phases of a set whose spheres' projected area is under ``cull_overdraw`` times its
+    screen rectangle: little of it can be hidden, and each phase costs a pass over the tiles."""
+    cull_overdraw: float = 6.0
+    two_phase: bool = True
+    """Dense sets drawn by one window: the spheres the last frame of the same size showed are
+    cast first, unculled, and the rest after them against the tiles they leave."""
+    compact: bool = True
+    """Each culled phase in two dispatches: the cull lists the spheres it leaves, and the second
+    casts them 64 to a work group (``SPLAT_COMPACT``)."""
+    compact_pixels: float = 12.0
+    """Compaction and the two phases only where a sphere covers this many pixels on average:
+    measured, the molecule's 124 and 99,130 spheres' 60 gain a third of the frame; the
+    million's 3 and the bunny's 16 (not dense) lose time to the extra passes."""
+    survivor_capacity: int = 1 << 20
+    """Entries of the cull's list (4 bytes each); a survivor beyond them is cast by the cull's dispatch."""
+    group_cull: bool = True
+    """Before each phase, its work groups culled whole by their bounding spheres."""
+    tie_capacity: int = 4096
+    """Ties settled per frame by their own pass, 16 bytes each; beyond them, the whole frame goes
+    through the repair."""
+    max_side: float = 32.0
+    """Spheres wider than this many pixels go to the instanced quads."""
+    mark_every_pixel: bool = False
+    """Tests: the resolve marks every pixel, so that all go through the repair and its draw."""
+    late_stores: bool = False
+    """Tests: the depth pass stores every sphere's index at every pixel it hits (but ties), as if
+    each store had landed last after a lost race; the resolve must mark every pixel left with a
+    wrong index."""
+
+
+@dataclass(frozen=True)
+class PointsOptions:
+    """How the points path of a sphere set works (:class:`~gpuobjects.gl.sphere_pass.SpherePass`)."""
+
+    skip_point_groups: bool = True
+    """The quads leave out the work groups whose spheres are all surely points (their vertices
+    would only cull themselves), in at most ``max_quad_runs`` draws."""
+    max_quad_runs: int = 64
+    half: str | None = None
+    """Tests: ``"points"`` or ``"quads"``, the points path draws that half of its set alone."""
+
+
+@dataclass(frozen=True)
+class PassOptions:
+    """The options of every pass, one object (:attr:`Device.options`).
+
+    ``sphere_path``: how sphere sets are drawn (``auto``: splat from
+    ``splat_min_spheres`` where the context has GL 4.3 and its storage blocks
+    hold a window of ``splat_min_block`` bytes, else points from
+    ``points_min_spheres``, else quads)."""
+
+    sphere_path: str = "auto"
+    splat: SplatOptions = field(default_factory=SplatOptions)
+    points: PointsOptions = field(default_factory=PointsOptions)
+    splat_min_spheres: int = 4096
+    """Below this many spheres ``auto`` takes points even where the splat path runs: the splat
+    path's clears, phases and full-screen resolve cost 10 to 18 ms a 512 x 512 frame on llvmpipe
+    even for a few spheres, and points drew 1,024 to 4,096 spheres of a few pixels 1.6 to 4.3
+    times faster (docs/performance.md)."""
+    splat_min_block: int = 16 * 128
+    """The splat path binds a set in windows of at least 128 spheres."""
+    points_min_spheres: int = 64
+    """Below this many spheres, ``auto`` draws quads: the points path's second program and draw
+    (the quads for the spheres it leaves) cost more than its points save."""
+    conservative_depth: bool = True
+    """The sphere quads declare ``depth_less`` (GLSL 4.20, reversed Z) so the GPU keeps early depth tests."""
+
+    def __post_init__(self):
+        if self.sphere_path not in SPHERE_PATHS:
+            raise ValueError(f"sphere_path must be one of {SPHERE_PATHS}, got {self.sphere_path!r}")
+
+
+class Device:
+    """The context every pass draws with (see the module)."""
+
+    def __init__(self, ctx: moderngl.Context, raw: RawGL, programs: ProgramCache, limits: Limits,
+                 options: PassOptions):
+        self.ctx = ctx
+        self.raw = raw
+        self.programs = programs
+        self.limits = limits
+        self.options = options
+
+    def available_memory(self) -> tuple[int, str] | None:
+        """(bytes, source) free for GL buffers now, None where the driver does not say."""
+        return self.limits.memory if self.limits.memory is not None else self.raw.available_memory()
+
+
+class Buffers:
+    """The GL buffers one pass allocated, for its memory accounting and release."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.all: list[moderngl.Buffer] = []
+        self.upload_bytes = 0
+
+    def upload(self, data: np.ndarray) -> moderngl.Buffer:
+        buf = self.ctx.buffer(np.ascontiguousarray(data).tobytes())
+        self.all.append(buf)
+        self.upload_bytes += buf.size
+        return buf
+
+    def reserve(self, size: int) -> moderngl.Buffer:
+        buf = self.ctx.buffer(reserve=size)
+        self.all.append(buf)
+        return buf
+
+    def memory_bytes(self) -> int:
+        return sum(b.size for b in self.all)
+
+    def __iter__(self):
+        return iter(list(self.all))
+
+    def __len__(self):
+        return len(self.all)
+
+    def release(self) -> None:
+        for b in self.all:
+            b.release()
+        self.all.clear()
+
+
+class VertexArrays:
+    """Vertex arrays made once per program (moderngl binds a program's attributes at creation)."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def get(self, program, *args, **kwargs) -> moderngl.VertexArray:
+        vao = self._vaos.get(id(program))
+        if vao is None:
+            vao = self._vaos[id(program)] = self.ctx.vertex_array(program.prog, *args, **kwargs)
+        return vao
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+
+
+__all__ = ["Buffers", "Device", "Limits", "PassOptions", "PointsOptions", "SPHERE_PATHS", "SplatOptions",
+           "VertexArrays"]

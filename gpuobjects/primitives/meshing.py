@@ -1,0 +1,192 @@
+"""What the kinds' mesh levels are made with, and how far a mesh is from its surface.
+
+The levels are made the way a user would make them: trimesh's own creators
+where they exist (icosphere and UV sphere, cylinder, revolution, box),
+subdivision of a coarse mesh where the shape is exact at its first level,
+marching cubes or squares of an implicit form (``skimage``) for clipped
+quadrics and conics (in their own modules), and fast-simplification for the
+decimated family. Every level is a ``(name, trimesh.Trimesh)`` pair with
+outward normals. The heavy libraries are imported where they are used, so
+that rendering never loads them.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .geometry import basis
+
+if TYPE_CHECKING:
+    import trimesh
+
+ICO_LEVELS = range(0, 9)
+"""Icosphere subdivisions of the sphere and ellipsoid levels: 20 ... 1,310,720 triangles."""
+SECTIONS = (4, 16, 64, 256, 1024, 4096, 16384, 65536, 262144)
+"""Facets around the circle of the axial and circle levels."""
+UV_RINGS = (4, 8, 16, 32, 64, 128, 256, 512)
+"""Latitude rings of the UV-sphere family (twice as many longitudes)."""
+SUBDIVISION_TARGET = 1.2e6
+"""Subdivide a coarse mesh until about this many triangles (at least five steps)."""
+
+
+def affine(axes, center) -> np.ndarray:
+    """The 4 x 4 ``world_from_unit`` of columns ``axes`` (3, 3) at ``center``."""
+    m = np.eye(4)
+    m[:3, :3] = axes
+    m[:3, 3] = center
+    return m
+
+
+def icosphere_subdivisions(segments: int) -> int:
+    """Subdivisions giving about ``segments`` edges around a great circle (5 * 2**s)."""
+    return int(np.clip(np.round(np.log2(max(segments, 5) / 5.0)), 0, 7))
+
+
+def subdivided(mesh: trimesh.Trimesh, steps: int) -> list[tuple[str, trimesh.Trimesh]]:
+    """``mesh`` and its ``steps`` successive midpoint subdivisions (exact for flat faces)."""
+    import trimesh
+
+    out = [("subdiv 0", mesh)]
+    v, f = mesh.vertices, mesh.faces
+    for s in range(1, steps + 1):
+        v, f = trimesh.remesh.subdivide(v, f)
+        out.append((f"subdiv {s}", trimesh.Trimesh(v, f, process=False)))
+    return out
+
+
+def subdivision_steps(triangles: int, target: float = SUBDIVISION_TARGET) -> int:
+    """Subdivisions (each x4 triangles) from ``triangles`` to about ``target``, at least five."""
+    return int(max(5, np.floor(np.log(target / max(triangles, 1)) / np.log(4.0))))
+
+
+def flat_levels(base: trimesh.Trimesh) -> list[tuple[str, trimesh.Trimesh]]:
+    """A flat-faced shape's levels: its exact mesh, subdivided to about a million triangles."""
+    return subdivided(base, subdivision_steps(len(base.faces)))
+
+
+def ellipsoid_levels(center, axes) -> list[tuple[str, trimesh.Trimesh]]:
+    """Icospheres through ``center + axes @ u``, ``|u| = 1``."""
+    import trimesh
+
+    m = affine(axes, center)
+    return [(f"icosphere {s}", trimesh.creation.icosphere(s, 1.0).apply_transform(m)) for s in ICO_LEVELS]
+
+
+def uv_levels(center, axes) -> list[tuple[str, trimesh.Trimesh]]:
+    """trimesh's UV spheres (latitude x longitude rings) through ``center + axes @ u``."""
+    import trimesh
+
+    m = affine(axes, center)
+    return [(f"uv {n}x{2 * n}", trimesh.creation.uv_sphere(1.0, count=[n, 2 * n]).apply_transform(m))
+            for n in UV_RINGS]
+
+
+def disk(center, radius, normal, n) -> trimesh.Trimesh:
+    """A regular ``n``-gon fan inscribed in the circle."""
+    import trimesh
+
+    e1, e2 = basis(normal / np.linalg.norm(normal))
+    ang = np.arange(n) * 2.0 * np.pi / n
+    ring = center + radius * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
+    verts = np.vstack([center, ring])
+    faces = np.stack([np.zeros(n, dtype=int), 1 + np.arange(n), 1 + (np.arange(n) + 1) % n], axis=1)
+    return trimesh.Trimesh(verts, faces, process=False)
+
+
+def decimation_levels(levels) -> list[tuple[str, trimesh.Trimesh]]:
+    """The densest of ``levels`` decimated by fast-simplification to the other
+    levels' triangle counts, then the densest itself (named "(source)")."""
+    import trimesh
+
+    import fast_simplification
+
+    densest = levels[-1][1]
+    out = []
+    for _, mesh in levels[:-1]:
+        ratio = 1.0 - len(mesh.faces) / len(densest.faces)
+        if ratio <= 0.0:
+            continue
+        v, f = fast_simplification.simplify(densest.vertices.astype(np.float32), densest.faces.astype(np.int64),
+                                            target_reduction=float(ratio))
+        out.append((f"decimated to {len(f)}", trimesh.Trimesh(v.astype(np.float64), f, process=False)))
+    out.append((f"{levels[-1][0]} (source)", densest))
+    return out
+
+
+def pick_levels(obj, budgets) -> list[tuple[str, trimesh.Trimesh]]:
+    """Per triangle budget, the subdivision level of ``obj`` nearest it (on a log
+    scale), each level once, in the budgets' order (``zoom --levels``, ``view``)."""
+    levels = obj.mesh_levels()
+    chosen = {}
+    for budget in budgets:
+        name, mesh = min(levels, key=lambda lv: abs(np.log(len(lv[1].faces) / budget)))
+        chosen.setdefault(name, mesh)
+    return list(chosen.items())
+
+
+# -- how far a mesh is from the surface ------------------------------------------------
+def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
+    """(max, mean) two-sided distance between ``mesh`` and ``obj``'s surface, world
+    units: mesh vertices and face centres to the surface (``obj.distance``), and
+    twin hits of 4096 random rays to the mesh (:func:`distance_to_mesh`)."""
+    rng = np.random.default_rng(seed)
+    pts = np.vstack([mesh.vertices, mesh.triangles_center])
+    if len(pts) > samples:
+        pts = pts[rng.choice(len(pts), samples, replace=False)]
+    d_mesh = obj.distance(pts)
+    lo, hi = obj.bounds()
+    center, radius = 0.5 * (lo + hi), 0.5 * np.linalg.norm(hi - lo)
+    d = rng.normal(size=(4096, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    o = center - 3.0 * radius * d + 0.6 * radius * rng.uniform(-1, 1, (4096, 3))
+    t, _, _ = obj.first_hit(o, d, np.zeros(len(o)), np.full(len(o), 10.0 * radius))
+    hit = np.isfinite(t)
+    d_true = np.zeros(0)
+    if hit.any():
+        d_true = distance_to_mesh(mesh, (o[hit] + t[hit, None] * d[hit])[:2000])
+    both = np.concatenate([d_mesh[np.isfinite(d_mesh)], d_true])
+    return float(both.max()), float(both.mean())
+
+
+def distance_to_mesh(mesh, points, k=24, samples=200_000, seed=0) -> np.ndarray:
+    """Distance from points to a triangle mesh: the exact point-triangle
+    distance to the candidate triangles under the k nearest of ``samples``
+    (at least 40 per triangle) area-weighted surface samples, their edge
+    neighbours, and under the k nearest triangle centres
+    (scipy's KD-tree; long thin triangles such as a cylinder's sides and a
+    fan's spokes are found by their samples, not their centres)."""
+    import trimesh
+
+    from scipy.spatial import cKDTree
+
+    samples = int(min(max(samples, 40 * len(mesh.faces)), 4_000_000))
+    pts, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
+    k1 = min(k, len(pts))
+    k2 = min(k, len(mesh.faces))
+    _, a = cKDTree(pts).query(points, k=k1)
+    _, b = cKDTree(mesh.triangles_center).query(points, k=k2)
+    cand = np.hstack([np.asarray(faces)[np.asarray(a).reshape(len(points), k1)],
+                      np.asarray(b).reshape(len(points), k2)])
+    # and the faces sharing an edge with a candidate (a point over a quad's
+    # diagonal has its samples on the other half)
+    pairs = np.asarray(mesh.face_adjacency)
+    if len(pairs):
+        both = np.vstack([pairs, pairs[:, ::-1]])
+        both = both[np.argsort(both[:, 0], kind="stable")]
+        first = np.searchsorted(both[:, 0], both[:, 0])
+        slot = np.arange(len(both)) - first
+        keep = slot < 3
+        neighbours = np.tile(np.arange(len(mesh.faces))[:, None], (1, 3))
+        neighbours[both[keep, 0], slot[keep]] = both[keep, 1]
+        cand = np.hstack([cand, neighbours[cand].reshape(len(points), -1)])
+    tri = mesh.triangles[cand].reshape(-1, 3, 3)
+    rep = np.repeat(points, cand.shape[1], axis=0)
+    closest = trimesh.triangles.closest_point(tri, rep)
+    return np.linalg.norm(closest - rep, axis=1).reshape(len(points), -1).min(axis=1)
+
+
+__all__ = ["ICO_LEVELS", "SECTIONS", "UV_RINGS", "affine", "decimation_levels", "disk", "distance_to_mesh",
+           "ellipsoid_levels", "flat_levels", "geometric_error", "icosphere_subdivisions", "pick_levels",
+           "subdivided", "subdivision_steps", "uv_levels"]
