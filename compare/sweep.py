@@ -2,7 +2,7 @@
 procedural path and by every mesh level, at every zoom, measured against
 the float64 twin, with what each path costs.
 
-Rows (one per object, path, level, zoom) hold DESIGN.md's columns:
+Rows (one per object, path, level, zoom) hold these columns (docs/compare.md):
 
 * ``silhouette_err_px`` (max) and ``silhouette_err_px_mean``: over the pixels
   whose coverage differs from the twin's, the distance from the pixel's

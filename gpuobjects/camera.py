@@ -1,6 +1,6 @@
 """The camera: float64 matrices on the CPU, camera-relative data for the GPU.
 
-Conventions (DESIGN.md):
+Conventions (docs/architecture.md, "The frame contract"):
 
 * view space: eye at the origin, looking down -z, +y up; the *view depth* of a
   point is ``d = -z_view`` (positive in front of the camera, world units);

@@ -1,7 +1,7 @@
 """The float64 reference caster: the oracle of the tests and of ``compare``.
 
 :func:`render_reference` casts the same primary rays as the GPU (pixel
-centres, DESIGN.md) in float64 world space through every object's twin,
+centres, docs/architecture.md) in float64 world space through every object's twin,
 keeps per pixel the nearest hit whose view depth lies in [near, far] (the
 rule the GPU passes follow: a surface cut by the near plane shows what lies
 behind the cut, as a rasterised mesh does), and shades it with the twin of

@@ -14,7 +14,7 @@ from .context import RawGL
 
 @dataclass
 class Frame:
-    """One rendered frame (DESIGN.md's frame contract), top row first.
+    """One rendered frame (the frame contract, docs/architecture.md), top row first.
 
     color : (H, W, 4) float32, linear RGBA; A = 1 where something was drawn
     depth : (H, W) float64, camera-space depth (world units along the viewing
