@@ -59,7 +59,8 @@ def _status(r) -> str:
 SHORT = {"reference": "ref.", "size 1e-6": "1e-6", "size 1e6": "1e6", "distance 1e6": "dist. 1e6",
          "offset 1e7": "offset 1e7", "near/far 1e7": "n/f 1e7", "near/far 1e7 far": "n/f 1e7 far",
          "grazing": "grazing", "inside": "inside", "on surface": "on surf.", "near plane": "near cut",
-         "ortho huge": "ortho 3e6", "ortho near/far 1e7": "ortho n/f", "degenerate": "degen."}
+         "ortho huge": "ortho 3e6", "ortho near/far 1e7": "ortho n/f", "degenerate": "degen.",
+         "zoom 1e5": "zoom 1e5", "zoom 1e6": "zoom 1e6", "zoom 1e7": "zoom 1e7", "ortho zoom 1e7": "ortho z 1e7"}
 
 
 def pivot(rows) -> str:

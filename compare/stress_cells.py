@@ -40,7 +40,14 @@ EXTREMES = {
     "ortho huge": "orthographic, view height 3e6, near/far 1e7",
     "ortho near/far 1e7": "orthographic, near 1e-3, far 1e4, a mesh plane through the object",
     "degenerate": "near-degenerate shape (see the cell's note)",
+    "zoom 1e5": "1e5x zoom into a silhouette point (fov 40 / 1e5 degrees)",
+    "zoom 1e6": "1e6x zoom into a silhouette point",
+    "zoom 1e7": "1e7x zoom into a silhouette point",
+    "ortho zoom 1e7": "orthographic, 1e7x zoom (height / 1e7) into a silhouette point",
 }
+ZOOM_ANGLE = 37.0
+"""Degrees, about the object's projected centre, of the silhouette point the zoom cells zoom
+into: a generic one (not a symmetry axis' end, where mesh levels put vertices)."""
 
 DEGENERATE = {kind.TYPE: kind.DEGENERATE for kind in KIND_CLASSES if kind.DEGENERATE}
 """What each kind's near-degenerate example is (its ``DEGENERATE``)."""
@@ -184,6 +191,16 @@ def cell(kind: str, extreme: str, resolution: int = 128) -> Cell:
         cam = Camera(c + 2.6 * rho * VIEW, c, projection="orthographic", view_height=2.2 * rho,
                      near=1e-3, far=1e4, resolution=res)
         return Cell(kind, extreme, scene(cam, obj, plane_mesh(c, 1.2 * rho)))
+    if extreme.startswith(("zoom ", "ortho zoom ")):
+        obj = make()
+        c, rho = _frame(obj)
+        if extreme.startswith("ortho"):
+            cam = Camera(c + 3.2 * rho * VIEW, c, projection="orthographic", view_height=2.6 * rho, near=0.01 * rho,
+                         far=10.0 * rho, resolution=res)
+        else:
+            cam = Camera(c + 3.2 * rho * VIEW, c, fov_y=40.0, near=0.01 * rho, far=10.0 * rho, resolution=res)
+        point = silhouette_point(scene(cam, obj), cam, angle=ZOOM_ANGLE)
+        return Cell(kind, extreme, scene(zoomed(cam, point, float(extreme.split()[-1])), obj))
     if extreme == "degenerate":
         if kind not in DEGENERATE:
             return Cell(kind, extreme, None, "no degenerate form")

@@ -124,9 +124,14 @@ def silhouette_point(scene, camera, angle=None) -> np.ndarray:
 
 
 def zoomed(camera: Camera, point, zoom: float) -> Camera:
-    """The camera turned to ``point`` with its view narrowed ``zoom`` times."""
+    """The camera aimed at ``point`` with its view narrowed ``zoom`` times: a perspective one
+    turned to it from where it stands (the ray through a silhouette point stays tangent), an
+    orthographic one moved across its view to it (its rays keep their direction, which decides
+    its silhouette)."""
     if camera.orthographic:
-        return replace(camera, target=np.asarray(point), view_height=camera.view_height / zoom)
+        point = np.asarray(point, dtype=np.float64)
+        return replace(camera, eye=camera.eye + (point - camera.target), target=point,
+                       view_height=camera.view_height / zoom)
     fov = 2.0 * np.degrees(np.arctan(np.tan(np.radians(camera.fov_y) / 2.0) / zoom))
     return replace(camera, target=np.asarray(point), fov_y=fov)
 
@@ -143,6 +148,8 @@ def object_rows(renderer, scene, obj, settings: Settings, progress=None, levels=
     camera = scene.camera.with_resolution(*settings.resolution)
     alone = replace(scene, objects=(obj,), camera=camera)
     point = silhouette_point(alone, camera)
+    deepest = zoomed(camera, point, max(settings.zooms))
+    renderer.check_limits(alone.with_camera(deepest), deepest)      # a zoom beyond float64: refused before work
     levels = object_levels(obj, settings) if levels is None else levels
     base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
     rows = []

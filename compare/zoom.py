@@ -119,6 +119,8 @@ def run(renderer, scene, out_dir: Path, settings: ZoomSettings, progress=None) -
     camera = scene.camera
     alone = replace(scene, objects=(obj,))
     point = zoom_point(alone, camera, settings.at)
+    deepest = zoomed(camera, point, max(settings.zooms))
+    renderer.check_limits(alone.with_camera(deepest), deepest)      # a zoom beyond float64: refused before work
     levels = [(name, len(mesh.faces), Mesh.from_level(mesh, obj.surface_material, name))
               for name, mesh in pick_levels(obj, settings.levels)]
     base = renderer.render(alone, camera)

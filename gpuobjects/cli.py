@@ -95,6 +95,8 @@ def cmd_bench(args) -> int:
         "upload_bytes": gpu_scene.upload_bytes(),
         "depth_mode": renderer.depth_mode,
         "sphere_paths": sorted({p.path for p in gpu_scene.passes if hasattr(p, "path")}),
+        "precisions": [{"object": p.object_id - 1, "type": p.obj.TYPE, "precision": p.precision}
+                       for p in gpu_scene.passes if hasattr(p, "precision")],
         "renderer": renderer.gl_renderer,
         "objects": scene.count_by_type(),
     }
@@ -174,12 +176,15 @@ def cmd_zoom(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from .viewer import Viewer
+    from .viewer import Viewer, zoom_by
 
     if args.frames is not None and args.frames < 1:
         raise InputError("--frames must be >= 1")
+    if not (args.zoom >= 1.0 and math.isfinite(args.zoom)):
+        raise InputError(f"--zoom must be a finite factor >= 1, got {args.zoom:g}")
     levels = _triangle_budgets(args.levels)
     scene, camera = _scene_and_camera(args)
+    camera = zoom_by(camera, args.zoom)
     viewer = Viewer(scene, camera, levels, show=args.show)
     viewer.run(frames=args.frames, screenshot=args.screenshot)
     if args.screenshot:
@@ -317,6 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
     scene_args(view)
     view.add_argument("--levels", default="100,500,2000,30000", help="mesh levels to switch between (triangle budgets)")
     view.add_argument("--show", type=int, default=0, help="start on path N: 0 procedural, 1.. the mesh levels")
+    view.add_argument("--zoom", type=float, default=1.0, help="start with the view narrowed this many times about "
+                                                               "its centre (Shift + wheel, Z and X zoom in the window)")
     view.add_argument("--frames", type=int, help="draw N frames, then stop (for scripts)")
     view.add_argument("--screenshot", help="after the frames, save the window's pixels to this PNG")
     view.set_defaults(func=cmd_view)

@@ -1,7 +1,9 @@
 """``gpuobjects view``: an interactive window (glfw) on a scene.
 
 Mouse: left drag orbits about the target, right (or middle) drag pans,
-the wheel dollies. Keys: ``P`` the procedural path, ``M``/``N`` the next /
+the wheel dollies, Shift + wheel zooms (the field of view narrowed; ``Z`` and
+``X`` zoom in and out tenfold, to 1e7x and beyond, the procedural path exact
+throughout: gpuobjects/precision.py). Keys: ``P`` the procedural path, ``M``/``N`` the next /
 previous mesh level of the first GPU Object (its subdivision family, as
 ``zoom --levels`` picks them), ``S`` a screenshot (``gpuobjects_view_N.png``
 in the working folder), ``Q`` or Esc quits. The readout (on the picture and
@@ -69,6 +71,20 @@ def dolly(camera: Camera, steps: float) -> Camera:
     return replace(camera, eye=camera.target + (camera.eye - camera.target) * factor)
 
 
+def zoom(camera: Camera, steps: float) -> Camera:
+    """Narrow the view by 10 % a step (``steps`` > 0), about its centre (:func:`zoom_by`)."""
+    return zoom_by(camera, 0.9 ** -steps)
+
+
+def zoom_by(camera: Camera, factor: float) -> Camera:
+    """The view narrowed ``factor`` times about its centre: the field of view (perspective) or
+    the view height (orthographic). The eye stays, so a zoom into a silhouette keeps it one."""
+    if camera.orthographic:
+        return replace(camera, view_height=camera.view_height / factor)
+    fov = 2.0 * np.degrees(np.arctan(np.tan(np.radians(camera.fov_y) / 2.0) / factor))
+    return replace(camera, fov_y=fov)
+
+
 def pixel_size(camera: Camera, point) -> float:
     """World size of a pixel at ``point``."""
     if camera.orthographic:
@@ -91,11 +107,17 @@ class Viewer:
         self.glfw = glfw
         if not glfw.init():
             raise InputError(NO_DISPLAY.format(why=f"glfw cannot open {os.environ.get('DISPLAY', 'the display')}"))
-        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
-        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
-        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
-        glfw.window_hint(glfw.RESIZABLE, False)
-        self.window = glfw.create_window(camera.width, camera.height, "gpuobjects view", None, None)
+        # The newest core context the display gives (4.5 has clip control, 4.1 doubles for deep
+        # zooms), down to the 3.3 floor.
+        self.window = None
+        for major, minor in ((4, 5), (4, 1), (3, 3)):
+            glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, major)
+            glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, minor)
+            glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+            glfw.window_hint(glfw.RESIZABLE, False)
+            self.window = glfw.create_window(camera.width, camera.height, "gpuobjects view", None, None)
+            if self.window:
+                break
         if not self.window:
             glfw.terminate()
             raise InputError(NO_DISPLAY.format(why="the window could not be created (OpenGL 3.3 core)"))
@@ -109,6 +131,7 @@ class Viewer:
             glfw.terminate()
             raise
         self.camera = camera
+        self.start = camera
         self.paths = self._paths(scene, levels)
         if not 0 <= show < len(self.paths):
             raise InputError(f"--show must be 0 (procedural) to {len(self.paths) - 1} (the mesh levels), got {show}")
@@ -163,8 +186,16 @@ class Viewer:
             estimate = "0 px (exact)"
         else:
             estimate = f"{err / pixel_size(self.camera, self.subject_point):.3g} px"
+        precision = next((p.precision for p in self._gpu(self.current).passes if hasattr(p, "precision")), None)
         return (f"{label} | {self.fps:.1f} fps | {triangles:,} triangles | {memory / 1e6:.2f} MB | "
-                f"silhouette error ~ {estimate}")
+                f"silhouette error ~ {estimate} | zoom {self.zoom_factor():.3g}x"
+                + (f" | {precision}" if precision else ""))
+
+    def zoom_factor(self) -> float:
+        """How many times narrower the view is than the one the viewer opened on."""
+        if self.camera.orthographic:
+            return self.start.view_height / self.camera.view_height
+        return float(np.tan(np.radians(self.start.fov_y) / 2.0) / np.tan(np.radians(self.camera.fov_y) / 2.0))
 
     # -- drawing --------------------------------------------------------------------
     def draw(self, overlay: bool = True) -> None:
@@ -215,7 +246,20 @@ class Viewer:
         self._drag = (button, (x, y))
 
     def _on_scroll(self, window, dx, dy):
-        self.camera = dolly(self.camera, dy)
+        """The wheel dollies; with Shift it zooms (the view narrowed, to 1e7x and beyond: the
+        procedural path stays exact, gpuobjects/precision.py). A step past what float64 holds
+        is not taken."""
+        shift = self.glfw.get_key(window, self.glfw.KEY_LEFT_SHIFT) == self.glfw.PRESS or \
+            self.glfw.get_key(window, self.glfw.KEY_RIGHT_SHIFT) == self.glfw.PRESS
+        self.step(zoom(self.camera, dy) if shift else dolly(self.camera, dy))
+
+    def step(self, camera: Camera) -> None:
+        """Move to ``camera`` unless its view is narrower than float64 holds for the scene."""
+        try:
+            self.renderer.check_limits(self.paths[0][1], camera)
+        except InputError:
+            return
+        self.camera = camera
 
     def _on_key(self, window, key, scancode, action, mods):
         glfw = self.glfw
@@ -232,6 +276,8 @@ class Viewer:
         elif key == glfw.KEY_S:
             self.shots += 1
             self.screenshot(f"gpuobjects_view_{self.shots}.png")
+        elif key in (glfw.KEY_Z, glfw.KEY_X):            # zoom in / out by a factor of 10
+            self.step(zoom(self.camera, (1.0 if key == glfw.KEY_Z else -1.0) * np.log(10.0) / -np.log(0.9)))
 
     # -- the loop -------------------------------------------------------------------
     def run(self, frames: int | None = None, screenshot=None) -> None:

@@ -168,28 +168,31 @@ def _random_values(layout, rng):
 
 
 @pytest.mark.gl
+@pytest.mark.parametrize("precise", [False, True], ids=["float", "double"])
 @pytest.mark.parametrize("kind", PRIMITIVES, ids=lambda k: k.TYPE)
-def test_layout_round_trips_through_the_generated_glsl(renderer, kind):
+def test_layout_round_trips_through_the_generated_glsl(renderer, kind, precise):
     """Values packed in Python, unpacked by the generated GLSL and packed back on the GPU
-    (shaders/tests/layout_roundtrip.comp) come back bit for bit in every slot's place: the
-    packing and the GLSL side cannot drift."""
+    (shaders/tests/layout_roundtrip.comp) come back bit for bit in every slot's place, as
+    float32 and, in the double variant, as float64: the packing and the GLSL side cannot drift."""
     if not renderer.has_compute:
         pytest.skip("no GL 4.3: the round trip runs in a compute shader")
     layout = kind.LAYOUT
     packed = layout.pack(**_random_values(layout, np.random.default_rng(7)))
-    program = renderer.programs.compute("tests/layout_roundtrip.comp",
-                                        {"PRIM_UNPACK": f"unpack_{layout.name}", "PRIM_FLATTEN": f"flatten_{layout.name}"},
+    dtype = np.float64 if precise else np.float32
+    defines = {"PRIM_UNPACK": f"unpack_{layout.name}", "PRIM_FLATTEN": f"flatten_{layout.name}",
+               **({"PRECISE": None} if precise else {})}
+    program = renderer.programs.compute("tests/layout_roundtrip.comp", defines,
                                         chunks=(f"layout/{layout.name}_flatten.glsl",))
-    out = renderer.ctx.buffer(reserve=16 * PRIM_VEC4S)
+    out = renderer.ctx.buffer(reserve=PRIM_VEC4S * 4 * np.dtype(dtype).itemsize)
     try:
         out.bind_to_storage_buffer(0)
-        program.set(u_prim=packed)
+        program.set(**({"u_prim_d": packed} if precise else {"u_prim": packed.astype(np.float32)}))
         program.prog.run(1)
         renderer.ctx.memory_barrier()
-        back = np.frombuffer(out.read(), dtype=np.float32).reshape(PRIM_VEC4S, 4)
+        back = np.frombuffer(out.read(), dtype=dtype).reshape(PRIM_VEC4S, 4)
     finally:
         out.release()
-    np.testing.assert_array_equal(back, packed)
+    np.testing.assert_array_equal(back, packed.astype(dtype))
 
 
 # -- layers ------------------------------------------------------------------------------------------

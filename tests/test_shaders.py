@@ -19,16 +19,28 @@ def test_includes_resolve_once_with_line_mapping():
     assert src.origins[-1][0] == "passes/spheres.frag" and "primitives/sphere.glsl" in src.chunks
     assert src.chunks.count("common/camera.glsl") == 1
     assert src.text.count("struct Camera {") == 1
-    assert "bool intersect_sphere(Ray r, Sphere s, vec2 t_range, out Hit h)" in src.text
+    assert "bool intersect_sphere(RRay r, Sphere s, real2 t_range, out RHit h)" in src.text
+
+
+def _prefix_defines(source):
+    lines = source.text.splitlines()
+    return [line for line, (name, _) in zip(lines, source.origins)
+            if name == "<prefix>" and line.startswith("#define")]
 
 
 def test_prefix_holds_only_requested_defines():
     plain = ShaderLibrary().assemble("passes/mesh.frag", {"NUM_LIGHTS": 1})
-    prefix = [line for line in plain.text.splitlines() if line.startswith("#define")]
-    assert prefix == ["#define NUM_LIGHTS 1"]
+    assert _prefix_defines(plain) == ["#define NUM_LIGHTS 1"]
     ortho = ShaderLibrary().assemble("passes/mesh.frag", {"NUM_LIGHTS": 1, "ORTHOGRAPHIC": None})
-    assert [line for line in ortho.text.splitlines() if line.startswith("#define")] == [
-        "#define NUM_LIGHTS 1", "#define ORTHOGRAPHIC"]
+    assert _prefix_defines(ortho) == ["#define NUM_LIGHTS 1", "#define ORTHOGRAPHIC"]
+
+
+def test_float_frame_never_sees_double_types():
+    """Without PRECISE the assembled primitive shader is the float shader: no double anywhere."""
+    plain = ShaderLibrary().assemble("passes/primitive.frag", {"NUM_LIGHTS": 1, "KIND_SPHERE": None})
+    code = [line.split("//")[0] for line in plain.text.splitlines()]
+    assert not [line for line in code if "double" in line or "dvec" in line or "dmat" in line]
+    assert "#define real float" in code
 
 
 def test_unknown_chunk_fails_loudly(tmp_path):

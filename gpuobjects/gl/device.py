@@ -18,6 +18,7 @@ from .context import RawGL
 from .shaders import ProgramCache
 
 SPHERE_PATHS = ("auto", "quads", "points", "splat")
+PRECISIONS = ("auto", "float32", "double")
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,8 @@ class Limits:
     max_point_size : the largest point size (GL_POINT_SIZE_RANGE)
     max_samples : GL_MAX_SAMPLES
     clip_control : glClipControl (GL 4.5 or ARB_clip_control)
+    fp64 : double precision in shaders, with double vertex attributes (GL 4.1, or GL 4.0 with
+        ARB_vertex_attrib_64bit): the precise variant (gpuobjects/precision.py)
     renderer : GL_RENDERER
     memory : a stand-in for the memory available to GL buffers, (bytes, source), or None to
         ask the driver each time (:meth:`Device.available_memory`)
@@ -44,6 +47,7 @@ class Limits:
     max_samples: int
     clip_control: bool
     renderer: str
+    fp64: bool = False
     memory: tuple[int, str] | None = None
 
     @classmethod
@@ -53,7 +57,9 @@ class Limits:
                    max_texture=int(info["GL_MAX_TEXTURE_SIZE"]),
                    max_viewport=tuple(int(v) for v in info["GL_MAX_VIEWPORT_DIMS"]),
                    max_point_size=float(info["GL_POINT_SIZE_RANGE"][1]), max_samples=int(info["GL_MAX_SAMPLES"]),
-                   clip_control=raw.has_clip_control, renderer=info.get("GL_RENDERER", "unknown"))
+                   clip_control=raw.has_clip_control, renderer=info.get("GL_RENDERER", "unknown"),
+                   fp64=ctx.version_code >= 410 or (ctx.version_code >= 400 and
+                                                    "GL_ARB_vertex_attrib_64bit" in ctx.extensions))
 
     @property
     def has_compute(self) -> bool:
@@ -146,10 +152,15 @@ class PassOptions:
     (the quads for the spheres it leaves) cost more than its points save."""
     conservative_depth: bool = True
     """The sphere quads declare ``depth_less`` (GLSL 4.20, reversed Z) so the GPU keeps early depth tests."""
+    precision: str = "auto"
+    """``auto``: each object cast in float32 where that holds its silhouette, else in double
+    (:mod:`gpuobjects.precision`); ``float32`` or ``double``: every object so (measurements)."""
 
     def __post_init__(self):
         if self.sphere_path not in SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {SPHERE_PATHS}, got {self.sphere_path!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
 
 
 class Device:
@@ -221,5 +232,5 @@ class VertexArrays:
         self._vaos.clear()
 
 
-__all__ = ["Buffers", "Device", "Limits", "PassOptions", "PointsOptions", "SPHERE_PATHS", "SplatOptions",
+__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SPHERE_PATHS", "SplatOptions",
            "VertexArrays"]

@@ -14,11 +14,12 @@ import moderngl
 import numpy as np
 
 from ..lighting import Material
+from ..precision import DOUBLE, FLOAT32
 from ..primitives import Csg, Mesh, Primitive
 from ..primitives.base import ViewTransform
 from ..primitives.layout import PRIM_VEC4S
 from .device import Device, VertexArrays
-from .shaders import gl_matrix
+from .shaders import PRECISE_VERSION, gl_matrix
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
 
@@ -58,11 +59,29 @@ class MeshPass(Pass):
         vao.render(moderngl.TRIANGLES)
 
 
-def cast_uniforms(transform: ViewTransform) -> dict:
+def cast_uniforms(transform: ViewTransform, precise: bool = False) -> dict:
     """Where a ray-cast pass casts from (``ray_near`` in common/camera.glsl):
-    the eye, or for a far object each ray's point nearest its anchor."""
-    return {"u_cast_near": int(not transform.from_eye),
-            "u_anchor": tuple(map(float, transform.point(transform.anchor)))}
+    the eye, or for a far object each ray's point nearest its anchor (in float64
+    for the double variant)."""
+    anchor = transform.point(transform.anchor)
+    if precise:
+        return {"u_cast_near": int(not transform.from_eye), "u_anchor_d": anchor}
+    return {"u_cast_near": int(not transform.from_eye), "u_anchor": tuple(map(float, anchor))}
+
+
+PRECISE = {"PRECISE": None}
+"""The fragment stage's define of the double variant (common/real.glsl)."""
+BOUND_VIEWPORT = {"BOUND_VIEWPORT": None}
+"""Its vertex stage's: the viewport, scissored to the object's float64 rectangle."""
+
+
+def draw_scissored(ctx, rect, draw) -> None:
+    """``draw()`` within the pixel rectangle ``rect`` (None: the whole frame)."""
+    ctx.scissor = rect
+    try:
+        draw()
+    finally:
+        ctx.scissor = None
 
 
 class PrimitivePass(Pass):
@@ -79,6 +98,8 @@ class PrimitivePass(Pass):
         super().__init__(device, obj, object_id)
         self.chunks = (obj.shader_chunk,)
         self.prim_defines = obj.shader_defines()
+        self.precision = FLOAT32
+        """The precision the last frame cast it in (gpuobjects/precision.py; ``bench --json``)."""
 
     def program(self, view: View, material_defines=None, **extra):
         if material_defines is None:
@@ -88,10 +109,22 @@ class PrimitivePass(Pass):
 
     def draw(self, view: View, **extra_defines) -> None:
         defines, uniforms = material_setup(view, self.obj.material)
+        lo, hi = self.obj.bounds()
+        transform = view.transform.for_object(lo, hi)
+        params = self.obj.gpu_params(transform)
+        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
+            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+        if self.precision == DOUBLE:
+            program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **defines,
+                                                                     **extra_defines, **BOUND_VIEWPORT},
+                                        self.chunks, version=PRECISE_VERSION, fragment_defines=PRECISE)
+            program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
+                        u_prim_d=params, **cast_uniforms(transform, precise=True))
+            vao = self.vertex_array(program, [])
+            draw_scissored(self.ctx, view.screen_rect(lo, hi), lambda: vao.render(moderngl.TRIANGLES, vertices=3))
+            return
         program = self.program(view, defines, **extra_defines)
-        transform = view.transform.for_object(*self.obj.bounds())
-        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
-                    u_prim=self.obj.gpu_params(transform), **cast_uniforms(transform))
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_prim=params, **cast_uniforms(transform))
         vao = self.vertex_array(program, [])
         vao.render(moderngl.TRIANGLES, vertices=self.obj.bound_vertices)
 
@@ -107,9 +140,13 @@ class CsgPass(Pass):
     RAY_CAST = True
     BINDING = 0                         # uniform block binding point
 
+    BINDING_DOUBLE = 1                  # the leaves' rows in double (the precise variant)
+
     def __init__(self, device: Device, obj: Csg, object_id):
         super().__init__(device, obj, object_id)
         self.data = self.buffer(obj.gpu_rows(ViewTransform(np.eye(4))))
+        self.data_double = None         # made on the first frame that casts in double
+        self.precision = FLOAT32
         self.defines = obj.shader_defines()
         self.chunks = obj.shader_chunks
         self.box = obj.bound_box()
@@ -126,17 +163,36 @@ class CsgPass(Pass):
         if self.obj.empty:
             return
         defines, uniforms = material_setup(view, self.material_features)
-        program = self.programs.get(self.VERTEX, self.FRAGMENT,
-                                    {**view.defines, **self.defines, **defines, **extra_defines}, self.chunks)
-        transform = view.transform.for_object(*self.obj.box)
+        lo, hi = self.obj.box
+        transform = view.transform.for_object(lo, hi)
+        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
+            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] (csg)")
+        precise = self.precision == DOUBLE
         self.data.write(self.obj.gpu_rows(transform).tobytes())
         self.data.bind_to_uniform_block(self.BINDING)
+        if precise:
+            program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.defines, **defines,
+                                                                     **extra_defines, **BOUND_VIEWPORT},
+                                        self.chunks, version=PRECISE_VERSION, fragment_defines=PRECISE)
+            rows = self.obj.leaf_rows(transform)
+            if self.data_double is None:
+                self.data_double = self.buffers.reserve(rows.nbytes)
+            self.data_double.write(rows.tobytes())
+            self.data_double.bind_to_uniform_block(self.BINDING_DOUBLE)
+            program.prog["CsgDataD"].binding = self.BINDING_DOUBLE
+        else:
+            program = self.programs.get(self.VERTEX, self.FRAGMENT,
+                                        {**view.defines, **self.defines, **defines, **extra_defines}, self.chunks)
         program.prog["CsgData"].binding = self.BINDING
-        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
-                    u_prim=self.box.gpu_params(transform), u_csg_merge=self.obj.merge_window,
-                    **cast_uniforms(transform))
+        program.set(**view.uniforms, **(view.precise_uniforms if precise else {}), **uniforms,
+                    u_object_id=self.object_id, u_csg_merge=self.obj.merge_window,
+                    **({} if precise else {"u_prim": self.box.gpu_params(transform)}),
+                    **cast_uniforms(transform, precise))
         vao = self.vertex_array(program, [])
-        vao.render(moderngl.TRIANGLES, vertices=self.box.bound_vertices)
+        if precise:
+            draw_scissored(self.ctx, view.screen_rect(lo, hi), lambda: vao.render(moderngl.TRIANGLES, vertices=3))
+        else:
+            vao.render(moderngl.TRIANGLES, vertices=self.box.bound_vertices)
 
 
 class EnvironmentPass:

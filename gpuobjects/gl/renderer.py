@@ -8,6 +8,7 @@ from dataclasses import replace
 import moderngl
 import numpy as np
 
+from .. import precision
 from ..camera import Camera
 from ..errors import InputError
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
@@ -23,10 +24,13 @@ DEPTH_MODES = ("auto", "clip_control", "frag_depth")
 class GpuScene:
     """A scene's objects uploaded to the GPU: one pass per object, file order."""
 
-    def __init__(self, scene, passes, environment: EnvironmentPass | None = None):
+    def __init__(self, scene, passes, environment: EnvironmentPass | None = None, fp64: bool = False,
+                 precision: str = "auto"):
         self.scene = scene
         self.passes = passes
         self.environment = environment
+        self.fp64 = fp64
+        self.precision = precision
 
     def _all(self):
         return [*self.passes, *([self.environment] if self.environment else [])]
@@ -43,7 +47,8 @@ class GpuScene:
         lights unless ``lights`` are given)."""
         return View(camera, self.scene.lights if lights is None else lights, normals=normals,
                     mesh_writes_depth=mesh_writes_depth, background=self.scene.background,
-                    environment=self.environment, output_gamma=output_gamma)
+                    environment=self.environment, output_gamma=output_gamma, fp64=self.fp64,
+                    precision=self.precision)
 
     def release(self) -> None:
         for p in self._all():
@@ -69,6 +74,9 @@ class Renderer:
         How sphere sets are drawn (:meth:`SpherePass.path_for`, :class:`PassOptions`).
     splat, points : SplatOptions, PointsOptions
         The sphere paths' choices (tests vary them; the defaults are the measured fastest).
+    precision : {"auto", "float32", "double"}
+        ``auto`` casts each object in float32 where that holds its silhouette to 0.01 px and
+        in double where not (:mod:`gpuobjects.precision`); the others fix it (measurements).
     limits : Limits, optional
         This context's limits, as read from it by default; a stand-in (``dataclasses.replace``
         of :meth:`Limits.read`) shows what another machine's limits would do.
@@ -78,7 +86,7 @@ class Renderer:
 
     def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
                  sphere_path: str = "auto", splat: SplatOptions = SplatOptions(),
-                 points: PointsOptions = PointsOptions(), limits: Limits | None = None):
+                 points: PointsOptions = PointsOptions(), limits: Limits | None = None, precision: str = "auto"):
         if sphere_path not in self.SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {self.SPHERE_PATHS}, got {sphere_path!r}")
         if depth_mode not in DEPTH_MODES:
@@ -95,7 +103,7 @@ class Renderer:
             raise RuntimeError(f"the splat path needs GL 4.3; this context is {limits.version}")
         self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
         self.device = Device(self.ctx, self.raw, self.programs, limits,
-                             PassOptions(sphere_path=sphere_path, splat=splat, points=points))
+                             PassOptions(sphere_path=sphere_path, splat=splat, points=points, precision=precision))
         self._targets: dict[tuple, RenderTarget] = {}
 
     @property
@@ -115,7 +123,7 @@ class Renderer:
         options = self.device.options
         return Renderer(self.ctx, depth_mode=self.depth_mode, shader_root=self.programs.library.root,
                         sphere_path=options.sphere_path, splat=options.splat, points=options.points,
-                        limits=replace(self.limits, **changes))
+                        limits=replace(self.limits, **changes), precision=options.precision)
 
     def sphere_path_for(self, obj) -> str:
         """The path a sphere set is drawn by (see ``sphere_path``)."""
@@ -133,17 +141,22 @@ class Renderer:
     def check_limits(self, scene, camera: Camera | None = None) -> None:
         """Refuse, before any upload, what this context cannot hold: a frame beyond
         its size limit, an object its pass cannot hold (a storage-buffer limit too
-        small for the splat path's windows), buffers beyond the memory available.
+        small for the splat path's windows), a view narrowed beyond what float64
+        holds (or, without doubles, beyond float32), buffers beyond the memory available.
         Each :class:`InputError` gives the limit and the value asked."""
         camera = camera or scene.camera
         self._check_resolution(camera.width, camera.height, file=scene.path, where="camera")
         pixels = camera.width * camera.height
         need = pixels * (4 * 4 + 4 + 4)            # colour RGBA32F, ids, depth (normals add 16)
         largest = None
+        view_from_world = camera.view_from_world()
         for i, obj in enumerate(scene.objects):
             where = f"object[{i}] ({obj.TYPE})"
             try:
                 bytes_ = PASSES[obj.DRAWN_BY].memory_need(self.device, obj, camera, where)
+                if obj.GPU_OBJECT and self.device.options.precision == "auto":
+                    precision.choose(camera, view_from_world, *obj.bounds(), curvature=obj.curvature_radius(),
+                                     double_available=self.limits.fp64, where=where)
             except InputError as exc:
                 raise exc.located(file=scene.path) from None
             need += bytes_
@@ -171,7 +184,7 @@ class Renderer:
                                  f"of {limit} ({self.gl_renderer})", file=scene.environment.path, key="file")
             environment = EnvironmentPass(self.device, scene.environment)
         passes = [PASSES[obj.DRAWN_BY](self.device, obj, i + 1) for i, obj in enumerate(scene.objects)]
-        return GpuScene(scene, passes, environment)
+        return GpuScene(scene, passes, environment, fp64=self.limits.fp64, precision=self.device.options.precision)
 
     def max_resolution(self) -> int:
         """The largest frame side this context can render (texture and viewport limits)."""

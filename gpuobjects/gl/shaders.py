@@ -34,6 +34,8 @@ from ..resources import shader_dir
 GLSL_VERSION = "#version 330 core"
 COMPUTE_VERSION = "#version 430 core"
 """Compute shaders and the storage buffers of the sphere set's splat path (GL 4.3)."""
+PRECISE_VERSION = "#version 410 core"
+"""Programs that cast in double (``PRECISE``: doubles GL 4.0, double vertex attributes GL 4.1)."""
 _INCLUDE = re.compile(r'^\s*#\s*include\s+[<"]([^>"]+)[>"]\s*$')
 _DEFINE_NAME = re.compile(r"^[A-Z_][A-Z0-9_]*$")
 _DIRECTIVE = re.compile(r"^\s*#\s*(ifdef|ifndef|if|elif|else|endif|define|undef)\b\s*(.*?)\s*(//.*)?$")
@@ -207,12 +209,18 @@ class ProgramCache:
         return iter(list(self._programs.values()))
 
     def get(self, vertex: str, fragment: str, defines: dict | None = None,
-            chunks: tuple[str, ...] = (), version: str = GLSL_VERSION) -> "Program":
+            chunks: tuple[str, ...] = (), version: str = GLSL_VERSION,
+            fragment_defines: dict | None = None) -> "Program":
+        """The program of these entry points, leading chunks and defines; ``fragment_defines``
+        are added to the fragment stage's only (``PRECISE`` for a pass whose vertex stage
+        stays float)."""
         defines = dict(defines or {})
-        key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), version)
+        extra = dict(fragment_defines or {})
+        key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), version,
+               tuple(sorted((k, str(v)) for k, v in extra.items())))
         program = self._programs.get(key)
         if program is None:
-            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks), version)
+            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks), version, extra)
         return program
 
     def compute(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = ()) -> "Program":
@@ -229,16 +237,16 @@ class ProgramCache:
             program = self._programs[key] = Program(shader, source.text, key_defines=defines)
         return program
 
-    def _build(self, vertex, fragment, defines, chunks=(), version=GLSL_VERSION) -> "Program":
+    def _build(self, vertex, fragment, defines, chunks=(), version=GLSL_VERSION, fragment_defines=None) -> "Program":
         vs = self.library.assemble(vertex, defines, chunks, version)
-        fs = self.library.assemble(fragment, defines, chunks, version)
+        fs = self.library.assemble(fragment, {**defines, **(fragment_defines or {})}, chunks, version)
         try:
             prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text)
         except moderngl.Error as exc:
             log = str(exc)
             stage, source = (vertex, vs) if "vertex_shader" in log.split("=====")[0] else (fragment, fs)
             raise ShaderError(f"shader {stage} failed to compile:\n{source.explain(log)}") from None
-        return Program(prog, vs.text + fs.text, key_defines=defines)
+        return Program(prog, vs.text + fs.text, key_defines={**defines, **(fragment_defines or {})})
 
     def release(self):
         for program in self._programs.values():
@@ -263,14 +271,20 @@ class Program:
         """Set uniforms by name.
 
         numpy arrays are written as float32 (int32 for integer arrays) in C
-        order: pass matrices through :func:`gl_matrix` (column-major). A name
+        order, and any value of a double uniform as float64: pass matrices
+        through :func:`gl_matrix` (column-major; :func:`gl_matrix64` for doubles). A name
         the program lacks raises, unless the name is declared in the source
         (then the compiler removed it as unused, which is fine).
         """
         for name, value in values.items():
             uniform = self.members.get(name)
             if uniform is not None:
-                if hasattr(value, "dtype"):
+                if getattr(uniform, "fmt", "").endswith("d"):      # a double uniform: float64 as given
+                    value = np.asarray(value, dtype=np.float64)
+                    if value.ndim == 2 and value.shape[1] == uniform.dimension and uniform.array_length < len(value):
+                        value = value[:uniform.array_length]
+                    uniform.write(np.ascontiguousarray(value).tobytes())
+                elif hasattr(value, "dtype"):
                     kind = "i4" if value.dtype.kind in "iub" else "f4"
                     if value.ndim == 2 and value.shape[1] == uniform.dimension and uniform.array_length < len(value):
                         # the linker trims an array to the elements the code reads
@@ -285,3 +299,8 @@ class Program:
 def gl_matrix(m) -> np.ndarray:
     """A float64 (n, n) matrix as float32 in OpenGL's column-major order."""
     return np.ascontiguousarray(np.asarray(m, dtype=np.float64).T, dtype=np.float32)
+
+
+def gl_matrix64(m) -> np.ndarray:
+    """A float64 (n, n) matrix in OpenGL's column-major order, kept float64 (double uniforms)."""
+    return np.ascontiguousarray(np.asarray(m, dtype=np.float64).T)

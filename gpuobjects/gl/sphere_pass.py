@@ -7,8 +7,9 @@ import moderngl
 import numpy as np
 
 from ..errors import InputError
+from ..precision import DOUBLE, FLOAT32
 from .device import Device, PassOptions
-from .shaders import COMPUTE_VERSION, GLSL_VERSION, gl_matrix
+from .shaders import COMPUTE_VERSION, GLSL_VERSION, PRECISE_VERSION, gl_matrix, gl_matrix64
 from .sphere_cells import SetCells, group_bounds, point_groups
 from .sphere_splat import QUADS, SplatPath, UploadedSet
 from .view import Pass, View, material_setup, translate
@@ -36,6 +37,10 @@ class SpherePass(Pass):
       then one shading pass. Needs GL 4.3; a frame whose per-pixel buffers
       exceed the storage limit is drawn by quads.
 
+    A frame whose view needs double precision (:mod:`gpuobjects.precision`) is drawn by
+    the quads in double whatever the path: the spheres kept float64 (32 bytes each,
+    uploaded on the first such frame), the bound and the cast in double.
+
     All give the same depth and coverage (tests/test_spheres.py). The spheres
     are stored sorted by the splat path's cells (``order``), whatever the path.
     """
@@ -59,6 +64,9 @@ class SpherePass(Pass):
         per-pixel index i + 1 names sphere ``order[i]``."""
         packed = spheres.pack()[self.order]
         self.instances = self.buffer(packed)
+        self.spheres = spheres
+        self.instances_double = None       # the spheres in float64, made on the first precise frame
+        self.precision = FLOAT32
         self.storage_limit = device.limits.storage_block if device.limits.has_compute else None
         uploaded = UploadedSet(self.instances, self.count, self.world_from_object, obj.material, object_id,
                                obj.bounds(), cells, packed)
@@ -92,6 +100,12 @@ class SpherePass(Pass):
         return 16 * n + SplatPath.splat_memory(n, camera.width, camera.height, limits.storage_block, options.splat)
 
     def draw(self, view: View, **extra_defines) -> None:
+        lo, hi = self.spheres.bounds()
+        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
+            view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+        if self.precision == DOUBLE:
+            self.draw_precise(view, **extra_defines)
+            return
         per_pixel = 4 * view.camera.width * view.camera.height
         fits = self.storage_limit is None or per_pixel <= self.storage_limit
         if self.splat is not None and not extra_defines and fits:
@@ -140,6 +154,21 @@ class SpherePass(Pass):
         for first, count in runs:
             vao.bind(location, "f", self.instances, "4f", offset=16 * first, divisor=1)
             vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
+
+    def draw_precise(self, view: View, **extra_defines) -> None:
+        """The set by instanced quads cast in double (``PRECISE`` in both stages)."""
+        if self.instances_double is None:
+            packed = np.empty((self.count, 4), dtype=np.float64)
+            packed[:, :3] = self.spheres.centers - self.spheres.anchor
+            packed[:, 3] = self.spheres.radii
+            self.instances_double = self.buffer(packed[self.order])
+        defines, uniforms = material_setup(view, self.obj.material)
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines,
+                                                                 "PRECISE": None}, version=PRECISE_VERSION)
+        program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
+                    u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
+        vao = self.vertex_array(program, [(self.instances_double, "4f8/i", "a_sphere")])
+        vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
     def quad_runs(self, view: View, max_point_size: float) -> list[tuple[int, int]]:
         """(first sphere, count) of the runs of the set the points path's quads must cover: the

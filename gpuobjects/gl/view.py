@@ -8,6 +8,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from .. import precision
 from ..primitives.base import ViewTransform
 from .device import Buffers, Device, VertexArrays
 from .shaders import gl_matrix
@@ -31,8 +32,10 @@ class View:
 
     def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
                  background=(0.0, 0.0, 0.0), environment=None,
-                 output_gamma: float | None = None):
+                 output_gamma: float | None = None, fp64: bool = False, precision: str = "auto"):
         self.camera = camera
+        self.fp64 = fp64
+        self.precision_policy = precision
         self.view_from_world = camera.view_from_world()
         self.world_from_view = camera.world_from_view()
         rotation = self.view_from_world[:3, :3]
@@ -97,6 +100,23 @@ class View:
         x0, y0 = np.maximum(np.floor(px.min(axis=0)) - 1, 0).astype(int)
         x1, y1 = np.minimum(np.ceil(px.max(axis=0)) + 1, [cam.width, cam.height]).astype(int)
         return (int(x0), int(y0), max(int(x1 - x0), 0), max(int(y1 - y0), 0))
+
+    def precision(self, lo, hi, curvature=None, where=None) -> str:
+        """The precision an object of world bounds [lo, hi] is cast in this frame
+        (:func:`gpuobjects.precision.choose`, or the renderer's fixed one)."""
+        if self.precision_policy == precision.FLOAT32:
+            return precision.FLOAT32
+        if self.precision_policy == precision.DOUBLE:
+            if not self.fp64:
+                raise RuntimeError("precision='double' needs GL 4.1 (doubles and double vertex attributes)")
+            return precision.DOUBLE
+        return precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
+                                double_available=self.fp64, where=where)
+
+    @property
+    def precise_uniforms(self) -> dict:
+        """What the double variant adds to the camera's uniforms: its half extents in float64."""
+        return {"u_half_extent_d": np.asarray(self.camera.half_extent, dtype=np.float64)}
 
     def view_from(self, world_from_object) -> np.ndarray:
         """Camera-relative ``view_from_object`` in float64 (cast once, at upload to GL)."""

@@ -271,6 +271,16 @@ class GpuObject:
         None to have one found by sampling ``contains``."""
         return None
 
+    def curvature_radius(self) -> float | None:
+        """About the smallest radius of curvature of the surface, None where it is flat (a
+        polytope, a planar kind): how grazing the rays a pixel from its silhouette meet it,
+        which scales float32's depth error there (:func:`gpuobjects.precision.rounding_depth`).
+        By default half the bounds' smallest side."""
+        if self.flat_face() is not None:
+            return None
+        lo, hi = self.bounds()
+        return 0.5 * float(np.min(np.asarray(hi) - lo))
+
     def degenerate_focus(self):
         """(point, zoom) the stress matrix's degenerate cell zooms into, or None (the framed view)."""
         return None

@@ -185,6 +185,11 @@ class Csg(GpuObject):
     def bounds(self):
         return self.box
 
+    def curvature_radius(self) -> float | None:
+        """Its curved leaves' smallest (None when every leaf is flat)."""
+        radii = [r for r in (leaf.curvature_radius() for leaf in self.leaves) if r is not None]
+        return min(radii) if radii else None
+
     @functools.cached_property
     def merge_window(self) -> float:
         """Crossings closer than this (world units along a unit ray) are one event."""
@@ -262,6 +267,14 @@ class Csg(GpuObject):
             words[0, 0] = or_bits(1 << j for j, m in enumerate(masks) if m.every)
             words[1:1 + len(masks)] = [(m.leaves_pos, m.nodes_pos, m.leaves_neg, m.nodes_neg) for m in masks]
             out[n + code_rows:] = words.view(np.float32).reshape(mask_rows, CSG_ROW, 4)
+        return out
+
+    def leaf_rows(self, view: ViewTransform) -> np.ndarray:
+        """(leaves, CSG_ROW, 4) float64: the leaves' rows (``gpu_rows``'s first ones) with their
+        parameters kept float64, for the double variant's second buffer (csg.glsl, CsgDataD)."""
+        out = np.zeros((len(self.leaves), CSG_ROW, 4), dtype=np.float64)
+        for i, leaf in enumerate(self.leaves):
+            out[i, CSG_PARAMS_AT:CSG_PARAMS_AT + PRIM_VEC4S] = leaf.gpu_params(view)
         return out
 
     def bound_box(self):

@@ -3,9 +3,10 @@
 A kind declares its parameters as a :class:`Layout`, a list of named,
 typed :class:`Slot` s. From it come both
 
-* the packing, :meth:`Layout.pack`: ``PRIM_VEC4S`` x 4 float32 from named
+* the packing, :meth:`Layout.pack`: ``PRIM_VEC4S`` x 4 rows from named
   float64 values (view space, formed on the CPU), uploaded as ``uniform vec4
-  u_prim[PRIM_VEC4S]`` (one primitive) or as a CSG leaf's row;
+  u_prim[PRIM_VEC4S]`` (one primitive) or as a CSG leaf's row, cast to
+  float32 once, or kept float64 for a pass that casts in double;
 * the GLSL struct and its ``unpack_<name>(vec4 p[PRIM_VEC4S])``, generated
   into the chunk ``<layout/<name>.glsl>`` (:meth:`Layout.glsl`), which the
   primitive's own chunk ``shaders/primitives/<name>.glsl`` includes.
@@ -39,6 +40,7 @@ GPU_CONSTANTS = {"PRIM_VEC4S": PRIM_VEC4S, "CSG_ROW": CSG_ROW, "CSG_PARAMS_AT": 
 
 _SIZES = {"float": 1, "int": 1, "bool": 1, "vec2": 2, "vec3": 3, "vec4": 4}
 _SWIZZLE = "xyzw"
+_DOUBLE = {"float": "double", "vec2": "dvec2", "vec3": "dvec3", "vec4": "dvec4", "int": "int", "bool": "bool"}
 
 
 @dataclass(frozen=True)
@@ -59,8 +61,9 @@ class Slot:
     def size(self) -> int:
         return _SIZES[self.type]
 
-    def declaration(self) -> str:
-        return f"{self.type} {self.name}" + (f"[{self.count}]" if self.count > 1 else "") + ";"
+    def declaration(self, double: bool = False) -> str:
+        kind = _DOUBLE[self.type] if double else self.type
+        return f"{kind} {self.name}" + (f"[{self.count}]" if self.count > 1 else "") + ";"
 
 
 class Layout:
@@ -101,8 +104,9 @@ class Layout:
         self.rows = max(r for places in self.places.values() for r, _ in places) + 1
 
     def pack(self, **values) -> np.ndarray:
-        """``PRIM_VEC4S`` x 4 float32 from float64 values by slot name (a slot not
-        given is zero); each value is cast to float32 once."""
+        """``PRIM_VEC4S`` x 4 float64 rows from float64 values by slot name (a slot not
+        given is zero): uploaded as they are to a pass that casts in double, cast to
+        float32 once by any other (the uniform's own type)."""
         unknown = set(values) - set(self.places)
         if unknown:
             raise KeyError(f"layout {self.name} has no slot {', '.join(sorted(unknown))}")
@@ -113,7 +117,7 @@ class Layout:
             v = np.asarray(values[slot.name], dtype=np.float64).reshape(slot.count, slot.size)
             for (r, c), element in zip(self.places[slot.name], v):
                 out[r, c:c + slot.size] = element
-        return out.astype(np.float32)
+        return out
 
     def _read(self, slot: Slot, row: int, col: int) -> str:
         swizzle = _SWIZZLE[col:col + slot.size]
@@ -129,34 +133,45 @@ class Layout:
         unpack, generated into ``<layout/<name>_flatten.glsl>``: the layout's round-trip test,
         tests/test_protocol.py, runs the two on the GPU)."""
         lines = [f"// Generated from the Layout of '{self.name}' (gpuobjects/primitives/layout.py): do not edit.",
-                 f"#include <layout/{self.name}.glsl>", "",
-                 f"void flatten_{self.name}({self.struct} s, out vec4 p[PRIM_VEC4S]) {{",
-                 "    for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = vec4(0.0);"]
+                 f"#include <layout/{self.name}.glsl>", "#include <common/real.glsl>", "",
+                 f"void flatten_{self.name}({self.struct} s, out real4 p[PRIM_VEC4S]) {{",
+                 "    for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = real4(0.0);"]
         for slot in self.slots:
             for k, (r, c) in enumerate(self.places[slot.name]):
                 value = f"s.{slot.name}" + (f"[{k}]" if slot.count > 1 else "")
                 if slot.type == "bool":
                     value = f"({value} ? 1.0 : 0.0)"
                 elif slot.type == "int":
-                    value = f"float({value})"
+                    value = f"real({value})"
                 target = f"p[{r}]" if slot.size == 4 else f"p[{r}].{_SWIZZLE[c:c + slot.size]}"
                 lines.append(f"    {target} = {value};")
         lines += ["}", ""]
         return "\n".join(lines)
 
     def glsl(self) -> str:
-        """The generated chunk: the struct and its unpack function."""
+        """The generated chunk: the struct and its unpack function, in float and, under
+        ``PRECISE`` (a stage that casts in double, common/real.glsl), in double from
+        ``dvec4`` rows: the same slots, the same places."""
         lines = [f"// Generated from the Layout of '{self.name}' (gpuobjects/primitives/layout.py): do not edit.",
-                 "#include <generated/constants.glsl>", "", f"struct {self.struct} {{"]
+                 "#include <generated/constants.glsl>", "", "#ifdef PRECISE"]
+        lines += self._struct_and_unpack(double=True)
+        lines += ["#else"]
+        lines += self._struct_and_unpack(double=False)
+        lines += ["#endif", ""]
+        return "\n".join(lines)
+
+    def _struct_and_unpack(self, double: bool) -> list[str]:
+        lines = [f"struct {self.struct} {{"]
         for slot in self.slots:
-            lines.append(f"    {slot.declaration()}" + (f"  // {slot.doc}" if slot.doc else ""))
-        lines += ["};", "", f"{self.struct} unpack_{self.name}(vec4 p[PRIM_VEC4S]) {{", f"    {self.struct} s;"]
+            lines.append(f"    {slot.declaration(double)}" + (f"  // {slot.doc}" if slot.doc else ""))
+        row = "dvec4" if double else "vec4"
+        lines += ["};", "", f"{self.struct} unpack_{self.name}({row} p[PRIM_VEC4S]) {{", f"    {self.struct} s;"]
         for slot in self.slots:
             for k, (r, c) in enumerate(self.places[slot.name]):
                 target = f"s.{slot.name}" + (f"[{k}]" if slot.count > 1 else "")
                 lines.append(f"    {target} = {self._read(slot, r, c)};")
-        lines += ["    return s;", "}", ""]
-        return "\n".join(lines)
+        lines += ["    return s;", "}"]
+        return lines
 
 
 def constants_glsl() -> str:

@@ -69,6 +69,9 @@ class Sphere(Primitive):
     def first_hit(self, origins, dirs, t_min, t_max):
         return self.sphere_set.first_hit(origins, dirs, t_min, t_max)
 
+    def curvature_radius(self) -> float:
+        return self.radius
+
     def contains(self, points):
         return np.linalg.norm(points - self.center, axis=-1) <= self.radius
 

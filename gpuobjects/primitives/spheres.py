@@ -208,6 +208,9 @@ class SphereSet(GpuObject):
         """The crossings of the sphere each ray meets first (refraction's way out)."""
         return self.hits_of(self.first_hit_index(origins, dirs, t_min, t_max)[2])
 
+    def curvature_radius(self) -> float:
+        return float(self.radii.min())
+
     def interior_point(self):
         """Just off the centre of the set's middle sphere."""
         return self.centers[len(self.centers) // 2] + 0.05 * self.radii[0]

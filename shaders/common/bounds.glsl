@@ -5,6 +5,9 @@
 // does not (the ray casters bound t by far).
 #include <common/camera.glsl>
 
+// Bounds are float (the vertex stage): under PRECISE a pass draws the viewport instead.
+#ifndef PRECISE
+
 const float PI = 3.14159265358979;
 
 struct BoundVertex {
@@ -112,3 +115,4 @@ BoundVertex back_face_vertex(vec3 center, vec3 h[3], Camera cam, mat4 clip_from_
     }
     return bound_at(center + side * grown[axis] + q.x * grown[j] + q.y * grown[k], cam, clip_from_view);
 }
+#endif

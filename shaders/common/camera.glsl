@@ -21,10 +21,32 @@ struct Camera {
     float depth_scale;  // DEPTH_OPENGL: far / (far - near)
 };
 
+#include <common/real.glsl>
+
 struct Ray {
     vec3 origin;        // view space
     vec3 dir;           // unit
 };
+
+// RRay: the hit code's ray (double under PRECISE, else Ray itself).
+#ifdef PRECISE
+struct RRay {
+    dvec3 origin;
+    dvec3 dir;
+};
+
+Ray float_ray(RRay r) {
+    return Ray(vec3(r.origin), vec3(r.dir));
+}
+
+RRay real_ray(Ray r) {
+    return RRay(dvec3(r.origin), dvec3(r.dir));
+}
+#else
+#define RRay Ray
+#define float_ray(r) (r)
+#define real_ray(r) (r)
+#endif
 
 // The primary ray through a fragment centre (gl_FragCoord.xy).
 Ray camera_ray(Camera cam, vec2 frag_coord) {
@@ -36,21 +58,39 @@ Ray camera_ray(Camera cam, vec2 frag_coord) {
 #endif
 }
 
+// The same ray in the hit code's precision: under PRECISE formed in double
+// from the pixel and the camera's half extents (u_half_extent_d), so a view
+// narrowed 1e7 times still aims each ray where the twin does.
+#ifdef PRECISE
+uniform dvec2 u_half_extent_d;
+
+RRay camera_ray_real(Camera cam, vec2 frag_coord) {
+    dvec2 ndc = 2.0 * dvec2(frag_coord) / dvec2(cam.resolution) - 1.0;
+#ifdef ORTHOGRAPHIC
+    return RRay(dvec3(ndc * u_half_extent_d, 0.0), dvec3(0.0, 0.0, -1.0));
+#else
+    return RRay(dvec3(0.0), normalize(dvec3(ndc * u_half_extent_d, -1.0)));
+#endif
+}
+#else
+#define camera_ray_real camera_ray
+#endif
+
 // The same line, starting at its point nearest `point` (view space): the
 // returned ray's t = the original t - shift. Casting from there keeps every
 // difference a primitive forms at the object's own scale: the rounding of
 // view-space data far from the eye (ulp 0.06 at 1e6) then moves that start
 // along the viewing axis, which is along the ray for anything in a narrow
 // view, instead of off it. Hit t = local t + shift.
-Ray ray_near(Ray r, vec3 point, out float shift) {
+RRay ray_near(RRay r, real3 point, out real shift) {
     shift = dot(point - r.origin, r.dir);
-    return Ray(r.origin + shift * r.dir, r.dir);
+    return RRay(r.origin + shift * r.dir, r.dir);
 }
 
 // The ray parameters at which the view depth equals near and far.
-vec2 depth_range_t(Camera cam, Ray r) {
-    float cos_axis = -r.dir.z;
-    return vec2(cam.near, cam.far) / cos_axis;
+real2 depth_range_t(Camera cam, RRay r) {
+    real cos_axis = -r.dir.z;
+    return real2(cam.near, cam.far) / cos_axis;
 }
 
 float window_depth(Camera cam, float view_depth) {

@@ -57,11 +57,24 @@ Material csg_leaf_material(int leaf) {
     return Material(a.rgb, a.w, b.x, b.y, b.z, b.w);
 }
 
+// A leaf's parameters; under PRECISE from CsgDataD, the same rows in double.
+#ifdef PRECISE
+layout(std140) uniform CsgDataD {
+    dvec4 csg_data_d[CSG_ROW * CSG_LEAVES];     // the leaves' rows only
+};
+
+dvec4[PRIM_VEC4S] csg_params(int leaf) {
+    dvec4 p[PRIM_VEC4S];
+    for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = csg_data_d[leaf * CSG_ROW + CSG_PARAMS_AT + i];
+    return p;
+}
+#else
 vec4[PRIM_VEC4S] csg_params(int leaf) {
     vec4 p[PRIM_VEC4S];
     for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = csg_texel(CSG_PARAMS_AT + i, leaf);
     return p;
 }
+#endif
 
 #include <generated/csg_leaves.glsl>
 
@@ -69,7 +82,7 @@ vec4[PRIM_VEC4S] csg_params(int leaf) {
 #define CSG_LEAF_HITS(BEGIN, END, HITS, UNPACK) \
     if (leaf >= BEGIN && leaf < END) return HITS(r, UNPACK(csg_params(leaf)));
 
-Hits csg_leaf_hits(int leaf, Ray r) {
+Hits csg_leaf_hits(int leaf, RRay r) {
     CSG_FOR_EACH_TYPE(CSG_LEAF_HITS)
     return no_hits();
 }
@@ -123,10 +136,10 @@ bool csg_tree(Csg c, uint state) {
 // The first crossing of the solid's boundary along r with t in t_range
 // (exit_only: only where the ray leaves the solid); its outward normal and
 // the leaf whose surface it is.
-bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int leaf) {
-    h = Hit(0.0, vec3(0.0));
+bool csg_first(RRay r, Csg c, real2 t_range, bool exit_only, out RHit h, out int leaf) {
+    h = RHit(0.0, real3(0.0));
     leaf = -1;
-    float ts[CSG_CROSSINGS];
+    real ts[CSG_CROSSINGS];
     int ids[CSG_CROSSINGS];
     int n = 0;
     uint state = 0u;
@@ -135,7 +148,7 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
         Hits hs = HITS(r, UNPACK(csg_params(l))); \
         for (int k = 0; k < MAX_HITS; ++k) { \
             if (k >= hs.count) break; \
-            float t = hs.t[k]; \
+            real t = hs.t[k]; \
             if (t < t_range.x) { \
                 state ^= 1u << uint(l); \
             } else if (t <= t_range.y) { \
@@ -163,11 +176,11 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
     // lanes; a group of near-equal crossings is closed (and judged) at the
     // first crossing beyond its window.
     uint after = state;
-    float window = -T_INF;
+    real window = -T_INF;
     int first = -1;                     // the open group is [first, end)
     int end = -1;
     for (int j = 0; j <= CSG_CROSSINGS; ++j) {
-        float t = j < n ? ts[min(j, CSG_CROSSINGS - 1)] : T_INF;
+        real t = j < n ? ts[min(j, CSG_CROSSINGS - 1)] : T_INF;
         if (first >= 0 && t > window) {
             bool inside_after = CSG_INSIDE(after);
             if (inside_after != inside && (!exit_only || inside)) {
@@ -203,14 +216,14 @@ bool csg_first(Ray r, Csg c, vec2 t_range, bool exit_only, out Hit h, out int le
     if (pick < 0) pick = fallback;
     leaf = ids[pick] / MAX_HITS;
     Hits hs = csg_leaf_hits(leaf, r);
-    vec3 n_leaf = hs.n[ids[pick] % MAX_HITS];
+    real3 n_leaf = hs.n[ids[pick] % MAX_HITS];
     bool leaf_entering = dot(n_leaf, r.dir) < 0.0;
-    h = Hit(ts[pick], leaf_entering == !inside ? n_leaf : -n_leaf);
+    h = RHit(ts[pick], leaf_entering == !inside ? n_leaf : -n_leaf);
     return true;
 }
 
 // Where a ray inside the solid leaves it (refraction's exit, PRIM_EXIT).
-bool csg_exit(Ray r, Csg c, out Hit h) {
+bool csg_exit(RRay r, Csg c, out RHit h) {
     int leaf;
-    return csg_first(r, c, vec2(0.0, T_INF), true, h, leaf);
+    return csg_first(r, c, real2(0.0, T_INF), true, h, leaf);
 }

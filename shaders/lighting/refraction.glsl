@@ -17,20 +17,20 @@ vec3 transmitted_direction(Ray ray, Hit hit, float ior, PRIM_TYPE prim) {
     if (d == vec3(0.0)) return d;
     vec3 o = ray.origin + hit.t * ray.dir;
     for (int i = 0; i < MAX_INTERNAL; ++i) {
-        Hit e;
+        RHit e;                     // (the hit code's precision: common/real.glsl)
 #ifdef PRIM_EXIT
-        bool found = PRIM_EXIT(Ray(o, d), prim, e);
+        bool found = PRIM_EXIT(real_ray(Ray(o, d)), prim, e);
 #else
-        bool found = hits_exit(PRIM_HITS(Ray(o, d), prim), d, e);
+        bool found = hits_exit(PRIM_HITS(real_ray(Ray(o, d)), prim), d, e);
 #endif
         if (!found) break;          // no exit found (rounding at a grazing edge): keep the direction
-        o += e.t * d;
-        vec3 out_dir = refract(d, -e.normal, ior);
+        o += float_hit(e).t * d;
+        vec3 out_dir = refract(d, -float_hit(e).normal, ior);
         if (out_dir != vec3(0.0)) {
             d = out_dir;
             break;
         }
-        d = reflect(d, -e.normal);  // total internal reflection
+        d = reflect(d, -float_hit(e).normal);  // total internal reflection
     }
     return normalize(d);
 #else

@@ -6,8 +6,14 @@
 #include <csg/csg.glsl>
 #include <lighting/shade_hit.glsl>
 
+#ifdef PRECISE
+uniform dvec3 u_anchor_d;   // the tree's box centre, view space, in double (gpuobjects/precision.py)
+#define CSG_ANCHOR u_anchor_d
+#else
 uniform vec3 u_anchor;      // the tree's box centre, view space
-uniform bool u_cast_near;   // cast from each ray's point nearest u_anchor (a far object; ray_near)
+#define CSG_ANCHOR u_anchor
+#endif
+uniform bool u_cast_near;   // cast from each ray's point nearest the anchor (a far object; ray_near)
 #ifdef USE_REFRACTION
 #define PRIM_TYPE Csg
 #define PRIM_EXIT csg_exit
@@ -20,21 +26,21 @@ void main() {
     f_object = u_object_id;
 #else
     Camera cam = scene_camera();
-    Ray ray = camera_ray(cam, gl_FragCoord.xy);
+    RRay ray = camera_ray_real(cam, gl_FragCoord.xy);
     Csg csg = load_csg();
-    Hit hit;
+    RHit hit;
     int leaf;
-    float shift = 0.0;
-    Ray local = ray;
-    if (u_cast_near) local = ray_near(ray, u_anchor, shift);
+    real shift = 0.0;
+    RRay local = ray;
+    if (u_cast_near) local = ray_near(ray, CSG_ANCHOR, shift);
     if (!csg_first(local, csg, depth_range_t(cam, ray) - shift, false, hit, leaf)) discard;
     hit.t += shift;
     Material m = csg_leaf_material(leaf);
 #ifdef USE_REFRACTION
-    vec3 transmitted = transmitted_direction(ray, hit, m.ior, csg);
+    vec3 transmitted = transmitted_direction(float_ray(ray), float_hit(hit), m.ior, csg);
 #else
     vec3 transmitted = vec3(0.0);
 #endif
-    shade_material_and_write(cam, ray, hit, m, transmitted);
+    shade_material_and_write(cam, float_ray(ray), float_hit(hit), m, transmitted);
 #endif
 }

@@ -9,9 +9,20 @@
 #include <lighting/refraction.glsl>
 #endif
 
+#ifdef PRECISE
+// The variant that casts in double (gpuobjects/precision.py): the same
+// parameters and anchor formed in float64 and kept so.
+uniform dvec4 u_prim_d[PRIM_VEC4S];
+uniform dvec3 u_anchor_d;
+#define PRIM_PARAMS u_prim_d
+#define PRIM_ANCHOR u_anchor_d
+#else
 uniform vec4 u_prim[PRIM_VEC4S];
 uniform vec3 u_anchor;      // the object's bounds centre, view space
-uniform bool u_cast_near;   // cast from each ray's point nearest u_anchor (a far object; ray_near)
+#define PRIM_PARAMS u_prim
+#define PRIM_ANCHOR u_anchor
+#endif
+uniform bool u_cast_near;   // cast from each ray's point nearest the anchor (a far object; ray_near)
 
 void main() {
 #if defined(BOUND_ONLY)
@@ -19,11 +30,11 @@ void main() {
     f_object = u_object_id;
 #else
     Camera cam = scene_camera();
-    Ray ray = camera_ray(cam, gl_FragCoord.xy);
-    PRIM_TYPE prim = PRIM_UNPACK(u_prim);
-    float shift = 0.0;
-    Ray local = ray;
-    if (u_cast_near) local = ray_near(ray, u_anchor, shift);
+    RRay ray = camera_ray_real(cam, gl_FragCoord.xy);
+    PRIM_TYPE prim = PRIM_UNPACK(PRIM_PARAMS);
+    real shift = 0.0;
+    RRay local = ray;
+    if (u_cast_near) local = ray_near(ray, PRIM_ANCHOR, shift);
 #if defined(OUTPUT_SPANS)
     Span s[2];
     int n = PRIM_SPANS(local, prim, s);
@@ -32,15 +43,15 @@ void main() {
     f_object = u_object_id;
     gl_FragDepth = 0.5;
 #else
-    Hit hit;
+    RHit hit;
     if (!PRIM_INTERSECT(local, prim, depth_range_t(cam, ray) - shift, hit)) discard;
     hit.t += shift;
 #ifdef USE_REFRACTION
-    vec3 transmitted = transmitted_direction(ray, hit, object_material().ior, prim);
+    vec3 transmitted = transmitted_direction(float_ray(ray), float_hit(hit), object_material().ior, prim);
 #else
     vec3 transmitted = vec3(0.0);
 #endif
-    shade_and_write(cam, ray, hit, transmitted);
+    shade_and_write(cam, float_ray(ray), float_hit(hit), transmitted);
 #endif
 #endif
 }

@@ -9,7 +9,7 @@
 #include <lighting/refraction.glsl>
 #endif
 
-flat in vec4 v_sphere;
+flat in real4 v_sphere;                         // (double under PRECISE: spheres.vert)
 
 void main() {
 #ifdef BOUND_ONLY
@@ -17,15 +17,15 @@ void main() {
     f_object = u_object_id;
 #else
     Camera cam = scene_camera();
-    Ray ray = camera_ray(cam, gl_FragCoord.xy);
+    RRay ray = camera_ray_real(cam, gl_FragCoord.xy);
     Sphere sphere = Sphere(v_sphere.xyz, v_sphere.w);
-    Hit hit;
+    RHit hit;
     if (!intersect_sphere(ray, sphere, depth_range_t(cam, ray), hit)) discard;
 #ifdef USE_REFRACTION
-    vec3 transmitted = transmitted_direction(ray, hit, object_material().ior, sphere);
+    vec3 transmitted = transmitted_direction(float_ray(ray), float_hit(hit), object_material().ior, sphere);
 #else
     vec3 transmitted = vec3(0.0);
 #endif
-    shade_and_write(cam, ray, hit, transmitted);
+    shade_and_write(cam, float_ray(ray), float_hit(hit), transmitted);
 #endif
 }

@@ -17,12 +17,24 @@ uniform uint u_sphere_base;     // the window of the set bound (see spheres_reso
 uniform uint u_sphere_owned;
 #define A_SPHERE spheres[big[gl_InstanceID] - u_sphere_base]
 #else
+#ifdef PRECISE
+// The variant that casts in double (gpuobjects/precision.py): the spheres kept float64, the
+// bound formed in double too (a float32 bound of a view narrowed 1e5 times is off by pixels).
+layout(location = 0) in dvec4 a_sphere;         // per instance: centre - anchor, radius (float64)
+#else
 layout(location = 0) in vec4 a_sphere;          // per instance: centre - anchor, radius
+#endif
 #define A_SPHERE a_sphere
 #endif
+#ifdef PRECISE
+uniform dmat4 u_view_from_object_d;             // camera-relative, includes the anchor, float64
+#define VIEW_FROM_OBJECT u_view_from_object_d
+#else
 uniform mat4 u_view_from_object;                // camera-relative, includes the anchor
+#define VIEW_FROM_OBJECT u_view_from_object
+#endif
 
-flat out vec4 v_sphere;                         // view-space centre, radius
+flat out real4 v_sphere;                        // view-space centre, radius
 
 void main() {
     Camera cam = scene_camera();
@@ -30,13 +42,13 @@ void main() {
     if (big[gl_InstanceID] - u_sphere_base >= u_sphere_owned || big[gl_InstanceID] < u_sphere_base) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);     // another window's sphere: culled
         gl_ClipDistance[0] = 1.0;
-        v_sphere = vec4(0.0);
+        v_sphere = real4(0.0);
         return;
     }
 #endif
-    vec4 packed_sphere = A_SPHERE;
-    Sphere s = Sphere((u_view_from_object * vec4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
-    v_sphere = vec4(s.center, s.radius);
+    real4 packed_sphere = A_SPHERE;
+    Sphere s = Sphere((VIEW_FROM_OBJECT * real4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
+    v_sphere = real4(s.center, s.radius);
 #ifdef SPHERES_NOT_POINTS
     vec2 centre;
     float size;
@@ -46,7 +58,7 @@ void main() {
         return;
     }
 #endif
-    gl_Position = sphere_bound_vertex(s, cam, u_clip_from_view, gl_VertexID);
+    gl_Position = vec4(sphere_bound_vertex(s, cam, u_clip_from_view, gl_VertexID));
     // The bound keeps its corners beyond near itself (or covers the viewport):
     // nothing to clip, but the near clip plane is enabled for every pass, and
     // an unwritten clip distance is undefined.

@@ -6,41 +6,41 @@
 #include <common/bounds.glsl>
 
 struct Axial {
-    vec3 mid;           // view space, midpoint of the axis segment
-    float half_length;
-    vec3 axis;          // unit, start -> end
+    real3 mid;           // view space, midpoint of the axis segment
+    real half_length;
+    real3 axis;          // unit, start -> end
     bool capped;
-    float r0;           // radius at start (mid - half_length axis)
-    float r1;           // radius at end
+    real r0;           // radius at start (mid - half_length axis)
+    real r1;           // radius at end
 };
 
 // The quadratic is set up after moving the origin to the ray's closest
 // approach to the midpoint, so its coefficients have the object's scale.
-Hits axial_hits(Ray r, Axial c) {
+Hits axial_hits(RRay r, Axial c) {
     Hits hs = no_hits();
-    vec3 a = c.axis;
-    float k = (c.r1 - c.r0) / (2.0 * c.half_length);
-    float rm = 0.5 * (c.r0 + c.r1);
-    vec3 f = r.origin - c.mid;
-    float tc = -dot(f, r.dir);
-    vec3 fs = f + tc * r.dir;
-    float fa = dot(fs, a);
-    float da = dot(r.dir, a);
-    vec3 fp = fs - fa * a;
-    vec3 dp = r.dir - da * a;
-    float rho = rm + k * fa;
-    vec2 p0, p1;
+    real3 a = c.axis;
+    real k = (c.r1 - c.r0) / (2.0 * c.half_length);
+    real rm = 0.5 * (c.r0 + c.r1);
+    real3 f = r.origin - c.mid;
+    real tc = -dot(f, r.dir);
+    real3 fs = f + tc * r.dir;
+    real fa = dot(fs, a);
+    real da = dot(r.dir, a);
+    real3 fp = fs - fa * a;
+    real3 dp = r.dir - da * a;
+    real rho = rm + k * fa;
+    real2 p0, p1;
     quadratic_region(dot(dp, dp) - k * k * da * da, dot(fp, dp) - k * da * rho, dot(fp, fp) - rho * rho, p0, p1);
-    vec2 clip;
+    real2 clip;
     bool upper;
     if (!slab(-c.half_length - fa, c.half_length - fa, da, clip, upper)) return hs;
-    vec3 n_in = upper ? a : -a;
-    vec2 pieces[2] = vec2[2](p0, p1);
+    real3 n_in = upper ? a : -a;
+    real2 pieces[2] = real2[2](p0, p1);
     for (int i = 0; i < 2; ++i) {
-        vec3 n[2];
+        real3 n[2];
         for (int e = 0; e < 2; ++e) {
-            vec3 p = fs + pieces[i][e] * r.dir;
-            float s = dot(p, a);
+            real3 p = fs + pieces[i][e] * r.dir;
+            real s = dot(p, a);
             n[e] = normalize(p - s * a - k * (rm + k * s) * a);
         }
         add_clipped_piece(hs, pieces[i], n[0], n[1], clip, n_in, -n_in, c.capped);
@@ -49,12 +49,15 @@ Hits axial_hits(Ray r, Axial c) {
     return hs;
 }
 
+#ifndef PRECISE
 // The line w = a + b u through two points.
 vec2 line_through(vec2 p, vec2 q) {
     float b = (q.y - p.y) / (q.x - p.x);
     return vec2(p.y - b * p.x, b);
 }
+#endif
 
+#ifndef PRECISE
 // Bound: in screen space, along the projected axis (u) and across it (w),
 // the quadrilateral between the u-extent of both caps' octagons whose top
 // and bottom edges are lines above and below the two caps' (u, w) boxes.
@@ -121,3 +124,4 @@ BoundVertex axial_bound_vertex(Axial c, Camera cam, int vertex) {
     float ww = line.x + line.y * uu;
     return bound_screen(pixels_to_ndc(uu * u + ww * w, cam));
 }
+#endif

@@ -6,20 +6,22 @@
 
 #include <layout/box.glsl>
 
-Hits hits_box(Ray r, Box b) {
+Hits hits_box(RRay r, Box b) {
     return slab_hits(r, b.ref, b.axis, b.lo, b.hi);
 }
 
-bool intersect_box(Ray r, Box b, vec2 t_range, out Hit h) {
+bool intersect_box(RRay r, Box b, real2 t_range, out RHit h) {
     return hits_first(hits_box(r, b), t_range, h);
 }
 
-int spans_box(Ray r, Box b, out Span s[2]) {
+int spans_box(RRay r, Box b, out Span s[2]) {
     return hits_spans(hits_box(r, b), s);
 }
 
+#ifndef PRECISE
 BoundVertex box_bound_vertex(Box b, Camera cam, mat4 clip_from_view, int vertex) {
     vec3 h[3] = vec3[3](b.axis[0] * b.half_extents.x, b.axis[1] * b.half_extents.y,
                         b.axis[2] * b.half_extents.z);
     return back_face_vertex(b.center, h, cam, clip_from_view, vertex);
 }
+#endif

@@ -5,16 +5,17 @@
 
 #include <layout/circle.glsl>
 
-bool intersect_circle(Ray r, Circle c, vec2 t_range, out Hit h) {
-    h = Hit(0.0, c.normal);
-    float t;
-    vec3 rel;
+bool intersect_circle(RRay r, Circle c, real2 t_range, out RHit h) {
+    h = RHit(0.0, c.normal);
+    real t;
+    real3 rel;
     if (!plane_hit(r, c.center, c.normal, t, rel)) return false;
     if (dot(rel, rel) > c.radius * c.radius || t < t_range.x || t > t_range.y) return false;
     h.t = t;
     return true;
 }
 
+#ifndef PRECISE
 BoundVertex circle_bound_vertex(Circle c, Camera cam, mat4 clip_from_view, int vertex) {
     vec3 e1, e2;
     plane_basis(c.normal, e1, e2);
@@ -24,3 +25,4 @@ BoundVertex circle_bound_vertex(Circle c, Camera cam, mat4 clip_from_view, int v
     p += dir * (half_pixel_at(cam, length(p)) / cos(PI / 8.0));
     return bound_at(p, cam, clip_from_view);
 }
+#endif

@@ -8,25 +8,26 @@
 
 #include <layout/conic.glsl>
 
-float conic_value(Conic q, float x, float y) {
+real conic_value(Conic q, real x, real y) {
     return q.c0.x * x * x + 2.0 * q.c0.y * x * y + q.c1.x * y * y
          + 2.0 * (q.c0.z * x + q.c1.y * y) + q.c1.z;
 }
 
-bool intersect_conic(Ray r, Conic q, vec2 t_range, out Hit h) {
-    vec3 n = normalize(cross(q.dual_u, q.dual_v));
-    h = Hit(0.0, n);
-    float t;
-    vec3 rel;
+bool intersect_conic(RRay r, Conic q, real2 t_range, out RHit h) {
+    real3 n = normalize(cross(q.dual_u, q.dual_v));
+    h = RHit(0.0, n);
+    real t;
+    real3 rel;
     if (!plane_hit(r, q.origin, n, t, rel)) return false;
-    float x = dot(rel, q.dual_u);
-    float y = dot(rel, q.dual_v);
+    real x = dot(rel, q.dual_u);
+    real y = dot(rel, q.dual_v);
     if (conic_value(q, x, y) > 0.0 || t < t_range.x || t > t_range.y) return false;
     if (q.clipped && (abs(x) > q.extent.x || abs(y) > q.extent.y)) return false;
     h.t = t;
     return true;
 }
 
+#ifndef PRECISE
 BoundVertex conic_bound_vertex(Conic q, Camera cam, mat4 clip_from_view, int vertex) {
     int r = vertex / 6;
     if (r >= q.rects) return bound_culled();
@@ -39,3 +40,4 @@ BoundVertex conic_bound_vertex(Conic q, Camera cam, mat4 clip_from_view, int ver
     vec3 p = polygon_push(c[(i + 3) % 4], c[i], c[(i + 1) % 4], half_pixel_at(cam, length(c[i])));
     return bound_at(p, cam, clip_from_view);
 }
+#endif

@@ -6,28 +6,28 @@
 // quadratic (with k = 0 its coefficients are identical), one lateral piece
 // only, and the crossings stored at fixed places instead of inserted. This
 // is the form CSG leans on: three bores cost what one did before.
-Hits hits_cylinder(Ray r, Cylinder s) {
+Hits hits_cylinder(RRay r, Cylinder s) {
     Hits hs = no_hits();
-    vec3 a = s.axis;
-    vec3 f = r.origin - s.mid;
-    float tc = -dot(f, r.dir);
-    vec3 fs = f + tc * r.dir;
-    float fa = dot(fs, a);
-    float da = dot(r.dir, a);
-    vec3 fp = fs - fa * a;
-    vec3 dp = r.dir - da * a;
-    vec2 p0, p1;
+    real3 a = s.axis;
+    real3 f = r.origin - s.mid;
+    real tc = -dot(f, r.dir);
+    real3 fs = f + tc * r.dir;
+    real fa = dot(fs, a);
+    real da = dot(r.dir, a);
+    real3 fp = fs - fa * a;
+    real3 dp = r.dir - da * a;
+    real2 p0, p1;
     quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, p0, p1);
     if (p0.x > p0.y) return hs;                 // a = |dp|^2 >= 0: one piece at most
-    vec2 clip;
+    real2 clip;
     bool upper;
     if (!slab(-s.half_length - fa, s.half_length - fa, da, clip, upper)) return hs;
-    vec3 n_in = upper ? a : -a;
-    vec3 n_lo = normalize(fp + p0.x * dp);      // the lateral normal: the offset from the axis
-    vec3 n_hi = normalize(fp + p0.y * dp);
+    real3 n_in = upper ? a : -a;
+    real3 n_lo = normalize(fp + p0.x * dp);      // the lateral normal: the offset from the axis
+    real3 n_hi = normalize(fp + p0.y * dp);
     if (s.capped) {
-        float t0 = max(p0.x, clip.x);
-        float t1 = min(p0.y, clip.y);
+        real t0 = max(p0.x, clip.x);
+        real t1 = min(p0.y, clip.y);
         if (t0 > t1) return hs;
         hs.count = 2;
         hs.t[0] = t0 + tc;
@@ -43,14 +43,16 @@ Hits hits_cylinder(Ray r, Cylinder s) {
     return hs;
 }
 
-bool intersect_cylinder(Ray r, Cylinder c, vec2 t_range, out Hit h) {
+bool intersect_cylinder(RRay r, Cylinder c, real2 t_range, out RHit h) {
     return hits_first(hits_cylinder(r, c), t_range, h);
 }
 
-int spans_cylinder(Ray r, Cylinder c, out Span s[2]) {
+int spans_cylinder(RRay r, Cylinder c, out Span s[2]) {
     return hits_spans(hits_cylinder(r, c), s);
 }
 
+#ifndef PRECISE
 BoundVertex cylinder_bound_vertex(Cylinder c, Camera cam, mat4 clip_from_view, int vertex) {
     return axial_bound_vertex(Axial(c.mid, c.half_length, c.axis, c.capped, c.radius, c.radius), cam, vertex);
 }
+#endif

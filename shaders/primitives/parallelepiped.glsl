@@ -10,15 +10,15 @@
 // planes: a sheared sliver's faces meet at tiny dihedral angles, where
 // clipping by slabs would move its edges by float32's rounding of the
 // normals divided by that angle (tetrahedron.glsl does the same).
-Hits hits_parallelepiped(Ray r, Parallelepiped q) {
+Hits hits_parallelepiped(RRay r, Parallelepiped q) {
     Hits hs = no_hits();
-    vec3 corner[8];
+    real3 corner[8];
     for (int k = 0; k < 8; ++k) {
-        vec3 s = vec3(float(k & 1), float((k >> 1) & 1), float(k >> 2)) * 2.0 - 1.0;
+        real3 s = real3(real(k & 1), real((k >> 1) & 1), real(k >> 2)) * 2.0 - 1.0;
         corner[k] = q.center + (s.x * q.half_edge[0] + s.y * q.half_edge[1] + s.z * q.half_edge[2]);
     }
-    vec2 span = vec2(T_INF, -T_INF);     // nearest entry, farthest exit
-    vec3 n_in = vec3(0.0), n_out = vec3(0.0);
+    real2 span = real2(T_INF, -T_INF);     // nearest entry, farthest exit
+    real3 n_in = real3(0.0), n_out = real3(0.0);
     for (int f = 0; f < 6; ++f) {
         int i = f >> 1;                 // slab i, side 0 (lo) or 1 (hi)
         int side = f & 1;
@@ -27,24 +27,26 @@ Hits hits_parallelepiped(Ray r, Parallelepiped q) {
         int c00 = base, c10 = base | (1 << j), c11 = base | (1 << j) | (1 << k), c01 = base | (1 << k);
         if (!line_through_triangle(r, corner[c00], corner[c10], corner[c11]) &&
             !line_through_triangle(r, corner[c00], corner[c11], corner[c01])) continue;
-        vec3 n = side == 1 ? q.normal[i] : -q.normal[i];
-        float den = dot(n, r.dir);
+        real3 n = side == 1 ? q.normal[i] : -q.normal[i];
+        real den = dot(n, r.dir);
         if (den == 0.0) continue;
-        float offset = side == 1 ? q.hi[i] : -q.lo[i];
-        float t = (offset - dot(n, r.origin - q.ref)) / den;
+        real offset = side == 1 ? q.hi[i] : -q.lo[i];
+        real t = (offset - dot(n, r.origin - q.ref)) / den;
         face_crossing(t, den, n, span, n_in, n_out);
     }
     return face_span_hits(span, n_in, n_out);
 }
 
-bool intersect_parallelepiped(Ray r, Parallelepiped q, vec2 t_range, out Hit h) {
+bool intersect_parallelepiped(RRay r, Parallelepiped q, real2 t_range, out RHit h) {
     return hits_first(hits_parallelepiped(r, q), t_range, h);
 }
 
-int spans_parallelepiped(Ray r, Parallelepiped q, out Span s[2]) {
+int spans_parallelepiped(RRay r, Parallelepiped q, out Span s[2]) {
     return hits_spans(hits_parallelepiped(r, q), s);
 }
 
+#ifndef PRECISE
 BoundVertex parallelepiped_bound_vertex(Parallelepiped q, Camera cam, mat4 clip_from_view, int vertex) {
     return back_face_vertex(q.center, q.half_edge, cam, clip_from_view, vertex);
 }
+#endif

@@ -14,73 +14,74 @@
 #include <layout/quadric.glsl>
 
 // The clipped quadric's quadratic part A (symmetric) from its diagonal and off-diagonal slots.
-mat3 quadric_a(Quadric s) {
-    return mat3(s.a_diag.x, s.a_off.x, s.a_off.y,
+realmat3 quadric_a(Quadric s) {
+    return realmat3(s.a_diag.x, s.a_off.x, s.a_off.y,
                 s.a_off.x, s.a_diag.y, s.a_off.z,
                 s.a_off.y, s.a_off.z, s.a_diag.z);
 }
 
 // M^-1 x for orthogonal columns m[i]: rows m[i] / |m[i]|^2.
-vec3 ellipsoid_local(Quadric s, vec3 x) {
-    return vec3(dot(s.m[0], x) / dot(s.m[0], s.m[0]), dot(s.m[1], x) / dot(s.m[1], s.m[1]),
+real3 ellipsoid_local(Quadric s, real3 x) {
+    return real3(dot(s.m[0], x) / dot(s.m[0], s.m[0]), dot(s.m[1], x) / dot(s.m[1], s.m[1]),
                 dot(s.m[2], x) / dot(s.m[2], s.m[2]));
 }
 
 // M^-T u: the gradient direction at the point with unit-frame position u.
-vec3 ellipsoid_gradient(Quadric s, vec3 u) {
+real3 ellipsoid_gradient(Quadric s, real3 u) {
     return u.x * s.m[0] / dot(s.m[0], s.m[0]) + u.y * s.m[1] / dot(s.m[1], s.m[1])
          + u.z * s.m[2] / dot(s.m[2], s.m[2]);
 }
 
-Hits hits_quadric(Ray r, Quadric s) {
+Hits hits_quadric(RRay r, Quadric s) {
     Hits hs = no_hits();
     if (s.ellipsoid) {
-        vec3 ou = ellipsoid_local(s, r.origin - s.anchor);
-        vec3 du = ellipsoid_local(s, r.dir);
-        float scale = length(du);
-        Ray unit_ray = Ray(ou, du / scale);
-        float t0, t1;
-        if (intersect_sphere_all(unit_ray, Sphere(vec3(0.0), 1.0), t0, t1)) {
+        real3 ou = ellipsoid_local(s, r.origin - s.anchor);
+        real3 du = ellipsoid_local(s, r.dir);
+        real scale = length(du);
+        RRay unit_ray = RRay(ou, du / scale);
+        real t0, t1;
+        if (intersect_sphere_all(unit_ray, Sphere(real3(0.0), 1.0), t0, t1)) {
             hits_add(hs, t0 / scale, normalize(ellipsoid_gradient(s, ou + t0 * unit_ray.dir)));
             hits_add(hs, t1 / scale, normalize(ellipsoid_gradient(s, ou + t1 * unit_ray.dir)));
         }
         return hs;
     }
-    mat3 a = quadric_a(s);
-    vec3 f = r.origin - s.anchor;
-    float tc = -dot(f, r.dir);
-    vec3 fs = f + tc * r.dir;
-    vec3 ad = a * r.dir;
-    vec2 p0, p1;
+    realmat3 a = quadric_a(s);
+    real3 f = r.origin - s.anchor;
+    real tc = -dot(f, r.dir);
+    real3 fs = f + tc * r.dir;
+    real3 ad = a * r.dir;
+    real2 p0, p1;
     quadratic_region(dot(r.dir, ad), dot(r.dir, a * fs + s.q), dot(fs, a * fs) + 2.0 * dot(s.q, fs) + s.k,
                      p0, p1);
-    vec3 n[3];
-    vec3 w;
+    real3 n[3];
+    real3 w;
     for (int i = 0; i < 3; ++i) {
         w[i] = length(s.half_axis[i]);
         n[i] = s.half_axis[i] / w[i];
     }
-    vec2 clip;
-    vec3 c0, c1;
+    real2 clip;
+    real3 c0, c1;
     if (!slabs3(fs, r.dir, n, -w, w, clip, c0, c1)) return hs;
-    vec2 pieces[2] = vec2[2](p0, p1);
+    real2 pieces[2] = real2[2](p0, p1);
     for (int i = 0; i < 2; ++i) {
-        vec3 g0 = normalize(a * (fs + pieces[i].x * r.dir) + s.q);
-        vec3 g1 = normalize(a * (fs + pieces[i].y * r.dir) + s.q);
+        real3 g0 = normalize(a * (fs + pieces[i].x * r.dir) + s.q);
+        real3 g1 = normalize(a * (fs + pieces[i].y * r.dir) + s.q);
         add_clipped_piece(hs, pieces[i], g0, g1, clip, c0, c1, s.capped);
     }
     hits_shift(hs, tc);
     return hs;
 }
 
-bool intersect_quadric(Ray r, Quadric s, vec2 t_range, out Hit h) {
+bool intersect_quadric(RRay r, Quadric s, real2 t_range, out RHit h) {
     return hits_first(hits_quadric(r, s), t_range, h);
 }
 
-int spans_quadric(Ray r, Quadric s, out Span s_out[2]) {
+int spans_quadric(RRay r, Quadric s, out Span s_out[2]) {
     return hits_spans(hits_quadric(r, s), s_out);
 }
 
+#ifndef PRECISE
 // Corner k (0..7) of the octagon around the ellipsoid's silhouette, view space;
 // `outward` is the in-plane direction of the corner.
 vec3 ellipsoid_octagon(Quadric s, vec3 center_u, float radius_u, vec3 e1, vec3 e2, int k, out vec3 outward) {
@@ -90,7 +91,9 @@ vec3 ellipsoid_octagon(Quadric s, vec3 center_u, float radius_u, vec3 e1, vec3 e
     outward = normalize(s.m[0] * dir_u.x + s.m[1] * dir_u.y + s.m[2] * dir_u.z);
     return s.anchor + s.m[0] * u.x + s.m[1] * u.y + s.m[2] * u.z;
 }
+#endif
 
+#ifndef PRECISE
 BoundVertex quadric_bound_vertex(Quadric s, Camera cam, mat4 clip_from_view, int vertex) {
     if (!s.ellipsoid) {
         if (vertex >= 36) return bound_culled();
@@ -127,3 +130,4 @@ BoundVertex quadric_bound_vertex(Quadric s, Camera cam, mat4 clip_from_view, int
     p += outward * (1.5 * half_pixel_at(cam, length(p)));
     return bound_at(p, cam, clip_from_view);
 }
+#endif

@@ -12,29 +12,30 @@
 // normals divided by that angle.
 const int TETRA_FACES[12] = int[12](1, 2, 3, 0, 3, 2, 0, 1, 3, 0, 2, 1);
 
-Hits hits_tetrahedron(Ray r, Tetrahedron q) {
-    vec2 span = vec2(T_INF, -T_INF);     // nearest entry, farthest exit
-    vec3 n_in = vec3(0.0), n_out = vec3(0.0);
+Hits hits_tetrahedron(RRay r, Tetrahedron q) {
+    real2 span = real2(T_INF, -T_INF);     // nearest entry, farthest exit
+    real3 n_in = real3(0.0), n_out = real3(0.0);
     for (int i = 0; i < 4; ++i) {
         if (!line_through_triangle(r, q.vertex[TETRA_FACES[3 * i]], q.vertex[TETRA_FACES[3 * i + 1]],
                                    q.vertex[TETRA_FACES[3 * i + 2]])) continue;
-        vec3 n = q.plane[i].xyz;
-        float den = dot(n, r.dir);
+        real3 n = q.plane[i].xyz;
+        real den = dot(n, r.dir);
         if (den == 0.0) continue;
-        float t = (q.plane[i].w - dot(n, r.origin - q.ref)) / den;
+        real t = (q.plane[i].w - dot(n, r.origin - q.ref)) / den;
         face_crossing(t, den, n, span, n_in, n_out);
     }
     return face_span_hits(span, n_in, n_out);
 }
 
-bool intersect_tetrahedron(Ray r, Tetrahedron q, vec2 t_range, out Hit h) {
+bool intersect_tetrahedron(RRay r, Tetrahedron q, real2 t_range, out RHit h) {
     return hits_first(hits_tetrahedron(r, q), t_range, h);
 }
 
-int spans_tetrahedron(Ray r, Tetrahedron q, out Span s[2]) {
+int spans_tetrahedron(RRay r, Tetrahedron q, out Span s[2]) {
     return hits_spans(hits_tetrahedron(r, q), s);
 }
 
+#ifndef PRECISE
 // Faces as in Tetrahedron.FACES: face i is opposite vertex i. Scaling about
 // the incentre by 1 + m / inradius moves every face out by m (half a pixel).
 BoundVertex tetrahedron_bound_vertex(Tetrahedron q, Camera cam, mat4 clip_from_view, int vertex) {
@@ -45,3 +46,4 @@ BoundVertex tetrahedron_bound_vertex(Tetrahedron q, Camera cam, mat4 clip_from_v
     float margin = half_pixel_at(cam, length(p));
     return bound_at(q.incenter + (p - q.incenter) * (1.0 + margin / q.inradius), cam, clip_from_view);
 }
+#endif

@@ -1,0 +1,105 @@
+"""Which precision an object's ray casting needs in a frame: float32, or double.
+
+A GPU Object's parameters reach the GPU in view space (camera-relative,
+formed in float64 on the CPU, cast once). In float32 each carries a rounding
+of 2^-24 of its magnitude, and what moves a silhouette is the part of that
+rounding across the rays: the object's lateral offset from the view axis and
+its size (its distance along the axis moves hits along the rays, harmlessly;
+the far objects' ``ray_near`` keeps it so). At zoom Z a pixel is Z times
+smaller, so that rounding, a fixed share of the object, grows to whole pixels
+past a few hundred times at 512 x 512 (docs/precision.md has the measured
+curves). :func:`rounding_px` estimates it in pixels; :func:`choose` keeps
+float32 wherever the estimate holds the silhouette to :data:`BUDGET_PX`, and
+takes double (GLSL ``double``, ``PRECISE`` in common/real.glsl) where it does
+not. Beyond what double holds, the frame is refused (:class:`InputError`),
+never drawn wrong.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import InputError
+
+FLOAT32 = "float32"
+DOUBLE = "double"
+
+EPS = {FLOAT32: 2.0 ** -24, DOUBLE: 2.0 ** -53}
+"""The relative rounding of one cast to each precision."""
+
+BUDGET_PX = 0.01
+"""The silhouette error a precision must hold, in pixels (the zoom demo's promise)."""
+BUDGET_DEPTH = 1e-6
+"""The relative depth error a precision must hold (the frame contract's)."""
+
+AMPLIFICATION = 1.0
+"""How many roundings of the lateral offset and size the silhouette moves by, at most: the
+measured float32 errors of every kind at every zoom stay below the estimate with it
+(docs/precision.md, written by docs/precision_zoom.py)."""
+
+
+def pixel_size(camera, depth: float) -> float:
+    """World size of one pixel (vertically) at view depth ``depth``."""
+    if camera.orthographic:
+        return camera.view_height / camera.height
+    return 2.0 * depth * np.tan(np.radians(camera.fov_y) / 2.0) / camera.height
+
+
+def _geometry(camera, view_from_world, lo, hi):
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    center = 0.5 * (lo + hi)
+    size = 0.5 * float(np.linalg.norm(hi - lo))
+    c = view_from_world[:3, :3] @ center + view_from_world[:3, 3]
+    lateral = float(np.hypot(c[0], c[1]))
+    nearest = max(camera.near, -c[2] - size)
+    return lateral, size, nearest
+
+
+def rounding_px(camera, view_from_world, lo, hi, precision: str = FLOAT32) -> float:
+    """The estimated silhouette error, in pixels, of an object of world bounds [lo, hi]
+    cast in ``precision``: ``eps (2 |lateral offset| + size) / pixel at its nearest depth``."""
+    lateral, size, nearest = _geometry(camera, view_from_world, lo, hi)
+    return EPS[precision] * AMPLIFICATION * (2.0 * lateral + size) / pixel_size(camera, 0.0 if camera.orthographic
+                                                                                else nearest)
+
+
+def rounding_depth(camera, view_from_world, lo, hi, curvature: float | None, precision: str = FLOAT32) -> float:
+    """The estimated relative depth error a pixel from the silhouette of a curved surface
+    (radius of curvature ``curvature``; None for a flat one, where a rounding moves the depth by
+    no more than it moves the surface): there the ray meets the surface at ``cos = sqrt(2 pixel /
+    curvature)``, and the surface's rounding moves the hit along the ray by that over cos."""
+    lateral, size, nearest = _geometry(camera, view_from_world, lo, hi)
+    moved = EPS[precision] * AMPLIFICATION * (2.0 * lateral + size)
+    depth = max(nearest, camera.near)
+    if curvature is None or not curvature > 0.0:
+        return moved / depth
+    pixel = pixel_size(camera, 0.0 if camera.orthographic else nearest)
+    cos = min(1.0, float(np.sqrt(2.0 * pixel / curvature)))
+    return moved / (depth * cos)
+
+
+def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, double_available: bool = True,
+           where: str | None = None) -> str:
+    """:data:`FLOAT32` where its rounding holds the silhouette to :data:`BUDGET_PX` and the depth
+    to :data:`BUDGET_DEPTH`, else :data:`DOUBLE`; an :class:`InputError` naming the limit where
+    double cannot either, or where the context has no double and float32 cannot."""
+    if (rounding_px(camera, view_from_world, lo, hi, FLOAT32) <= BUDGET_PX
+            and rounding_depth(camera, view_from_world, lo, hi, curvature, FLOAT32) <= BUDGET_DEPTH):
+        return FLOAT32
+    need = rounding_px(camera, view_from_world, lo, hi, DOUBLE)
+    if need > BUDGET_PX:
+        limit = need / BUDGET_PX * (np.tan(np.radians(camera.fov_y) / 2.0) if not camera.orthographic
+                                    else camera.view_height)
+        what = (f"fov_y {2.0 * np.degrees(np.arctan(limit)):.3g} degrees" if not camera.orthographic
+                else f"height {limit:.3g}")
+        raise InputError(f"the view is narrowed beyond what float64 holds to {BUDGET_PX:g} px: its rounding "
+                         f"would move the silhouette by {need:.3g} px (the limit here is about {what})",
+                         where=where, key="fov_y" if not camera.orthographic else "height")
+    if not double_available:
+        raise InputError(f"the view needs double precision (float32 would move the silhouette by "
+                         f"{rounding_px(camera, view_from_world, lo, hi, FLOAT32):.3g} px) and this GL context "
+                         f"has no GL_ARB_gpu_shader_fp64 (GL 4.0)", where=where, key="fov_y")
+    return DOUBLE
+
+
+__all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "choose", "pixel_size", "rounding_px"]

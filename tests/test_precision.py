@@ -1,0 +1,122 @@
+"""Resolution independence without a floor: every kind, zoomed 1e5 to 1e7 times into a
+silhouette point, perspective and orthographic, against the float64 twin (silhouette
+error bisected on the twin, depth), the choice of float32 or double per object and frame
+(gpuobjects/precision.py), and the refusal beyond what float64 holds."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from gpuobjects import Camera, Renderer, render_reference
+from gpuobjects.compare.metrics import silhouette_error
+from gpuobjects.compare.sweep import silhouette_point, zoomed
+from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32
+from gpuobjects.primitives import KINDS
+from support.frames import interior
+from support.scenes import LIGHTS, scene
+
+pytestmark = pytest.mark.gl
+
+VIEW = np.array([0.45, 0.55, 1.0]) / np.linalg.norm([0.45, 0.55, 1.0])
+ANGLE = 37.0            # degrees: a generic silhouette point (compare/stress_cells.py's ZOOM_ANGLE)
+
+
+def framed(obj, projection, resolution=(64, 64)):
+    """The object seen whole from 3.2 sizes away, and the silhouette point a zoom goes into."""
+    lo, hi = obj.bounds()
+    c, rho = 0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo))
+    cam = Camera(c + 3.2 * rho * VIEW, c, projection=projection, fov_y=40.0, view_height=2.6 * rho,
+                 near=0.01 * rho, far=10.0 * rho, resolution=resolution)
+    return cam, silhouette_point(scene(cam, obj), cam, angle=ANGLE)
+
+
+def errors(renderer, sc):
+    """(silhouette error px, max relative depth error one pixel from edges, the pass's precision)."""
+    gpu = renderer.prepare(sc)
+    try:
+        target = renderer.target(sc.camera.width, sc.camera.height)
+        renderer.draw(gpu, sc.camera, target)
+        frame = target.read(sc.camera)
+        chosen = gpu.passes[0].precision
+    finally:
+        gpu.release()
+    ref = render_reference(sc)
+    sil, _ = silhouette_error(frame.object_id > 0, ref.object_id > 0, sc, sc.camera)
+    same = interior(ref.object_id, 1) & (frame.object_id > 0) & (ref.object_id > 0)
+    depth = float((np.abs(frame.depth[same] - ref.depth[same]) / ref.depth[same]).max()) if same.any() else 0.0
+    return sil, depth, chosen, int(same.sum())
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.TYPE)
+def test_every_kind_stays_exact_zoomed_1e5_to_1e7_times(renderer, kind, projection):
+    obj = kind.example(kind.EXAMPLES[0])
+    cam, point = framed(obj, projection)
+    for zoom in (1e5, 1e6, 1e7):
+        cz = zoomed(cam, point, zoom)
+        sil, depth, chosen, compared = errors(renderer, scene(cz, obj))
+        assert chosen == DOUBLE, (zoom, chosen)
+        assert compared > 500, (zoom, compared)
+        assert sil <= BUDGET_PX and depth <= BUDGET_DEPTH, (kind.TYPE, projection, zoom, sil, depth)
+
+
+def test_an_unzoomed_object_runs_the_float_program_and_a_zoomed_one_the_double(renderer):
+    sphere = KINDS[0].example()
+    cam, point = framed(sphere, "perspective")
+    for zoom, want in ((1.0, FLOAT32), (1e5, DOUBLE)):
+        sc = scene(zoomed(cam, point, zoom), sphere)
+        gpu = renderer.prepare(sc)
+        try:
+            renderer.draw(gpu, sc.camera, renderer.target(64, 64))
+            assert gpu.passes[0].precision == want
+        finally:
+            gpu.release()
+    def code(source):                    # the source without its comments
+        return re.sub(r"//[^\n]*", "", source)
+
+    float_sources = [code(p.source) for p in renderer.programs if "PRECISE" not in p.defines]
+    double_sources = [code(p.source) for p in renderer.programs if "PRECISE" in p.defines]
+    assert float_sources and not any(re.search(r"\bdouble\b|\bdvec\d|\bdmat\d", s) for s in float_sources)
+    assert double_sources and all(re.search(r"\bdvec3\b", s) for s in double_sources)
+
+
+@pytest.mark.parametrize("kind", [k for k in KINDS if k.TYPE in ("quadric", "box", "cone", "conic")],
+                         ids=lambda k: k.TYPE)
+def test_no_jump_in_error_across_the_switch(renderer, kind):
+    """A sweep of zooms through the switch from float32 to double: both targets hold at every
+    one, and the choice switches once, from float32 to double."""
+    obj = kind.example()
+    cam, point = framed(obj, "perspective")
+    chosen = []
+    for zoom in np.geomspace(3.0, 3e4, 13):
+        sil, depth, precision, _ = errors(renderer, scene(zoomed(cam, point, zoom), obj))
+        assert sil <= BUDGET_PX and depth <= BUDGET_DEPTH, (zoom, precision, sil, depth)
+        chosen.append(precision)
+    assert FLOAT32 in chosen and DOUBLE in chosen
+    assert chosen == sorted(chosen, key=[FLOAT32, DOUBLE].index), chosen     # float32 first, then double
+
+
+def test_a_zoom_beyond_float64_is_refused_with_the_limit(tmp_path, capsys):
+    from gpuobjects.cli import main
+
+    path = tmp_path / "deep.toml"
+    path.write_text('[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 1.0, 0.0]\nfov_y = 1e-11\n'
+                    'resolution = [64, 64]\n[[object]]\ntype = "sphere"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n')
+    status = main(["render", str(path), "-o", str(tmp_path / "out.png")])
+    err = capsys.readouterr().err
+    assert status == 2 and "beyond what float64 holds" in err and "the limit here is about fov_y" in err, err
+    assert "deep.toml: object[0] (sphere): key 'fov_y'" in err and not (tmp_path / "out.png").exists()
+
+
+def test_without_doubles_a_zoom_that_needs_them_is_refused(renderer, tmp_path):
+    """A context without GL_ARB_gpu_shader_fp64 (a stand-in for this one's limits) refuses a
+    frame float32 cannot hold, naming what it lacks, and draws the frames it can."""
+    r = renderer.with_limits(fp64=False)
+    sphere = KINDS[0].example()
+    cam, point = framed(sphere, "perspective")
+    r.render(scene(zoomed(cam, point, 10.0), sphere))
+    with pytest.raises(Exception, match="GL_ARB_gpu_shader_fp64"):
+        r.render(scene(zoomed(cam, point, 1e5), sphere))
