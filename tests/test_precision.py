@@ -10,13 +10,13 @@ import re
 import numpy as np
 import pytest
 
-from gpuobjects import Camera, Renderer, render_reference
+from gpuobjects import Camera, render_reference
 from gpuobjects.compare.metrics import silhouette_error
 from gpuobjects.compare.sweep import silhouette_point, zoomed
 from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32
 from gpuobjects.primitives import KINDS
 from support.frames import interior
-from support.scenes import LIGHTS, scene
+from support.scenes import scene
 
 pytestmark = pytest.mark.gl
 
