@@ -74,6 +74,9 @@ class Camera:
     depth_mapping : {"reversed", "opengl"}
         The window depth mapping (module docstring); ``reversed`` is the
         renderer's own, ``opengl`` another renderer's standard one.
+    samples : int
+        Rays per pixel: 1, or a multisample count of the GL context (colour
+        antialiased, every sample its own ray; gpuobjects/gl/samples.py).
     """
 
     eye: np.ndarray
@@ -86,6 +89,7 @@ class Camera:
     far: float = 100.0
     resolution: tuple[int, int] = (512, 512)
     depth_mapping: str = "reversed"
+    samples: int = 1
 
     DEPTH_MAPPINGS = ("reversed", "opengl")
 
@@ -117,6 +121,9 @@ class Camera:
         if w < 1 or h < 1:
             raise InputError(f"must be at least 1 x 1 pixels, got {w} x {h}", where="camera", key="resolution")
         object.__setattr__(self, "resolution", (w, h))
+        if int(self.samples) != self.samples or self.samples < 1:
+            raise InputError(f"must be a whole number >= 1, got {self.samples!r}", where="camera", key="samples")
+        object.__setattr__(self, "samples", int(self.samples))
 
     # -- shape ----------------------------------------------------------------
     @property
@@ -137,6 +144,9 @@ class Camera:
 
     def with_resolution(self, width: int, height: int) -> "Camera":
         return replace(self, resolution=(width, height))
+
+    def with_samples(self, samples: int) -> "Camera":
+        return replace(self, samples=samples)
 
     @property
     def half_extent(self) -> np.ndarray:

@@ -37,6 +37,11 @@ def _scene_and_camera(args):
         if height is None:
             height = max(1, round(width / camera.aspect))
         camera = camera.with_resolution(width, height)
+    samples = getattr(args, "samples", None)
+    if samples is not None:
+        if samples < 1:
+            raise InputError(f"--samples must be at least 1, got {samples}")
+        camera = camera.with_samples(samples)
     return scene, camera
 
 
@@ -91,7 +96,9 @@ def cmd_bench(args) -> int:
         "fps": 1e3 / statistics.median(times),
         "first_frame_ms": first_frame_ms,
         "programs": len(renderer.programs),
+        "samples": camera.samples,
         "memory_bytes": gpu_scene.memory_bytes(),
+        "frame_bytes": renderer.frame_bytes(camera),
         "upload_bytes": gpu_scene.upload_bytes(),
         "depth_mode": renderer.depth_mode,
         "sphere_paths": sorted({p.path for p in gpu_scene.passes if hasattr(p, "path")}),
@@ -103,7 +110,8 @@ def cmd_bench(args) -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"{result['scene']}: {camera.width}x{camera.height}, median {result['median_ms']:.2f} ms "
+        print(f"{result['scene']}: {camera.width}x{camera.height}"
+              + (f" at {camera.samples} samples" if camera.samples > 1 else "") + f", median {result['median_ms']:.2f} ms "
               f"({result['fps']:.1f} fps), min {result['min_ms']:.2f}, max {result['max_ms']:.2f} ms over "
               f"{args.frames} frames on {result['renderer']}"
               + (f", turning {args.orbit:g} degrees a frame" if args.orbit else ""))
@@ -234,14 +242,17 @@ def cmd_compare(args) -> int:
 
 
 def cmd_composite(args) -> int:
-    from .composite import check_output, composite, read_plate
+    from .composite import check_output, composite, composite_samples, read_plate
     from .images import write_frame
 
     out = check_output(args.output)
     scene, camera = _scene_and_camera(args)
     plate = read_plate(args.plate, camera, args.plate_depth)
-    frame = _renderer(args).render(scene, camera)
-    color, z, ours = composite(plate, frame, camera, args.plate_depth)
+    renderer = _renderer(args)
+    if camera.samples > 1:
+        color, z, ours = composite_samples(renderer, scene, plate, camera, args.plate_depth)
+    else:
+        color, z, ours = composite(plate, renderer.render(scene, camera), camera, args.plate_depth)
     write_frame(out, color, z)
     print(f"wrote {out} ({camera.width}x{camera.height}; GPU Objects nearer than the plate at "
           f"{int(ours.sum())} of {ours.size} pixels; Z as the plate's: {args.plate_depth})", file=sys.stderr)
@@ -263,6 +274,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("scene", nargs="?", help="scene file (TOML); default: the embedded mixed_occlusion scene")
         p.add_argument("--width", type=int, help="override the scene's width in pixels")
         p.add_argument("--height", type=int, help="override the scene's height in pixels")
+        p.add_argument("--samples", type=int, metavar="N",
+                       help="rays per pixel, overriding the scene's [camera] samples: 1, or a multisample "
+                            "count of the GL context (4 on llvmpipe); colour antialiased, Z and ids the pixel "
+                            "centre's")
         p.add_argument("--sphere-path", choices=Renderer.SPHERE_PATHS, default="auto",
                        help="how sphere sets are drawn: instanced quads, one point per sphere (quads where "
                             "GL would not draw the point whole), the compute splat path (GL 4.3), or auto "

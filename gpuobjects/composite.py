@@ -146,6 +146,25 @@ def composite(plate: Plate, frame, camera: Camera, convention: str):
     return color, z, ours
 
 
+def composite_samples(renderer, scene, plate: Plate, camera: Camera, convention: str):
+    """:func:`composite` at ``camera.samples`` N > 1: per sample, the nearer of plate and GPU
+    Object (each sample its own ray and depth, against the plate's one depth per pixel), then
+    the box filter, on the GPU (``passes/samples_composite.frag``); Z and the mask are the pixel
+    centre's, as :func:`composite` gives them. A pixel no sample of ours wins keeps the plate's
+    colour bit for bit."""
+    from .gl.samples import Plate as GpuPlate
+
+    depth = plate_to_camera_depth(plate.z, camera, convention)
+    window = np.where(np.isinf(depth), camera.depth_clear, camera.window_depth(np.where(np.isinf(depth), 1.0, depth)))
+    gpu_plate = GpuPlate(renderer.ctx, plate.color, window.astype(np.float32))
+    try:
+        frame = renderer.render(scene, camera, plate=gpu_plate)
+    finally:
+        gpu_plate.release()
+    _, z, ours = composite(plate, frame, camera, convention)
+    return frame.color.copy(), z, ours
+
+
 def check_output(path) -> Path:
     path = Path(path)
     if path.suffix.lower() != ".exr":

@@ -135,8 +135,9 @@ def _transmitted(obj, origins, points, dirs, facing, entering, ior, camera):
 
 
 def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3,
-                    raster_eps_px: float | None = None) -> np.ndarray:
-    """(H, W) bool: pixels whose visible object changes within ``eps_px`` of the centre.
+                    raster_eps_px: float | None = None, offset=(0.0, 0.0)) -> np.ndarray:
+    """(H, W) bool: pixels whose visible object changes within ``eps_px`` of the centre
+    (moved by ``offset`` pixels: a sample's position, ``Sampling.offsets``).
 
     The visible object id is re-cast at 8 offsets on a circle of radius
     ``eps_px / cos(22.5 deg)`` around each pixel centre; a silhouette or an
@@ -150,7 +151,7 @@ def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3,
     objects are held to ``eps_px``.
     """
     camera = camera or scene.camera
-    base = trace(scene, camera)[1]
+    base = trace(scene, camera, offset)[1]
     unstable = np.zeros(base.shape, dtype=bool)
     bands = [(eps_px, None)]
     if raster_eps_px:
@@ -161,7 +162,7 @@ def unstable_pixels(scene, camera: Camera | None = None, eps_px: float = 1e-3,
             continue
         radius = eps / np.cos(np.pi / 8)
         for a in np.arange(8) * (np.pi / 4):
-            k = trace(scene, camera, (radius * np.cos(a), radius * np.sin(a)))[1]
+            k = trace(scene, camera, (offset[0] + radius * np.cos(a), offset[1] + radius * np.sin(a)))[1]
             changed = k != base
             if only is not None:
                 changed &= only[k] | only[base]

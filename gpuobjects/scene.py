@@ -183,10 +183,11 @@ def _camera(f: Fields) -> Camera:
     resolution = f.matrix("resolution", (2,), default=np.array([512, 512]))
     if np.any(resolution != np.round(resolution)):
         raise f.error("resolution", f"must be whole pixels, got {resolution.tolist()}")
+    samples = f.integer("samples", 1, minimum=1)
     f.finish()
     try:
         return Camera(eye, target, up, projection, fov_y, view_height, near, far,
-                      (int(resolution[0]), int(resolution[1])))
+                      (int(resolution[0]), int(resolution[1])), samples=samples)
     except InputError as exc:
         raise exc.located(file=f.file) from None
 

@@ -157,6 +157,49 @@ def test_composite_keeps_the_nearer_in_every_convention(tmp_path, renderer, mesh
 
 
 @pytest.mark.gl
+def test_composite_at_four_samples_is_per_sample(tmp_path, renderer, mesh_plate):
+    """``--samples 4``: per sample, the nearer of the plate's pixel and the GPU Object's ray
+    through that sample, then the box filter. Against the twin through the GPU's own sample
+    positions, edge pixels included; the plate's own pixels stay bit for bit, Z is the pixel
+    centre's."""
+    from gpuobjects.reference import render_reference, unstable_pixels
+    from gpuobjects.scene import load_scene
+    from support.tolerances import COLOR_TOL
+
+    if 4 not in renderer.limits.sample_counts:
+        pytest.skip("no 4-sample frames here")
+    camera = CAMERAS["perspective"]
+    scene_path = write_scene(tmp_path / "s.toml")
+    plate = write_plate(tmp_path / "plate.exr", mesh_plate.color, mesh_plate.depth.astype(np.float32))
+    out, one = tmp_path / "out.exr", tmp_path / "one.exr"
+    assert main(["composite", str(plate), str(scene_path), "-o", str(out), "--samples", "4"]) == 0
+    assert main(["composite", str(plate), str(scene_path), "-o", str(one)]) == 0
+    px, _ = read_exr(out)
+    px1, _ = read_exr(one)
+    assert np.array_equal(px[..., 4], px1[..., 4])
+    sphere_scene = load_scene(scene_path)
+    expected = np.zeros((H, W, 4))
+    doubtful = np.zeros((H, W), dtype=bool)
+    hits = np.zeros((H, W))
+    offsets = renderer.multisample_target(8, 8, 4).sampling.offsets()
+    plate_depth = mesh_plate.depth.astype(np.float32).astype(np.float64)
+    for offset in offsets:
+        ref = render_reference(sphere_scene, camera, offset=tuple(offset))
+        ours = ref.coverage & (ref.depth < plate_depth)
+        expected += np.where(ours[..., None], ref.color, mesh_plate.color)
+        hits += ours
+        doubtful |= unstable_pixels(sphere_scene, camera, eps_px=1e-3, offset=tuple(offset))
+        doubtful |= ref.coverage & (np.abs(ref.depth - plate_depth) < 1e-4 * plate_depth)
+    expected /= len(offsets)
+    edge = (hits > 0) & (hits < len(offsets)) & ~doubtful
+    assert edge.sum() >= 60
+    err = np.abs(px[..., :4] - expected).max(axis=-1)
+    assert err[~doubtful].max() <= COLOR_TOL, f"{err[~doubtful].max() * 255:.2f}/255 off"
+    untouched = (hits == 0) & ~doubtful
+    assert np.array_equal(px[untouched, :4], mesh_plate.color[untouched])
+
+
+@pytest.mark.gl
 def test_a_pyrender_plate_composited_equals_the_in_context_frame(tmp_path, renderer):
     """pyrender renders its meshes alone; the plate (linear colour, camera Z)
     composited with the sphere equals the plug-in's one-framebuffer frame."""
@@ -187,11 +230,13 @@ def test_a_pyrender_plate_composited_equals_the_in_context_frame(tmp_path, rende
     ts, camera = twin(scene, "perspective")
     from gpuobjects.reference import render_reference
 
-    inside = interior(render_reference(ts, camera).object_id, 1)
+    ref = render_reference(ts, camera)
+    inside = interior(ref.object_id, 1)
     assert np.abs(encoded[inside] - in_context[inside, :3]).max() <= 1
+    # the sphere's Z is the pixel centre's (pyrender's own depth read back keeps one of its samples')
     z = px[..., 4]
-    hit = inside & (in_depth > 0)
-    rel = np.abs(z[hit] - in_depth[hit]) / in_depth[hit]
+    hit = inside & (ref.object_id == 3)
+    rel = np.abs(z[hit] - ref.depth[hit]) / ref.depth[hit]
     assert rel.max() < 1e-5, rel.max()
 
 

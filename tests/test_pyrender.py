@@ -48,8 +48,33 @@ CAMERAS = {
 }
 
 
+def sample_offsets(renderer):
+    """Where pyrender's 4 samples lie in a pixel (this driver's 4x pattern, read from a
+    framebuffer of gpuobjects' own context)."""
+    return renderer.multisample_target(8, 8, 4).sampling.offsets()
+
+
+def same_at_every_sample(scene, camera, ids, offsets):
+    """Pixels whose every sample sees the object ``ids`` (the centre's) shows."""
+    same = np.ones(ids.shape, dtype=bool)
+    for offset in offsets:
+        same &= render_reference(scene, camera, offset=tuple(offset)).object_id == ids
+    return same
+
+
+def kept_sample_depth_error(depth, scene, camera, mask, offsets):
+    """The GPU Objects cast one ray per sample of pyrender's framebuffer, and pyrender's read
+    back keeps one sample's depth per pixel: the largest relative error over ``mask`` against
+    the twin's ray through that sample, for the sample that fits (one for the whole frame)."""
+    errors = []
+    for offset in offsets:
+        ref = render_reference(scene, camera, offset=tuple(offset))
+        errors.append((np.abs(depth[mask] - ref.depth[mask]) / ref.depth[mask]).max())
+    return min(errors)
+
+
 @pytest.mark.parametrize("kind", CAMERAS)
-def test_visible_surface_per_pixel_equals_the_twin(plugin, kind):
+def test_visible_surface_per_pixel_equals_the_twin(plugin, renderer, kind):
     scene = pyrender_scene(CAMERAS[kind]())
     color, depth = plugin.render(scene, [SPHERE])
     assert color.shape == (H, W, 3) and color.dtype == np.uint8 and depth.dtype == np.float32
@@ -62,10 +87,9 @@ def test_visible_surface_per_pixel_equals_the_twin(plugin, kind):
     theirs = ref.object_id == sphere_id
     assert theirs[band].sum() > 400 and (~theirs[band]).sum() > 400
     assert np.array_equal(mine[band], theirs[band]), f"{np.sum(mine[band] != theirs[band])} pixels differ"
-    # the sphere's depth is exact (24-bit buffer: ~1e-6 relative here)
+    # the sphere's depth is exact at the sample pyrender keeps (24-bit buffer: ~1e-6 relative here)
     inside = erode(theirs, 1)
-    rel = np.abs(depth[inside] - ref.depth[inside]) / ref.depth[inside]
-    assert rel.max() < 1e-5, rel.max()
+    assert kept_sample_depth_error(depth, ts, camera, inside, sample_offsets(renderer)) < 1e-5
     # pyrender's meshes: its multisampled depth resolves to one sample, up to
     # 3/8 pixel off the centre the twin casts through
     meshes = interior(ref.object_id, 1) & ref.coverage & ~theirs
@@ -197,12 +221,50 @@ def test_sphere_sets_by_each_path_equal_the_twin(renderer, path):
         color, depth = r.render(scene, [spheres])
     ts, camera = twin(scene, "perspective")
     ref = render_reference(Scene(camera, ts.objects[:2] + (spheres,)), camera)
-    inside = interior(ref.object_id, 1)
+    # every sample of the pixel sees the same object (the spheres are a few pixels wide)
+    inside = interior(ref.object_id, 1) & same_at_every_sample(Scene(camera, ts.objects[:2] + (spheres,)), camera,
+                                                               ref.object_id, sample_offsets(renderer))
     theirs = ref.object_id == 3
     assert theirs[inside].sum() > 300
     assert np.array_equal(is_red(color)[inside], theirs[inside])
     s = inside & theirs
-    assert (np.abs(depth[s] - ref.depth[s]) / ref.depth[s]).max() < 1e-5
+    assert kept_sample_depth_error(depth, Scene(camera, ts.objects[:2] + (spheres,)), camera, s,
+                                   sample_offsets(renderer)) < 1e-5
+
+
+def test_silhouettes_are_antialiased_by_pyrenders_samples(plugin, renderer):
+    """In pyrender's multisampled framebuffer every sample casts its own ray: each pixel's
+    display colour is the mean over the samples of the twin's colour at that sample, encoded
+    as pyrender encodes (``pow(linear, 1 / 2.2)``) and averaged by pyrender's resolve;
+    edge pixels included (no meshes here, so every colour is the twin's)."""
+    import pyrender as pr
+
+    scene = pr.Scene(ambient_light=[0.15, 0.15, 0.15], bg_color=[0.0, 0.0, 0.0, 0.0])
+    from gpuobjects.camera import look_at
+
+    pose = np.linalg.inv(look_at(EYE, TARGET, [0.0, 1.0, 0.0]))
+    scene.add(CAMERAS["perspective"](), pose=pose)
+    scene.add(pr.DirectionalLight(intensity=3.0), pose=pose)
+    color, _ = plugin.render(scene, [SPHERE])
+    camera = gpr.camera_from_pyrender(scene, W, H)
+    ts = Scene(camera, (SPHERE,), gpr.lights_from_pyrender(scene, (SPHERE,)))
+    from gpuobjects.reference import unstable_pixels
+
+    expected = np.zeros((H, W, 3))
+    unstable = np.zeros((H, W), dtype=bool)
+    hits = np.zeros((H, W))
+    offsets = sample_offsets(renderer)
+    for offset in offsets:
+        ref = render_reference(ts, camera, offset=tuple(offset))
+        display = np.clip(np.maximum(ref.color[..., :3], 0.0) ** (1.0 / gpr.OUTPUT_GAMMA), 0.0, 1.0)  # 8-bit buffer
+        expected += np.where(ref.coverage[..., None], display, 0.0)
+        hits += ref.coverage
+        unstable |= unstable_pixels(ts, camera, eps_px=1e-3, offset=tuple(offset))
+    expected *= 255.0 / len(offsets)
+    edge = (hits > 0) & (hits < len(offsets)) & ~unstable
+    assert edge.sum() >= 60
+    err = np.abs(color.astype(np.float64) - expected).max(axis=-1)
+    assert err[~unstable].max() <= 2.0, f"{err[~unstable].max():.2f} levels off at {np.argwhere(err > 2)[:4].tolist()}"
 
 
 def test_a_failed_or_forgotten_plugin_frees_its_context(renderer):

@@ -31,6 +31,12 @@ GL_COPY_WRITE_BUFFER = 0x8F37
 GL_R32UI = 0x8236
 GL_RED_INTEGER = 0x8D94
 GL_UNSIGNED_INT = 0x1405
+GL_TEXTURE_2D_MULTISAMPLE = 0x9100
+GL_RGBA32F = 0x8814
+GL_SAMPLES = 0x80A9
+GL_NUM_SAMPLE_COUNTS = 0x9380
+GL_SAMPLE_POSITION = 0x8E50
+GL_SAMPLE_MASK = 0x8E51
 
 _context: moderngl.Context | None = None
 
@@ -72,6 +78,17 @@ class RawGL:
         self._bind_buffer = ctypes.CFUNCTYPE(None, u, u)(load("glBindBuffer"))
         self._clear_buffer_data = ctypes.CFUNCTYPE(None, u, u, u, u, p)(load("glClearBufferData")) \
             if ctx.version_code >= 430 else None
+        f = ctypes.c_float
+        self._get_integer_v = ctypes.CFUNCTYPE(None, u, ctypes.POINTER(i))(load("glGetIntegerv"))
+        self._tex_image_2d_multisample = ctypes.CFUNCTYPE(None, u, i, u, i, i, ctypes.c_ubyte)(
+            load("glTexImage2DMultisample"))
+        self._get_multisample_fv = ctypes.CFUNCTYPE(None, u, u, ctypes.POINTER(f))(load("glGetMultisamplefv"))
+        self._sample_mask_i = ctypes.CFUNCTYPE(None, u, u)(load("glSampleMaski"))
+        self._enable = ctypes.CFUNCTYPE(None, u)(load("glEnable"))
+        self._disable = ctypes.CFUNCTYPE(None, u)(load("glDisable"))
+        self.has_sample_shading = ctx.version_code >= 400 or "GL_ARB_sample_shading" in ctx.extensions
+        self._get_internalformat_iv = ctypes.CFUNCTYPE(None, u, u, u, i, ctypes.POINTER(i))(
+            load("glGetInternalformativ")) if ctx.version_code >= 420 else None
 
     def clip_control(self, zero_to_one: bool) -> None:
         if self._clip_control is not None:
@@ -83,6 +100,53 @@ class RawGL:
         self._bind_texture(GL_TEXTURE_2D, texture.glo)
         self._tex_image_2d(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT32F, w, h, 0, GL_DEPTH_COMPONENT, GL_FLOAT, None)
         self._bind_texture(GL_TEXTURE_2D, 0)
+
+    def make_depth_float32_multisample(self, texture: moderngl.Texture, samples: int) -> None:
+        """Re-specify a moderngl multisampled depth texture (24-bit) as GL_DEPTH_COMPONENT32F."""
+        w, h = texture.size
+        self._bind_texture(GL_TEXTURE_2D_MULTISAMPLE, texture.glo)
+        self._tex_image_2d_multisample(GL_TEXTURE_2D_MULTISAMPLE, samples, GL_DEPTH_COMPONENT32F, w, h, 1)
+        self._bind_texture(GL_TEXTURE_2D_MULTISAMPLE, 0)
+
+    def get_integer(self, pname: int) -> int:
+        data = (ctypes.c_int * 4)()
+        self._get_integer_v(pname, data)
+        return int(data[0])
+
+    def framebuffer_samples(self) -> int:
+        """GL_SAMPLES of the bound draw framebuffer (0 or 1: not multisampled)."""
+        return self.get_integer(GL_SAMPLES)
+
+    def sample_position(self, index: int) -> tuple[float, float]:
+        """Where sample ``index`` of the bound framebuffer's pixels lies, in [0, 1)^2, y up."""
+        data = (ctypes.c_float * 2)()
+        self._get_multisample_fv(GL_SAMPLE_POSITION, index, data)
+        return float(data[0]), float(data[1])
+
+    def sample_counts(self, max_samples: int) -> tuple[int, ...]:
+        """The sample counts both the frame's colour (RGBA32F) and depth (32-bit float) formats
+        multisample at (GL 4.2's internal format query; before it, the powers of two up to
+        ``max_samples``, what GL 3.3 promises)."""
+        if self._get_internalformat_iv is None:
+            return tuple(n for n in (2, 4, 8, 16, 32) if n <= max_samples)
+        counts = None
+        for fmt in (GL_RGBA32F, GL_DEPTH_COMPONENT32F):
+            n = (ctypes.c_int * 1)()
+            self._get_internalformat_iv(GL_TEXTURE_2D_MULTISAMPLE, fmt, GL_NUM_SAMPLE_COUNTS, 1, n)
+            values = (ctypes.c_int * max(n[0], 1))()
+            if n[0]:
+                self._get_internalformat_iv(GL_TEXTURE_2D_MULTISAMPLE, fmt, GL_SAMPLES, n[0], values)
+            these = {int(v) for v in values[:n[0]] if v > 1}
+            counts = these if counts is None else counts & these
+        return tuple(sorted(counts or ()))
+
+    def sample_mask(self, mask: int | None) -> None:
+        """Let only the samples of ``mask`` be written (None: all, the mask disabled)."""
+        if mask is None:
+            self._disable(GL_SAMPLE_MASK)
+            return
+        self._enable(GL_SAMPLE_MASK)
+        self._sample_mask_i(0, mask)
 
     def get_integer64(self, pname: int, count: int = 1) -> list[int]:
         data = (ctypes.c_int64 * max(count, 4))()

@@ -19,6 +19,7 @@ from .shaders import ProgramCache
 
 SPHERE_PATHS = ("auto", "quads", "points", "splat")
 PRECISIONS = ("auto", "float32", "double")
+SAMPLE_MODES = ("auto", "shade", "mask")
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,9 @@ class Limits:
     max_viewport : GL_MAX_VIEWPORT_DIMS
     max_point_size : the largest point size (GL_POINT_SIZE_RANGE)
     max_samples : GL_MAX_SAMPLES
+    sample_counts : the sample counts (> 1) the frame's colour and depth formats multisample at
+    sample_shading : a fragment shader run per sample (GL 4.0 or ARB_sample_shading); without
+        it a multisampled frame casts one draw per sample (gpuobjects/gl/samples.py)
     clip_control : glClipControl (GL 4.5 or ARB_clip_control)
     fp64 : double precision in shaders, with double vertex attributes (GL 4.1, or GL 4.0 with
         ARB_vertex_attrib_64bit): the precise variant (gpuobjects/precision.py)
@@ -49,6 +53,8 @@ class Limits:
     renderer: str
     fp64: bool = False
     memory: tuple[int, str] | None = None
+    sample_counts: tuple[int, ...] = ()
+    sample_shading: bool = False
 
     @classmethod
     def read(cls, ctx: moderngl.Context, raw: RawGL) -> "Limits":
@@ -59,7 +65,9 @@ class Limits:
                    max_point_size=float(info["GL_POINT_SIZE_RANGE"][1]), max_samples=int(info["GL_MAX_SAMPLES"]),
                    clip_control=raw.has_clip_control, renderer=info.get("GL_RENDERER", "unknown"),
                    fp64=ctx.version_code >= 410 or (ctx.version_code >= 400 and
-                                                    "GL_ARB_vertex_attrib_64bit" in ctx.extensions))
+                                                    "GL_ARB_vertex_attrib_64bit" in ctx.extensions),
+                   sample_counts=raw.sample_counts(int(info["GL_MAX_SAMPLES"])),
+                   sample_shading=raw.has_sample_shading)
 
     @property
     def has_compute(self) -> bool:
@@ -156,7 +164,14 @@ class PassOptions:
     """``auto``: each object cast in float32 where that holds its silhouette, else in double
     (:mod:`gpuobjects.precision`); ``float32`` or ``double``: every object so (measurements)."""
 
+    sample_mode: str = "auto"
+    """How a frame of N samples casts each sample (gpuobjects/gl/samples.py): ``shade``, one
+    draw shaded per sample (GL 4.0); ``mask``, one draw per sample; ``auto``, shade where the
+    context can. The frame is the same (tests/test_samples.py)."""
+
     def __post_init__(self):
+        if self.sample_mode not in SAMPLE_MODES:
+            raise ValueError(f"sample_mode must be one of {SAMPLE_MODES}, got {self.sample_mode!r}")
         if self.sphere_path not in SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {SPHERE_PATHS}, got {self.sphere_path!r}")
         if self.precision not in PRECISIONS:
@@ -232,5 +247,5 @@ class VertexArrays:
         self._vaos.clear()
 
 
-__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SPHERE_PATHS", "SplatOptions",
+__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SAMPLE_MODES", "SPHERE_PATHS", "SplatOptions",
            "VertexArrays"]

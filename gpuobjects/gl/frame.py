@@ -23,6 +23,9 @@ class Frame:
     normal : (H, W, 3) float32 world-space outward normal, or None when the
         frame was rendered without normals; NaN where nothing was drawn
     window_depth : (H, W) float32, the raw reversed-Z depth buffer
+
+    At ``camera.samples`` N > 1 the colour (alpha: coverage) is the box filter over N rays
+    per pixel; depth, object id and normal stay the pixel centre's (gpuobjects/gl/samples.py).
     """
 
     color: np.ndarray
@@ -57,6 +60,14 @@ class RenderTarget:
         raw.make_depth_float32(self.depth)
         attachments = [self.color, self.object_id] + ([self.normal] if normals else [])
         self.fbo = ctx.framebuffer(color_attachments=attachments, depth_attachment=self.depth)
+        self._color_only = None
+
+    @property
+    def color_fbo(self) -> moderngl.Framebuffer:
+        """The colour attachment alone (a multisampled frame's colour resolves into it)."""
+        if self._color_only is None:
+            self._color_only = self.ctx.framebuffer(color_attachments=[self.color])
+        return self._color_only
 
     @property
     def textures(self):
@@ -92,5 +103,7 @@ class RenderTarget:
 
     def release(self) -> None:
         self.fbo.release()
+        if self._color_only is not None:
+            self._color_only.release()
         for texture in self.textures:
             texture.release()

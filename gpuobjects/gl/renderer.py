@@ -12,9 +12,10 @@ from .. import precision
 from ..camera import Camera
 from ..errors import InputError
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
-from .device import SPHERE_PATHS, Device, Limits, PassOptions, PointsOptions, SplatOptions
+from .device import SPHERE_PATHS, Device, Limits, PassOptions, PointsOptions, SplatOptions, VertexArrays
 from .frame import Frame, RenderTarget
 from .passes import PASSES, EnvironmentPass, View
+from .samples import MASK, SHADE, MultisampleTarget, Sampling, check_samples
 from .shaders import ProgramCache, ShaderLibrary
 from .sphere_pass import SpherePass, _size
 
@@ -42,13 +43,13 @@ class GpuScene:
         return sum(p.upload_bytes for p in self._all())
 
     def view(self, camera: Camera, *, normals: bool, mesh_writes_depth: bool, lights=None,
-             output_gamma: float | None = None) -> View:
+             output_gamma: float | None = None, sampling=None) -> View:
         """The per-frame state of this scene seen by ``camera`` (lit by the scene's
-        lights unless ``lights`` are given)."""
+        lights unless ``lights`` are given); ``sampling``: the multisampled colour pass's."""
         return View(camera, self.scene.lights if lights is None else lights, normals=normals,
                     mesh_writes_depth=mesh_writes_depth, background=self.scene.background,
                     environment=self.environment, output_gamma=output_gamma, fp64=self.fp64,
-                    precision=self.precision)
+                    precision=self.precision, sampling=sampling)
 
     def release(self) -> None:
         for p in self._all():
@@ -77,6 +78,8 @@ class Renderer:
     precision : {"auto", "float32", "double"}
         ``auto`` casts each object in float32 where that holds its silhouette to 0.01 px and
         in double where not (:mod:`gpuobjects.precision`); the others fix it (measurements).
+    sample_mode : {"auto", "shade", "mask"}
+        How a frame of ``camera.samples`` > 1 casts each sample (:mod:`gpuobjects.gl.samples`).
     limits : Limits, optional
         This context's limits, as read from it by default; a stand-in (``dataclasses.replace``
         of :meth:`Limits.read`) shows what another machine's limits would do.
@@ -86,7 +89,8 @@ class Renderer:
 
     def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
                  sphere_path: str = "auto", splat: SplatOptions = SplatOptions(),
-                 points: PointsOptions = PointsOptions(), limits: Limits | None = None, precision: str = "auto"):
+                 points: PointsOptions = PointsOptions(), limits: Limits | None = None, precision: str = "auto",
+                 sample_mode: str = "auto"):
         if sphere_path not in self.SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {self.SPHERE_PATHS}, got {sphere_path!r}")
         if depth_mode not in DEPTH_MODES:
@@ -102,9 +106,14 @@ class Renderer:
         if sphere_path == "splat" and not limits.has_compute:
             raise RuntimeError(f"the splat path needs GL 4.3; this context is {limits.version}")
         self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
+        if sample_mode == SHADE and not limits.sample_shading:
+            raise RuntimeError("sample_mode='shade' needs GL 4.0 or ARB_sample_shading")
         self.device = Device(self.ctx, self.raw, self.programs, limits,
-                             PassOptions(sphere_path=sphere_path, splat=splat, points=points, precision=precision))
+                             PassOptions(sphere_path=sphere_path, splat=splat, points=points, precision=precision,
+                                         sample_mode=sample_mode))
         self._targets: dict[tuple, RenderTarget] = {}
+        self._multisample: dict[tuple, MultisampleTarget] = {}
+        self._resolve_vaos = VertexArrays(self.ctx)
 
     @property
     def limits(self) -> Limits:
@@ -123,7 +132,8 @@ class Renderer:
         options = self.device.options
         return Renderer(self.ctx, depth_mode=self.depth_mode, shader_root=self.programs.library.root,
                         sphere_path=options.sphere_path, splat=options.splat, points=options.points,
-                        limits=replace(self.limits, **changes), precision=options.precision)
+                        limits=replace(self.limits, **changes), precision=options.precision,
+                        sample_mode=options.sample_mode)
 
     def sphere_path_for(self, obj) -> str:
         """The path a sphere set is drawn by (see ``sphere_path``)."""
@@ -146,8 +156,12 @@ class Renderer:
         Each :class:`InputError` gives the limit and the value asked."""
         camera = camera or scene.camera
         self._check_resolution(camera.width, camera.height, file=scene.path, where="camera")
+        if camera.samples > 1:
+            check_samples(camera.samples, self.limits, file=scene.path, where="camera")
         pixels = camera.width * camera.height
         need = pixels * (4 * 4 + 4 + 4)            # colour RGBA32F, ids, depth (normals add 16)
+        if camera.samples > 1:
+            need += pixels * camera.samples * (16 + 4)      # the multisampled colour and depth
         largest = None
         view_from_world = camera.view_from_world()
         for i, obj in enumerate(scene.objects):
@@ -205,11 +219,16 @@ class Renderer:
         return target
 
     # -- drawing ----------------------------------------------------------------
-    def draw(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, **extra_defines) -> None:
-        """Clear ``target`` and draw every pass into it (no read-back).
+    def draw(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, plate=None,
+             **extra_defines) -> None:
+        """Clear ``target`` and draw every pass into it (no read-back); at ``camera.samples``
+        N > 1 then the colour at N samples, resolved into the target's colour
+        (:mod:`gpuobjects.gl.samples`).
 
+        ``plate``: a :class:`~gpuobjects.gl.samples.Plate` the colour at N samples is
+        composited over per sample (:func:`gpuobjects.composite.composite_samples`).
         ``extra_defines`` go to the analytic primitives' programs (tests and
-        measurements: ``OUTPUT_SPANS``)."""
+        measurements: ``OUTPUT_SPANS``); they draw one sample."""
         scene = gpu_scene.scene
         view = gpu_scene.view(camera, normals=target.normals, mesh_writes_depth=self.depth_mode == "frag_depth")
         env = gpu_scene.environment
@@ -226,6 +245,79 @@ class Renderer:
                 p.draw(view, **extra_defines)
             else:
                 p.draw(view)
+        if camera.samples > 1 and not extra_defines:
+            self._draw_samples(gpu_scene, camera, target, plate)
+
+    def frame_bytes(self, camera: Camera, normals: bool = False) -> int:
+        """Bytes of the frame's attachments at ``camera``'s size and samples (what
+        ``bench --json`` reports as ``frame_bytes``)."""
+        w, h = camera.width, camera.height
+        total = w * h * (16 + 4 + 4 + (16 if normals else 0))
+        if camera.samples > 1:
+            total += w * h * camera.samples * (16 + 4)
+        return total
+
+    def multisample_target(self, width: int, height: int, samples: int) -> MultisampleTarget:
+        """The colour pass of frames of ``samples`` per pixel at this size (made once)."""
+        check_samples(samples, self.limits)
+        mode = self.device.options.sample_mode
+        if mode == "auto":
+            mode = SHADE if self.limits.sample_shading else MASK
+        key = (width, height, samples, mode)
+        target = self._multisample.get(key)
+        if target is None:
+            target = self._multisample[key] = MultisampleTarget(self.ctx, self.raw, width, height, samples, mode)
+        return target
+
+    def sampling_of_bound(self, samples: int) -> Sampling:
+        """How to cast the ``samples`` of the bound framebuffer (another renderer's)."""
+        mode = self.device.options.sample_mode
+        if mode == "auto":
+            mode = SHADE if self.limits.sample_shading else MASK
+        return Sampling(samples, tuple(self.raw.sample_position(i) for i in range(samples)), mode)
+
+    def _draw_samples(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, plate=None) -> None:
+        """The colour at ``camera.samples`` per pixel, box filtered into ``target``'s colour."""
+        scene = gpu_scene.scene
+        ms = self.multisample_target(camera.width, camera.height, camera.samples)
+        view = gpu_scene.view(camera, normals=False, mesh_writes_depth=self.depth_mode == "frag_depth",
+                              sampling=ms.sampling)
+        ms.clear(scene.background, camera.depth_clear)
+        self.ctx.viewport = (0, 0, *ms.size)
+        self._state(camera)
+        if scene.shows_environment:
+            self.ctx.disable(moderngl.DEPTH_TEST)
+            gpu_scene.environment.draw_background(view)
+            self.ctx.enable(moderngl.DEPTH_TEST)
+        self.draw_sampled(gpu_scene.passes, view)
+        self.ctx.disable_direct(GL_CLIP_DISTANCE0)
+        target.color_fbo.use()
+        self.ctx.viewport = (0, 0, *target.size)
+        if plate is None:
+            ms.resolve(self.programs, self._resolve_vaos, target.color_fbo)
+        else:
+            ms.composite(self.programs, self._resolve_vaos, target.color_fbo, plate, camera)
+        self.ctx.enable_direct(GL_CLIP_DISTANCE0)
+
+    def draw_sampled(self, passes, view: View) -> None:
+        """Every pass into the bound multisampled framebuffer, each sample its own ray: meshes
+        by multisampling, ray cast passes in one draw shaded per sample, or one draw per sample
+        under the GL sample mask (the ``mask`` mode, and the passes whose depth is cast by
+        compute: ``masks_samples``). Meshes that write their depth (``frag_depth``) are drawn
+        as the ray cast passes are, their depth at each sample (passes/mesh.frag)."""
+        sampling = view.sampling
+        for p in passes:
+            if not p.RAY_CAST and not view.mesh_writes_depth:
+                p.draw(view)
+            elif sampling.mode == MASK or p.masks_samples:
+                try:
+                    for k in range(sampling.count):
+                        self.raw.sample_mask(1 << k)
+                        p.draw(view.for_sample(k))
+                finally:
+                    self.raw.sample_mask(None)
+            else:
+                p.draw(view)
 
     def draw_over(self, gpu_scene: GpuScene, camera: Camera, framebuffer: moderngl.Framebuffer, *,
                   lights=None, output_gamma: float | None = None) -> None:
@@ -236,22 +328,30 @@ class Renderer:
         ``camera.depth_mapping`` and every fragment drawn here is depth-tested
         against it, so both occlude each other per pixel. ``output_gamma``
         encodes the colour written as ``pow(linear, 1 / gamma)`` for buffers
-        of display values. The GL state this changes is put back to GL's
-        defaults (blend, scissor, clip distance off; depth test on, LESS).
+        of display values. A multisampled ``framebuffer`` (pyrender's) gets
+        one ray per sample, each sample's own depth (:mod:`gpuobjects.gl.samples`).
+        The GL state this changes is put back to GL's defaults (blend, scissor,
+        clip distance, sample mask off; depth test on, LESS).
         """
         if camera.depth_mapping != "reversed" and self.depth_mode != "frag_depth":
             raise ValueError("drawing with another renderer's depth mapping needs depth_mode='frag_depth'")
-        view = gpu_scene.view(camera, normals=False, mesh_writes_depth=self.depth_mode == "frag_depth",
-                              lights=lights, output_gamma=output_gamma)
         ctx = self.ctx
         if gpu_scene.environment is not None:
             gpu_scene.environment.bind()
         framebuffer.use()
+        samples = self.raw.framebuffer_samples()
+        sampling = self.sampling_of_bound(samples) if samples > 1 else None
+        view = gpu_scene.view(camera, normals=False, mesh_writes_depth=self.depth_mode == "frag_depth",
+                              lights=lights, output_gamma=output_gamma, sampling=sampling)
         ctx.viewport = (0, 0, camera.width, camera.height)
         self._state(camera)
         try:
-            for p in gpu_scene.passes:
-                p.draw(view)
+            if sampling is not None:
+                # another renderer's multisampled framebuffer: every sample its own ray
+                self.draw_sampled(gpu_scene.passes, view)
+            else:
+                for p in gpu_scene.passes:
+                    p.draw(view)
         finally:
             ctx.disable_direct(GL_CLIP_DISTANCE0)
             ctx.scissor = None
@@ -300,14 +400,14 @@ class Renderer:
             times.append((time.perf_counter() - start) * 1e3)
         return times
 
-    def render(self, scene, camera: Camera | None = None, *, normals: bool = False) -> Frame:
-        """Upload, draw and read back one frame of ``scene``."""
+    def render(self, scene, camera: Camera | None = None, *, normals: bool = False, plate=None) -> Frame:
+        """Upload, draw and read back one frame of ``scene`` (``plate``: see :meth:`draw`)."""
         camera = camera or scene.camera
         self.check_limits(scene, camera)
         gpu_scene = self.prepare(scene)
         try:
             target = self.target(camera.width, camera.height, normals)
-            self.draw(gpu_scene, camera, target)
+            self.draw(gpu_scene, camera, target, plate)
             return target.read(camera)
         finally:
             gpu_scene.release()
@@ -366,4 +466,8 @@ class Renderer:
         for t in self._targets.values():
             t.release()
         self._targets.clear()
+        for ms in self._multisample.values():
+            ms.release()
+        self._multisample.clear()
+        self._resolve_vaos.release()
         self.programs.release()

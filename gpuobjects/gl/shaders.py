@@ -188,6 +188,18 @@ class ShaderLibrary:
             raise ShaderError(f"{name}: #if without #endif")
 
 
+VERSION_NEEDS = {"SAMPLES": 400, "PRECISE": 410}
+"""The GLSL version a define's code needs: gl_SamplePosition (GLSL 4.00), double
+vertex attributes (4.10)."""
+
+
+def version_for(version: str, defines: dict) -> str:
+    """``version`` raised to what ``defines`` need (:data:`VERSION_NEEDS`)."""
+    number = int(version.split()[1])
+    need = max([number] + [v for k, v in VERSION_NEEDS.items() if k in defines])
+    return version if need == number else f"#version {need} core"
+
+
 class ProgramCache:
     """Programs keyed by (vertex entry, fragment entry, leading chunks, sorted defines) for one context.
 
@@ -216,6 +228,7 @@ class ProgramCache:
         stays float)."""
         defines = dict(defines or {})
         extra = dict(fragment_defines or {})
+        version = version_for(version, {**defines, **extra})
         key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), version,
                tuple(sorted((k, str(v)) for k, v in extra.items())))
         program = self._programs.get(key)

@@ -15,6 +15,10 @@ from .sphere_splat import QUADS, SplatPath, UploadedSet
 from .view import Pass, View, material_setup, translate
 
 
+POINT_DISC = 1.415
+"""primitives/sphere_splat.glsl's POINT_DISC (1.4143), rounded up: what the quads may leave out."""
+
+
 def _size(n: int) -> str:
     for unit, scale in (("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
         if n >= scale:
@@ -73,6 +77,10 @@ class SpherePass(Pass):
         self.splat = SplatPath(device, self.buffers, uploaded, options.splat) if self.path == "splat" else None
         self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" else None
         """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
+
+    @property
+    def masks_samples(self) -> bool:
+        return self.splat is not None
 
     @staticmethod
     def path_for(device: Device, spheres) -> str:
@@ -145,7 +153,8 @@ class SpherePass(Pass):
             extra_defines = {"SPHERES_NOT_POINTS": None}
             common["u_max_point_size"] = max_point_size
             if self.points_options.skip_point_groups:
-                runs = self.quad_runs(view, max_point_size)
+                # multisampled, points are discs POINT_DISC times the square (ROUND_POINTS)
+                runs = self.quad_runs(view, max_point_size / POINT_DISC if view.sampling else max_point_size)
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
                                     version=version)
         program.set(**common)

@@ -224,7 +224,8 @@ class SplatPath:
         self._live.bind_to_storage_buffer(15)
         view_from_object = gl_matrix(view.view_from(self.spheres.world_from_object))
         camera_uniforms = {k: view.uniforms[k] for k in ("u_half_extent", "u_resolution", "u_near", "u_far",
-                                                          "u_depth_scale", "u_clip_from_view")}
+                                                          "u_depth_scale", "u_clip_from_view", "u_sample_position")
+                           if k in view.uniforms}
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=opt.max_side, u_tiles_x=tiles_x, u_tie_capacity=opt.tie_capacity)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),

@@ -5,6 +5,8 @@ sphere_pass.py with sphere_splat.py for sphere sets)."""
 
 from __future__ import annotations
 
+import copy
+
 import moderngl
 import numpy as np
 
@@ -32,8 +34,15 @@ class View:
 
     def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
                  background=(0.0, 0.0, 0.0), environment=None,
-                 output_gamma: float | None = None, fp64: bool = False, precision: str = "auto"):
+                 output_gamma: float | None = None, fp64: bool = False, precision: str = "auto",
+                 sampling=None):
         self.camera = camera
+        self.sampling = sampling
+        """None (one sample per pixel), or how this frame's N samples are drawn
+        (:class:`~gpuobjects.gl.samples.Sampling`)."""
+        self.sample = None
+        """The one sample the draw covers (:meth:`for_sample`), or None."""
+        self.mesh_writes_depth = mesh_writes_depth
         self.fp64 = fp64
         self.precision_policy = precision
         self.view_from_world = camera.view_from_world()
@@ -61,6 +70,12 @@ class View:
             self.defines["OUTPUT_GAMMA"] = float(output_gamma)
         if normals:
             self.defines["OUTPUT_NORMAL"] = None
+        if sampling is not None:
+            # Points become discs (primitives/sphere_splat.glsl); with sample shading
+            # each ray cast fragment runs per sample (common/camera.glsl).
+            self.defines["ROUND_POINTS"] = None
+            if sampling.mode == "shade":
+                self.defines["SAMPLES"] = sampling.count
         self.mesh_defines = dict(self.defines)
         if mesh_writes_depth:
             self.mesh_defines["MESH_WRITES_DEPTH"] = None
@@ -86,6 +101,19 @@ class View:
         else:
             self.environment_defines = {}
             self.environment_uniforms = {"u_env_color": tuple(map(float, background))}
+
+    def for_sample(self, k: int) -> "View":
+        """This view for the draw that covers sample ``k`` of every pixel alone (the GL sample
+        mask set by the caller): every stage casts through that sample (``SAMPLE_PASS``,
+        common/camera.glsl)."""
+        view = copy.copy(self)
+        view.sample = k
+        view.defines = {key: v for key, v in self.defines.items() if key != "SAMPLES"}
+        view.defines["SAMPLE_PASS"] = None
+        view.mesh_defines = {key: v for key, v in self.mesh_defines.items() if key != "SAMPLES"}
+        view.mesh_defines["SAMPLE_PASS"] = None
+        view.uniforms = {**self.uniforms, "u_sample_position": tuple(map(float, self.sampling.positions[k]))}
+        return view
 
     def screen_rect(self, lo, hi):
         """The pixels a world-space box from ``lo`` to ``hi`` can cover (x, y, w, h), one pixel
@@ -157,6 +185,9 @@ class Pass:
     """
 
     RAY_CAST = False
+    masks_samples = False
+    """A ray cast pass that casts the samples of a multisampled frame one draw each, under the
+    sample mask, whatever the context (the splat path: its depth is cast per pixel by compute)."""
     per_frame_upload_bytes = 0
     """Bytes sent every frame besides the buffers (a primitive's uniform parameters)."""
 

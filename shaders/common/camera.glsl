@@ -58,6 +58,24 @@ Ray camera_ray(Camera cam, vec2 frag_coord) {
 #endif
 }
 
+// The window position a fragment's ray passes through: its pixel centre,
+// gl_FragCoord.xy, in a frame of one sample. A multisampled frame
+// (gpuobjects/gl/samples.py) casts one ray per sample: under SAMPLES the
+// fragment shader runs once per sample (reading gl_SamplePosition asks for
+// it, GLSL 4.00) and casts through its own sample; under SAMPLE_PASS each
+// draw covers one sample of every pixel (the GL sample mask picks it) and
+// casts through u_sample_position, that sample's offset in its pixel.
+#if defined(SAMPLES)
+#define fragment_position() (floor(gl_FragCoord.xy) + gl_SamplePosition)
+#else
+#if defined(SAMPLE_PASS)
+uniform vec2 u_sample_position;
+#define fragment_position() (floor(gl_FragCoord.xy) + u_sample_position)
+#else
+#define fragment_position() gl_FragCoord.xy
+#endif
+#endif
+
 // The same ray in the hit code's precision: under PRECISE formed in double
 // from the pixel and the camera's half extents (u_half_extent_d), so a view
 // narrowed 1e7 times still aims each ray where the twin does.

@@ -26,7 +26,7 @@ void main() {
     f_object = u_object_id;
 #else
     Camera cam = scene_camera();
-    RRay ray = camera_ray_real(cam, gl_FragCoord.xy);
+    RRay ray = camera_ray_real(cam, fragment_position());
     Csg csg = load_csg();
     RHit hit;
     int leaf;

@@ -28,6 +28,20 @@ void main() {
 #ifdef MESH_WRITES_DEPTH
     // Fallback without glClipControl (and inside another renderer's frame):
     // the same mapping as GPU Objects.
-    gl_FragDepth = window_depth(cam, -v_position.z);
+    float z = window_depth(cam, -v_position.z);
+#if defined(SAMPLES) || defined(SAMPLE_PASS)
+    // A multisampled frame (gpuobjects/gl/samples.py): each sample's own
+    // depth. Window depth is affine across a triangle in every mapping, so its
+    // value at the sample is the centre's moved along its screen derivatives.
+    // (Reading gl_SamplePosition runs this per sample; interpolateAtOffset
+    // and `sample in` were measured on llvmpipe to leave the centre's value.)
+#ifdef SAMPLES
+    vec2 d = gl_SamplePosition - 0.5;
+#else
+    vec2 d = u_sample_position - 0.5;
+#endif
+    z += dFdx(z) * d.x + dFdy(z) * d.y;
+#endif
+    gl_FragDepth = z;
 #endif
 }

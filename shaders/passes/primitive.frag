@@ -30,7 +30,7 @@ void main() {
     f_object = u_object_id;
 #else
     Camera cam = scene_camera();
-    RRay ray = camera_ray_real(cam, gl_FragCoord.xy);
+    RRay ray = camera_ray_real(cam, fragment_position());
     PRIM_TYPE prim = PRIM_UNPACK(PRIM_PARAMS);
     real shift = 0.0;
     RRay local = ray;

@@ -17,7 +17,7 @@ void main() {
     f_object = u_object_id;
 #else
     Camera cam = scene_camera();
-    RRay ray = camera_ray_real(cam, gl_FragCoord.xy);
+    RRay ray = camera_ray_real(cam, fragment_position());
     Sphere sphere = Sphere(v_sphere.xyz, v_sphere.w);
     RHit hit;
     if (!intersect_sphere(ray, sphere, depth_range_t(cam, ray), hit)) discard;

@@ -88,7 +88,7 @@ void main() {
     // The hit from the splat's depth (the repaired pixels' too: the repair
     // matched these bits exactly).
     float z = uintBitsToFloat(z_bits);
-    Ray ray = camera_ray(cam, gl_FragCoord.xy);
+    Ray ray = camera_ray(cam, fragment_position());
     Hit hit;
     hit.t = view_depth_of(cam, z) / -ray.dir.z;
     if (hit_here) hit.t = d / -ray.dir.z;

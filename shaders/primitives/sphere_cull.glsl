@@ -5,6 +5,7 @@
 // lies beyond it in every tile its box of pixels touches is hidden.
 #include <common/camera.glsl>
 #include <primitives/sphere.glsl>
+#include <primitives/sphere_splat.glsl>
 
 layout(std430, binding = 6) readonly buffer Tiles { uint tile_far[]; };
 
@@ -16,10 +17,11 @@ uniform int u_tiles_x;
 #define NEARER(a, b) ((a) > (b))
 #endif
 
-// The pixels whose centres x + 0.5 lie in [lo, hi], within the viewport; false: none.
+// The pixels whose centres x + 0.5 (or, under SAMPLE_PASS, whose drawn samples:
+// primitives/sphere_splat.glsl) lie in [lo, hi], within the viewport; false: none.
 bool splat_pixels(Camera cam, vec2 lo, vec2 hi, out ivec2 first, out ivec2 last) {
-    first = max(ivec2(ceil(lo - 0.5)), ivec2(0));
-    last = min(ivec2(floor(hi - 0.5)), ivec2(cam.resolution) - 1);
+    first = max(ivec2(ceil(lo - SPLAT_SAMPLE)), ivec2(0));
+    last = min(ivec2(floor(hi - SPLAT_SAMPLE)), ivec2(cam.resolution) - 1);
     return all(greaterThanEqual(last, first));
 }
 

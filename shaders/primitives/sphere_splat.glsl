@@ -6,6 +6,14 @@
 #include <common/camera.glsl>
 #include <primitives/sphere.glsl>
 
+// Where in its pixel the splat path casts: the centre, or under SAMPLE_PASS
+// the sample the frame's draw covers (common/camera.glsl).
+#ifdef SAMPLE_PASS
+#define SPLAT_SAMPLE u_sample_position
+#else
+#define SPLAT_SAMPLE 0.5
+#endif
+
 // The top bit of a pixel's index word (index + 1, 0 for none): the pixel goes
 // to the repair pass (passes/spheres_splat.comp, SPLAT_PASS 1).
 #define INDEX_MARK 0x80000000u
@@ -62,12 +70,20 @@ int splat_box(Camera cam, Sphere s, mat4 clip_from_view, out vec2 lo, out vec2 h
 // taken with a pixel to spare, so that a rounding apart between the two
 // programs can draw a sphere twice (the same depth: the strict depth test
 // keeps one) but never drop one.
+// The disc around a square of side 1, with rounding to spare (ROUND_POINTS).
+#define POINT_DISC 1.4143
+
 bool sphere_as_point(Camera cam, Sphere s, mat4 clip_from_view, float max_size, float slack,
                      out vec2 centre, out float size) {
     vec2 lo, hi;
     int bound = splat_box(cam, s, clip_from_view, lo, hi);
     centre = 0.5 * (lo + hi);
     size = max(hi.x - lo.x, hi.y - lo.y) + 1.0;
+#ifdef ROUND_POINTS
+    // A multisampled frame rasterises a point as a disc of diameter `size`
+    // (GL 4.5, 14.4.3): the disc around the square.
+    size *= POINT_DISC;
+#endif
     // (orthographic boxes do not test near: there the splat path's rays start at it)
     return bound == SPHERE_SQUARE && -s.center.z - s.radius >= cam.near * (1.0 + 1e-4 * slack) &&
            size + slack <= max_size &&
@@ -117,7 +133,7 @@ SplatSphere splat_sphere(Sphere s) {
 bool splat_view_depth(Camera cam, SplatSphere ss, ivec2 px, SPLAT_PRECISE out float d) {
     d = 0.0;
 #ifdef ORTHOGRAPHIC
-    Ray ray = camera_ray(cam, vec2(px) + 0.5);
+    Ray ray = camera_ray(cam, vec2(px) + SPLAT_SAMPLE);
     Hit hit;
     if (!intersect_sphere(ray, ss.s, depth_range_t(cam, ray), hit)) return false;
     d = -(ray.origin.z + hit.t * ray.dir.z);
@@ -128,7 +144,7 @@ bool splat_view_depth(Camera cam, SplatSphere ss, ivec2 px, SPLAT_PRECISE out fl
     // discriminant from the cross product (the closest approach), the near
     // root c_power / q, the far one q / |D|^2.
     SPLAT_PRECISE vec2 scale = 2.0 * cam.half_extent / cam.resolution;
-    SPLAT_PRECISE vec3 dir = vec3((vec2(px) + 0.5) * scale - cam.half_extent, -1.0);
+    SPLAT_PRECISE vec3 dir = vec3((vec2(px) + SPLAT_SAMPLE) * scale - cam.half_extent, -1.0);
     SPLAT_PRECISE float a = dot(dir, dir);
     SPLAT_PRECISE float b = dot(dir, ss.s.center);
     SPLAT_PRECISE vec3 cr = cross(dir, ss.s.center);
