@@ -29,6 +29,7 @@ KIND_TABLE = {
     "conic": ("primitive", False),
     "triangle": ("primitive", False),
     "parallelogram": ("primitive", False),
+    "capsule": ("primitive", True),
     "spheres": ("spheres", False),
     "csg": ("csg", False),
 }

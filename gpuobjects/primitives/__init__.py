@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from .base import GpuObject, Primitive
 from .box import Box
+from .capsule import Capsule
 from .circle import Circle
 from .cone import Cone
 from .conic import Conic
@@ -45,6 +46,6 @@ def catalogue() -> list[tuple[str, type, str]]:
     return out
 
 
-__all__ = ["Box", "CSG_KINDS", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "KINDS", "Mesh",
+__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "KINDS", "Mesh",
            "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
            "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]

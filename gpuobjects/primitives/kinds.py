@@ -11,6 +11,7 @@ row is its place here plus one.
 from __future__ import annotations
 
 from .box import Box
+from .capsule import Capsule
 from .circle import Circle
 from .cone import Cone
 from .conic import Conic
@@ -23,7 +24,7 @@ from .tetrahedron import Tetrahedron
 from .triangle import Triangle
 
 PRIMITIVES = (Sphere, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron, Circle, Conic, Triangle,
-              Parallelogram)
+              Parallelogram, Capsule)
 """Every analytic kind, in CSG order."""
 
 CSG_KINDS = tuple(kind for kind in PRIMITIVES if kind.CSG_LEAF)
