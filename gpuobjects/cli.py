@@ -24,7 +24,9 @@ def _scene_and_camera(args):
     from .scene import load_scene
 
     path = Path(args.scene) if args.scene else default_scene_path()
-    scene = load_scene(path)
+    scene = load_scene(path, camera=args.camera, time=args.time)
+    for line in scene.warnings:
+        print(f"gpuobjects: warning: {path}: {line}", file=sys.stderr)
     camera = scene.camera
     width, height = args.width, args.height
     for name, value in (("--width", width), ("--height", height)):
@@ -255,7 +257,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     def scene_args(p):
-        p.add_argument("scene", nargs="?", help="scene file (TOML); default: the embedded mixed_occlusion scene")
+        p.add_argument("scene", nargs="?", help="scene file: TOML, or a USD stage (.usda, .usdc, .usd, .usdz); "
+                       "default: the embedded mixed_occlusion scene")
+        p.add_argument("--camera", metavar="PRIM", help="USD stages: the camera prim to look through, e.g. "
+                       "/World/Cam (default: the render settings' camera, else the stage's first, else one "
+                       "framing the stage)")
+        p.add_argument("--time", type=float, metavar="CODE", help="USD stages: the time code animated attributes "
+                       "are read at (default: the stage's start time code, else its earliest samples)")
         p.add_argument("--width", type=int, help="override the scene's width in pixels")
         p.add_argument("--height", type=int, help="override the scene's height in pixels")
         p.add_argument("--sphere-path", choices=Renderer.SPHERE_PATHS, default="auto",

@@ -30,7 +30,9 @@ class Scene:
     """Everything one frame needs.
 
     ``objects`` keeps file order; an object's index in it (plus one) is its
-    id in :attr:`Frame.object_id` (0 = nothing drawn).
+    id in :attr:`Frame.object_id` (0 = nothing drawn). ``warnings``: what the
+    reader could not draw or drew approximately (a USD stage's skipped prims,
+    docs/usd.md), one line each, for the command line to print.
     """
 
     camera: Camera
@@ -39,6 +41,7 @@ class Scene:
     background: tuple[float, float, float] = DEFAULT_BACKGROUND
     path: Path | None = None
     environment: Environment | None = None
+    warnings: tuple[str, ...] = ()
 
     def environment_radiance(self, dirs) -> np.ndarray:
         """(R, 3) radiance arriving from unit world directions: the
@@ -92,9 +95,23 @@ class _Context:
         return self.materials[name]
 
 
-def load_scene(path) -> Scene:
-    """Read and validate a scene file."""
+def load_scene(path, *, camera: str | None = None, time: float | None = None) -> Scene:
+    """Read and validate a scene file: TOML, or a USD stage (``.usda``, ``.usdc``, ``.usd``,
+    ``.usdz``; :func:`gpuobjects.usd.read.read_stage`, which alone takes ``camera``, a camera
+    prim's path, and ``time``, a time code)."""
+    from .usd import is_stage
+
     path = Path(path)
+    if is_stage(path):
+        from .usd.read import read_stage
+
+        s = read_stage(path, camera=camera, time=time)
+        return Scene(s.camera, s.objects, s.lights or _camera_lights(s.camera), s.background or DEFAULT_BACKGROUND,
+                     path, s.environment, s.warnings)
+    if camera is not None:
+        raise InputError("applies to USD stages; a TOML scene has its one [camera]", file=path, key="--camera")
+    if time is not None:
+        raise InputError("applies to USD stages; a TOML scene is not animated", file=path, key="--time")
     try:
         text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:

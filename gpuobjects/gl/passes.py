@@ -55,7 +55,18 @@ class MeshPass(Pass):
         content = (self.vbo, "3f 3f", "a_position", "a_normal") if "a_normal" in program.members else \
             (self.vbo, "3f 12x", "a_position")
         vao = self.vertex_array(program, [content], index_buffer=self.ibo, index_element_size=4)
-        vao.render(moderngl.TRIANGLES)
+        if self.obj.double_sided:
+            vao.render(moderngl.TRIANGLES)
+            return
+        ctx = self.ctx
+        ctx.front_face = "cw" if self.obj.mirrored else "ccw"
+        ctx.cull_face = "back"
+        ctx.enable(moderngl.CULL_FACE)
+        try:
+            vao.render(moderngl.TRIANGLES)
+        finally:
+            ctx.disable(moderngl.CULL_FACE)
+            ctx.front_face = "ccw"
 
 
 def cast_uniforms(transform: ViewTransform) -> dict:

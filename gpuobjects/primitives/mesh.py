@@ -28,6 +28,9 @@ class Mesh:
     faces : (F, 3) int64, counter-clockwise seen from outside
     normals : (V, 3) float64, object space, unit
     world_from_object : (4, 4) float64
+    double_sided : bool
+        Both sides drawn (the default); False draws only the faces seen from the side their
+        counter-clockwise winding faces (back faces culled, USD's ``doubleSided = false``).
     """
 
     TYPE = "mesh"
@@ -41,6 +44,7 @@ class Mesh:
     world_from_object: np.ndarray = field(default_factory=lambda: np.eye(4))
     material: Material = field(default_factory=Material)
     name: str = ""
+    double_sided: bool = True
 
     def __post_init__(self):
         v = np.ascontiguousarray(self.vertices, dtype=np.float64).reshape(-1, 3)
@@ -89,6 +93,11 @@ class Mesh:
     def normal_world_from_object(self) -> np.ndarray:
         return np.linalg.inv(self.world_from_object[:3, :3]).T
 
+    @property
+    def mirrored(self) -> bool:
+        """The transform turns handedness: counter-clockwise faces appear clockwise in world space."""
+        return bool(np.linalg.det(self.world_from_object[:3, :3]) < 0.0)
+
     # -- twin -----------------------------------------------------------------
     def world_triangles(self) -> np.ndarray:
         """(F, 3, 3) float64 triangle corners in world space."""
@@ -129,6 +138,8 @@ class Mesh:
                 v = np.einsum("rtk,rtk->rt", np.broadcast_to(d, qvec.shape), qvec) * inv
                 t = np.einsum("rtk,rtk->rt", np.broadcast_to(e2, qvec.shape), qvec) * inv
                 ok = (det != 0.0) & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0)
+                if not self.double_sided:   # the front side only: det > 0 is a counter-clockwise face
+                    ok &= (det < 0.0) if self.mirrored else (det > 0.0)
                 ok &= (t >= t_min[:, None]) & (t <= t_max[:, None])
             t = np.where(ok, t, np.inf)
             k = np.argmin(t, axis=1)
