@@ -61,6 +61,17 @@ def cmd_render(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from .usd.write import export_scene
+
+    scene, camera = _scene_and_camera(args)
+    notes = export_scene(scene.with_camera(camera), args.output, args.target_error)
+    for line in notes:
+        print(f"gpuobjects: warning: {line}", file=sys.stderr)
+    print(f"wrote {args.output} ({len(scene.objects)} objects, {len(scene.lights)} lights)", file=sys.stderr)
+    return 0
+
+
 def cmd_bench(args) -> int:
     if args.frames < 1 or args.warmup < 0:
         raise InputError("--frames must be >= 1 and --warmup >= 0")
@@ -275,6 +286,15 @@ def build_parser() -> argparse.ArgumentParser:
     scene_args(render)
     render.add_argument("-o", "--output", required=True, help="output image (.png, .jpg or .exr)")
     render.set_defaults(func=cmd_render)
+
+    export = sub.add_parser("export", help="write the scene as a USD stage: implicit prims where USD has them, "
+                                           "meshes for the kinds it lacks (docs/usd.md)")
+    scene_args(export)
+    export.add_argument("-o", "--output", required=True, help="output stage (.usda, .usdc or .usd)")
+    export.add_argument("--target-error", type=float, default=0.5, metavar="PX",
+                        help="the kinds USD lacks are written as the coarsest mesh level whose geometric error is "
+                             "within PX pixels at the scene's camera (default 0.5)")
+    export.set_defaults(func=cmd_export)
 
     bench = sub.add_parser("bench", help="frame-time statistics (median of N after warm-up)")
     scene_args(bench)

@@ -11,8 +11,8 @@ mirror) keeps the kind: a sphere stays a sphere, a cylinder a cylinder. Any
 other affine map (non-uniform scale, shear) stays exact in another form:
 
 * sphere -> ellipsoid :class:`Quadric`;
-* cube -> :class:`Parallelepiped` (a :class:`Box` under a rotation and a scale
-  alone);
+* cube -> :class:`Box` where the map keeps its right angles (a rotation after a
+  scale along its axes), else :class:`Parallelepiped`;
 * cylinder, cone, truncated cone -> the elliptic cylinder or cone as a
   :class:`Quadric` clipped to the box around it, intersected (CSG) with the
   :class:`Parallelepiped` that is the image of its canonical bounding box:
@@ -68,16 +68,6 @@ class Placement:
         if not s2 > 0.0 or np.abs(g - s2 * np.eye(3)).max() > SIMILARITY_RTOL * s2:
             return None
         return float(np.sqrt(s2))
-
-    @property
-    def rotation(self) -> np.ndarray | None:
-        """The rotation of a similarity without a mirror (``linear / scale``), else None."""
-        s = self.scale
-        if s is None or np.linalg.det(self.linear) <= 0.0:
-            return None
-        r = self.linear / s
-        u, _, vt = np.linalg.svd(r)
-        return u @ vt
 
     def check(self) -> None:
         if not np.all(np.isfinite(self.linear)) or not np.all(np.isfinite(self.offset)):
@@ -162,13 +152,17 @@ def sphere(world_from_local, radius, material, name):
 
 
 def cube(world_from_local, size, material, name):
+    """An oriented :class:`Box` where the map keeps right angles (a rotation after a scale along
+    the cube's own axes), a :class:`Parallelepiped` under any other."""
     _positive(size, "size")
     at = Placement(world_from_local)
     at.check()
-    rotation = at.rotation
     h = 0.5 * size
-    if rotation is not None:
-        return Box(at.offset, np.full(3, at.scale * h), rotation, material, name)
+    lengths = np.linalg.norm(at.linear, axis=0)
+    g = at.linear.T @ at.linear
+    if np.linalg.det(at.linear) > 0.0 and np.abs(g - np.diag(np.diag(g))).max() <= SIMILARITY_RTOL * lengths.max() ** 2:
+        u, _, vt = np.linalg.svd(at.linear / lengths)
+        return Box(at.offset, lengths * h, u @ vt, material, name)
     edges = at.linear * size
     return Parallelepiped(at.point([-h, -h, -h]), edges[:, 0], edges[:, 1], edges[:, 2], material, name)
 

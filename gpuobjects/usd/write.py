@@ -1,0 +1,343 @@
+"""A :class:`~gpuobjects.scene.Scene` -> a USD stage (``gpuobjects export``, docs/usd.md).
+
+Every kind USD has an implicit prim for is written as that prim with its
+exact float64 transform (``xformOp:transform``, a ``matrix4d``), so reading
+the stage back gives the same solid: sphere -> ``Sphere``, ellipsoid ->
+``Sphere`` under its semi-axes, box and parallelepiped -> ``Cube`` under its
+edges, cylinder -> ``Cylinder``, cone -> ``Cone`` (an apex) or
+``Cylinder_1`` (truncated), capsule -> ``Capsule``, parallelogram ->
+``Plane``, sphere set -> ``Points`` (centres relative to their anchor, the
+anchor in the transform, as the GPU holds them), mesh -> ``Mesh``. The kinds
+USD lacks (triangle, tetrahedron, circle, conic, clipped quadrics, open
+cylinders and cones, CSG) are written as meshes: of each kind's mesh levels
+(the subdivision family, coarse to fine) the first whose geometric error,
+seen at the object's nearest point from the scene's camera, is within
+``target_px`` pixels. Materials become ``UsdPreviewSurface`` (specular
+workflow), lights ``UsdLux`` lights, the camera a ``Camera`` with the render
+settings' resolution. The stage is written to a temporary name and renamed
+(:func:`gpuobjects.outputs.atomic_path`): a failed export leaves nothing.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..outputs import atomic_path
+from ..primitives.axial import frame_along
+from .read import roughness_from_shininess
+
+DEFAULT_TARGET_PX = 0.5
+
+
+def _matrix(linear, offset):
+    """A Gf.Matrix4d (row vectors) of ``world = linear @ local + offset``."""
+    from pxr import Gf
+
+    m = np.eye(4)
+    m[:3, :3] = linear
+    m[:3, 3] = offset
+    return Gf.Matrix4d(*m.T.reshape(-1).tolist())
+
+
+def _set_transform(xformable, linear, offset):
+    xformable.ClearXformOpOrder()
+    xformable.AddTransformOp().Set(_matrix(linear, offset))
+
+
+def pixel_size(camera, obj) -> float:
+    """World size of a pixel at the nearest point of ``obj``'s bounds in front of the camera."""
+    if camera.orthographic:
+        return camera.view_height / camera.height
+    lo, hi = obj.bounds()
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    depth = (corners - camera.eye) @ camera.forward
+    inside = np.all((camera.eye >= lo) & (camera.eye <= hi))
+    nearest = camera.near if inside else max(float(depth.min()), camera.near)
+    return 2.0 * nearest * np.tan(np.radians(camera.fov_y) / 2.0) / camera.height
+
+
+def cheapest_level(obj, camera, target_px: float):
+    """(name, trimesh, error in pixels) of ``obj``'s coarsest mesh level within ``target_px`` at
+    ``camera`` (its finest, and its error, where none is)."""
+    from ..primitives.meshing import geometric_error
+
+    px = pixel_size(camera, obj)
+    levels = obj.mesh_levels()
+    err = np.inf
+    for name, mesh in levels:
+        err = geometric_error(obj, mesh, samples=4000)[0] / px
+        if err <= target_px:
+            return name, mesh, err
+    return levels[-1][0], levels[-1][1], err
+
+
+class _Writer:
+    def __init__(self, scene, out: Path, target_px: float):
+        from pxr import Sdf, Usd, UsdGeom
+
+        self.scene = scene
+        self.out = out
+        self.target_px = target_px
+        self.layer = Sdf.Layer.CreateAnonymous(".usda")
+        self.stage = Usd.Stage.Open(self.layer)
+        UsdGeom.SetStageUpAxis(self.stage, UsdGeom.Tokens.y)
+        UsdGeom.SetStageMetersPerUnit(self.stage, 1.0)
+        world = UsdGeom.Xform.Define(self.stage, "/World")
+        self.stage.SetDefaultPrim(world.GetPrim())
+        self.names: set[str] = set()
+        self.materials: dict = {}
+        self.notes: list[str] = []
+
+    def name(self, parent: str, wanted: str) -> str:
+        from pxr import Tf
+
+        base = Tf.MakeValidIdentifier(wanted.strip("/").split("/")[-1] or "prim")
+        name, k = base, 1
+        while f"{parent}/{name}" in self.names:
+            k += 1
+            name = f"{base}_{k}"
+        self.names.add(f"{parent}/{name}")
+        return f"{parent}/{name}"
+
+    # -- materials ----------------------------------------------------------------------
+    def material(self, material):
+        from pxr import Gf, Sdf, UsdGeom, UsdShade
+
+        if material in self.materials:
+            return self.materials[material]
+        if not self.stage.GetPrimAtPath("/World/Looks"):
+            UsdGeom.Scope.Define(self.stage, "/World/Looks")
+        path = self.name("/World/Looks", material.name or "material")
+        mat = UsdShade.Material.Define(self.stage, path)
+        shader = UsdShade.Shader.Define(self.stage, f"{path}/Surface")
+        shader.CreateIdAttr("UsdPreviewSurface")
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*material.color))
+        shader.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
+        shader.CreateInput("specularColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*(material.specular,) * 3))
+        shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(roughness_from_shininess(material.shininess))
+        shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(material.reflect)
+        shader.CreateInput("opacity", Sdf.ValueTypeNames.Float).Set(1.0 - material.refract)
+        shader.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(material.ior)
+        mat.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+        self.materials[material] = mat
+        return mat
+
+    def bind(self, prim, material) -> None:
+        from pxr import UsdShade
+
+        UsdShade.MaterialBindingAPI.Apply(prim).Bind(self.material(material))
+
+    # -- objects ----------------------------------------------------------------------------
+    def objects(self) -> None:
+        for i, obj in enumerate(self.scene.objects):
+            path = self.name("/World", obj.name or f"{obj.TYPE}_{i}")
+            prim = self.object(obj, path)
+            if prim is not None:
+                self.bind(prim.GetPrim(), obj.material)
+            else:
+                self.tessellated(obj, path)
+
+    def object(self, obj, path):
+        """The implicit prim (or Points, Mesh) for ``obj``, or None where USD has none."""
+        from pxr import UsdGeom
+
+        kind = obj.TYPE
+        s = self.stage
+        if kind == "sphere":
+            g = UsdGeom.Sphere.Define(s, path)
+            g.CreateRadiusAttr(obj.radius)
+            _set_transform(g, np.eye(3), obj.center)
+        elif kind == "quadric" and obj.is_ellipsoid:
+            center, axes = obj.ellipsoid
+            g = UsdGeom.Sphere.Define(s, path)
+            g.CreateRadiusAttr(1.0)
+            _set_transform(g, axes, center)
+        elif kind == "box":
+            g = UsdGeom.Cube.Define(s, path)
+            g.CreateSizeAttr(2.0)
+            _set_transform(g, obj.rotation * obj.half_extents, obj.center)
+        elif kind == "parallelepiped":
+            g = UsdGeom.Cube.Define(s, path)
+            g.CreateSizeAttr(1.0)
+            _set_transform(g, obj.edges.T, obj.center)
+        elif kind in ("cylinder", "cone", "capsule"):
+            if kind != "capsule" and not obj.capped:
+                return None
+            g = self.axial(obj, path)
+        elif kind == "parallelogram":
+            g = UsdGeom.Plane.Define(s, path)
+            g.CreateAxisAttr("Z")
+            g.CreateWidthAttr(1.0)
+            g.CreateLengthAttr(1.0)
+            g.CreateDoubleSidedAttr(True)
+            normal = np.cross(obj.edge1, obj.edge2)
+            normal /= np.linalg.norm(normal)
+            _set_transform(g, np.stack([obj.edge1, obj.edge2, normal], axis=1), obj.corner + 0.5 * (obj.edge1 + obj.edge2))
+        elif kind == "spheres":
+            g = UsdGeom.Points.Define(s, path)
+            g.CreatePointsAttr((obj.centers - obj.anchor).astype(np.float32))
+            g.CreateWidthsAttr((2.0 * obj.radii).astype(np.float32))
+            g.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+            _set_transform(g, np.eye(3), obj.anchor)
+        elif kind == "mesh":
+            g = self.mesh(obj.vertices - obj.anchor, obj.faces, obj.normals,
+                          obj.world_from_object[:3, :3], obj.world_from_object[:3, :3] @ obj.anchor
+                          + obj.world_from_object[:3, 3], path, obj.double_sided)
+        else:
+            return None
+        return g
+
+    def axial(self, obj, path):
+        """Cylinder, cone or capsule: the canonical prim along z, turned onto start -> end."""
+        from pxr import UsdGeom
+
+        s = self.stage
+        start, end = obj.start, obj.end
+        if obj.TYPE == "cone" and obj.end_radius == 0.0:
+            g = UsdGeom.Cone.Define(s, path)                # apex towards +axis: at end
+            g.CreateRadiusAttr(obj.start_radius)
+        elif obj.TYPE == "cone" and obj.start_radius == 0.0:
+            g = UsdGeom.Cone.Define(s, path)
+            g.CreateRadiusAttr(obj.end_radius)
+            start, end = end, start
+        elif obj.TYPE == "cone":
+            g = UsdGeom.Cylinder_1.Define(s, path)
+            g.CreateRadiusBottomAttr(obj.start_radius)
+            g.CreateRadiusTopAttr(obj.end_radius)
+        elif obj.TYPE == "cylinder":
+            g = UsdGeom.Cylinder.Define(s, path)
+            g.CreateRadiusAttr(obj.radius)
+        else:
+            g = UsdGeom.Capsule.Define(s, path)
+            g.CreateRadiusAttr(obj.radius)
+        g.CreateAxisAttr("Z")
+        g.CreateHeightAttr(float(np.linalg.norm(end - start)))
+        _set_transform(g, frame_along(start, end), 0.5 * (start + end))
+        return g
+
+    def mesh(self, vertices, faces, normals, linear, offset, path, double_sided=True):
+        from pxr import UsdGeom, Vt
+
+        g = UsdGeom.Mesh.Define(self.stage, path)
+        g.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+        g.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(vertices, dtype=np.float32)))
+        g.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(faces), 3, dtype=np.int32)))
+        g.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(faces, dtype=np.int32).reshape(-1)))
+        g.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(normals, dtype=np.float32)))
+        g.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+        g.CreateDoubleSidedAttr(bool(double_sided))
+        lo, hi = np.min(vertices, axis=0), np.max(vertices, axis=0)
+        g.CreateExtentAttr([tuple(map(float, lo)), tuple(map(float, hi))])
+        _set_transform(g, linear, offset)
+        return g
+
+    def tessellated(self, obj, path) -> None:
+        from ..primitives import Mesh
+
+        if not obj.MESH_LEVELS:
+            raise InputError(f"{path}: a {obj.TYPE} has no mesh levels to write it as")
+        name, level, err = cheapest_level(obj, self.scene.camera, self.target_px)
+        if err > self.target_px:
+            self.notes.append(f"{path} ({obj.TYPE}): its finest level ({name}, {len(level.faces):,} triangles) is "
+                              f"{err:.2g} px from the surface, over the {self.target_px:g} px asked")
+        mesh = Mesh.from_level(level, obj.surface_material)
+        anchor = mesh.anchor
+        g = self.mesh(mesh.vertices - anchor, mesh.faces, mesh.normals, np.eye(3), anchor, path)
+        self.bind(g.GetPrim(), obj.surface_material)
+        g.GetPrim().SetCustomDataByKey("gpuobjects:tessellated", f"{obj.TYPE}, {name}, "
+                                       f"{len(level.faces)} triangles, {err:.3g} px")
+
+    # -- lights, environment, camera -------------------------------------------------------------
+    def lights(self) -> None:
+        from pxr import Gf, UsdGeom, UsdLux
+
+        UsdGeom.Scope.Define(self.stage, "/World/Lights")
+        for i, light in enumerate(self.scene.lights):
+            color = Gf.Vec3f(*light.color)
+            if light.type == "directional":
+                g = UsdLux.DistantLight.Define(self.stage, self.name("/World/Lights", f"distant_{i}"))
+                z = -np.asarray(light.vector, dtype=np.float64)
+                _set_transform(g, frame_along(np.zeros(3), z), np.zeros(3))
+            elif light.type == "point":
+                g = UsdLux.SphereLight.Define(self.stage, self.name("/World/Lights", f"point_{i}"))
+                g.CreateRadiusAttr(0.0)
+                g.CreateTreatAsPointAttr(True)
+                _set_transform(g, np.eye(3), np.asarray(light.vector))
+            else:
+                g = UsdLux.DomeLight.Define(self.stage, self.name("/World/Lights", f"ambient_{i}"))
+            g.CreateIntensityAttr(light.intensity)
+            g.CreateColorAttr(color)
+        env = self.scene.environment
+        if env is not None:
+            if env.path is None:
+                raise InputError("the environment was made in code, not read from a file: a stage can only name "
+                                 "an image file")
+            g = UsdLux.DomeLight.Define(self.stage, self.name("/World/Lights", "environment"))
+            rel = os.path.relpath(Path(env.path).resolve(), self.out.resolve().parent)
+            g.CreateTextureFileAttr(f"./{rel}" if not rel.startswith("..") else rel)
+            g.CreateTextureFormatAttr(UsdLux.Tokens.latlong)
+            g.CreateIntensityAttr(env.intensity)
+            # USD's latlong centre is +Z, ours -Z: a half turn about +Y keeps every direction's radiance
+            _set_transform(g, np.diag([-1.0, 1.0, -1.0]), np.zeros(3))
+
+    def camera(self) -> None:
+        from pxr import Gf, UsdGeom, UsdRender
+
+        cam = self.scene.camera
+        g = UsdGeom.Camera.Define(self.stage, "/World/Camera")
+        w = cam.world_from_view()
+        _set_transform(g, w[:3, :3], w[:3, 3])
+        g.CreateProjectionAttr(UsdGeom.Tokens.orthographic if cam.orthographic else UsdGeom.Tokens.perspective)
+        if cam.orthographic:
+            v_ap = 10.0 * cam.view_height                   # apertures are in tenths of a unit
+            g.CreateFocalLengthAttr(50.0)
+        else:
+            focal = 50.0
+            v_ap = 2.0 * focal * np.tan(np.radians(cam.fov_y) / 2.0)
+            g.CreateFocalLengthAttr(focal)
+        g.CreateVerticalApertureAttr(float(v_ap))
+        g.CreateHorizontalApertureAttr(float(v_ap * cam.aspect))
+        g.CreateClippingRangeAttr(Gf.Vec2f(cam.near, cam.far))
+        g.CreateFocusDistanceAttr(float(np.linalg.norm(cam.target - cam.eye)))
+        settings = UsdRender.Settings.Define(self.stage, "/Render/Settings")
+        settings.CreateResolutionAttr(Gf.Vec2i(cam.width, cam.height))
+        settings.CreateCameraRel().SetTargets([g.GetPath()])
+        self.stage.SetMetadata("renderSettingsPrimPath", "/Render/Settings")
+
+    def save(self) -> None:
+        from pxr import Gf
+
+        data = {"background": Gf.Vec3d(*map(float, self.scene.background))}
+        if self.scene.environment is not None:
+            data["environment_background"] = bool(self.scene.environment.background)
+        self.layer.customLayerData = {"gpuobjects": data}
+        with atomic_path(self.out) as tmp:
+            if not self.layer.Export(str(tmp)):
+                raise InputError("USD could not write the stage", file=self.out)
+
+
+def export_scene(scene, out, target_px: float = DEFAULT_TARGET_PX) -> list[str]:
+    """Write ``scene`` to the USD stage ``out`` (``.usda``, ``.usdc`` or ``.usd``); returns
+    notes on the kinds whose finest mesh level missed ``target_px`` (see the module)."""
+    out = Path(out)
+    if out.suffix.lower() not in (".usda", ".usdc", ".usd"):
+        raise InputError(f"unsupported stage type '{out.suffix}' (use .usda, .usdc or .usd)", file=out)
+    if not out.parent.resolve().is_dir():
+        raise InputError(f"parent folder does not exist: {out.parent.resolve()}", file=out)
+    if out.is_dir():
+        raise InputError("is a directory", file=out)
+    if not (np.isfinite(target_px) and target_px > 0.0):
+        raise InputError(f"must be > 0 pixels, got {target_px:g}", key="--target-error")
+    writer = _Writer(scene, out, target_px)
+    writer.objects()
+    writer.lights()
+    writer.camera()
+    writer.save()
+    return writer.notes
+
+
+__all__ = ["DEFAULT_TARGET_PX", "cheapest_level", "export_scene", "pixel_size"]
