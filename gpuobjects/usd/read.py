@@ -507,6 +507,11 @@ class _Reader:
         if not np.all(np.isfinite(color)) or np.any(color < 0.0):
             raise self.error(prim, "inputs:color", "components must be finite and >= 0")
         intensity = self.number(prim, "inputs:intensity", 1.0)
+        attr = prim.GetAttribute("inputs:intensity")
+        if not (attr and attr.HasAuthoredValue()) and intensity != 1.0:
+            self.report.add(f"fallback intensity {prim.GetTypeName()}", prim.GetPath(),
+                            f"{prim.GetTypeName()} inputs:intensity is not authored: USD's fallback {intensity:g} is "
+                            "used as the light's intensity")
         if intensity < 0.0:
             raise self.error(prim, "inputs:intensity", f"must be >= 0, got {intensity:g}")
         intensity *= 2.0 ** self.number(prim, "inputs:exposure", 0.0)

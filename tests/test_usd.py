@@ -1,0 +1,719 @@
+"""USD stages in and out (docs/usd.md): each implicit prim read exactly (its solid against
+USD's definition, its frame against the twin per pixel), with and without non-uniform scale;
+the same stage Y-up and Z-up; cameras, lights, materials; points and instancers as sphere
+sets; meshes; what is skipped and what is refused; the export's round trip."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from support.cli import run
+from support.frames import check_against_twin, interior
+from gpuobjects.reference import unstable_pixels
+from gpuobjects.scene import load_scene, parse_scene
+
+pxr = pytest.importorskip("pxr")
+
+HEADER = """#usda 1.0
+(
+    metersPerUnit = 1
+    upAxis = "{up}"
+)
+"""
+CAMERA = """
+def Camera "Cam"
+{{
+    float focalLength = 35
+    float horizontalAperture = 24
+    float verticalAperture = 18
+    float2 clippingRange = (0.05, 100)
+    double3 xformOp:translate = ({eye})
+    float3 xformOp:rotateXYZ = ({turn})
+    uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:rotateXYZ"]
+}}
+"""
+LIGHT = """
+def DistantLight "Sun"
+{
+    float inputs:intensity = 1
+    float3 xformOp:rotateXYZ = (-40, 30, 0)
+    uniform token[] xformOpOrder = ["xformOp:rotateXYZ"]
+}
+"""
+SCALES = {"": "", "scaled": "float3 xformOp:scale = (1.3, 0.6, 0.8)"}
+"""A prim's own transform: a turn and a shift, and in the scaled form a non-uniform scale
+after the turn (along the parent's axes, not the prim's: a shear of the prim's frame)."""
+
+
+def stage_text(body, up="Y", eye="0.4, 0.8, 5", turn="-9, 4, 0", lights=LIGHT):
+    return HEADER.format(up=up) + CAMERA.format(eye=eye, turn=turn) + lights + body
+
+
+def prim_text(kind, attrs, scale="", name="P"):
+    ops = ['"xformOp:translate"'] + (['"xformOp:scale"'] if scale else []) + ['"xformOp:rotateXYZ"']
+    return f"""
+def {kind} "{name}"
+{{
+    {attrs}
+    double3 xformOp:translate = (0.1, -0.05, 0.2)
+    float3 xformOp:rotateXYZ = (23, -31, 12)
+    {scale}
+    uniform token[] xformOpOrder = [{", ".join(ops)}]
+}}
+"""
+
+
+def bound(text, name="P"):
+    """``text`` with its prim ``name`` given the MaterialBindingAPI its binding needs."""
+    return text.replace(f'"{name}"\n{{', f'"{name}" (\n    prepend apiSchemas = ["MaterialBindingAPI"]\n)\n{{', 1)
+
+
+def write(tmp_path, text, name="s.usda"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+# The prims and USD's own definition of each solid (its schema), in the prim's local frame with
+# its axis along z: inside(c) for canonical points c (N, 3).
+def _axial_inside(r0, r1, h):
+    return lambda c: (np.abs(c[:, 2]) <= h / 2) & (np.hypot(c[:, 0], c[:, 1]) <= r0 + (r1 - r0) * (c[:, 2] / h + 0.5))
+
+
+def _capsule_inside(r0, r1, h):
+    def inside(c):
+        a, b = np.array([0, 0, -h / 2]), np.array([0, 0, h / 2])
+        hull = np.zeros(len(c), dtype=bool)
+        for s in np.linspace(0.0, 1.0, 2001):        # the hull of the spheres: the union along the spine
+            p = a + s * (b - a)
+            hull |= np.linalg.norm(c - p, axis=1) <= r0 + s * (r1 - r0)
+        return hull
+    return inside
+
+
+PRIMS = {
+    "Sphere": ("double radius = 0.9", lambda c: np.linalg.norm(c, axis=1) <= 0.9, 0.9),
+    "Cube": ("double size = 1.4", lambda c: np.abs(c).max(axis=1) <= 0.7, 0.7),
+    "Cylinder": ("uniform token axis = \"X\"\n    double radius = 0.5\n    double height = 1.6",
+                 _axial_inside(0.5, 0.5, 1.6), 0.8),
+    "Cone": ("uniform token axis = \"Y\"\n    double radius = 0.6\n    double height = 1.5",
+             _axial_inside(0.6, 0.0, 1.5), 0.75),
+    "Capsule": ("double radius = 0.4\n    double height = 1.0", _capsule_inside(0.4, 0.4, 1.0), 0.9),
+    "Cylinder_1": ("double radiusBottom = 0.6\n    double radiusTop = 0.3\n    double height = 1.4",
+                   _axial_inside(0.6, 0.3, 1.4), 0.7),
+    "Capsule_1": ("uniform token axis = \"X\"\n    double radiusBottom = 0.5\n    double radiusTop = 0.25\n"
+                  "    double height = 0.9", _capsule_inside(0.5, 0.25, 0.9), 0.95),
+}
+AXIS_OF = {"Cylinder": "X", "Cone": "Y", "Capsule_1": "X"}
+TO_LOCAL = {"Z": np.eye(3), "X": np.array([[0.0, 0, 1], [1, 0, 0], [0, 1, 0]]),
+            "Y": np.array([[0.0, 1, 0], [0, 0, 1], [1, 0, 0]])}
+
+
+@pytest.mark.parametrize("scale", SCALES)
+@pytest.mark.parametrize("kind", PRIMS)
+def test_each_implicit_prim_is_usds_solid(tmp_path, kind, scale):
+    """Points of USD's definition of the solid (the schema's attributes, axis, height without a
+    capsule's caps, the cone's apex towards +axis), carried to world by USD's own composed
+    transform, are inside the object read, and points outside it are outside."""
+    from pxr import Usd, UsdGeom
+
+    attrs, inside, size = PRIMS[kind]
+    path = write(tmp_path, stage_text(prim_text(kind, attrs, SCALES[scale])))
+    obj = load_scene(path).objects[0]
+    expected = {"Sphere": ("sphere", "quadric"), "Cube": ("box", "parallelepiped"), "Cylinder": ("cylinder", "csg"),
+                "Cone": ("cone", "csg"), "Capsule": ("capsule", "csg"), "Cylinder_1": ("cone", "csg"),
+                "Capsule_1": ("csg", "csg")}[kind][bool(scale)]
+    assert obj.TYPE == expected
+    stage = Usd.Stage.Open(str(path))
+    prim = stage.GetPrimAtPath("/P")
+    m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(Usd.TimeCode.Default())).T
+    rng = np.random.default_rng(len(kind))
+    c = rng.uniform(-1.2 * size, 1.2 * size, (6000, 3))
+    local = c @ TO_LOCAL[AXIS_OF.get(kind, "Z")].T
+    world = local @ m[:3, :3].T + m[:3, 3]
+    want = inside(c)
+    # leave out points within 1e-3 of the surface (the hull's sampled spine is coarser than that)
+    shrunk, grown = inside(c * 1.003), inside(c / 1.003)
+    clear = shrunk == grown
+    assert want[clear].any() and (~want[clear]).any()
+    np.testing.assert_array_equal(obj.contains(world)[clear], want[clear])
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("scale", SCALES)
+@pytest.mark.parametrize("kind", [*PRIMS, "Plane"])
+def test_each_implicit_prim_matches_the_twin(renderer, tmp_path, kind, scale):
+    """The frame of each prim read from a stage against the twin of what was read, per pixel:
+    depth within 1e-5, coverage off the 1e-3 px band."""
+    attrs = PRIMS[kind][0] if kind != "Plane" else "uniform token axis = \"X\"\n    double width = 1.5\n" \
+                                                    "    double length = 1.1"
+    path = write(tmp_path, stage_text(prim_text(kind, attrs, SCALES[scale])))
+    sc = load_scene(path)
+    sc = sc.with_camera(sc.camera.with_resolution(96, 72))
+    check_against_twin(renderer, sc, depth_rtol=1e-5, min_pixels=200)
+
+
+def _frames_equal(renderer, a, b, depth_rtol=1e-6, color_tol=1e-5):
+    fa, fb = renderer.render(a), renderer.render(b)
+    unstable = unstable_pixels(a, eps_px=1e-3)
+    assert not ((fa.object_id != fb.object_id) & ~unstable).any()
+    m = interior(fa.object_id, 1) & (fa.object_id > 0)
+    assert m.sum() > 200
+    rel = np.abs(fa.depth[m] - fb.depth[m]) / fa.depth[m]
+    assert rel.max() <= depth_rtol, rel.max()
+    assert np.abs(fa.color[m] - fb.color[m]).max() <= color_tol
+    return fa, fb
+
+
+GROUP = "".join(prim_text(k, PRIMS[k][0], SCALES["scaled"] if i % 2 else "", name=f"P{i}").replace(
+    "(0.1, -0.05, 0.2)", f"({1.9 * (i % 4) - 2.8}, {1.6 * (i // 4) - 0.8}, 0)") for i, k in enumerate(PRIMS))
+
+
+@pytest.mark.gl
+def test_the_same_stage_y_up_and_z_up_draws_the_same(renderer, tmp_path):
+    """A Z-up stage holding the Y-up one under a quarter turn about x (what Y-up content is in
+    Z-up coordinates), its camera and lights included, gives the Y-up stage's frame."""
+    body = CAMERA.format(eye="0.2, 0.3, 9", turn="-3, 2, 0") + LIGHT + GROUP
+    y_up = write(tmp_path, HEADER.format(up="Y") + body, "y.usda")
+    z_up = write(tmp_path, HEADER.format(up="Z") + 'def Xform "Root"\n{\n    float3 xformOp:rotateXYZ = (90, 0, 0)\n'
+                 '    uniform token[] xformOpOrder = ["xformOp:rotateXYZ"]\n' + body + "\n}\n", "z.usda")
+    a, b = load_scene(y_up), load_scene(z_up, camera="/Root/Cam")
+    assert np.allclose(a.camera.eye, b.camera.eye) and np.allclose(a.camera.up, b.camera.up)
+    assert np.allclose(a.lights[0].vector, b.lights[0].vector)
+    small = a.camera.with_resolution(128, 96)
+    _frames_equal(renderer, a.with_camera(small), b.with_camera(b.camera.with_resolution(128, 96)))
+
+
+def test_units_scale_the_world_to_metres(tmp_path):
+    """metersPerUnit = 0.01 with every length 100 times larger is the same scene in metres."""
+    small = stage_text(prim_text("Sphere", "double radius = 0.9"))
+    big = small.replace("metersPerUnit = 1", "metersPerUnit = 0.01").replace("double radius = 0.9",
+                                                                             "double radius = 90")
+    big = big.replace("(0.1, -0.05, 0.2)", "(10, -5, 20)").replace("(0.4, 0.8, 5)", "(40, 80, 500)")
+    big = big.replace("(0.05, 100)", "(5, 10000)")
+    a, b = load_scene(write(tmp_path, small, "a.usda")).objects[0], load_scene(write(tmp_path, big, "b.usda"))
+    assert np.allclose(b.objects[0].center, a.center) and np.isclose(b.objects[0].radius, a.radius)
+    assert np.isclose(b.camera.near, 0.05) and np.allclose(b.camera.eye, [0.4, 0.8, 5.0])
+
+
+def test_a_cameras_fov_comes_from_its_apertures(tmp_path):
+    text = stage_text("")
+    sc = load_scene(write(tmp_path, text))
+    assert sc.camera.fov_y == pytest.approx(np.degrees(2 * np.arctan(9.0 / 35.0)), rel=1e-12)
+    assert sc.camera.resolution == (512, 384)       # the apertures' 4 : 3, so both angles hold
+    half_w = np.tan(np.radians(sc.camera.fov_y) / 2) * sc.camera.aspect
+    assert half_w == pytest.approx(12.0 / 35.0, rel=1e-12)
+    assert sc.camera.near == pytest.approx(0.05) and sc.camera.far == pytest.approx(100.0)
+    ortho = text.replace("float focalLength = 35", 'token projection = "orthographic"\n    float focalLength = 35')
+    cam = load_scene(write(tmp_path, ortho, "o.usda")).camera
+    assert cam.orthographic and cam.view_height == pytest.approx(1.8)   # tenths of a unit
+    assert cam.forward == pytest.approx(load_scene(write(tmp_path, ortho, "o.usda")).camera.forward)
+
+
+def test_the_camera_is_chosen_and_without_one_the_stage_is_framed(tmp_path):
+    two = stage_text(prim_text("Sphere", "double radius = 1") + CAMERA.format(eye="0, 0, 20", turn="0, 0, 0")
+                     .replace('"Cam"', '"Far"'))
+    path = write(tmp_path, two)
+    assert load_scene(path).camera.eye == pytest.approx([0.4, 0.8, 5.0])
+    assert load_scene(path, camera="/Far").camera.eye == pytest.approx([0.0, 0.0, 20.0])
+    none = HEADER.format(up="Y") + prim_text("Sphere", "double radius = 1")
+    sc = load_scene(write(tmp_path, none, "n.usda"))
+    obj = sc.objects[0]
+    assert sc.camera.forward @ (obj.center - sc.camera.eye) / np.linalg.norm(obj.center - sc.camera.eye) > 0.9999
+
+
+def test_time_codes_read_animated_attributes(tmp_path):
+    text = stage_text("""
+def Sphere "Ball"
+{
+    double radius.timeSamples = { 1: 0.5, 10: 2 }
+    double3 xformOp:translate.timeSamples = { 1: (0, 0, 0), 10: (3, 0, 0) }
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+""").replace("upAxis", "startTimeCode = 1\n    endTimeCode = 10\n    upAxis")
+    path = write(tmp_path, text)
+    first = load_scene(path).objects[0]
+    assert first.radius == pytest.approx(0.5) and first.center == pytest.approx([0, 0, 0])
+    mid = load_scene(path, time=5.5).objects[0]
+    assert mid.radius == pytest.approx(1.25) and mid.center == pytest.approx([1.5, 0, 0])
+
+
+def test_visibility_and_purpose(tmp_path):
+    body = prim_text("Sphere", "double radius = 1", name="Shown")
+    body += prim_text("Sphere", 'double radius = 1\n    token visibility = "invisible"', name="Hidden")
+    body += prim_text("Cube", 'uniform token purpose = "proxy"', name="Proxy")
+    body += prim_text("Cube", 'uniform token purpose = "guide"', name="Guide")
+    body += prim_text("Cube", 'uniform token purpose = "render"', name="Render")
+    body += 'def Xform "Off"\n{\n    token visibility = "invisible"\n' + prim_text("Sphere", "", name="Child") + "}\n"
+    sc = load_scene(write(tmp_path, stage_text(body)))
+    assert [o.name for o in sc.objects] == ["/Shown", "/Render"]
+    assert sc.warnings == ()
+
+
+# -- sphere sets ------------------------------------------------------------------------------------
+CENTERS = [[-1.0, 0.25, 0.0], [-0.5, 0.5, 0.125], [0.0, 0.75, -0.25], [0.5, 0.5, 0.25], [1.0, 0.25, 0.0]]
+RADII = [0.25, 0.375, 0.5, 0.375, 0.25]
+
+
+def _toml_set():
+    return parse_scene(f"""
+[camera]
+eye = [0.4, 0.8, 5.0]
+target = [0.4, 0.6, 0.0]
+resolution = [96, 72]
+[[light]]
+type = "directional"
+direction = [-0.3, -1.0, -0.5]
+[[material]]
+name = "orange"
+color = [0.875, 0.5, 0.125]
+[[object]]
+type = "spheres"
+centers = {CENTERS}
+radius = {RADII}
+material = "orange"
+""")
+
+
+def _points(points):
+    return ", ".join(f"({x}, {y}, {z})" for x, y, z in points)
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("form", ["Points", "PointInstancer"])
+def test_points_and_instancers_equal_the_toml_sphere_set(renderer, tmp_path, form):
+    """The same centres and radii (widths are diameters; an instance's scale times its
+    prototype's radius) and the displayColor give the TOML set's frame, pixel for pixel."""
+    if form == "Points":
+        body = f"""
+def Points "Set"
+{{
+    point3f[] points = [{_points(CENTERS)}]
+    float[] widths = [{", ".join(str(2 * r) for r in RADII)}] (interpolation = "vertex")
+    color3f[] primvars:displayColor = [(0.875, 0.5, 0.125)]
+}}
+"""
+    else:
+        body = f"""
+def PointInstancer "Set"
+{{
+    rel prototypes = [</Set/Protos/Ball>]
+    int[] protoIndices = [0, 0, 0, 0, 0]
+    point3f[] positions = [{_points(np.array(CENTERS) - [0, 0, 1])}]
+    float3[] scales = [{_points([[r, r, r] for r in RADII])}]
+    color3f[] primvars:displayColor = [(0.875, 0.5, 0.125)] (interpolation = "constant")
+    double3 xformOp:translate = (0, 0, 1)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+    def Scope "Protos"
+    {{
+        def Sphere "Ball"
+        {{
+            double radius = 1
+        }}
+    }}
+}}
+"""
+    text = stage_text(body)
+    sc = load_scene(write(tmp_path, text))
+    toml = _toml_set()
+    (obj,) = sc.objects
+    assert obj.TYPE == "spheres" and obj.material.color == pytest.approx((0.875, 0.5, 0.125))
+    np.testing.assert_allclose(obj.centers, CENTERS, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(obj.radii, RADII, rtol=1e-15)
+    usd = replace(toml, objects=(replace(obj, material=toml.objects[0].material),))
+    fa, fb = renderer.render(toml), renderer.render(usd)
+    np.testing.assert_array_equal(fa.object_id, fb.object_id)
+    np.testing.assert_array_equal(fa.depth, fb.depth)
+    np.testing.assert_array_equal(fa.color, fb.color)
+
+
+def test_per_point_colours_take_the_first_and_say_so(tmp_path):
+    body = f"""
+def Points "Set"
+{{
+    point3f[] points = [{_points(CENTERS)}]
+    float[] widths = [0.5]
+    color3f[] primvars:displayColor = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1)] (interpolation = "vertex")
+}}
+"""
+    sc = load_scene(write(tmp_path, stage_text(body)))
+    assert sc.objects[0].material.color == (1.0, 0.0, 0.0)
+    assert np.all(sc.objects[0].radii == 0.25)
+    assert any("first colour" in w and "/Set" in w for w in sc.warnings)
+
+
+# -- meshes ---------------------------------------------------------------------------------------
+MESH = """
+def Mesh "M"
+{{
+    uniform token subdivisionScheme = "{scheme}"
+    uniform token orientation = "{orientation}"
+    uniform bool doubleSided = {double}
+    int[] faceVertexCounts = [4, 3, 4]
+    int[] faceVertexIndices = [{indices}]
+    point3f[] points = [(-1, -1, 0), (1, -1, 0), (1, 1, 0.2), (-1, 1, 0), (0, 1.8, 0.4), (-1.6, 0.2, 0.1),
+                        (-1.4, -0.6, -0.2)]
+    double3 xformOp:translate = (0, 0, 0.5)
+    float3 xformOp:rotateXYZ = ({turn}, 10, 0)
+    uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:rotateXYZ"]
+}}
+"""
+CCW = "0, 1, 2, 3, 3, 2, 4, 0, 3, 5, 6"      # counter-clockwise seen from +z
+CW = "3, 2, 1, 0, 4, 2, 3, 6, 5, 3, 0"       # the same faces the other way round
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("orientation", ["rightHanded", "leftHanded"])
+@pytest.mark.parametrize("double", [1, 0])
+def test_meshes_are_triangulated_oriented_and_culled(renderer, tmp_path, orientation, double):
+    """Quads and pentagons fanned into triangles; a left-handed mesh's faces turned; a
+    single-sided mesh shows only its front (back faces culled, as the twin does): seen from
+    the front it covers, from behind it vanishes."""
+    indices = CCW if orientation == "rightHanded" else CW
+    for turn, front in ((0, True), (180, False)):
+        body = MESH.format(scheme="none", orientation=orientation, double=double, indices=indices, turn=turn)
+        sc = load_scene(write(tmp_path, stage_text(body)))
+        (mesh,) = sc.objects
+        assert len(mesh.faces) == 2 + 1 + 2 and mesh.double_sided == bool(double)
+        sc = sc.with_camera(sc.camera.with_resolution(96, 72))
+        if front or double:
+            frame, ref, _ = check_against_twin(renderer, sc, min_pixels=200)
+            assert frame.coverage.sum() > 1000
+        else:
+            assert not renderer.render(sc).coverage.any()
+            from gpuobjects import render_reference
+            assert not render_reference(sc).coverage.any()
+
+
+def test_subdivision_surfaces_are_drawn_as_their_base_mesh_and_say_so(tmp_path):
+    body = MESH.format(scheme="catmullClark", orientation="rightHanded", double=1, indices=CCW, turn=0)
+    sc = load_scene(write(tmp_path, stage_text(body)))
+    assert len(sc.objects[0].faces) == 5
+    assert sc.warnings == ("subdivision surfaces (catmullClark) are drawn as their base mesh: /M",)
+
+
+def test_authored_face_varying_normals_are_kept(tmp_path):
+    body = MESH.format(scheme="none", orientation="rightHanded", double=1, indices=CCW, turn=0).replace(
+        "    uniform token[]", "    normal3f[] normals = [" + ", ".join(["(0, 0.6, 0.8)"] * 11)
+        + '] (interpolation = "faceVarying")\n    uniform token[]')
+    mesh = load_scene(write(tmp_path, stage_text(body))).objects[0]
+    assert len(mesh.vertices) == 11 and np.allclose(mesh.normals, [0, 0.6, 0.8])
+
+
+# -- materials and lights -------------------------------------------------------------------------
+def test_preview_surface_maps_by_the_documented_rules(tmp_path):
+    from gpuobjects.usd.read import roughness_from_shininess, shininess_from_roughness
+
+    body = """
+def Material "Look"
+{
+    token outputs:surface.connect = </Look/S.outputs:surface>
+    def Shader "S"
+    {
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor = (0.5, 0.25, 0.125)
+        float inputs:roughness = 0.5
+        float inputs:metallic = 0.25
+        float inputs:opacity = 0.75
+        float inputs:ior = 1.25
+        color3f inputs:emissiveColor = (1, 0, 0)
+        token outputs:surface
+    }
+}
+""" + bound(prim_text("Sphere", 'rel material:binding = </Look>'))
+    sc = load_scene(write(tmp_path, stage_text(body)))
+    m = sc.objects[0].material
+    assert m.color == (0.5, 0.25, 0.125) and m.reflect == 0.25 and m.refract == 0.25 and m.ior == 1.25
+    assert m.shininess == pytest.approx(30.0)                       # 2 / 0.25^2 - 2
+    assert m.specular == pytest.approx(0.75 * (0.25 / 2.25) ** 2 + 0.25 * np.mean([0.5, 0.25, 0.125]))
+    assert any("emissiveColor" in w and "/Look/S" in w for w in sc.warnings)
+    for n in (0.0, 8.0, 32.0, 500.0):
+        assert shininess_from_roughness(roughness_from_shininess(n)) == pytest.approx(n, rel=1e-9, abs=1e-9)
+
+
+def test_lights_map_to_the_scene_lights(tmp_path):
+    lights = """
+def DistantLight "Sun"
+{
+    float inputs:intensity = 2
+    float inputs:exposure = 1
+    color3f inputs:color = (1, 0.5, 0.25)
+    float3 xformOp:rotateXYZ = (-90, 0, 0)
+    uniform token[] xformOpOrder = ["xformOp:rotateXYZ"]
+}
+def SphereLight "Lamp"
+{
+    float inputs:intensity = 0.5
+    double3 xformOp:translate = (1, 2, 3)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+def DomeLight "Sky"
+{
+    float inputs:intensity = 0.2
+}
+def RectLight "Panel"
+{
+}
+"""
+    sc = load_scene(write(tmp_path, stage_text("", lights=lights)))
+    sun, lamp, sky = sc.lights
+    assert sun.type == "directional" and sun.intensity == 4.0 and sun.color == (1.0, 0.5, 0.25)
+    assert sun.vector == pytest.approx((0.0, -1.0, 0.0), abs=1e-12)         # -z turned to point down
+    assert lamp.type == "point" and lamp.vector == pytest.approx((1, 2, 3)) and lamp.intensity == 0.5
+    assert sky.type == "ambient" and sky.intensity == pytest.approx(0.2)
+    assert sc.warnings == ("skipped RectLight prims (not drawn): /Panel",)
+
+
+def test_a_dome_texture_is_the_environment_in_usds_orientation(tmp_path):
+    """USD's latlong dome has +Z at the image centre (OpenEXR's map), the environment -Z: the
+    radiance from each direction is the image's at that direction in USD's mapping."""
+    from gpuobjects.environment import sample_bilinear
+    from gpuobjects.images import read_environment
+    from gpuobjects.resources import scene_dir
+
+    exr = scene_dir() / "env" / "studio.exr"
+    lights = f'def DomeLight "Sky"\n{{\n    asset inputs:texture:file = @{exr}@\n    float inputs:intensity = 0.5\n}}\n'
+    sc = load_scene(write(tmp_path, stage_text("", lights=lights)))
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(200, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    pixels = read_environment(exr)
+    u_usd = 0.5 + np.arctan2(d[:, 0], d[:, 2]) / (2 * np.pi)     # OpenEXR: longitude atan2(x, z), +Z centred
+    u_usd = 1.0 - u_usd                                            # ... and growing to the left
+    v = np.arccos(np.clip(d[:, 1], -1, 1)) / np.pi
+    want = 0.5 * sample_bilinear(pixels, u_usd, v)
+    np.testing.assert_allclose(sc.environment.radiance(d), want, rtol=1e-5, atol=1e-6)
+
+
+# -- what is skipped, what is refused ----------------------------------------------------------
+def test_unknown_prims_are_skipped_with_one_line_per_type(tmp_path):
+    body = prim_text("Sphere", "double radius = 1")
+    for name in ("A", "B", "C"):
+        body += f'def BasisCurves "{name}"\n{{\n}}\n'
+    body += 'def Volume "V"\n{\n}\n'
+    path = write(tmp_path, stage_text(body))
+    assert load_scene(path).warnings == ("skipped BasisCurves prims (not drawn): /A (and 2 more)",
+                                         "skipped Volume prims (not drawn): /V")
+    r = run("render", path, "-o", tmp_path / "out.png", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = [line for line in r.stderr.splitlines() if "warning" in line]
+    assert len(lines) == 2 and "/A (and 2 more)" in lines[0] and str(path) in lines[0]
+
+
+BAD = [
+    ("syntax", 'def Sphere "P"\n{\n    double radius = hello\n}\n', "</P.radius>"),
+    ("radius", prim_text("Sphere", "double radius = -1"), "/P: key 'radius'"),
+    ("type", prim_text("Cylinder", 'string height = "tall"'), "/P: key 'height'"),
+    ("axis", prim_text("Cone", 'uniform token axis = "W"'), "/P: key 'axis'"),
+    ("singular", prim_text("Cube", "", scale='float3 xformOp:scale = (1, 0, 1)'), "/P: key 'xformOp'"),
+    ("faces", 'def Mesh "M"\n{\n    int[] faceVertexCounts = [3]\n    int[] faceVertexIndices = [0, 1, 7]\n'
+              '    point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n', "/M: key 'faceVertexIndices'"),
+    ("widths", 'def Points "S"\n{\n    point3f[] points = [(0, 0, 0), (1, 0, 0)]\n    float[] widths = [1, 2, 3]\n}\n',
+     "/S: key 'widths'"),
+    ("texture", 'def DomeLight "D"\n{\n    asset inputs:texture:file = @missing.exr@\n}\n',
+     "/D: key 'inputs:texture:file'"),
+    ("roughness", 'def Material "L"\n{\n    token outputs:surface.connect = </L/S.outputs:surface>\n'
+                  '    def Shader "S"\n    {\n        uniform token info:id = "UsdPreviewSurface"\n'
+                  '        float inputs:roughness = 3\n        token outputs:surface\n    }\n}\n'
+                  + bound(prim_text("Sphere", "rel material:binding = </L>")), "/L/S: key 'inputs:roughness'"),
+]
+
+
+@pytest.mark.parametrize("case", BAD, ids=[c[0] for c in BAD])
+def test_bad_stages_are_refused_with_exit_2_naming_the_prim_and_attribute(tmp_path, case):
+    _, body, where = case
+    path = write(tmp_path, stage_text(body))
+    out = tmp_path / "out.png"
+    r = run("render", path, "-o", out, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.startswith("gpuobjects: error: ") and str(path) in r.stderr and where in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_unreadable_files_and_options_are_refused(tmp_path):
+    r = run("render", tmp_path / "none.usda", "-o", tmp_path / "o.png", cwd=tmp_path)
+    assert r.returncode == 2 and "scene file not found" in r.stderr
+    (tmp_path / "junk.usdc").write_bytes(b"\x00not a crate file")
+    r = run("render", tmp_path / "junk.usdc", "-o", tmp_path / "o.png", cwd=tmp_path)
+    assert r.returncode == 2 and "junk.usdc: not a readable USD stage" in r.stderr
+    path = write(tmp_path, stage_text(""))
+    r = run("render", path, "-o", tmp_path / "o.png", "--camera", "/Nope", cwd=tmp_path)
+    assert r.returncode == 2 and "no camera at /Nope (cameras on the stage: /Cam)" in r.stderr
+    r = run("render", "x.toml", "-o", tmp_path / "o.png", "--time", "2", cwd=tmp_path)
+    assert r.returncode == 2 and "--time" in r.stderr
+
+
+# -- export -------------------------------------------------------------------------------------------
+KINDS_TOML = """
+[camera]
+eye = [1.5, 3.0, 9.0]
+target = [0.0, 0.3, 0.0]
+fov_y = 40
+resolution = [160, 96]
+
+[environment]
+file = "{env}"
+intensity = 0.8
+
+[[material]]
+name = "red"
+color = [0.9, 0.2, 0.1]
+shininess = 40
+specular = 0.4
+[[material]]
+name = "mirror"
+color = [0.7, 0.7, 0.75]
+reflect = 0.5
+shininess = 100
+[[material]]
+name = "glass"
+color = [0.9, 0.9, 1.0]
+refract = 0.7
+ior = 1.4
+
+[[light]]
+type = "ambient"
+intensity = 0.1
+[[light]]
+type = "directional"
+direction = [-0.3, -1.0, -0.4]
+[[light]]
+type = "point"
+position = [2, 4, 3]
+intensity = 0.4
+color = [1.0, 0.9, 0.8]
+
+[[object]]
+type = "sphere"
+center = [-4, 0.5, 0]
+radius = 0.6
+material = "red"
+[[object]]
+type = "box"
+center = [-2.6, 0.5, 0]
+half_extents = [0.4, 0.5, 0.3]
+rotation = [0, 1, 0, 30]
+[[object]]
+type = "parallelepiped"
+corner = [-1.8, 0, -0.4]
+edge1 = [0.8, 0, 0]
+edge2 = [0.3, 0.9, 0]
+edge3 = [0, 0.2, 0.7]
+material = "mirror"
+[[object]]
+type = "cylinder"
+start = [0, 0, 0]
+end = [0.2, 1.2, 0.1]
+radius = 0.4
+[[object]]
+type = "cone"
+start = [1.2, 0, 0]
+end = [1.2, 1.2, 0.2]
+start_radius = 0.5
+end_radius = 0.0
+material = "red"
+[[object]]
+type = "cone"
+start = [2.4, 1.2, 0]
+end = [2.4, 0, 0]
+start_radius = 0.0
+end_radius = 0.45
+[[object]]
+type = "cone"
+start = [3.6, 0, 0]
+end = [3.6, 1.0, 0]
+start_radius = 0.5
+end_radius = 0.25
+material = "glass"
+[[object]]
+type = "capsule"
+start = [-3, 0.4, -2]
+end = [-1.5, 1.0, -2.2]
+radius = 0.35
+[[object]]
+type = "quadric"
+matrix = [[1, 0, 0, 0], [0, 4, 0, 0], [0, 0, 2, 0], [0, 0, 0, -0.5]]
+origin = [0.5, 1.5, -2]
+material = "mirror"
+[[object]]
+type = "parallelogram"
+corner = [2, 0.2, -2.5]
+edge1 = [1.2, 0, 0.3]
+edge2 = [0.2, 1.0, 0]
+[[object]]
+type = "spheres"
+centers = [[-1, 2.2, -1], [-0.5, 2.4, -1.2], [0, 2.6, -1.1]]
+radius = [0.2, 0.25, 0.3]
+material = "red"
+[[object]]
+type = "mesh"
+file = "{torus}"
+transform = [[0.5, 0, 0, 3], [0, 0.5, 0, 2], [0, 0, 0.5, -1], [0, 0, 0, 1]]
+"""
+
+
+@pytest.mark.gl
+def test_export_round_trips_every_kind_usd_has(renderer, tmp_path):
+    """TOML -> USD -> render equals the TOML render: the same object at every pixel off the
+    band, depth within 1e-5, and the colour (materials, lights, the environment) alike."""
+    from gpuobjects.resources import scene_dir
+
+    toml = tmp_path / "kinds.toml"
+    toml.write_text(KINDS_TOML.format(env=scene_dir() / "env" / "studio.exr", torus=scene_dir() / "meshes" / "torus.obj"))
+    out = tmp_path / "kinds.usda"
+    r = run("export", toml, "-o", out, cwd=tmp_path)
+    assert r.returncode == 0 and r.stderr.strip().splitlines()[-1].startswith(f"wrote {out}"), r.stderr
+    a, b = load_scene(toml), load_scene(out)
+    assert [o.TYPE for o in a.objects] == [o.TYPE for o in b.objects] and b.warnings == ()
+    assert len(a.lights) == len(b.lights)
+    for x, y in zip(a.lights, b.lights):
+        assert x.type == y.type and np.allclose(x.vector, y.vector) and np.allclose(x.color, y.color)
+        assert x.intensity == pytest.approx(y.intensity, rel=1e-7)
+    assert b.camera.resolution == a.camera.resolution and b.background == a.background
+    _frames_equal(renderer, a, b, depth_rtol=1e-5, color_tol=1e-4)
+
+
+def test_export_writes_kinds_usd_lacks_as_their_cheapest_mesh_level(tmp_path):
+    from pxr import Usd
+
+    toml = tmp_path / "t.toml"
+    toml.write_text("""
+[camera]
+eye = [0, 0, 6]
+target = [0, 0, 0]
+resolution = [64, 64]
+[[object]]
+type = "tetrahedron"
+vertices = [[0, 1, 0], [-1, -1, 0.5], [1, -1, 0.5], [0, -0.5, -1]]
+[[object]]
+type = "circle"
+center = [0, 0, 0]
+normal = [0, 0, 1]
+radius = 1
+""")
+    out = tmp_path / "t.usda"
+    r = run("export", toml, "-o", out, "--target-error", "0.5", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    stage = Usd.Stage.Open(str(out))
+    prims = {p.GetName(): p for p in stage.Traverse() if p.GetTypeName() == "Mesh"}
+    tet, disk = prims["tetrahedron_0"], prims["circle_1"]
+    assert len(tet.GetAttribute("faceVertexCounts").Get()) == 4         # exact at its first level
+    n = len(disk.GetAttribute("faceVertexCounts").Get())
+    # the coarsest n-gon whose sagitta r (1 - cos(pi / n)) is within 0.5 px of 64 px over 2 tan(22.5) 6
+    pixel = 2 * 6 * np.tan(np.radians(22.5)) / 64
+    assert 1 - np.cos(np.pi / n) <= 0.5 * pixel and 1 - np.cos(np.pi / (n / 4)) > 0.5 * pixel
+    r = run("export", toml, "-o", tmp_path / "nope" / "t.usda", cwd=tmp_path)
+    assert r.returncode == 2 and "parent folder does not exist" in r.stderr
+
+
+def test_stage_example_reads_without_warnings_and_compare_runs_on_it(tmp_path):
+    from gpuobjects.resources import scene_dir
+
+    sc = load_scene(scene_dir() / "stage.usda")
+    kinds = [o.TYPE for o in sc.objects]
+    assert sc.warnings == () and {"sphere", "box", "cylinder", "cone", "capsule", "csg", "parallelogram", "quadric",
+                                  "spheres", "mesh"} <= set(kinds)
+    assert sc.environment is not None and [light.type for light in sc.lights] == ["directional", "point", "ambient"]
