@@ -19,7 +19,8 @@ pytestmark = pytest.mark.gl
 
 GOLDEN = Path(__file__).parent / "golden"
 FAILURES = Path(__file__).parent / "failures"
-SCENES = ["mixed_occlusion", "sphere_set", "gallery", "paper_fig5", "csg_classic", "paper_fig6a", "paper_fig6b"]
+SCENES = ["mixed_occlusion", "sphere_set", "gallery", "paper_fig5", "csg_classic", "paper_fig6a", "paper_fig6b",
+          "stage.usda"]
 # 8-bit sRGB codes: llvmpipe and GPUs may round the last bit differently,
 # and edge pixels may flip; a broken renderer changes far more than this.
 ATOL = 2
@@ -28,7 +29,9 @@ MAX_FLIPPED_FRACTION = 0.002
 
 @pytest.mark.parametrize("name", SCENES)
 def test_example_scene_matches_golden(name, renderer, request, tmp_path):
-    scene = load_scene(scene_dir() / f"{name}.toml")
+    file = name if "." in name else f"{name}.toml"       # a USD stage by its suffix
+    name = name.split(".")[0]
+    scene = load_scene(scene_dir() / file)
     frame = renderer.render(scene)
     golden = GOLDEN / f"{name}.png"
     if request.config.getoption("--regen-golden"):

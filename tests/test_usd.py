@@ -717,3 +717,29 @@ def test_stage_example_reads_without_warnings_and_compare_runs_on_it(tmp_path):
     assert sc.warnings == () and {"sphere", "box", "cylinder", "cone", "capsule", "csg", "parallelogram", "quadric",
                                   "spheres", "mesh"} <= set(kinds)
     assert sc.environment is not None and [light.type for light in sc.lights] == ["directional", "point", "ambient"]
+
+
+@pytest.mark.gl
+def test_compare_takes_a_stage(tmp_path):
+    """The sweep reads a stage like a TOML scene: one prim, one zoom, the coarse levels."""
+    path = write(tmp_path, stage_text(prim_text("Capsule", "double radius = 0.5\n    double height = 0.8")))
+    r = run("compare", path, "-o", tmp_path / "out", "--width", "48", "--zooms", "1", "--frames", "1",
+            "--max-triangles", "600", "--no-decimation", "--no-pyrender", "--target-error", "0.5", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    rows = (tmp_path / "out" / "results.csv").read_text().splitlines()
+    assert len(rows) > 3 and all(",capsule," in row for row in rows[1:])
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_compare_runs_on_the_example_stage(tmp_path):
+    """``gpuobjects compare scenes/stage.usda``: every GPU Object of the hand-written stage swept
+    (about two minutes on two cores with these settings)."""
+    from gpuobjects.resources import scene_dir
+
+    r = run("compare", scene_dir() / "stage.usda", "-o", tmp_path / "out", "--width", "64", "--zooms", "1",
+            "--frames", "1", "--max-triangles", "3000", "--no-decimation", "--no-pyrender", "--target-error", "0.5",
+            cwd=tmp_path, timeout=900)
+    assert r.returncode == 0, r.stderr
+    objects = {row.split(",")[0] for row in (tmp_path / "out" / "results.csv").read_text().splitlines()[1:]}
+    assert len(objects) == 10

@@ -1,4 +1,4 @@
-"""Frame hashes: every example scene (by every sphere path where it has a set) and the
+"""Frame hashes: every example scene, TOML or USD (by every sphere path where it has a set) and the
 catalogue's shapes at seeded poses, each frame's colour, depth, ids and normals hashed.
 A change that must not change any picture keeps them all (tests/test_frame_hashes.py);
 ``python -m support.hashes OUT.json`` from ``tests/`` writes them for a side-by-side check."""
@@ -32,7 +32,7 @@ def frame_hashes(ctx=None) -> dict[str, str]:
     """name -> hash of every frame (see the module)."""
     renderers = {}
     out = {}
-    for path in sorted(scene_dir().glob("*.toml")):
+    for path in sorted([*scene_dir().glob("*.toml"), *scene_dir().glob("*.usda")]):
         if path.stem in SKIP:
             continue
         sc = load_scene(path)
