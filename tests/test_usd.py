@@ -743,3 +743,35 @@ def test_compare_runs_on_the_example_stage(tmp_path):
     assert r.returncode == 0, r.stderr
     objects = {row.split(",")[0] for row in (tmp_path / "out" / "results.csv").read_text().splitlines()[1:]}
     assert len(objects) == 10
+
+
+def test_native_instances_are_drawn_and_broken_references_refused(tmp_path):
+    """Prims inside instanceable references are read through instance proxies, each with its
+    instance's transform; a reference that does not resolve is a broken stage (exit 2, the
+    prim), not USD's own warning."""
+    body = """
+def Xform "Proto"
+{
+    def Sphere "Ball"
+    {
+        double radius = 0.5
+        double3 xformOp:translate = (0, 1, 0)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+}
+def Xform "A" (
+    instanceable = true
+    prepend references = </Proto>
+)
+{
+    double3 xformOp:translate = (2, 0, 0)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+"""
+    sc = load_scene(write(tmp_path, stage_text(body)))
+    centers = sorted(tuple(o.center) for o in sc.objects)
+    assert centers == [(0.0, 1.0, 0.0), (2.0, 1.0, 0.0)]
+    broken = write(tmp_path, stage_text('def Xform "R" (\n    prepend references = @./missing.usda@\n)\n{\n}\n'), "b.usda")
+    r = run("render", broken, "-o", tmp_path / "o.png", cwd=tmp_path)
+    assert r.returncode == 2 and "/R: the stage does not compose: Could not open asset" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -74,7 +74,7 @@ class Report:
         out = []
         for first, count, message in self.lines.values():
             more = f" (and {count - 1} more)" if count > 1 else ""
-            out.append(f"{message}: {first}{more}")
+            out.append(f"{message}: {first}{more}" if first else message)
         return tuple(out)
 
 
@@ -183,7 +183,7 @@ class _Reader:
     def material(self, prim, name="") -> Material:
         from pxr import UsdShade
 
-        bound, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
+        bound, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.full)
         if bound:
             key = str(bound.GetPath())
             if key not in self.materials:
@@ -562,6 +562,10 @@ class _Reader:
             raise self.error(prim, "inputs:texture:file", f"{Path(file).name}: {exc.message}") from None
         w = self.world(prim)[:3, :3]
         dome = w / np.linalg.norm(w, axis=0)
+        if prim.GetTypeName() == "DomeLight_1":
+            pole = self.token(prim, "poleAxis", "scene", ("scene", "Y", "Z"))
+            if pole == "Z" or (pole == "scene" and self.UsdGeom.GetStageUpAxis(self.stage) == "Z"):
+                dome = dome @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])   # its pole turned from +Y to +Z
         pixels = dome_pixels(pixels * color.astype(np.float32), dome)
         try:
             self.environment = Environment(pixels, float(intensity), True, Path(file))
@@ -725,15 +729,17 @@ class Stage:
     warnings: tuple[str, ...]
 
 
-def read_stage(path, camera: str | None = None, time: float | None = None) -> Stage:
-    """Read the USD stage at ``path`` (see the module): at time code ``time`` (default: the
-    stage's start time code, else its earliest samples), through the camera prim ``camera``
-    (default: the render settings' camera, else the stage's first, else one framing the
-    stage)."""
+def _read(path, camera, time):
     from pxr import Tf, Usd
 
-    path = Path(path)
     stage = open_stage(path)
+    errors = stage.GetCompositionErrors()
+    if errors:
+        first = errors[0]
+        where = str(first.rootSite.path) if getattr(first, "rootSite", None) is not None else None
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise InputError(f"the stage does not compose: {' '.join(str(first).split())}{more}", file=path,
+                         where=where)
     if time is not None:
         if not np.isfinite(time):
             raise InputError(f"must be a finite time code, got {time}", file=path, key="--time")
@@ -751,6 +757,29 @@ def read_stage(path, camera: str | None = None, time: float | None = None) -> St
         cam = reader.camera(resolution)
     except Tf.ErrorException as exc:
         raise InputError(f"USD failed while reading the stage: {_tf_message(exc)}", file=path) from None
+    return stage, reader, cam
+
+
+def read_stage(path, camera: str | None = None, time: float | None = None) -> Stage:
+    """Read the USD stage at ``path`` (see the module): at time code ``time`` (default: the
+    stage's start time code, else its earliest samples), through the camera prim ``camera``
+    (default: the render settings' camera, else the stage's first, else one framing the
+    stage)."""
+    from pxr import Tf
+
+    path = Path(path)
+    # USD's own diagnostics would print to stderr in its format: trap them, and say them as ours
+    with Tf.DiagnosticTrap() as trap:
+        try:
+            stage, reader, cam = _read(path, camera, time)
+        finally:
+            usd_warnings = [str(w.commentary) for w in trap.GetWarnings()]
+            usd_errors = [str(e.commentary) for e in trap.GetErrors()]
+            trap.Clear()
+    if usd_errors:
+        raise InputError(f"USD reported errors reading the stage: {'; '.join(dict.fromkeys(usd_errors))}", file=path)
+    for message in dict.fromkeys(usd_warnings):
+        reader.report.add(f"usd {message}", "", f"USD warned: {message}")
     background = None
     data = stage.GetRootLayer().customLayerData.get("gpuobjects", {})
     if "background" in data:
