@@ -775,3 +775,26 @@ def Xform "A" (
     r = run("render", broken, "-o", tmp_path / "o.png", cwd=tmp_path)
     assert r.returncode == 2 and "/R: the stage does not compose: Could not open asset" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_packages_and_crates_read_as_the_text_stage(tmp_path):
+    """The example stage packed as .usdz (its texture inside the package) and written as a
+    binary .usdc crate reads as the .usda does."""
+    from pxr import Sdf, Usd, UsdUtils
+
+    from gpuobjects.resources import scene_dir
+
+    text = scene_dir() / "stage.usda"
+    usdz = tmp_path / "stage.usdz"
+    assert UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(text)), str(usdz))
+    usdc = tmp_path / "stage.usdc"
+    stage = Usd.Stage.Open(str(text))
+    stage.GetRootLayer().Export(str(usdc))
+    (tmp_path / "env").symlink_to(scene_dir() / "env")
+    a = load_scene(text)
+    for other in (load_scene(usdz), load_scene(usdc)):
+        assert [(o.TYPE, o.name) for o in other.objects] == [(o.TYPE, o.name) for o in a.objects]
+        for x, y in zip(a.objects, other.objects):
+            np.testing.assert_array_equal(x.bounds()[0], y.bounds()[0])
+        np.testing.assert_array_equal(other.environment.pixels, a.environment.pixels)
+        assert np.array_equal(other.camera.eye, a.camera.eye) and other.camera.fov_y == a.camera.fov_y

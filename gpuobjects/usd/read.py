@@ -28,7 +28,7 @@ from ..primitives import Mesh, SphereSet
 from . import shapes
 
 IMPLICIT = {"Sphere", "Cube", "Cylinder", "Cone", "Capsule", "Cylinder_1", "Capsule_1", "Plane"}
-STRUCTURAL = {"", "Xform", "Scope", "GeomSubset"}
+STRUCTURAL = {"", "Xform", "Scope", "GeomSubset", "SkelRoot"}
 """Prim types that draw nothing themselves: their children are read."""
 CONSUMED = {"Material", "Shader", "NodeGraph", "RenderSettings", "RenderProduct", "RenderVar", "RenderPass"}
 """Prim types read where they are used (a binding, the render settings), not drawn."""
@@ -552,14 +552,12 @@ class _Reader:
                             "environment)")
             return
         file = asset.resolvedPath or ""
-        if not file or not Path(file).is_file():
+        if not file:
             raise self.error(prim, "inputs:texture:file", f"file not found: {asset.path}")
-        from ..images import read_environment
-
         try:
-            pixels = read_environment(Path(file))
+            pixels = self._texture(file)
         except InputError as exc:
-            raise self.error(prim, "inputs:texture:file", f"{Path(file).name}: {exc.message}") from None
+            raise self.error(prim, "inputs:texture:file", f"{Path(asset.path).name}: {exc.message}") from None
         w = self.world(prim)[:3, :3]
         dome = w / np.linalg.norm(w, axis=0)
         if prim.GetTypeName() == "DomeLight_1":
@@ -573,6 +571,27 @@ class _Reader:
             raise self.error(prim, "inputs:texture:file", exc.message) from None
 
     _read_DomeLight_1 = _read_DomeLight
+
+    @staticmethod
+    def _texture(resolved: str) -> np.ndarray:
+        """The image at a resolved asset path: a file, or a file inside a package (``.usdz``),
+        read through USD's resolver into a temporary file for OpenImageIO."""
+        import tempfile
+
+        from ..images import read_environment
+
+        if Path(resolved).is_file():
+            return read_environment(Path(resolved))
+        from pxr import Ar
+
+        asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))
+        if not asset:
+            raise InputError(f"file not found: {resolved}")
+        suffix = Path(resolved.rstrip("]").split("[")[-1]).suffix
+        with tempfile.TemporaryDirectory() as folder:
+            copy = Path(folder) / f"texture{suffix}"
+            copy.write_bytes(bytes(asset.GetBuffer()))
+            return read_environment(copy)
 
     # -- cameras -------------------------------------------------------------------------------
     def _read_Camera(self, prim):
