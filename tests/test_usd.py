@@ -156,6 +156,25 @@ def test_each_implicit_prim_matches_the_twin(renderer, tmp_path, kind, scale):
     check_against_twin(renderer, sc, depth_rtol=1e-5, min_pixels=200)
 
 
+@pytest.mark.parametrize("axis", ["X", "Y", "Z"])
+def test_a_planes_width_and_length_lie_as_usd_says(tmp_path, axis):
+    """The parallelogram read from a Plane is the rectangle of USD's own extent for it (width
+    along x for axis Z or Y and z for X; length along y for Z or X and z for Y)."""
+    from pxr import Usd, UsdGeom
+
+    attrs = f'uniform token axis = "{axis}"\n    double width = 1.5\n    double length = 0.5'
+    path = write(tmp_path, stage_text(prim_text("Plane", attrs, SCALES["scaled"])))
+    obj = load_scene(path).objects[0]
+    stage = Usd.Stage.Open(str(path))
+    prim = stage.GetPrimAtPath("/P")
+    extent = np.array(UsdGeom.Boundable.ComputeExtentFromPlugins(UsdGeom.Boundable(prim), Usd.TimeCode.Default()))
+    m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(Usd.TimeCode.Default())).T
+    corners = obj.corner + np.array([[0, 0], [1, 0], [0, 1], [1, 1]]) @ np.stack([obj.edge1, obj.edge2])
+    local = (corners - m[:3, 3]) @ np.linalg.inv(m[:3, :3]).T
+    np.testing.assert_allclose(local.min(axis=0), extent[0], atol=1e-12)
+    np.testing.assert_allclose(local.max(axis=0), extent[1], atol=1e-12)
+
+
 def _frames_equal(renderer, a, b, depth_rtol=1e-6, color_tol=1e-5):
     fa, fb = renderer.render(a), renderer.render(b)
     unstable = unstable_pixels(a, eps_px=1e-3)

@@ -452,7 +452,7 @@ class _Reader:
         if xforms is None or len(xforms) != len(indices):
             raise self.error(prim, "positions", "the instances' positions, orientations and scales do not match "
                              "protoIndices")
-        mats = np.array([np.array(m, dtype=np.float64).T for m in xforms]).reshape(-1, 4, 4)
+        mats = np.asarray(xforms, dtype=np.float64).reshape(-1, 4, 4).transpose(0, 2, 1)   # column vectors
         visible = np.ones(len(indices), dtype=bool)
         ids = self.array(prim, "ids", dtype=np.int64)
         hidden = self.array(prim, "invisibleIds", dtype=np.int64)
@@ -481,8 +481,7 @@ class _Reader:
                     raise self.error(sphere, "radius", f"must be > 0, got {r:g}")
                 full = world @ mats[sel] @ rel
                 centers = full[:, :3, 3]
-                scales = np.array([self._radius_scale(prim, m[:3, :3]) for m in full]) if len(full) < 64 else \
-                    self._radius_scales(prim, full[:, :3, :3])
+                scales = self._radius_scales(prim, full[:, :3, :3])
                 material = self.material(sphere)
                 if colors is not None:
                     material = replace(material, name=f"{name} displayColor", color=tuple(map(float, colors[0])))
