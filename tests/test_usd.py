@@ -817,3 +817,35 @@ def test_packages_and_crates_read_as_the_text_stage(tmp_path):
             np.testing.assert_array_equal(x.bounds()[0], y.bounds()[0])
         np.testing.assert_array_equal(other.environment.pixels, a.environment.pixels)
         assert np.array_equal(other.camera.eye, a.camera.eye) and other.camera.fov_y == a.camera.fov_y
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_export_keeps_the_camera(tmp_path, projection):
+    from gpuobjects.usd.write import export_scene
+
+    lens = "fov_y = 33" if projection == "perspective" else "height = 4.5"
+    sc = parse_scene(f"""
+[camera]
+projection = "{projection}"
+eye = [3.0, 2.0, 7.0]
+target = [0.5, 0.25, -0.5]
+up = [0.1, 1.0, 0.0]
+{lens}
+near = 0.25
+far = 60
+resolution = [200, 120]
+[[object]]
+type = "sphere"
+center = [0, 0, 0]
+radius = 1
+""")
+    export_scene(sc, tmp_path / "c.usda")
+    a, b = sc.camera, load_scene(tmp_path / "c.usda").camera
+    assert b.projection == a.projection and b.resolution == a.resolution
+    assert np.allclose(b.eye, a.eye) and np.allclose(b.forward, a.forward, atol=1e-12)
+    assert np.allclose(b.view_from_world(), a.view_from_world(), atol=1e-12)
+    assert np.allclose(b.target, a.target) and b.near == pytest.approx(a.near) and b.far == pytest.approx(a.far)
+    if projection == "orthographic":
+        assert b.view_height == pytest.approx(a.view_height, rel=1e-7)
+    else:
+        assert b.fov_y == pytest.approx(a.fov_y, rel=1e-7)

@@ -180,7 +180,7 @@ class _Reader:
                 walk.PruneChildren()        # an instancer's prototypes are drawn through it; subsets are read
 
     # -- materials ---------------------------------------------------------------------
-    def material(self, prim, name="") -> Material:
+    def material(self, prim) -> Material:
         from pxr import UsdShade
 
         bound, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.full)
