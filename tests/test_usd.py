@@ -530,6 +530,8 @@ BAD = [
     ("singular", prim_text("Cube", "", scale='float3 xformOp:scale = (1, 0, 1)'), "/P: key 'xformOp'"),
     ("faces", 'def Mesh "M"\n{\n    int[] faceVertexCounts = [3]\n    int[] faceVertexIndices = [0, 1, 7]\n'
               '    point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n', "/M: key 'faceVertexIndices'"),
+    ("points", 'def Points "S"\n{\n    string[] points = ["a", "b"]\n}\n', "/S: key 'points'"),
+    ("huge", prim_text("Sphere", "double radius = 1e35"), "/P: key 'radius'"),
     ("widths", 'def Points "S"\n{\n    point3f[] points = [(0, 0, 0), (1, 0, 0)]\n    float[] widths = [1, 2, 3]\n}\n',
      "/S: key 'widths'"),
     ("texture", 'def DomeLight "D"\n{\n    asset inputs:texture:file = @missing.exr@\n}\n',
@@ -669,8 +671,8 @@ radius = [0.2, 0.25, 0.3]
 material = "red"
 [[object]]
 type = "mesh"
-file = "{torus}"
-transform = [[0.5, 0, 0, 3], [0, 0.5, 0, 2], [0, 0, 0.5, -1], [0, 0, 0, 1]]
+file = "{box}"
+transform = [[0.4, -0.2, 0, 3], [0.2, 0.4, 0, 2], [0, 0, 0.5, -1], [0, 0, 0, 1]]
 """
 
 
@@ -681,7 +683,7 @@ def test_export_round_trips_every_kind_usd_has(renderer, tmp_path):
     from gpuobjects.resources import scene_dir
 
     toml = tmp_path / "kinds.toml"
-    toml.write_text(KINDS_TOML.format(env=scene_dir() / "env" / "studio.exr", torus=scene_dir() / "meshes" / "torus.obj"))
+    toml.write_text(KINDS_TOML.format(env=scene_dir() / "env" / "studio.exr", box=scene_dir() / "meshes" / "box.obj"))
     out = tmp_path / "kinds.usda"
     r = run("export", toml, "-o", out, cwd=tmp_path)
     assert r.returncode == 0 and r.stderr.strip().splitlines()[-1].startswith(f"wrote {out}"), r.stderr

@@ -23,6 +23,7 @@ import numpy as np
 from ..camera import Camera
 from ..environment import Environment, direction_to_uv, sample_bilinear, texel_directions
 from ..errors import InputError
+from ..fields import MAX_MAGNITUDE
 from ..lighting import DEFAULT_MATERIAL, Light, Material
 from ..primitives import Mesh, SphereSet
 from . import shapes
@@ -122,6 +123,8 @@ class _Reader:
             raise self.error(prim, name, f"must be a number, got {v!r}") from None
         if not np.isfinite(out):
             raise self.error(prim, name, f"must be finite, got {out}")
+        if abs(out) > MAX_MAGNITUDE:
+            raise self.error(prim, name, f"must be within +-{MAX_MAGNITUDE:g}, got {out:g} (the GPU holds float32)")
         return out
 
     def token(self, prim, name, default, choices):
@@ -134,13 +137,18 @@ class _Reader:
         v = self.value(prim, name, None)
         if v is None:
             return default
-        a = np.asarray(v, dtype=dtype)
+        try:
+            a = np.asarray(v, dtype=dtype)
+        except (TypeError, ValueError):
+            raise self.error(prim, name, f"must be an array of numbers, got {type(v).__name__}") from None
         if width is not None and (a.ndim != 2 or a.shape[1] != width) and not (a.size == 0):
             raise self.error(prim, name, f"must be an array of {width}-vectors, got shape {a.shape}")
         if a.size == 0 and width is not None:
             a = a.reshape(0, width)
         if dtype is np.float64 and not np.all(np.isfinite(a)):
             raise self.error(prim, name, "holds values that are not finite")
+        if a.size and np.abs(a).max() > MAX_MAGNITUDE:
+            raise self.error(prim, name, f"holds values beyond +-{MAX_MAGNITUDE:g} (the GPU holds float32)")
         return a
 
     def world(self, prim) -> np.ndarray:

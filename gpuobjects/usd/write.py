@@ -273,9 +273,9 @@ class _Writer:
             g.CreateColorAttr(color)
         env = self.scene.environment
         if env is not None:
-            if env.path is None:
-                raise InputError("the environment was made in code, not read from a file: a stage can only name "
-                                 "an image file")
+            if env.path is None or not Path(env.path).is_file():
+                where = "made in code" if env.path is None else f"inside a package ({env.path})"
+                raise InputError(f"the environment image is {where}, not a file a stage can name", file=self.out)
             g = UsdLux.DomeLight.Define(self.stage, self.name("/World/Lights", "environment"))
             rel = os.path.relpath(Path(env.path).resolve(), self.out.resolve().parent)
             g.CreateTextureFileAttr(f"./{rel}" if not rel.startswith("..") else rel)
