@@ -117,6 +117,9 @@ def test_watertight_triangle_edge_shared_by_two_triangles_is_never_missed():
      'bounds = [[-1, -1, -1], [1, 1, 1]]', "matrix"),
     ('type = "cylinder"\nstart = [0, 0, 0]\nend = [0, 0, 0]\nradius = 1', "end"),
     ('type = "cone"\nstart = [0, 0, 0]\nend = [0, 1, 0]\nstart_radius = 0\nend_radius = 0', "end_radius"),
+    ('type = "capsule"\nstart = [1, 2, 3]\nend = [1, 2, 3]\nradius = 1', "end"),
+    ('type = "capsule"\nstart = [0, 0, 0]\nend = [0, 1, 0]\nradius = 0', "radius"),
+    ('type = "capsule"\nstart = [0, 0, 0]\nend = [0, 1, 0]\nradius = 1\ncapped = false', "capped"),
     ('type = "box"\ncenter = [0, 0, 0]\nhalf_extents = [1, 0, 1]', "half_extents"),
     ('type = "box"\ncenter = [0, 0, 0]\nhalf_extents = [1, 1, 1]\nrotation = [[1, 0, 0], [0, 2, 0], [0, 0, 1]]',
      "rotation"),
@@ -139,6 +142,9 @@ def test_degenerate_primitives_are_refused_with_file_object_and_key(table, key):
     ('type = "quadric"\nmatrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, 0], [0, 0, 0, -0.2]]\n'
      'bounds = [[-1, -1, -1], [1, 1, 1]]\ncapped = false', lambda o: not o.closed),
     ('type = "cylinder"\nstart = [0, 0, 0]\nend = [0, 2, 0]\nradius = 0.5', lambda o: o.closed and o.radius == 0.5),
+    ('type = "capsule"\nstart = [0, 0, 0]\nend = [0, 2, 0]\nradius = 0.5\nname = "pill"',
+     lambda o: o.closed and o.length == 2.0 and o.contains(np.array([[0, 2.45, 0], [0, 2.55, 0]])).tolist()
+     == [True, False]),
     ('type = "cone"\nstart = [0, 0, 0]\nend = [0, 1, 0]\nstart_radius = 1\nend_radius = 0\ncapped = false',
      lambda o: not o.closed),
     ('type = "box"\ncenter = [0, 0, 0]\nhalf_extents = [1, 2, 3]\nrotation = [0, 0, 1, 90]',
