@@ -13,7 +13,7 @@ from support.scenes import Camera, plane_mesh, scene
 from support.frames import erode, normal_error_deg
 from gpuobjects import Material, load_scene, render_reference
 from gpuobjects.environment import Environment, studio
-from gpuobjects.primitives import Box, Cone, Csg, Cylinder, Parallelepiped, Quadric, Sphere, Tetrahedron
+from gpuobjects.primitives import Box, Capsule, Cone, Csg, Cylinder, Parallelepiped, Quadric, Sphere, Tetrahedron
 from gpuobjects.primitives.csg_tree import parse_tree
 from gpuobjects.reference import trace
 from gpuobjects.resources import scene_dir
@@ -137,6 +137,20 @@ def test_nesting_over_every_closed_primitive_type(renderer):
     frame, ref, inner, base = check_csg(renderer, scene(Camera(eye=[1.0, 1.6, 4.2], target=[0.0, 0.0, 0.0],
                                                                fov_y=45.0, resolution=(96, 80)), csg))
     assert len(np.unique(base[inner])) >= 4
+
+
+def test_capsule_leaf_cut_and_joined(renderer):
+    """union(difference(capsule, ball), capsule): the capsule as a CSG leaf, cut where its
+    lateral surface meets a cap's sphere, and beside another capsule it crosses."""
+    from gpuobjects.primitives import Capsule
+
+    cap = Capsule.make([-0.9, -0.3, 0.0], [0.8, 0.4, 0.1], 0.45, material=BLUE)
+    ball = Sphere.make([0.75, 0.55, 0.35], 0.4, material=RED)
+    other = Capsule.make([0.0, -0.9, -0.3], [0.1, 0.9, 0.2], 0.25, material=GREEN)
+    csg = Csg((cap, ball, other), ("cap", "ball", "other"), parse_tree("union(difference(cap, ball), other)"))
+    frame, ref, inner, base = check_csg(renderer, scene(Camera(eye=[0.8, 1.4, 4.0], target=[0.0, 0.0, 0.0],
+                                                               fov_y=45.0, resolution=(96, 80)), csg))
+    assert len(np.unique(base[inner])) >= 3
 
 
 def test_box_minus_a_box_sharing_faces_has_no_speckle(renderer):
