@@ -424,7 +424,7 @@ def test_authored_face_varying_normals_are_kept(tmp_path):
 
 # -- materials and lights -------------------------------------------------------------------------
 def test_preview_surface_maps_by_the_documented_rules(tmp_path):
-    from gpuobjects.usd.read import roughness_from_shininess, shininess_from_roughness
+    from gpuobjects.usd.looks import roughness_from_shininess, shininess_from_roughness
 
     body = """
 def Material "Look"

@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import InputError
 from ..outputs import atomic_path
 from ..primitives.axial import frame_along
-from .read import roughness_from_shininess
+from .looks import roughness_from_shininess
 
 DEFAULT_TARGET_PX = 0.5
 
