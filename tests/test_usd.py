@@ -851,3 +851,46 @@ radius = 1
         assert b.view_height == pytest.approx(a.view_height, rel=1e-7)
     else:
         assert b.fov_y == pytest.approx(a.fov_y, rel=1e-7)
+
+
+def test_material_subsets_and_holes_split_a_mesh(tmp_path):
+    """A materialBind GeomSubset draws its faces with its own material, the others keep the
+    mesh's; holeIndices leave faces out."""
+    looks = "".join(f"""
+def Material "{n}"
+{{
+    token outputs:surface.connect = </{n}/S.outputs:surface>
+    def Shader "S"
+    {{
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor = {c}
+        token outputs:surface
+    }}
+}}
+""" for n, c in (("Red", "(1, 0, 0)"), ("Blue", "(0, 0, 1)")))
+    mesh = MESH.format(scheme="none", orientation="rightHanded", double=1, indices=CCW, turn=0).replace(
+        '    uniform token[]', '    int[] holeIndices = [1]\n    rel material:binding = </Blue>\n    uniform token[]').replace(
+        '"M"\n{', '"M" (\n    prepend apiSchemas = ["MaterialBindingAPI"]\n)\n{')
+    subset = '''    def GeomSubset "Front" (
+        prepend apiSchemas = ["MaterialBindingAPI"]
+    )
+    {
+        uniform token elementType = "face"
+        uniform token familyName = "materialBind"
+        int[] indices = [0]
+        rel material:binding = </Red>
+    }
+}
+'''
+    mesh = mesh[:mesh.rindex("}")] + subset
+    sc = load_scene(write(tmp_path, stage_text(looks + mesh)))
+    front, rest = sc.objects
+    assert front.name == "/M:Front" and front.material.color == (1.0, 0.0, 0.0) and len(front.faces) == 2
+    assert rest.name == "/M" and rest.material.color == (0.0, 0.0, 1.0) and len(rest.faces) == 2   # face 1 a hole
+
+
+def test_an_unauthored_light_intensity_takes_usds_fallback_and_says_so(tmp_path):
+    sc = load_scene(write(tmp_path, stage_text("", lights='def DistantLight "Sun"\n{\n}\n')))
+    assert sc.lights[0].intensity == 50000.0
+    assert sc.warnings == ("DistantLight inputs:intensity is not authored: USD's fallback 50000 is used as the "
+                           "light's intensity: /Sun",)
