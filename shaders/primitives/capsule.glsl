@@ -5,25 +5,26 @@
 // likewise. The lateral quadratic is the cylinder's (set up at the
 // ray's closest approach to the midpoint), the spheres' the stable forms of
 // sphere.glsl; the bound is the axial solids' around the cylinder that
-// reaches radius beyond both ends.
+// reaches radius beyond both ends. The hit code is in the types of
+// common/real.glsl (double under PRECISE); the bound stays float.
 #include <primitives/axial.glsl>
 #include <primitives/sphere.glsl>
 #include <layout/capsule.glsl>
 
-Hits hits_capsule(Ray r, Capsule c) {
+Hits hits_capsule(RRay r, Capsule c) {
     Hits hs = no_hits();
-    vec3 a = c.axis;
-    vec3 f = r.origin - c.mid;
-    float tc = -dot(f, r.dir);
-    vec3 fs = f + tc * r.dir;
-    float fa = dot(fs, a);
-    float da = dot(r.dir, a);
-    vec3 fp = fs - fa * a;
-    vec3 dp = r.dir - da * a;
-    vec2 p0, p1;
+    real3 a = c.axis;
+    real3 f = r.origin - c.mid;
+    real tc = -dot(f, r.dir);
+    real3 fs = f + tc * r.dir;
+    real fa = dot(fs, a);
+    real da = dot(r.dir, a);
+    real3 fp = fs - fa * a;
+    real3 dp = r.dir - da * a;
+    real2 p0, p1;
     quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - c.radius * c.radius, p0, p1);
-    float t_in = T_INF, t_out = -T_INF;
-    vec3 n_in = vec3(0.0), n_out = vec3(0.0);
+    real t_in = T_INF, t_out = -T_INF;
+    real3 n_in = real3(0.0), n_out = real3(0.0);
     if (p0.x <= p0.y) {
         if (abs(p0.x) < T_INF && abs(fa + p0.x * da) <= c.half_length) {
             t_in = p0.x;
@@ -39,10 +40,10 @@ Hits hits_capsule(Ray r, Capsule c) {
     // place, not by comparing t: near a seam the crossings agree to second order, their
     // normals only to first.
     bool lateral_in = t_in < T_INF, lateral_out = t_out > -T_INF;
-    Ray shifted = Ray(fs, r.dir);
+    RRay shifted = RRay(fs, r.dir);
     for (int e = 0; e < 2; ++e) {
-        vec3 center = (e == 0 ? -c.half_length : c.half_length) * a;
-        float s0, s1;
+        real3 center = (e == 0 ? -c.half_length : c.half_length) * a;
+        real s0, s1;
         if (intersect_sphere_all(shifted, Sphere(center, c.radius), s0, s1)) {
             if (!lateral_in && s0 < t_in) {
                 t_in = s0;
@@ -61,14 +62,16 @@ Hits hits_capsule(Ray r, Capsule c) {
     return hs;
 }
 
-bool intersect_capsule(Ray r, Capsule c, vec2 t_range, out Hit h) {
+bool intersect_capsule(RRay r, Capsule c, real2 t_range, out RHit h) {
     return hits_first(hits_capsule(r, c), t_range, h);
 }
 
-int spans_capsule(Ray r, Capsule c, out Span s[2]) {
+int spans_capsule(RRay r, Capsule c, out Span s[2]) {
     return hits_spans(hits_capsule(r, c), s);
 }
 
+#ifndef PRECISE
 BoundVertex capsule_bound_vertex(Capsule c, Camera cam, mat4 clip_from_view, int vertex) {
     return axial_bound_vertex(Axial(c.mid, c.half_length + c.radius, c.axis, true, c.radius, c.radius), cam, vertex);
 }
+#endif
