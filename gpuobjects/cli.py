@@ -24,7 +24,9 @@ def _scene_and_camera(args):
     from .scene import load_scene
 
     path = Path(args.scene) if args.scene else default_scene_path()
-    scene = load_scene(path)
+    scene = load_scene(path, camera=args.camera, time=args.time)
+    for line in scene.warnings:
+        print(f"gpuobjects: warning: {path}: {line}", file=sys.stderr)
     camera = scene.camera
     width, height = args.width, args.height
     for name, value in (("--width", width), ("--height", height)):
@@ -61,6 +63,17 @@ def cmd_render(args) -> int:
     frame = _renderer(args).render(scene, camera)
     write_frame(out, frame.color, frame.depth)
     print(f"wrote {out} ({camera.width}x{camera.height}, {len(scene.objects)} objects)", file=sys.stderr)
+    return 0
+
+
+def cmd_export(args) -> int:
+    from .usd.write import export_scene
+
+    scene, camera = _scene_and_camera(args)
+    notes = export_scene(scene.with_camera(camera), args.output, args.target_error)
+    for line in notes:
+        print(f"gpuobjects: warning: {line}", file=sys.stderr)
+    print(f"wrote {args.output} ({len(scene.objects)} objects, {len(scene.lights)} lights)", file=sys.stderr)
     return 0
 
 
@@ -271,7 +284,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     def scene_args(p):
-        p.add_argument("scene", nargs="?", help="scene file (TOML); default: the embedded mixed_occlusion scene")
+        p.add_argument("scene", nargs="?", help="scene file: TOML, or a USD stage (.usda, .usdc, .usd, .usdz); "
+                       "default: the embedded mixed_occlusion scene")
+        p.add_argument("--camera", metavar="PRIM", help="USD stages: the camera prim to look through, e.g. "
+                       "/World/Cam (default: the render settings' camera, else the stage's first, else one "
+                       "framing the stage)")
+        p.add_argument("--time", type=float, metavar="CODE", help="USD stages: the time code animated attributes "
+                       "are read at (default: the stage's start time code, else its earliest samples)")
         p.add_argument("--width", type=int, help="override the scene's width in pixels")
         p.add_argument("--height", type=int, help="override the scene's height in pixels")
         p.add_argument("--samples", type=int, metavar="N",
@@ -287,6 +306,15 @@ def build_parser() -> argparse.ArgumentParser:
     scene_args(render)
     render.add_argument("-o", "--output", required=True, help="output image (.png, .jpg or .exr)")
     render.set_defaults(func=cmd_render)
+
+    export = sub.add_parser("export", help="write the scene as a USD stage: implicit prims where USD has them, "
+                                           "meshes for the kinds it lacks (docs/usd.md)")
+    scene_args(export)
+    export.add_argument("-o", "--output", required=True, help="output stage (.usda, .usdc or .usd)")
+    export.add_argument("--target-error", type=float, default=0.5, metavar="PX",
+                        help="the kinds USD lacks are written as the coarsest mesh level whose geometric error is "
+                             "within PX pixels at the scene's camera (default 0.5)")
+    export.set_defaults(func=cmd_export)
 
     bench = sub.add_parser("bench", help="frame-time statistics (median of N after warm-up)")
     scene_args(bench)
