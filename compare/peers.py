@@ -6,7 +6,8 @@ For each sphere-set scene (default: the bunny, the ribosome-size set, the
 molecule and the million spheres) and the same points, radii, camera and
 resolution, the median frame time of
 
-* gpuobjects, its three paths (instanced quads; points; the compute splat path);
+* gpuobjects, its three paths (instanced quads; points; the compute splat path),
+  at one sample per pixel and at four (``--samples 4``: a ray per sample);
 * VTK's ray-cast ``vtkOpenGLSphereMapper`` (PyPI ``vtk``; offscreen through
   EGL, ``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow``), ``Render()`` then
   ``glFinish``: with one sample per pixel, as gpuobjects draws, and with the
@@ -18,8 +19,8 @@ resolution, the median frame time of
   pyrender's main framebuffer has 4 samples, fixed in its code, so its
   multisampled renderbuffers are made single-sampled here.
 
-Only the one-sample rows count against the targets (``x our best``): the
-same points, radii, camera, resolution and samples.
+Each row is counted against gpuobjects' best at the same samples per pixel
+(``x our best``): the same points, radii, camera, resolution and samples.
 
 The peers run in their own processes (each makes its own EGL context
 current). A peer that is not installed is reported as such: ``pip install
@@ -47,6 +48,10 @@ DEFAULT_SCENES = ("bunny_spheres", "ribosome_size", "molecule", "million_spheres
 PYRENDER_LIMIT = 150_000
 """Above this many spheres pyrender's icospheres (12 M triangles) take minutes a frame: not run."""
 
+
+SAMPLES = (1, 4)
+"""gpuobjects' rows: one sample per pixel, and the four the peers multisample with by default
+(where this context draws four)."""
 
 PEERS = ("vtk", "vtk-default", "pyrender", "pyrender-default")
 """Each peer with one sample per pixel, and with the multisampling it draws with unless told otherwise."""
@@ -198,18 +203,22 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
     (obj,) = [o for o in sc.objects if o.TYPE in ("spheres", "sphere")]
     rows = []
     base = Renderer()
-    for path in ("quads", "points", "splat"):
-        r = Renderer(base.ctx, sphere_path=path)
-        gpu = r.prepare(sc)
-        try:
-            target = r.target(sc.camera.width, sc.camera.height)
-            ms = statistics.median(r.time_frames(gpu, sc.camera, target, frames, 2))
-        finally:
-            gpu.release()
-        rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": f"gpuobjects ({path})", "median_ms": ms,
-                     "renderer": base.gl_renderer, "size": list(sc.camera.resolution), "samples": 1})
-        if progress:
-            progress(rows[-1])
+    counts = [n for n in SAMPLES if n == 1 or n in base.limits.sample_counts]
+    for samples in counts:
+        camera = sc.camera.with_samples(samples)
+        for path in ("quads", "points", "splat"):
+            r = Renderer(base.ctx, sphere_path=path)
+            gpu = r.prepare(sc)
+            try:
+                target = r.target(camera.width, camera.height)
+                ms = statistics.median(r.time_frames(gpu, camera, target, frames, 2))
+            finally:
+                gpu.release()
+            rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": f"gpuobjects ({path})",
+                         "median_ms": ms, "renderer": base.gl_renderer, "size": list(sc.camera.resolution),
+                         "samples": samples})
+            if progress:
+                progress(rows[-1])
     with tempfile.TemporaryDirectory() as tmp:
         npz = Path(tmp) / "set.npz"
         np.savez(npz, centers=obj.centers, radii=obj.radii, **_camera_arrays(sc.camera))
@@ -221,11 +230,21 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
             rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": LABELS[peer], **result})
             if progress:
                 progress(rows[-1])
-    best = min(r["median_ms"] for r in rows if r["peer"].startswith("gpuobjects"))
+    return count_against_ours(rows)
+
+
+def count_against_ours(rows: list[dict]) -> list[dict]:
+    """Each measured row's fps, and its time over gpuobjects' best at the same samples per
+    pixel (``times_ours``; absent where gpuobjects has no row at those samples)."""
+    best = {}
+    for r in rows:
+        if r["peer"].startswith("gpuobjects") and "median_ms" in r:
+            best[r["samples"]] = min(best.get(r["samples"], np.inf), r["median_ms"])
     for r in rows:
         if "median_ms" in r:
             r["fps"] = 1e3 / r["median_ms"]
-            r["times_ours"] = r["median_ms"] / best
+            if r.get("samples", 1) in best:
+                r["times_ours"] = r["median_ms"] / best[r.get("samples", 1)]
     return rows
 
 
@@ -234,14 +253,15 @@ def markdown(rows, frames) -> str:
     sizes = sorted({tuple(r["size"]) for r in rows if "size" in r})
     lines = [f"GL_RENDERER: {renderer}; {', '.join(f'{w} x {h}' for w, h in sizes)}, median of {frames} frames "
              f"(pyrender: of {max(3, frames // 4)}); "
-             f"{date.today()}; `python -m gpuobjects.compare.peers`. The targets count the one-sample rows: "
-             "gpuobjects draws one sample per pixel.", "",
+             f"{date.today()}; `python -m gpuobjects.compare.peers`. Every row is counted against "
+             "gpuobjects' best at the same samples per pixel (`x our best`).", "",
              "| scene | spheres | renderer | samples | median ms | fps | x our best |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         samples = r.get("samples", 1)
         if "median_ms" in r:
+            ratio = f"{r['times_ours']:.1f}" if "times_ours" in r else "no gpuobjects row at these samples"
             lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | {samples} | {r['median_ms']:.1f} | "
-                         f"{r['fps']:.1f} | {r['times_ours']:.1f} |")
+                         f"{r['fps']:.1f} | {ratio} |")
         else:
             lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | | – | – | {r['error']} |")
     return "\n".join(lines) + "\n"

@@ -189,7 +189,8 @@ def test_composite_at_four_samples_is_per_sample(tmp_path, renderer, mesh_plate)
         expected += np.where(ours[..., None], ref.color, mesh_plate.color)
         hits += ours
         doubtful |= unstable_pixels(sphere_scene, camera, eps_px=1e-3, offset=tuple(offset))
-        doubtful |= ref.coverage & (np.abs(ref.depth - plate_depth) < 1e-4 * plate_depth)
+        with np.errstate(invalid="ignore"):         # inf - inf where neither holds anything
+            doubtful |= ref.coverage & (np.abs(ref.depth - plate_depth) < 1e-4 * plate_depth)
     expected /= len(offsets)
     edge = (hits > 0) & (hits < len(offsets)) & ~doubtful
     assert edge.sum() >= 60

@@ -59,3 +59,17 @@ def test_the_table_states_samples_and_counts_ours_as_the_best():
     assert "64 x 48" in text and "512 x 512" not in text
     assert "| s | 10 | VTK | 4 | 5.0 | 200.0 | 2.5 |" in text
     assert "| s | 10 | pyrender | | – | – | not installed |" in text
+
+
+def test_rows_are_counted_against_ours_at_equal_samples():
+    rows = [{"scene": "s", "spheres": 10, "peer": "gpuobjects (splat)", "median_ms": 2.0, "samples": 1,
+             "renderer": "r", "size": [64, 48]},
+            {"scene": "s", "spheres": 10, "peer": "gpuobjects (quads)", "median_ms": 3.0, "samples": 1},
+            {"scene": "s", "spheres": 10, "peer": "gpuobjects (splat)", "median_ms": 8.0, "samples": 4},
+            {"scene": "s", "spheres": 10, "peer": "VTK", "median_ms": 5.0, "samples": 1},
+            {"scene": "s", "spheres": 10, "peer": "VTK, its default multisampling", "median_ms": 12.0, "samples": 4},
+            {"scene": "s", "spheres": 10, "peer": "VTK, 8 samples", "median_ms": 20.0, "samples": 8},
+            {"scene": "s", "spheres": 10, "peer": "pyrender", "error": "not installed"}]
+    out = peers.count_against_ours(rows)
+    assert [r.get("times_ours") for r in out] == [1.0, 1.5, 1.0, 2.5, 1.5, None, None]
+    assert "no gpuobjects row at these samples" in peers.markdown(out, 20)
