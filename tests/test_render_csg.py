@@ -142,8 +142,6 @@ def test_nesting_over_every_closed_primitive_type(renderer):
 def test_capsule_leaf_cut_and_joined(renderer):
     """union(difference(capsule, ball), capsule): the capsule as a CSG leaf, cut where its
     lateral surface meets a cap's sphere, and beside another capsule it crosses."""
-    from gpuobjects.primitives import Capsule
-
     cap = Capsule.make([-0.9, -0.3, 0.0], [0.8, 0.4, 0.1], 0.45, material=BLUE)
     ball = Sphere.make([0.75, 0.55, 0.35], 0.4, material=RED)
     other = Capsule.make([0.0, -0.9, -0.3], [0.1, 0.9, 0.2], 0.25, material=GREEN)
