@@ -1,28 +1,52 @@
-"""Print the README's bounding-area tightness table: fragments each
-primitive's bound invokes per pixel it covers, on a standard view.
+"""Bounding-area tightness: the fragments each primitive's bound invokes per
+pixel the primitive covers (1 = exact), on a standard view.
+
+    python docs/bound_tightness.py      # writes docs/tables/bound_tightness.md
 
 Standard view: each GPU Object of scenes/gallery.toml alone, seen from the
 direction (0.35, 0.45, 1) at four times the half diagonal of its bounds,
-fov_y 40 degrees, 512 x 512. Run: python docs/bound_tightness.py
+fov_y 40 degrees, 512 x 512. Fragments come from `Renderer.bound_fragments`,
+covered pixels from the float64 twin.
 """
 
 from __future__ import annotations
 
-import datetime
+import io
 from dataclasses import replace
 
 import numpy as np
 
+import measured
 from gpuobjects import Camera, Renderer, load_scene, render_reference
 from gpuobjects.resources import scene_dir
+
+BOUNDS = {
+    "sphere": "tangent-circle square (Algorithm 3)",
+    "circle": "octagon in the disk's plane",
+    "triangle": "the triangle, one pixel wider",
+    "parallelogram": "the parallelogram, one pixel wider",
+    "cylinder": "screen quad along the axis",
+    "cone": "screen quad along the axis",
+    "box": "back faces",
+    "parallelepiped": "back faces",
+    "tetrahedron": "back faces",
+}
+
+
+def bound_name(obj) -> str:
+    if obj.TYPE == "quadric":
+        return "silhouette octagon" if obj.is_ellipsoid else "box back faces"
+    if obj.TYPE == "conic":
+        return "one rectangle per branch" if obj.kind == "hyperbola" else "rectangle around the region"
+    return BOUNDS[obj.TYPE]
 
 
 def main() -> None:
     scene = load_scene(scene_dir() / "gallery.toml")
     renderer = Renderer()
-    print(f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}\n")
-    print("| object | type | bounding area | fragments per covered pixel |")
-    print("|---|---|---|---|")
+    out = io.StringIO()
+    out.write(" ".join(__doc__.split("\n\n", 2)[2].split()) + "\n\n")
+    out.write("| object | type | bounding area | fragments per covered pixel |\n|---|---|---|---|\n")
     direction = np.array([0.35, 0.45, 1.0]) / np.linalg.norm([0.35, 0.45, 1.0])
     for obj in scene.objects:
         if obj.TYPE == "mesh":
@@ -34,22 +58,9 @@ def main() -> None:
         alone = replace(scene, objects=(obj,), camera=cam)
         fragments = renderer.bound_fragments(alone)[1]
         covered = int(render_reference(alone).coverage.sum())
-        print(f"| {obj.name} | {obj.TYPE} | {BOUNDS[obj.TYPE]} | {fragments / covered:.3f} |")
+        out.write(f"| {obj.name} | {obj.TYPE} | {bound_name(obj)} | {fragments / covered:.3f} |\n")
+    measured.write("bound_tightness", "Bounding-area tightness", renderer.gl_renderer, out.getvalue())
 
-
-BOUNDS = {
-    "sphere": "tangent-circle square (Algorithm 3)",
-    "circle": "octagon in the disk's plane",
-    "triangle": "the triangle, one pixel wider",
-    "parallelogram": "the parallelogram, one pixel wider",
-    "conic": "rectangle(s) around the region",
-    "quadric": "silhouette octagon (ellipsoid) / box back faces",
-    "cylinder": "screen quad along the axis",
-    "cone": "screen quad along the axis",
-    "box": "back faces",
-    "parallelepiped": "back faces",
-    "tetrahedron": "back faces",
-}
 
 if __name__ == "__main__":
     main()

@@ -1,6 +1,6 @@
-"""Print the README's precision table: GL frame vs float64 twin, 512x512.
+"""The measured precision table: GL frame against the float64 twin, 512 x 512.
 
-    python docs/precision_table.py
+    python docs/precision_table.py      # writes docs/tables/precision.md
 
 Columns: max relative depth error and max normal error (degrees) at pixels
 one pixel away from edges, max colour difference (8-bit codes), pixels
@@ -8,19 +8,19 @@ showing another object than the twin outside the 1e-3 px edge band, and the
 number of pixels inside that band (excluded from the coverage check).
 """
 
+import io
 import sys
-from datetime import date
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+import measured
+from gpuobjects import Camera, Renderer, render_reference
+from gpuobjects.reference import unstable_pixels
 
-from builders import Camera, plane_mesh, scene, sphere  # noqa: E402
-from conftest import interior, normal_error_deg, relative_depth_error  # noqa: E402
+sys.path.insert(0, str(measured.ROOT / "tests"))
 
-from gpuobjects import Renderer, render_reference  # noqa: E402
-from gpuobjects.reference import unstable_pixels  # noqa: E402
+from support.frames import interior, normal_error_deg, relative_depth_error  # noqa: E402
+from support.scenes import plane_mesh, scene, sphere  # noqa: E402
 
 
 def cases():
@@ -41,17 +41,20 @@ def cases():
 
 def main():
     renderer = Renderer()
-    print(f"GL_RENDERER: {renderer.gl_renderer}; depth mode {renderer.depth_mode}; {date.today()}\n")
-    print("| case | depth rel. err. | normal err. (deg) | colour err. (/255) | wrong object | edge-band px |")
-    print("|---|---|---|---|---|---|")
+    out = io.StringIO()
+    out.write(f"Depth mode {renderer.depth_mode}. " + " ".join(__doc__.split("\n\n", 2)[2].split()) + "\n\n")
+    out.write("| case | depth rel. err. | normal err. (deg) | colour err. (/255) | wrong object | edge-band px |\n")
+    out.write("|---|---|---|---|---|---|\n")
     for name, sc in cases():
         f = renderer.render(sc, normals=True)
         r = render_reference(sc)
         band = unstable_pixels(sc)
         m = interior(r.object_id, 1) & (r.object_id > 0)
         wrong = int(((f.object_id != r.object_id) & ~band).sum())
-        print(f"| {name} | {relative_depth_error(f, r, m).max():.1e} | {normal_error_deg(f, r, m).max():.1e} | "
-              f"{np.abs(f.color[m, :3] - r.color[m, :3]).max() * 255:.2f} | {wrong} | {int(band.sum())} |")
+        out.write(f"| {name} | {relative_depth_error(f, r, m).max():.1e} | {normal_error_deg(f, r, m).max():.1e} | "
+                  f"{np.abs(f.color[m, :3] - r.color[m, :3]).max() * 255:.2f} | {wrong} | {int(band.sum())} |\n")
+    measured.write("precision", "Measured precision: the GL frame against the float64 twin", renderer.gl_renderer,
+                   out.getvalue())
 
 
 if __name__ == "__main__":
