@@ -24,6 +24,7 @@ import argparse
 import csv
 import io
 import json
+import shlex
 import sys
 from datetime import date
 from pathlib import Path
@@ -84,11 +85,12 @@ def pivot(rows) -> str:
     return "\n".join(lines) + "\n"
 
 
-def markdown(rows, renderer_name, resolution) -> str:
-    """The matrix as a Markdown table, with the extremes, shapes and reasons below it."""
+def markdown(rows, renderer_name, resolution, command="python -m gpuobjects.compare.stress -o docs/stress") -> str:
+    """The matrix as a Markdown table, with the extremes, shapes and reasons below it,
+    headed by GL_RENDERER, the date and the command that wrote it."""
     lines = ["# Numerical stress matrix", "",
              f"GL_RENDERER: {renderer_name}; {resolution}x{resolution} per cell; {date.today()}. "
-             "Written by `python -m gpuobjects.compare.stress -o docs/stress`.", "",
+             f"Written by `{command}`.", "",
              "Each cell sets three results against the float64 twin: **robust** is the GL renderer, "
              "**naive** is float32 `b^2 - 4ac` in world coordinates (`gpuobjects.compare.textbook`), "
              "**floor** is the twin itself with every parameter rounded once as float32 "
@@ -155,7 +157,8 @@ def main(argv=None) -> int:
     writer.writeheader()
     writer.writerows(rows)
     atomic_write(a.output / "results.csv", out.getvalue().encode())
-    atomic_write(a.output / "stress.md", markdown(rows, renderer.gl_renderer, a.resolution).encode())
+    command = shlex.join(["python", "-m", "gpuobjects.compare.stress", *(sys.argv[1:] if argv is None else argv)])
+    atomic_write(a.output / "stress.md", markdown(rows, renderer.gl_renderer, a.resolution, command).encode())
     status = [_status(r) for r in rows if r.get("applies")]
     print(f"{len(status)} cells: {status.count('meets')} meet the targets, {status.count('float32 floor')} are at "
           f"the float32 floor, {status.count('**misses**')} miss; {a.output / 'stress.md'}", file=sys.stderr)
