@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import statistics
 import subprocess
 import sys
@@ -229,12 +230,13 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
     return rows
 
 
-def markdown(rows, frames) -> str:
+def markdown(rows, frames, command="python -m gpuobjects.compare.peers") -> str:
+    """peers.md: headed by the command that wrote it, GL_RENDERER, size, frames and date."""
     renderer = next(r["renderer"] for r in rows if r.get("renderer"))
     sizes = sorted({tuple(r["size"]) for r in rows if "size" in r})
     lines = [f"GL_RENDERER: {renderer}; {', '.join(f'{w} x {h}' for w, h in sizes)}, median of {frames} frames "
              f"(pyrender: of {max(3, frames // 4)}); "
-             f"{date.today()}; `python -m gpuobjects.compare.peers`. The targets count the one-sample rows: "
+             f"{date.today()}; `{command}`. The targets count the one-sample rows: "
              "gpuobjects draws one sample per pixel.", "",
              "| scene | spheres | renderer | samples | median ms | fps | x our best |", "|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -279,7 +281,8 @@ def main(argv=None) -> int:
         rows += measure(path, a.frames, progress=lambda r: print(
             f"{r['scene']}: {r['peer']}: " + (f"{r['median_ms']:.1f} ms" if "median_ms" in r else r["error"]),
             file=sys.stderr))
-    text = markdown(rows, a.frames)
+    text = markdown(rows, a.frames, shlex.join(["python", "-m", "gpuobjects.compare.peers",
+                                                *(sys.argv[1:] if argv is None else argv)]))
     print(text)
     if a.output:
         a.output.mkdir(parents=True, exist_ok=True)
