@@ -8,6 +8,8 @@ import csv
 import io
 import json
 import math
+import shlex
+import sys
 from pathlib import Path
 
 from ..outputs import atomic_write
@@ -27,9 +29,22 @@ def _fmt(v, spec):
     return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
 
 
-def summary(rows, header: str, target=None) -> str:
+def invocation() -> str:
+    """The command line running now as a reader would type it (``gpuobjects
+    compare ...``), or "" when the sweep was not started from the command line."""
+    args = sys.argv[1:]
+    return shlex.join(["gpuobjects", *args]) if args[:1] == ["compare"] else ""
+
+
+def summary(rows, header: str, target=None, command: str | None = None) -> str:
+    """summary.md: headed by the command that wrote it (``command``, by default
+    :func:`invocation`), then ``header`` (scene, size, GL_RENDERER, date)."""
+    command = invocation() if command is None else command
     out = io.StringIO()
-    out.write(f"# gpuobjects compare\n\n{header}\n\n")
+    out.write("# gpuobjects compare\n\n")
+    if command:
+        out.write(f"Written by `{command}`. ")
+    out.write(f"{header}\n\n")
     out.write("At zoom 1, each object's procedural path and every mesh level: silhouette error (px, max / "
               "mean), max relative depth error, max normal error, colour RMSE, geometric error relative to the "
               "object's bounding radius, GPU memory, vertices and fragments per frame, frame time, the frame "
@@ -138,7 +153,7 @@ def write_all(rows, folder, header: str, target=None) -> list[Path]:
     folder = Path(folder)
     atomic_write(folder / "results.csv", csv_bytes(rows))
     atomic_write(folder / "results.json", json.dumps(
-        {"header": header, "rows": [{k: r.get(k) for k in COLUMNS} for r in rows],
+        {"command": invocation(), "header": header, "rows": [{k: r.get(k) for k in COLUMNS} for r in rows],
          "target": [{"object": t["object"], "zoom": t["zoom"], "target_px": t["target_px"],
                      "level": None if t["mesh"] is None else t["mesh"]["level"],
                      "triangles": None if t["mesh"] is None else t["mesh"]["triangles"]} for t in target or []]},
