@@ -2,7 +2,7 @@
 OpenSCAD's preview (OpenCSG) and the mesh path (manifold3d booleans on
 tessellated leaves, drawn by gpuobjects' mesh pass).
 
-    python -m gpuobjects.compare.csg_peers SCENE [--size 512] [--segments 64] [--repeats 9]
+    python -m gpuobjects.compare.csg_peers SCENE ... [--size 512] [--segments 64] [--repeats 9] [-o FILE.md]
 
 Each CSG object of SCENE is measured alone, seen by the scene's camera at
 ``size`` x ``size``. Frame time is the median wall clock of draw + glFinish
@@ -32,6 +32,7 @@ import argparse
 import datetime
 import io
 import os
+import shlex
 import shutil
 import statistics
 import subprocess
@@ -45,6 +46,7 @@ import numpy as np
 
 from ..gl.renderer import Renderer
 from ..images import write_frame
+from ..outputs import atomic_write
 from ..primitives import Csg, Mesh
 from ..primitives.base import scad_matrix
 from ..reference import render_reference, unstable_pixels
@@ -210,14 +212,24 @@ def measure(scene, csg, size, segments, repeats, renderer) -> list[dict]:
     return rows
 
 
-def table(scene_path, size=512, segments=64, repeats=9) -> str:
+def openscad_version() -> str:
+    """``openscad --version`` (it prints to stderr), or "not installed"."""
+    if not shutil.which("openscad"):
+        return "not installed"
+    r = subprocess.run(["openscad", "--version"], capture_output=True, text=True)
+    return (r.stderr or r.stdout).strip() or "unknown version"
+
+
+COLUMNS = ("| scene | object | path | detail | triangles | booleans (ms) | frame (ms) | fps | image (ms) | "
+           "max rel. depth err. | coverage off twin (px) |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
+
+
+def table_rows(scene_path, size=512, segments=64, repeats=9, renderer=None) -> str:
+    """One row per CSG object of the scene and path, for :data:`COLUMNS`."""
     scene = load_scene(scene_path)
-    renderer = Renderer()
+    own = renderer is None
+    renderer = Renderer() if own else renderer
     out = io.StringIO()
-    out.write(f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}; {Path(scene_path).name}, "
-              f"{size} x {size}\n\n")
-    out.write("| object | path | detail | triangles | booleans (ms) | frame (ms) | fps | image (ms) | "
-              "max rel. depth err. | coverage off twin (px) |\n|---|---|---|---|---|---|---|---|---|---|\n")
 
     def f(v, fmt):
         return "–" if v is None else format(v, fmt)
@@ -225,21 +237,53 @@ def table(scene_path, size=512, segments=64, repeats=9) -> str:
     for csg in (o for o in scene.objects if o.TYPE == Csg.TYPE):
         for r in measure(scene, csg, size, segments, repeats, renderer):
             fps = None if r["frame_ms"] is None else 1e3 / r["frame_ms"]
-            out.write(f"| {csg.name} | {r['path']} | {r['detail']} | {f(r['triangles'], 'd')} | "
-                      f"{f(r['setup_ms'], '.0f')} | {f(r['frame_ms'], '.1f')} | {f(fps, '.1f')} | "
-                      f"{f(r['image_ms'], '.0f')} | {f(r['depth'], '.1e')} | {f(r['miss'], 'd')} |\n")
-    renderer.release()
+            out.write(f"| {Path(scene_path).name} | {csg.name} | {r['path']} | {r['detail']} | "
+                      f"{f(r['triangles'], 'd')} | {f(r['setup_ms'], '.0f')} | {f(r['frame_ms'], '.1f')} | "
+                      f"{f(fps, '.1f')} | {f(r['image_ms'], '.0f')} | {f(r['depth'], '.1e')} | "
+                      f"{f(r['miss'], 'd')} |\n")
+    if own:
+        renderer.release()
     return out.getvalue()
 
 
+def table(scene_paths, size=512, segments=64, repeats=9, command=None) -> str:
+    """The side-by-side table of the scenes' CSG objects, headed by the command,
+    the date, GL_RENDERER and OpenSCAD's version."""
+    renderer = Renderer()
+    try:
+        rows = "".join(table_rows(path, size, segments, repeats, renderer) for path in scene_paths)
+        gl_renderer = renderer.gl_renderer
+    finally:
+        renderer.release()
+    command = command or shlex.join(["python", "-m", "gpuobjects.compare.csg_peers", *map(str, scene_paths)])
+    return (f"# CSG objects side by side\n\nWritten by `{command}` on {datetime.date.today()}; "
+            f"GL_RENDERER: {gl_renderer}; {os.cpu_count()} cores; OpenSCAD: {openscad_version()}. "
+            "Not edited by hand: rerun the command to refresh it.\n\n"
+            f"Each CSG object alone, seen by its scene's camera at {size} x {size}. *frame*: the median of 30 "
+            "frames of draw + glFinish. *image*: the time to produce a PNG at the size minus the same at "
+            f"16 x 16, the median of {repeats} such pairs, for all three paths alike (OpenSCAD has no frame "
+            "loop to time from outside). *booleans*: manifold3d's time to build the mesh. Accuracy against "
+            "the float64 twin: the largest relative depth error where both show the same surface, and the "
+            f"pixels covered by one and not the other off the 1e-3 px band. OpenSCAD and the mesh path "
+            f"draw `$fn = {segments}` facets.\n\n" + COLUMNS + rows)
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scene")
+    parser = argparse.ArgumentParser(prog="python -m gpuobjects.compare.csg_peers",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("scenes", nargs="+", metavar="SCENE")
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--segments", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("-o", "--output", type=Path, help="also write the table to this Markdown file")
     args = parser.parse_args(argv)
-    print(table(args.scene, args.size, args.segments, args.repeats))
+    argv = sys.argv[1:] if argv is None else list(argv)
+    text = table(args.scenes, args.size, args.segments, args.repeats,
+                 command=shlex.join(["python", "-m", "gpuobjects.compare.csg_peers", *argv]))
+    print(text)
+    if args.output:
+        args.output.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(args.output, text.encode())
     return 0
 
 
