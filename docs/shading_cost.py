@@ -1,15 +1,17 @@
-"""Print the README's shading-cost table: scenes/paper_fig5.toml with its
+"""The cost of each shading feature: scenes/paper_fig5.toml with its
 shading features switched on one by one, benchmarked side by side in one run.
 
+    python docs/shading_cost.py         # writes docs/tables/shading_cost.md
+
 Each variant is written to a temporary scene file and timed by
-``gpuobjects bench --json`` in its own process (512 x 512, 20 frames after
-3 warm-up frames), with Mesa's shader cache off so that the time to the
-first frame includes compiling every variant. Run: python docs/shading_cost.py
+`gpuobjects bench --json` in its own process (512 x 512, median of 20 frames
+after 3 warm-up frames), with Mesa's shader cache off so that the time to
+the first frame includes compiling every variant.
 """
 
 from __future__ import annotations
 
-import datetime
+import io
 import json
 import os
 import re
@@ -18,6 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+import measured
 from gpuobjects.resources import scene_dir
 
 VARIANTS = {
@@ -57,12 +60,15 @@ def main() -> None:
             path.write_text(variant_text(text, **flags))
             rows.append((name, bench(path)))
     base = rows[0][1]["median_ms"]
-    print(f"GL_RENDERER: {rows[0][1]['renderer']}; {datetime.date.today()}; 512 x 512, median of 20 frames\n")
-    print("| shading | programs | first frame (ms) | frame (ms) | fps | frame time / first row |")
-    print("|---|---|---|---|---|---|")
+    out = io.StringIO()
+    out.write(" ".join(__doc__.split("\n\n", 2)[2].split()) + "\n\n")
+    out.write("| shading | programs | first frame (ms) | frame (ms) | fps | frame time / first row |\n")
+    out.write("|---|---|---|---|---|---|\n")
     for name, r in rows:
-        print(f"| {name} | {r['programs']} | {r['first_frame_ms']:.0f} | {r['median_ms']:.2f} | {r['fps']:.1f} | "
-              f"{r['median_ms'] / base:.2f} |")
+        out.write(f"| {name} | {r['programs']} | {r['first_frame_ms']:.0f} | {r['median_ms']:.2f} | {r['fps']:.1f} | "
+                  f"{r['median_ms'] / base:.2f} |\n")
+    measured.write("shading_cost", "The cost of each shading feature", rows[0][1]["renderer"], out.getvalue(),
+                   timed=True)
 
 
 if __name__ == "__main__":
