@@ -249,6 +249,7 @@ def table_rows(scene_path, size=512, segments=64, repeats=9, renderer=None) -> s
 def table(scene_paths, size=512, segments=64, repeats=9, command=None) -> str:
     """The side-by-side table of the scenes' CSG objects, headed by the command,
     the date, GL_RENDERER and OpenSCAD's version."""
+    load = os.getloadavg()[0]
     renderer = Renderer()
     try:
         rows = "".join(table_rows(path, size, segments, repeats, renderer) for path in scene_paths)
@@ -258,7 +259,8 @@ def table(scene_paths, size=512, segments=64, repeats=9, command=None) -> str:
     command = command or shlex.join(["python", "-m", "gpuobjects.compare.csg_peers", *map(str, scene_paths)])
     return (f"# CSG objects side by side\n\nWritten by `{command}` on {datetime.date.today()}; "
             f"GL_RENDERER: {gl_renderer}; {os.cpu_count()} cores; OpenSCAD: {openscad_version()}. "
-            "Not edited by hand: rerun the command to refresh it.\n\n"
+            f"The machine had a 1-minute load average of {load:.1f} when the run started and "
+            f"{os.getloadavg()[0]:.1f} when it ended. Not edited by hand: rerun the command to refresh it.\n\n"
             f"Each CSG object alone, seen by its scene's camera at {size} x {size}. *frame*: the median of 30 "
             "frames of draw + glFinish. *image*: the time to produce a PNG at the size minus the same at "
             f"16 x 16, the median of {repeats} such pairs, for all three paths alike (OpenSCAD has no frame "
