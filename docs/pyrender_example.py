@@ -1,4 +1,4 @@
-"""The README's pyrender example: pyrender's meshes (a box and a floor, shaded
+"""The picture of docs/pyrender.md: pyrender's meshes (a box and a floor, shaded
 by pyrender) with GPU Objects in the same framebuffer; writes
 docs/pyrender_plugin.png (colour | depth). Run: python docs/pyrender_example.py"""
 
