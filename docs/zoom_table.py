@@ -3,8 +3,9 @@ into a silhouette point, procedural beside mesh levels and a texture of it.
 
     python docs/zoom_table.py    # writes docs/zoom_ellipse/ and docs/tables/zoom.md
 
-It runs what `gpuobjects zoom scenes/zoom_ellipse.toml -o docs/zoom_ellipse`
-runs (`gpuobjects.compare.zoom.run`, default settings) and writes that
+It runs what `gpuobjects zoom scenes/zoom_ellipse.toml -o docs/zoom_ellipse
+--zooms 1,10,100,1000,1e4,1e5,1e6,1e7` runs (`gpuobjects.compare.zoom.run`,
+default settings otherwise) and writes that
 command's outputs (contact sheet, animation, plot, zoom.csv) into
 docs/zoom_ellipse/, then the table below from the same rows.
 """
@@ -20,6 +21,10 @@ from gpuobjects.outputs import staged_folder
 from gpuobjects.resources import scene_dir
 
 
+ZOOMS = (1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7)
+"""1x to 1e7x: past about 1e2x the conic is cast in double (gpuobjects/precision.py)."""
+
+
 def cell(v: float) -> str:
     if v == 0.0:
         return "0"
@@ -30,7 +35,7 @@ def main() -> None:
     scene = load_scene(scene_dir() / "zoom_ellipse.toml")
     renderer = Renderer()
     renderer.check_limits(scene, scene.camera)
-    settings = ZoomSettings()
+    settings = ZoomSettings(zooms=ZOOMS)
     with staged_folder(measured.DOCS / "zoom_ellipse") as stage:
         rows = run(renderer, scene, stage, settings)
     zooms = list(settings.zooms)

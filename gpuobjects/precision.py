@@ -11,8 +11,9 @@ past a few hundred times at 512 x 512 (docs/precision.md has the measured
 curves). :func:`rounding_px` estimates it in pixels; :func:`choose` keeps
 float32 wherever the estimate holds the silhouette to :data:`BUDGET_PX`, and
 takes double (GLSL ``double``, ``PRECISE`` in common/real.glsl) where it does
-not. Beyond what double holds, the frame is refused (:class:`InputError`),
-never drawn wrong.
+not, or on a context without doubles the float64 twin on the CPU
+(:data:`TWIN`, gpuobjects/gl/twin_pass.py). Beyond what float64 holds, the
+frame is refused (:class:`InputError`), never drawn wrong.
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ from .errors import InputError
 
 FLOAT32 = "float32"
 DOUBLE = "double"
+TWIN = "twin"
+"""Cast on the CPU by the float64 twin: a view that needs double on a context without it
+(gpuobjects/gl/twin_pass.py)."""
 
 EPS = {FLOAT32: 2.0 ** -24, DOUBLE: 2.0 ** -53}
 """The relative rounding of one cast to each precision."""
@@ -81,8 +85,8 @@ def rounding_depth(camera, view_from_world, lo, hi, curvature: float | None, pre
 def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, double_available: bool = True,
            where: str | None = None) -> str:
     """:data:`FLOAT32` where its rounding holds the silhouette to :data:`BUDGET_PX` and the depth
-    to :data:`BUDGET_DEPTH`, else :data:`DOUBLE`; an :class:`InputError` naming the limit where
-    double cannot either, or where the context has no double and float32 cannot."""
+    to :data:`BUDGET_DEPTH`, else :data:`DOUBLE` (or, where the context has no double,
+    :data:`TWIN`); an :class:`InputError` naming the limit where float64 cannot either."""
     if (rounding_px(camera, view_from_world, lo, hi, FLOAT32) <= BUDGET_PX
             and rounding_depth(camera, view_from_world, lo, hi, curvature, FLOAT32) <= BUDGET_DEPTH):
         return FLOAT32
@@ -96,10 +100,8 @@ def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, d
                          f"would move the silhouette by {need:.3g} px (the limit here is about {what})",
                          where=where, key="fov_y" if not camera.orthographic else "height")
     if not double_available:
-        raise InputError(f"the view needs double precision (float32 would move the silhouette by "
-                         f"{rounding_px(camera, view_from_world, lo, hi, FLOAT32):.3g} px) and this GL context "
-                         f"has no GL_ARB_gpu_shader_fp64 (GL 4.0)", where=where, key="fov_y")
+        return TWIN
     return DOUBLE
 
 
-__all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "choose", "pixel_size", "rounding_px"]
+__all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "TWIN", "choose", "pixel_size", "rounding_px"]

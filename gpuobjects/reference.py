@@ -39,13 +39,14 @@ class ReferenceFrame:
         return self.object_id > 0
 
 
-def trace(scene, camera: Camera | None = None, offset=(0.0, 0.0)):
+def trace(scene, camera: Camera | None = None, offset=(0.0, 0.0), rays=None):
     """Nearest hit per pixel: (t, object index or -1, normal, geometric normal, origins, dirs).
 
-    Arrays are flattened over pixels (R = H * W), float64.
+    Arrays are flattened over pixels (R = H * W), float64. ``rays``: (origins, dirs) to cast
+    instead of the camera's (each (..., 3); ``camera`` still gives near, far and the axis).
     """
     camera = camera or scene.camera
-    origins, dirs = camera.world_rays(offset)
+    origins, dirs = rays if rays is not None else camera.world_rays(offset)
     origins = origins.reshape(-1, 3)
     dirs = dirs.reshape(-1, 3)
     cos = dirs @ camera.forward              # view depth of origin + t dir is t * cos
@@ -65,11 +66,14 @@ def trace(scene, camera: Camera | None = None, offset=(0.0, 0.0)):
     return best_t, best_k, normal, geometric, origins, dirs, cos
 
 
-def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0)) -> ReferenceFrame:
-    """Render ``scene`` in float64 (depth, ids, normals and colour)."""
+def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0), rays=None) -> ReferenceFrame:
+    """Render ``scene`` in float64 (depth, ids, normals and colour); ``rays`` as for
+    :func:`trace` (the frame then has their (h, w) shape)."""
     camera = camera or scene.camera
     w, h = camera.resolution
-    t, k, normal, geometric, origins, dirs, cos = trace(scene, camera, offset)
+    if rays is not None:
+        h, w = rays[1].shape[:2]
+    t, k, normal, geometric, origins, dirs, cos = trace(scene, camera, offset, rays)
     hit = k >= 0
     depth = np.where(hit, t * cos, np.inf)
 

@@ -13,7 +13,7 @@ import pytest
 from gpuobjects import Camera, render_reference
 from gpuobjects.compare.metrics import silhouette_error
 from gpuobjects.compare.sweep import silhouette_point, zoomed
-from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32
+from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32, TWIN
 from gpuobjects.primitives import KINDS
 from support.frames import interior
 from support.scenes import scene
@@ -111,12 +111,42 @@ def test_a_zoom_beyond_float64_is_refused_with_the_limit(tmp_path, capsys):
     assert "deep.toml: object[0] (sphere): key 'fov_y'" in err and not (tmp_path / "out.png").exists()
 
 
-def test_without_doubles_a_zoom_that_needs_them_is_refused(renderer, tmp_path):
-    """A context without GL_ARB_gpu_shader_fp64 (a stand-in for this one's limits) refuses a
-    frame float32 cannot hold, naming what it lacks, and draws the frames it can."""
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.TYPE)
+def test_without_doubles_the_twin_casts_what_float32_cannot(renderer, kind, projection):
+    """A context without GL_ARB_gpu_shader_fp64 (a stand-in for this one's limits) casts a
+    zoomed object through its float64 twin on the CPU (gpuobjects/gl/twin_pass.py): the same
+    targets, 0.01 px and 1e-6, and the unzoomed frame still in float32 on the GPU."""
     r = renderer.with_limits(fp64=False)
+    obj = kind.example(kind.EXAMPLES[0])
+    cam, point = framed(obj, projection)
+    sil, depth, chosen, compared = errors(r, scene(cam, obj))
+    assert chosen == FLOAT32
+    for zoom in (1e5, 1e7):
+        sil, depth, chosen, compared = errors(r, scene(zoomed(cam, point, zoom), obj))
+        assert chosen == TWIN, (zoom, chosen)
+        assert compared > 500, (zoom, compared)
+        assert sil <= BUDGET_PX and depth <= BUDGET_DEPTH, (kind.TYPE, projection, zoom, sil, depth)
+
+
+def test_the_twins_frame_mixes_with_meshes_and_samples(renderer):
+    """Cast by the twin, an object is depth tested against a mesh through it, keeps its id and
+    normals, and at 4 samples casts each sample: the frame equals the one cast in double."""
+    from support.scenes import plane_mesh
+
     sphere = KINDS[0].example()
     cam, point = framed(sphere, "perspective")
-    r.render(scene(zoomed(cam, point, 10.0), sphere))
-    with pytest.raises(Exception, match="GL_ARB_gpu_shader_fp64"):
-        r.render(scene(zoomed(cam, point, 1e5), sphere))
+    cz = zoomed(cam, point, 1e4)
+    lo, hi = sphere.bounds()
+    c = 0.5 * (lo + hi)
+    floor = plane_mesh(size=4.0, height=float(point[1]), offset=(float(c[0]), 0.0, float(c[2])))
+    for samples in (1, 4):
+        sc = scene(cz.with_samples(samples), sphere, floor)
+        double = renderer.render(sc, normals=True)
+        twin = renderer.with_limits(fp64=False).render(sc, normals=True)
+        assert np.array_equal(double.object_id, twin.object_id)
+        both = double.object_id == 1
+        assert both.sum() > 500 and (double.object_id == 2).sum() > 500
+        assert np.abs(double.depth[both] - twin.depth[both]).max() / double.depth[both].min() <= 1e-6
+        assert np.abs(double.normal[both] - twin.normal[both]).max() <= 1e-5
+        assert np.abs(double.color - twin.color).max() <= 2.0 / 255.0

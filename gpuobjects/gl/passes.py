@@ -14,7 +14,7 @@ import moderngl
 import numpy as np
 
 from ..lighting import Material
-from ..precision import DOUBLE, FLOAT32
+from ..precision import DOUBLE, FLOAT32, TWIN
 from ..primitives import Csg, Mesh, Primitive
 from ..primitives.base import ViewTransform
 from ..primitives.layout import PRIM_VEC4S
@@ -125,6 +125,9 @@ class PrimitivePass(Pass):
         params = self.obj.gpu_params(transform)
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
             view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+        if self.precision == TWIN:
+            self.twin_cast(view, lo, hi)
+            return
         if self.precision == DOUBLE:
             program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **defines,
                                                                      **extra_defines, **BOUND_VIEWPORT},
@@ -178,6 +181,9 @@ class CsgPass(Pass):
         transform = view.transform.for_object(lo, hi)
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
             view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] (csg)")
+        if self.precision == TWIN:
+            self.twin_cast(view, lo, hi)
+            return
         precise = self.precision == DOUBLE
         self.data.write(self.obj.gpu_rows(transform).tobytes())
         self.data.bind_to_uniform_block(self.BINDING)

@@ -49,7 +49,7 @@ class GpuScene:
         return View(camera, self.scene.lights if lights is None else lights, normals=normals,
                     mesh_writes_depth=mesh_writes_depth, background=self.scene.background,
                     environment=self.environment, output_gamma=output_gamma, fp64=self.fp64,
-                    precision=self.precision, sampling=sampling)
+                    precision=self.precision, sampling=sampling, scene=self.scene)
 
     def release(self) -> None:
         for p in self._all():

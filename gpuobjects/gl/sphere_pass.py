@@ -7,7 +7,7 @@ import moderngl
 import numpy as np
 
 from ..errors import InputError
-from ..precision import DOUBLE, FLOAT32
+from ..precision import DOUBLE, FLOAT32, TWIN
 from .device import Device, PassOptions
 from .shaders import COMPUTE_VERSION, GLSL_VERSION, PRECISE_VERSION, gl_matrix, gl_matrix64
 from .sphere_cells import SetCells, group_bounds, point_groups
@@ -111,6 +111,9 @@ class SpherePass(Pass):
         lo, hi = self.spheres.bounds()
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
             view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+        if self.precision == TWIN:
+            self.twin_cast(view, lo, hi)
+            return
         if self.precision == DOUBLE:
             self.draw_precise(view, **extra_defines)
             return

@@ -35,8 +35,11 @@ class View:
     def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
                  background=(0.0, 0.0, 0.0), environment=None,
                  output_gamma: float | None = None, fp64: bool = False, precision: str = "auto",
-                 sampling=None):
+                 sampling=None, scene=None):
         self.camera = camera
+        self.scene = scene
+        """The scene drawn (the twin's fallback casts from it: gpuobjects/gl/twin_pass.py)."""
+        self.lights = tuple(lights)
         self.sampling = sampling
         """None (one sample per pixel), or how this frame's N samples are drawn
         (:class:`~gpuobjects.gl.samples.Sampling`)."""
@@ -135,9 +138,7 @@ class View:
         if self.precision_policy == precision.FLOAT32:
             return precision.FLOAT32
         if self.precision_policy == precision.DOUBLE:
-            if not self.fp64:
-                raise RuntimeError("precision='double' needs GL 4.1 (doubles and double vertex attributes)")
-            return precision.DOUBLE
+            return precision.DOUBLE if self.fp64 else precision.TWIN
         return precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
                                 double_available=self.fp64, where=where)
 
@@ -221,10 +222,22 @@ class Pass:
         """The vertex array binding this pass's buffers to ``program``, made once per program."""
         return self.vaos.get(program, *args, **kwargs)
 
+    def twin_cast(self, view: "View", lo, hi) -> None:
+        """Draw the object through its float64 twin on the CPU: a view that needs double on a
+        context without it (:mod:`gpuobjects.gl.twin_pass`)."""
+        if getattr(self, "_twin", None) is None:
+            from .twin_pass import TwinCast
+
+            self._twin = TwinCast(self.device, self.obj, self.object_id)
+        self._twin.draw(view, lo, hi)
+
     def bound_only(self, view: "View") -> None:
         """Draw only the bounding area, each fragment counting itself (ray-cast passes)."""
         self.draw(view, BOUND_ONLY=None)
 
     def release(self):
+        if getattr(self, "_twin", None) is not None:
+            self._twin.release()
+            self._twin = None
         self.vaos.release()
         self.buffers.release()
