@@ -30,6 +30,7 @@ KIND_TABLE = {
     "triangle": ("primitive", False),
     "parallelogram": ("primitive", False),
     "capsule": ("primitive", True),
+    "torus": ("primitive", True),
     "spheres": ("spheres", False),
     "csg": ("csg", False),
 }

@@ -28,6 +28,7 @@ from .quadric import Quadric
 from .sphere import Sphere
 from .spheres import SphereSet
 from .tetrahedron import Tetrahedron
+from .torus import Torus
 from .triangle import Triangle
 
 KINDS = (*PRIMITIVES, SphereSet, Csg)
@@ -48,4 +49,4 @@ def catalogue() -> list[tuple[str, type, str]]:
 
 __all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "KINDS", "Mesh",
            "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
-           "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]
+           "Sphere", "SphereSet", "Tetrahedron", "Torus", "Triangle", "catalogue"]

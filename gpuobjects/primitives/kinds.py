@@ -21,10 +21,11 @@ from .parallelogram import Parallelogram
 from .quadric import Quadric
 from .sphere import Sphere
 from .tetrahedron import Tetrahedron
+from .torus import Torus
 from .triangle import Triangle
 
 PRIMITIVES = (Sphere, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron, Circle, Conic, Triangle,
-              Parallelogram, Capsule)
+              Parallelogram, Capsule, Torus)
 """Every analytic kind, in CSG order."""
 
 CSG_KINDS = tuple(kind for kind in PRIMITIVES if kind.CSG_LEAF)

@@ -46,9 +46,9 @@ LABELS = tuple(label for label in _SEEDED if label in ENTRIES) + tuple(
 """The analytic kinds the generic primitive pass draws, each variant."""
 PLANAR = tuple(label for label in LABELS if _example(label).flat_face() is not None and not _example(label).closed)
 CLOSED = tuple(label for label in LABELS if _example(label).closed)
-CONVEX = tuple(label for label in CLOSED if label != "quadric hyperboloid")
+CONVEX = tuple(label for label in CLOSED if label not in ("quadric hyperboloid", "torus"))
 """The closed ones whose solid is convex, a line crossing it in one span (all but the hyperboloid
-of one sheet, whose waist a line can cross twice)."""
+of one sheet, whose waist a line can cross twice, and the torus, whose hole a line crosses)."""
 
 
 def facing(obj):
