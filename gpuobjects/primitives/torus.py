@@ -54,16 +54,21 @@ NEWTON_STEPS = 64
 """The most safeguarded Newton steps per bracket (each at least halves the bracket or converges)."""
 
 
-def _eval(u, d, ax, t, k):
-    """At u + t d (units of R, relative to the centre): (D - k, dh/2, d2h/2) with h = D^2 - k^2."""
-    x = u + t[:, None] * d
-    z = x @ ax
-    dz = d @ ax
-    xy = x - z[:, None] * ax
-    dxy = d - dz[:, None] * ax
-    rho = np.maximum(np.linalg.norm(xy, axis=1), 1e-300)
-    rp = dot(xy, dxy) / rho
-    rpp = (dot(dxy, dxy) - rp * rp) / rho
+M0 = 1e-20
+"""The least distance from the axis a line is given (units of R): an exact pass through the
+axis, a kink of rho, becomes two inflections the pieces split at (GLSL: ``TORUS_M0``)."""
+
+
+def _eval(line, rows, t):
+    """At t on the lines ``rows``: (D - k, h'/2, h''/2, D) with h = D^2 - k^2, rho(t) in the
+    closed form sqrt(A (t - tm)^2 + m^2) (no cancellation near the axis)."""
+    a, tm, m, uz, dz = (x[rows] for x in line[:5])
+    k = line[5]
+    s = t - tm
+    rho = np.sqrt(a * s * s + m * m)
+    rp = a * s / rho
+    rpp = a * m * m / rho ** 3
+    z = uz + t * dz
     dist = np.hypot(rho - 1.0, z)
     hp = (rho - 1.0) * rp + z * dz
     hpp = rp * rp + (rho - 1.0) * rpp + dz * dz
@@ -89,9 +94,13 @@ def _bracket(lo, hi, f, active, floor=1e-300):
         hi = np.where(~done & ~same, t, hi)
         with np.errstate(divide="ignore", invalid="ignore"):
             tn = t - v / s
-        tn = np.where((tn >= lo) & (tn <= hi), tn, 0.5 * (lo + hi))
+        # a tiny Newton step counts only where the value is at its rounding floor too (a
+        # slope spoilt by rounding near the axis makes tiny steps far from the root)
         tol = 2e-15 * np.maximum(np.abs(t), floor)
-        converged = (np.abs(tn - t) <= tol) | (hi - lo <= tol) | (v == 0.0)
+        small = np.abs(tn - t) <= tol
+        at_floor = np.abs(v) <= 8.0 * 2e-15 * (1.0 + np.abs(t))
+        tn = np.where((tn >= lo) & (tn <= hi) & ~(small & ~at_floor), tn, 0.5 * (lo + hi))
+        converged = (small & at_floor) | (hi - lo <= tol) | (v == 0.0)
         t = np.where(done | (v == 0.0), t, tn)
         done |= converged
         if done.all():
@@ -105,7 +114,7 @@ def torus_crossings(u, d, ax, k):
     torus R = 1, r = k about unit axis ``ax``: (N, 4) sorted, +inf padded."""
     n = len(u)
     result = np.full((n, 4), np.inf)
-    big = 1.0 + k
+    big = (1.0 + k) * (1.0 + 3.2e-14)          # the bounding sphere, a little wider: its ends are outside
     q0 = np.linalg.norm(u, axis=1)
     keep = np.nonzero(q0 <= big)[0]                 # the lines that reach the bounding sphere
     if len(keep) == 0:
@@ -118,19 +127,20 @@ def torus_crossings(u, d, ax, k):
     a = dot(dxy, dxy)
     with np.errstate(divide="ignore", invalid="ignore"):
         tm = np.where(a > 0.0, -dot(uxy, dxy) / np.where(a > 0.0, a, 1.0), 0.0)
-        m = np.linalg.norm(uxy + tm[:, None] * dxy, axis=1)
+        m = np.maximum(np.linalg.norm(uxy + tm[:, None] * dxy, axis=1), M0)
         star = np.cbrt(a * m * m)
         w = np.where((a > 0.0) & (star > m), np.sqrt(np.maximum(0.0, (star - m) * (star + m)) / np.where(a > 0, a, 1)),
                      0.0)
     splits = np.stack([-half, np.clip(tm - w, -half, half), np.clip(tm, -half, half), np.clip(tm + w, -half, half),
                        half], axis=1)
+    line = (a, tm, m, uz, dz, k)
 
     def g(t, rows):
-        v, hp, _, dist = _eval(u[rows], d[rows], ax, t, k)
+        v, hp, _, dist = _eval(line, rows, t)
         return v, hp / np.maximum(dist, 1e-300)
 
     def hprime(t, rows):
-        _, hp, hpp, _ = _eval(u[rows], d[rows], ax, t, k)
+        _, hp, hpp, _ = _eval(line, rows, t)
         return hp, hpp
 
     every = np.arange(len(u))
@@ -141,7 +151,7 @@ def torus_crossings(u, d, ax, k):
         interior = (hi > lo) & ((h_lo > 0.0) != (h_hi > 0.0))
         points += [_bracket(lo, hi, hprime, interior, k), hi]
     pts = np.stack(points, axis=1)
-    outside = np.stack([_eval(u, d, ax, pts[:, j], k)[0] > 0.0 for j in range(pts.shape[1])], axis=1)
+    outside = np.stack([_eval(line, every, pts[:, j])[0] > 0.0 for j in range(pts.shape[1])], axis=1)
     out = np.full((len(u), pts.shape[1] - 1), np.inf)
     for j in range(pts.shape[1] - 1):
         change = (outside[:, j] != outside[:, j + 1]) & (pts[:, j + 1] > pts[:, j])

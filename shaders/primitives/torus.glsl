@@ -13,69 +13,93 @@
 
 #define TORUS_STEPS 48
 #ifdef PRECISE
-const double TORUS_EPS = 1e-15;
+const double TORUS_EPS = 1e-15lf;
+const double TORUS_M0 = 1e-20lf;
 #else
 const float TORUS_EPS = 3e-7;
+const float TORUS_M0 = 1e-10;
 #endif
 
-// Where the unit-R torus of minor radius k (axis a) stands at u + t d:
-// D - k, h'/2 and h''/2 (h = D^2 - k^2).
-void torus_eval(real3 u, real3 d, real3 a, real k, real t, out real g, out real hp, out real hpp) {
-    real3 x = u + t * d;
-    real z = dot(x, a);
-    real dz = dot(d, a);
-    real3 xy = x - z * a;
-    real3 dxy = d - dz * a;
-    real rho = max(length(xy), 1e-30);
-    real rp = dot(xy, dxy) / rho;
-    real rpp = (dot(dxy, dxy) - rp * rp) / rho;
-    real dist = length(real2(rho - 1.0, z));
-    g = dist - k;
-    hp = (rho - 1.0) * rp + z * dz;
-    hpp = rp * rp + (rho - 1.0) * rpp + dz * dz;
+// One line seen from the torus (R = 1, minor radius k): its distance from the axis
+// rho(t) = sqrt(aa (t - tm)^2 + m^2) in the closed form (no cancellation near the axis,
+// where a kink in rho would spoil the sign of h'), its height z(t) = uz + t dz.
+struct TorusLine {
+    real aa;
+    real tm;
+    real m;
+    real uz;
+    real dz;
+    real k;
+};
+
+// D - k, h'/2 and h''/2 (h = D^2 - k^2) at t.
+void torus_eval(TorusLine l, real t, out real g, out real hp, out real hpp) {
+    real s = t - l.tm;
+    real rho = sqrt(l.aa * s * s + l.m * l.m);
+    real rp = l.aa * s / rho;
+    real rpp = l.aa * l.m * l.m / (rho * rho * rho);
+    real z = l.uz + t * l.dz;
+    g = length(real2(rho - 1.0, z)) - l.k;
+    hp = (rho - 1.0) * rp + z * l.dz;
+    hpp = rp * rp + (rho - 1.0) * rpp + l.dz * l.dz;
 }
 
 // Safeguarded Newton in [lo, hi] on the monotone h' (extremum = true) or on
 // D - k (a root); the sign at lo decides which end moves.
-real torus_bracket(real3 u, real3 d, real3 a, real k, real lo, real hi, bool extremum) {
+real torus_bracket(TorusLine l, real lo, real hi, bool extremum) {
     real g, hp, hpp;
-    torus_eval(u, d, a, k, lo, g, hp, hpp);
+    torus_eval(l, lo, g, hp, hpp);
     bool lo_positive = (extremum ? hp : g) > 0.0;
     real t = 0.5 * (lo + hi);
     for (int i = 0; i < TORUS_STEPS; ++i) {
-        torus_eval(u, d, a, k, t, g, hp, hpp);
+        torus_eval(l, t, g, hp, hpp);
         real v = extremum ? hp : g;
         if (v == 0.0) break;
-        real s = extremum ? hpp : hp / max(g + k, 1e-30);
+        real s = extremum ? hpp : hp / max(g + l.k, 1e-30);
         if ((v > 0.0) == lo_positive) lo = t; else hi = t;
+        // A Newton step is taken inside the bracket; a tiny one only where the value is at
+        // its rounding floor too: else the bracket is halved.
         real tn = t - v / s;
-        if (!(tn >= lo && tn <= hi)) tn = 0.5 * (lo + hi);
-        real scale = TORUS_EPS * max(abs(t), k);
-        bool stop = abs(tn - t) <= scale || hi - lo <= scale;
+        real scale = TORUS_EPS * max(abs(t), l.k);
+        bool small_step = abs(tn - t) <= scale;
+        bool at_floor = abs(v) <= 8.0 * TORUS_EPS * (1.0 + abs(t));
+        if (!(tn >= lo && tn <= hi) || (small_step && !at_floor)) tn = 0.5 * (lo + hi);
+        bool stop = (small_step && at_floor) || hi - lo <= scale;
         t = tn;
         if (stop) break;
     }
     return t;
 }
 
-// Is u + t d outside the tube?
-bool torus_outside(real3 u, real3 d, real3 a, real k, real t) {
+// Is the line outside the tube at t?
+bool torus_outside(TorusLine l, real t) {
     real g, hp, hpp;
-    torus_eval(u, d, a, k, t, g, hp, hpp);
+    torus_eval(l, t, g, hp, hpp);
     return g > 0.0;
 }
 
-real torus_hprime(real3 u, real3 d, real3 a, real k, real t) {
+real torus_hprime(TorusLine l, real t) {
     real g, hp, hpp;
-    torus_eval(u, d, a, k, t, g, hp, hpp);
+    torus_eval(l, t, g, hp, hpp);
     return hp;
 }
 
-// The cube root of x >= 0 (GLSL has no double pow): float's, polished once.
+// The cube root of x >= 0 (GLSL has no double pow): float's of x brought into
+// float's range, polished by Newton; 0 where even that underflows.
 real torus_cbrt(real x) {
     if (x <= 0.0) return real(0.0);
+    real scale = 1.0;
+#ifdef PRECISE
+    if (x < 1e-30) {
+        x *= 1e60lf;
+        scale = 1e-20lf;
+    }
+#endif
     real y = real(pow(float(x), 1.0 / 3.0));
-    return y - (y * y * y - x) / (3.0 * y * y);
+    if (y <= 0.0) return real(0.0);
+    y -= (y * y * y - x) / (3.0 * y * y);
+    y -= (y * y * y - x) / (3.0 * y * y);
+    return y * scale;
 }
 
 Hits hits_torus(RRay r, Torus s) {
@@ -86,7 +110,7 @@ Hits hits_torus(RRay r, Torus s) {
     real3 u = (f + tc * r.dir) / s.major;
     real3 d = r.dir;
     real k = s.minor / s.major;
-    real big = 1.0 + k;
+    real big = (1.0 + k) * (1.0 + 16.0 * TORUS_EPS);   // the bounding sphere, a little wider: its ends are outside
     real q0 = length(u);
     if (q0 > big) return hs;
     real half_chord = sqrt(max(0.0, (big - q0) * (big + q0)));
@@ -95,28 +119,30 @@ Hits hits_torus(RRay r, Torus s) {
     real3 dxy = d - dz * a;
     real aa = dot(dxy, dxy);
     real tm = aa > 0.0 ? -dot(uxy, dxy) / aa : 0.0;
-    real m = length(uxy + tm * dxy);
+    // m > 0: the kink of rho at the axis becomes two inflections the pieces split at
+    real m = max(length(uxy + tm * dxy), TORUS_M0);
+    TorusLine l = TorusLine(aa, tm, m, dot(u, a), dz, k);
     real star = aa > 0.0 ? torus_cbrt(aa * m * m) : 0.0;
     real w = aa > 0.0 && star > m ? sqrt(max(0.0, (star - m) * (star + m)) / aa) : 0.0;
     real splits[5] = real[5](-half_chord, clamp(tm - w, -half_chord, half_chord), clamp(tm, -half_chord, half_chord),
                              clamp(tm + w, -half_chord, half_chord), half_chord);
     // The points whose outside state is compared: each piece's start, its extremum, its end.
     real prev_t = splits[0];
-    bool prev_out = torus_outside(u, d, a, k, prev_t);
+    bool prev_out = torus_outside(l, prev_t);
     for (int i = 0; i < 4; ++i) {
         real lo = splits[i];
         real hi = splits[i + 1];
         if (!(hi > lo)) continue;
         real e = lo;
-        if ((torus_hprime(u, d, a, k, lo) > 0.0) != (torus_hprime(u, d, a, k, hi) > 0.0)) {
-            e = torus_bracket(u, d, a, k, lo, hi, true);
+        if ((torus_hprime(l, lo) > 0.0) != (torus_hprime(l, hi) > 0.0)) {
+            e = torus_bracket(l, lo, hi, true);
         }
         for (int j = 0; j < 2; ++j) {
             real next_t = j == 0 ? e : hi;
             if (!(next_t > prev_t)) continue;
-            bool next_out = torus_outside(u, d, a, k, next_t);
+            bool next_out = torus_outside(l, next_t);
             if (next_out != prev_out) {
-                real t = torus_bracket(u, d, a, k, prev_t, next_t, false);
+                real t = torus_bracket(l, prev_t, next_t, false);
                 real3 x = u + t * d;
                 real3 xy = x - dot(x, a) * a;
                 hits_add(hs, t * s.major + tc, normalize(x - normalize(xy)));
