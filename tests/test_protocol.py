@@ -31,6 +31,7 @@ KIND_TABLE = {
     "parallelogram": ("primitive", False),
     "capsule": ("primitive", True),
     "torus": ("primitive", True),
+    "implicit": ("primitive", True),
     "spheres": ("spheres", False),
     "csg": ("csg", False),
 }

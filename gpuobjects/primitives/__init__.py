@@ -19,6 +19,7 @@ from .cone import Cone
 from .conic import Conic
 from .csg import Csg
 from .cylinder import Cylinder
+from .implicit import Implicit
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import PRIM_VEC4S
 from .mesh import Mesh
@@ -47,6 +48,6 @@ def catalogue() -> list[tuple[str, type, str]]:
     return out
 
 
-__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "KINDS", "Mesh",
+__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "Implicit", "KINDS", "Mesh",
            "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
            "Sphere", "SphereSet", "Tetrahedron", "Torus", "Triangle", "catalogue"]

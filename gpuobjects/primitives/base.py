@@ -325,6 +325,17 @@ class Primitive(GpuObject):
     def shader_chunk(self) -> str:
         return f"primitives/{self.LAYOUT.name}.glsl"
 
+    @classmethod
+    def csg_chunk(cls, leaves) -> str:
+        """The chunk a CSG program includes for its ``leaves`` of this kind (the kind's own; a
+        kind whose chunk is generated per object, the implicit surface, names its leaves')."""
+        return f"primitives/{cls.LAYOUT.name}.glsl"
+
+    @classmethod
+    def csg_numbered(cls, leaves) -> list:
+        """A CSG object's leaves of this kind as its program sees them (by default themselves)."""
+        return list(leaves)
+
     # -- scene files --------------------------------------------------------------
     @classmethod
     def from_fields(cls, f, context):

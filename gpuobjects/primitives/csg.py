@@ -116,6 +116,12 @@ class Csg(GpuObject):
         order = sorted(range(len(self.leaves)), key=lambda i: LEAF_TYPES.get(self.leaves[i].TYPE, 0))
         object.__setattr__(self, "leaves", tuple(self.leaves[i] for i in order))
         object.__setattr__(self, "names", tuple(self.names[i] for i in order))
+        leaves = list(self.leaves)
+        for kind in {leaf.TYPE for leaf in leaves}:     # a kind may number its leaves (the implicit's `which`)
+            at = [i for i, leaf in enumerate(leaves) if leaf.TYPE == kind]
+            for i, leaf in zip(at, _LEAF_KINDS[kind].csg_numbered([leaves[i] for i in at])):
+                leaves[i] = leaf
+        object.__setattr__(self, "leaves", tuple(leaves))
         used = tree_names(self.tree)
         index = {n: i for i, n in enumerate(self.names)}
         missing = sorted(used - set(index))
@@ -298,7 +304,8 @@ class Csg(GpuObject):
 
     @property
     def shader_chunks(self) -> tuple[str, ...]:
-        return tuple(f"primitives/{_LEAF_KINDS[k].LAYOUT.name}.glsl" for k in self.leaf_types)
+        return tuple(_LEAF_KINDS[k].csg_chunk([leaf for leaf in self.leaves if leaf.TYPE == k])
+                     for k in self.leaf_types)
 
     # -- the mesh path -------------------------------------------------------------------
     @property

@@ -6,6 +6,8 @@ library under their include names (``gpuobjects.gl.shaders.ShaderLibrary``):
 * ``<layout/<name>.glsl>``: a kind's struct and ``unpack_<name>`` from its
   :class:`~gpuobjects.primitives.layout.Layout` (and ``<layout/<name>_flatten.glsl>``,
   the inverse, for the layout's round-trip test);
+* ``<generated/implicit/<key>.glsl>``: the functions of a set of implicit surfaces'
+  expressions (:mod:`gpuobjects.primitives.implicit_expr`), made as the objects are;
 * ``<generated/csg_leaves.glsl>``: ``CSG_FOR_EACH_TYPE(RUN)``, one loop per
   leaf kind of the registry (:data:`gpuobjects.primitives.kinds.CSG_KINDS`)
   whose ``CSG_HAS_<TYPE>`` the program's prefix defines.
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import functools
 
+from . import implicit_expr
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import constants_glsl
 
@@ -39,9 +42,15 @@ def csg_leaves_glsl() -> str:
     return "\n".join(lines) + "\n"
 
 
-@functools.cache
 def chunk(name: str) -> str | None:
     """The text of generated chunk ``name``, or None where no such chunk exists."""
+    if name.startswith(implicit_expr.PREFIX):       # made as implicit objects are (implicit_expr.register)
+        return implicit_expr.CHUNKS.get(name)
+    return _static_chunk(name)
+
+
+@functools.cache
+def _static_chunk(name: str) -> str | None:
     if name == "generated/constants.glsl":
         return constants_glsl()
     if name == "generated/csg_leaves.glsl":

@@ -22,10 +22,11 @@ from .quadric import Quadric
 from .sphere import Sphere
 from .tetrahedron import Tetrahedron
 from .torus import Torus
+from .implicit import Implicit
 from .triangle import Triangle
 
 PRIMITIVES = (Sphere, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron, Circle, Conic, Triangle,
-              Parallelogram, Capsule, Torus)
+              Parallelogram, Capsule, Torus, Implicit)
 """Every analytic kind, in CSG order."""
 
 CSG_KINDS = tuple(kind for kind in PRIMITIVES if kind.CSG_LEAF)

@@ -1,0 +1,437 @@
+"""Implicit surfaces (``type = "implicit"``): ``f = "..."``, an expression in object-space
+``x``, ``y``, ``z`` (:mod:`gpuobjects.primitives.implicit_expr`), ``bounds`` (required,
+object space ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``) and ``transform`` (4 x 4
+``world_from_object``, as meshes have; default the identity). The solid is ``f <= 0``
+inside the box: its surface is ``f = 0`` in the box and the box's faces where ``f < 0``.
+
+From the one expression tree come the GLSL (a generated chunk,
+``generated/implicit/<key>.glsl``, before the shipped ray caster
+``shaders/primitives/implicit.glsl``), the float64 twin here, the gradient (forward-mode
+dual numbers) and the interval form. The chunk's name is the expressions' hash, so two
+objects with one ``f`` share one program.
+
+The ray caster (GLSL and twin alike): the ray is clipped to the box, and its chord cut in
+halves depth first, nearer half first; a piece whose box of points has 0 outside f's
+interval bounds holds no root and is dropped (Mitchell 1990, Knoll et al. 2009), so a
+feature thinner than any fixed step is not stepped over; a piece where the interval of
+f's derivative along the ray (the same arithmetic over forward-mode duals) excludes 0, or
+of 2^-22 of the chord, holds a crossing where its ends differ in sign, refined by
+bisection. A piece of that size
+holding two crossings (a shell thinner than 2^-22 of the chord) shows neither.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from ..lighting import Material
+from . import implicit_expr as ix
+from .base import Placement, Primitive, ViewTransform
+from .layout import Layout, Slot
+
+DEPTH = 22
+"""Halvings of the chord (``IMPLICIT_DEPTH`` in implicit.glsl)."""
+STEPS = 768
+"""The most pieces a ray visits (``IMPLICIT_STEPS``)."""
+MARCH_STEPS = 512
+"""Steps of the textbook march (the naive formulation)."""
+GRIDS = (8, 16, 32, 64, 128, 256)
+"""Marching-cubes grids of the mesh levels."""
+
+EXAMPLE_F = {
+    "sphere": ("x^2 + y^2 + z^2 - 1", [[-1.05, -1.05, -1.05], [1.05, 1.05, 1.05]]),
+    "genus 2": ("((x^2 + y^2)^2 - x^2 + y^2)^2 + z^2 - 0.04", [[-1.15, -0.55, -0.21], [1.15, 0.55, 0.21]]),
+}
+"""The catalogue's expressions: the unit sphere, and the lemniscate of Bernoulli thickened to a
+genus-2 tube (its two loops meet at the origin)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Implicit(Primitive):
+    """``f`` (text), ``bounds_box`` (2, 3) object space, ``transform`` (4, 4) world_from_object."""
+
+    TYPE = "implicit"
+    CSG_LEAF = True
+    closed = True
+    EXAMPLES = ("sphere",)
+    DEGENERATE = None
+    FLOAT32_LIMITED = {"grazing": None, "on surface": None}
+    LAYOUT = Layout("implicit", "Implicit",
+                    Slot("anchor", "vec3", doc="view space: the box centre"), Slot("which", "int"),
+                    Slot("m", "vec3", 3, doc="rows of object_from_view's linear part"),
+                    Slot("anchor_local", "vec3", doc="object space: the box centre"),
+                    Slot("lo", "vec3", doc="object space"), Slot("hi", "vec3", doc="object space"),
+                    Slot("center", "vec3", doc="view space, for the bound"),
+                    Slot("half_axis", "vec3", 3, doc="view space: the box's half axes"))
+    bound_vertices = 36
+
+    f: str
+    bounds_box: np.ndarray
+    transform: np.ndarray | None = None
+    material: Material = field(default_factory=Material)
+    name: str = ""
+    which: int = 0
+    """The expression's place in its program's generated chunk (0 alone; CSG numbers its leaves')."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "tree", ix.parse(self.f, "f"))
+        b = np.asarray(self.bounds_box, dtype=np.float64)
+        if b.shape != (2, 3) or not (np.all(np.isfinite(b)) and np.all(b[0] < b[1])):
+            raise InputError("must be [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max", key="bounds")
+        object.__setattr__(self, "bounds_box", b)
+        m = np.eye(4) if self.transform is None else np.asarray(self.transform, dtype=np.float64)
+        if m.shape != (4, 4) or not np.all(np.isfinite(m)) or not np.allclose(m[3], [0, 0, 0, 1]) \
+                or not abs(np.linalg.det(m[:3, :3])) > 1e-300:
+            raise InputError("must be an invertible affine 4x4 matrix with last row [0, 0, 0, 1]", key="transform")
+        object.__setattr__(self, "transform", m)
+        g = np.linspace(0.0, 1.0, 17)
+        pts = b[0] + (b[1] - b[0]) * np.stack(np.meshgrid(g, g, g), axis=-1).reshape(-1, 3)
+        v = ix.value(self.tree, pts)
+        if not np.any(v <= 0.0):
+            raise InputError("the solid f <= 0 is empty inside bounds (sampled on a 17^3 grid)", key="f")
+
+    @classmethod
+    def make(cls, f, bounds, transform=None, material=None, name=""):
+        return cls(f, bounds, transform, material or Material(), name)
+
+    @classmethod
+    def _read(cls, f):
+        return dict(f=f.string("f"), bounds_box=f.matrix("bounds", (2, 3)),
+                    transform=f.matrix("transform", (4, 4), default=None))
+
+    # -- frames ----------------------------------------------------------------------------
+    @functools.cached_property
+    def object_from_world(self) -> np.ndarray:
+        return np.linalg.inv(self.transform)
+
+    def local(self, points):
+        m = self.object_from_world
+        return np.asarray(points, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]
+
+    def local_dirs(self, dirs):
+        return np.asarray(dirs, dtype=np.float64) @ self.object_from_world[:3, :3].T
+
+    def world_normals(self, grads):
+        """Outward unit normals in world space from object-space gradients: A^T g."""
+        n = grads @ self.object_from_world[:3, :3]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    # -- the GPU -----------------------------------------------------------------------
+    @property
+    def shader_chunk(self) -> str:
+        return ix.register([self.tree], [self.f])
+
+    @classmethod
+    def csg_chunk(cls, leaves) -> str:
+        """The chunk of a CSG object's implicit leaves: their distinct expressions, each leaf's
+        ``which`` its place (:meth:`gpuobjects.primitives.csg.Csg`)."""
+        trees, texts = distinct(leaves)
+        return ix.register(trees, texts)
+
+    @classmethod
+    def csg_numbered(cls, leaves) -> list:
+        """Each leaf with ``which`` its expression's place among the leaves' distinct ones."""
+        from dataclasses import replace
+
+        keys = [ix.canonical(t) for t in distinct(leaves)[0]]
+        return [replace(leaf, which=keys.index(ix.canonical(leaf.tree))) for leaf in leaves]
+
+    def gpu_params(self, view: ViewTransform):
+        lo, hi = self.bounds_box
+        c_local = 0.5 * (lo + hi)
+        c_world = self.transform[:3, :3] @ c_local + self.transform[:3, 3]
+        # object_from_view = object_from_world @ world_from_view (rigid view): A = O R^T
+        a = self.object_from_world[:3, :3] @ view.rotation.T
+        lin = self.transform[:3, :3]
+        half = 0.5 * (hi - lo)
+        return self.LAYOUT.pack(anchor=view.point(c_world), which=float(self.which), m=[a[i] for i in range(3)],
+                                anchor_local=c_local, lo=lo, hi=hi, center=view.point(c_world),
+                                half_axis=[view.vector(lin[:, i] * half[i]) for i in range(3)])
+
+    # -- the twin ---------------------------------------------------------------------
+    def hits(self, origins, dirs):
+        o = self.local(origins)
+        d = self.local_dirs(dirs)
+        t, g = implicit_hits(self.tree, o, d, *self.bounds_box)
+        return t, np.where(np.isfinite(t)[..., None], self.world_normals(g), 0.0)
+
+    def contains(self, points):
+        p = self.local(points)
+        lo, hi = self.bounds_box
+        return (ix.value(self.tree, p) <= 0.0) & np.all((p >= lo) & (p <= hi), axis=1)
+
+    def bounds(self):
+        lo, hi = self.bounds_box
+        corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(3, -1).T
+        w = corners @ self.transform[:3, :3].T + self.transform[:3, 3]
+        return w.min(axis=0), w.max(axis=0)
+
+    def curvature_radius(self):
+        lo, hi = self.bounds()
+        return 0.25 * float(np.min(hi - lo))
+
+    # -- the mesh path -------------------------------------------------------------------
+    def field(self, points):
+        """max(f / |grad f|, box distance): a first-order signed distance of the solid, object space."""
+        v, g = ix.dual(self.tree, points)
+        d = v / np.maximum(np.linalg.norm(g, axis=1), 1e-12)
+        lo, hi = self.bounds_box
+        box = np.max(np.maximum(lo - points, points - hi), axis=1)
+        return np.maximum(np.nan_to_num(d, nan=1.0, posinf=1.0, neginf=-1.0), box)
+
+    def marching(self, n: int):
+        """Marching cubes of :meth:`field` on an n^3 grid over the padded box, in world space."""
+        import trimesh
+        from skimage.measure import marching_cubes
+
+        lo, hi = self.bounds_box
+        pad = 0.02 * (hi - lo)
+        lo, hi = lo - pad, hi + pad
+        axes = [np.linspace(lo[i], hi[i], n) for i in range(3)]
+        x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        spacing = tuple((hi - lo) / (n - 1))
+        verts, faces, _, _ = marching_cubes(self.field(x).reshape(n, n, n), 0.0, spacing=spacing)
+        verts = verts + lo
+        mesh = trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces[:, ::-1], process=True)
+        mesh.fix_normals()
+        return mesh
+
+    def mesh_levels(self):
+        """Marching cubes on 8^3 to 256^3 grids."""
+        return [(f"grid {n}", self.marching(n)) for n in GRIDS]
+
+    def distance(self, points):
+        """First order: |f| / |grad f| (exact on the tangent plane), or the box's where nearer."""
+        p = self.local(points)
+        v, g = ix.dual(self.tree, p)
+        # |grad| in world units: the gradient's world form A^T g has the object's scale
+        gw = np.linalg.norm(g @ self.object_from_world[:3, :3], axis=1)
+        d = np.abs(v) / np.maximum(gw, 1e-300)
+        lo, hi = self.bounds_box
+        box = np.max(np.maximum(lo - p, p - hi), axis=1)
+        scale = np.abs(np.linalg.det(self.transform[:3, :3])) ** (1.0 / 3.0)
+        return np.where(np.abs(box) * scale < d, np.abs(box) * scale, d)
+
+    def tessellate(self, segments=64):
+        return self.marching(int(np.clip(segments, 16, 192)))
+
+    def openscad(self, segments):
+        raise NotImplementedError("OpenSCAD has no implicit surfaces")
+
+    # -- the catalogue ------------------------------------------------------------------
+    @classmethod
+    def example(cls, variant="", *, scale=1.0, offset=(0.0, 0.0, 0.0), rotation=None, jitter=(1.0, 1.0, 1.0),
+                degenerate=False, material=None):
+        at = Placement(scale, offset, rotation)
+        text, box = EXAMPLE_F[variant or "sphere"]
+        m = np.eye(4)
+        m[:3, :3] = at.scale * at.rotation @ np.diag(jitter)
+        m[:3, 3] = at.offset
+        return cls(text, box, m, material or Material())
+
+    def perturbed(self, eye, rng, ulp):
+        """Its transform rounded: each linear entry by ``ulp`` of itself, the offset by ``ulp`` of its
+        distance from the eye."""
+        m = self.transform.copy()
+        m[:3, :3] *= 1.0 + ulp * rng.choice([-1.0, 1.0], (3, 3))
+        m[:3, 3] += ulp * np.abs(m[:3, 3] - eye) * rng.choice([-1.0, 1.0], 3)
+        return Implicit(self.f, self.bounds_box, m, self.material, self.name, self.which)
+
+    def textbook_crossings(self, o, d, A):
+        """The march a first implementation writes: world rays moved to object space, ``MARCH_STEPS``
+        even steps over the box's chord, a crossing where f changes sign between steps, bisected."""
+        from . import naive
+
+        m = self.object_from_world
+        ol = tuple(naive.dot(naive.vec(m[i, :3], A), o) + A.scalar(m[i, 3]) for i in range(3))
+        dl = tuple(naive.dot(naive.vec(m[i, :3], A), d) for i in range(3))
+        lo_b, hi_b = self.bounds_box
+        planes = []
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = 1.0
+            planes += [(-e, lo_b, 0.0), (e, hi_b, 0.0)]
+        t0, t1 = naive.halfspaces(planes, ol, dl, A)
+        hit = t0 < A.scalar(np.inf)
+        t0 = np.where(hit, t0, 0)
+        t1 = np.where(hit, t1, 0)
+
+        def f_at(t):
+            return eval_in(self.tree, naive.add(ol, naive.mul(dl, t)), A)
+
+        out = [naive.keep(t0, hit & (f_at(t0) <= 0), A)]
+        step = (t1 - t0) / MARCH_STEPS
+        prev_t, prev_f = t0, f_at(t0)
+        found = []
+        for k in range(1, MARCH_STEPS + 1):
+            t = t0 + step * k
+            fk = f_at(t)
+            change = hit & ((prev_f > 0) != (fk > 0))
+            if np.any(change):
+                lo, hi, lo_out = prev_t, t, prev_f > 0
+                for _ in range(64):
+                    mid = (lo + hi) / 2
+                    same = (f_at(mid) > 0) == lo_out
+                    lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+                found.append(naive.keep((lo + hi) / 2, change, A))
+            prev_t, prev_f = t, fk
+        out += found
+        out.append(naive.keep(t1, hit & (f_at(t1) <= 0), A))
+        return out
+
+
+def eval_in(t, p, A):
+    """The tree at points p (a 3-tuple of arrays) in arithmetic ``A`` (sqrt by ``A.sqrt``; exp, log,
+    sin, cos through float64)."""
+    k = t[0]
+    if k == "num":
+        return A.scalar(t[1])
+    if k == "var":
+        return p[t[1]]
+    if k == "neg":
+        return -eval_in(t[1], p, A)
+    if k == "pow":
+        a = eval_in(t[1], p, A)
+        r = A.scalar(1.0)
+        for _ in range(abs(t[2])):
+            r = r * a
+        return 1 / r if t[2] < 0 else r
+    if k == "call":
+        args = [eval_in(a, p, A) for a in t[2:]]
+        name = t[1]
+        if name == "sqrt":
+            return A.sqrt(args[0])
+        if name == "abs":
+            return np.where(args[0] < 0, -args[0], args[0])
+        if name in ("min", "max"):
+            a, b = args
+            return np.where((a <= b) if name == "min" else (a >= b), a, b)
+        fn = getattr(np, name)
+        return A.array(fn(A.to_float(args[0])))
+    a, b = eval_in(t[1], p, A), eval_in(t[2], p, A)
+    if k == "+":
+        return a + b
+    if k == "-":
+        return a - b
+    return a * b if k == "*" else a / b
+
+
+def distinct(leaves):
+    """The distinct expression trees of implicit leaves, in order, and their texts."""
+    trees, texts = [], []
+    for leaf in leaves:
+        c = ix.canonical(leaf.tree)
+        if c not in [ix.canonical(t) for t in trees]:
+            trees.append(leaf.tree)
+            texts.append(leaf.f)
+    return trees, texts
+
+
+def implicit_hits(tree, o, d, lo, hi):
+    """Every crossing of the object-space lines o + t d with the solid f <= 0 in the box [lo, hi]:
+    t (R, 4) sorted, +inf padded, and object-space gradients (R, 4, 3). The GLSL's steps,
+    vectorised in lockstep over the rays."""
+    n = len(o)
+    out_t = np.full((n, 4), np.inf)
+    out_g = np.zeros((n, 4, 3))
+    count = np.zeros(n, dtype=np.int64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta = (lo - o) / d
+        tb = (hi - o) / d
+    parallel = d == 0.0
+    inside_slab = (o >= lo) & (o <= hi)
+    near = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(ta, tb))
+    far = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(ta, tb))
+    i0 = np.argmax(near, axis=1)
+    i1 = np.argmin(far, axis=1)
+    rows = np.arange(n)
+    t0, t1 = near[rows, i0], far[rows, i1]
+    live = t0 < t1
+    e = np.eye(3)
+    n0 = np.where((d[rows, i0] > 0.0)[:, None], -e[i0], e[i0])
+    n1 = np.where((d[rows, i1] > 0.0)[:, None], e[i1], -e[i1])
+
+    def add(mask, t, g):
+        for k in range(4):
+            put = mask & (count == k)
+            out_t[put, k] = t[put]
+            out_g[put, k] = g[put]
+        count[mask] = np.minimum(count[mask] + 1, 4)
+
+    def f_at(rows_, t):
+        return ix.value(tree, o[rows_] + t[:, None] * d[rows_])
+
+    t0s, t1s = np.where(live, t0, 0.0), np.where(live, t1, 0.0)
+    add(live & (f_at(rows, t0s) <= 0.0), t0s, n0)
+    eps = (t1s - t0s) * 2.0 ** -DEPTH
+    stack = np.zeros((n, DEPTH + 2))
+    stack[:, 0] = t1s
+    top = np.zeros(n, dtype=np.int64)
+    a, c = t0s.copy(), t1s.copy()
+    active = live.copy()
+    brackets = []                       # (rows, a, c, a is outside) of pieces that cross, in t order per ray
+    pending = np.zeros(n, dtype=np.int64)
+    for _ in range(STEPS):
+        act = np.nonzero(active & (count + pending < 4))[0]
+        if len(act) == 0:
+            break
+        pa = o[act] + a[act, None] * d[act]
+        pc = o[act] + c[act, None] * d[act]
+        r_lo, r_hi, s_lo, s_hi = ix.interval(tree, np.minimum(pa, pc), np.maximum(pa, pc), d[act])
+        may = (r_lo <= 0.0) & (r_hi >= 0.0)
+        monotone = (s_lo > 0.0) | (s_hi < 0.0)          # one crossing at most: the ends decide
+        deeper = may & ~monotone & (c[act] - a[act] > eps[act]) & (top[act] < DEPTH)
+        dr = act[deeper]
+        top[dr] += 1
+        c[dr] = 0.5 * (a[dr] + c[dr])
+        stack[dr, top[dr]] = c[dr]
+        leaf = act[may & ~deeper]
+        if len(leaf):
+            fa = ix.value(tree, o[leaf] + a[leaf, None] * d[leaf])
+            fc = ix.value(tree, o[leaf] + c[leaf, None] * d[leaf])
+            cross = (fa > 0.0) != (fc > 0.0)
+            if cross.any():
+                brackets.append((leaf[cross], a[leaf[cross]].copy(), c[leaf[cross]].copy(), fa[cross] > 0.0))
+                pending[leaf[cross]] += 1
+        done = act[~deeper]
+        finished = done[top[done] == 0]
+        active[finished] = False
+        go = done[top[done] > 0]
+        a[go] = c[go]
+        top[go] -= 1
+        c[go] = stack[go, top[go]]
+    # the crossings' brackets, bisected together (to the last bit), then added in the order found
+    if brackets:
+        rows_all = np.concatenate([br[0] for br in brackets])
+        lo_t = np.concatenate([br[1] for br in brackets])
+        hi_t = np.concatenate([br[2] for br in brackets])
+        lo_out = np.concatenate([br[3] for br in brackets])
+        for _ in range(64):
+            mid = 0.5 * (lo_t + hi_t)
+            if not np.any((mid > lo_t) & (mid < hi_t)):
+                break
+            same = (f_at(rows_all, mid) > 0.0) == lo_out
+            lo_t, hi_t = np.where(same, mid, lo_t), np.where(same, hi_t, mid)
+        t_all = 0.5 * (lo_t + hi_t)
+        _, g_all = ix.dual(tree, o[rows_all] + t_all[:, None] * d[rows_all])
+        at = 0
+        for rows_, *_ in brackets:
+            k = len(rows_)
+            mask = np.zeros(n, dtype=bool)
+            mask[rows_] = True
+            tt = np.zeros(n)
+            gg = np.zeros((n, 3))
+            tt[rows_] = t_all[at:at + k]
+            gg[rows_] = g_all[at:at + k]
+            add(mask, tt, gg)
+            at += k
+    add(live & (f_at(rows, t1s) <= 0.0), t1s, n1)
+    return out_t, out_g
+
+
+__all__ = ["EXAMPLE_F", "Implicit", "distinct", "eval_in", "implicit_hits"]
