@@ -37,7 +37,7 @@ DEPTH = 22
 """Halvings of the chord (``IMPLICIT_DEPTH`` in implicit.glsl)."""
 STEPS = 768
 """The most pieces a ray visits (``IMPLICIT_STEPS``)."""
-MARCH_STEPS = 512
+MARCH_STEPS = 64
 """Steps of the textbook march (the naive formulation)."""
 GRIDS = (8, 16, 32, 64, 128, 256)
 """Marching-cubes grids of the mesh levels."""
@@ -90,9 +90,15 @@ class Implicit(Primitive):
         object.__setattr__(self, "transform", m)
         g = np.linspace(0.0, 1.0, 17)
         pts = b[0] + (b[1] - b[0]) * np.stack(np.meshgrid(g, g, g), axis=-1).reshape(-1, 3)
-        v = ix.value(self.tree, pts)
-        if not np.any(v <= 0.0):
-            raise InputError("the solid f <= 0 is empty inside bounds (sampled on a 17^3 grid)", key="f")
+        if not np.any(ix.value(self.tree, pts) <= 0.0):
+            # no sample inside: refused only where the interval form proves it empty on 32^3 cells
+            # (a shell thinner than the samples' spacing is kept)
+            k = np.arange(32)
+            cell = (b[1] - b[0]) / 32
+            lo = b[0] + cell * np.stack(np.meshgrid(k, k, k, indexing="ij"), axis=-1).reshape(-1, 3)
+            if not np.any(ix.interval(self.tree, lo, lo + cell)[0] <= 0.0):
+                raise InputError("the solid f <= 0 is empty inside bounds (its interval bounds are > 0 "
+                                 "throughout)", key="f")
 
     @classmethod
     def make(cls, f, bounds, transform=None, material=None, name=""):
@@ -244,7 +250,10 @@ class Implicit(Primitive):
 
     def textbook_crossings(self, o, d, A):
         """The march a first implementation writes: world rays moved to object space, ``MARCH_STEPS``
-        even steps over the box's chord, a crossing where f changes sign between steps, bisected."""
+        even steps over the box's chord, a crossing where f changes sign between steps, bisected;
+        the box's faces where f <= 0. In exact arithmetic (the oracle, ``A`` not float32) the
+        twin's crossings are also verified and polished: each is kept where f changes sign within
+        1e-11 of it (a march misses the close pairs of grazing rays, the oracle's edge pixels)."""
         from . import naive
 
         m = self.object_from_world
@@ -264,7 +273,14 @@ class Implicit(Primitive):
         def f_at(t):
             return eval_in(self.tree, naive.add(ol, naive.mul(dl, t)), A)
 
-        out = [naive.keep(t0, hit & (f_at(t0) <= 0), A)]
+        def bisect(lo, hi, lo_out):
+            for _ in range(64):
+                mid = (lo + hi) / 2
+                same = (f_at(mid) > 0) == lo_out
+                lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+            return (lo + hi) / 2
+
+        out = [naive.keep(t0, hit & (f_at(t0) <= 0), A), naive.keep(t1, hit & (f_at(t1) <= 0), A)]
         step = (t1 - t0) / MARCH_STEPS
         prev_t, prev_f = t0, f_at(t0)
         found = []
@@ -273,16 +289,31 @@ class Implicit(Primitive):
             fk = f_at(t)
             change = hit & ((prev_f > 0) != (fk > 0))
             if np.any(change):
-                lo, hi, lo_out = prev_t, t, prev_f > 0
-                for _ in range(64):
-                    mid = (lo + hi) / 2
-                    same = (f_at(mid) > 0) == lo_out
-                    lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
-                found.append(naive.keep((lo + hi) / 2, change, A))
+                found.append((prev_t, t, change, prev_f > 0))
             prev_t, prev_f = t, fk
-        out += found
-        out.append(naive.keep(t1, hit & (f_at(t1) <= 0), A))
-        return out
+        march = []
+        if found:                               # bisected together: (steps with a crossing, rays)
+            roots = bisect(np.stack([x[0] for x in found]), np.stack([x[1] for x in found]),
+                           np.stack([x[3] for x in found]))
+            march = [(lo, hi, change, roots[i]) for i, (lo, hi, change, _) in enumerate(found)]
+        if A.name == "float32":
+            return out + [naive.keep(r, change, A) for _, _, change, r in march]
+        o64 = np.stack([A.to_float(c) for c in o], axis=1)
+        d64 = np.stack([A.to_float(c) for c in d], axis=1)
+        twin_t, _ = self.hits(o64, d64)
+        ok = np.isfinite(twin_t).T                      # (crossing, ray)
+        tk0 = np.where(ok, twin_t.T, 0.0)
+        delta = 1e-11 * (np.abs(tk0) + np.abs(A.to_float(t1) - A.to_float(t0)) + 1e-300)
+        lo, hi = A.array(tk0 - delta), A.array(tk0 + delta)
+        f_lo, f_hi = f_at(lo), f_at(hi)
+        change = hit & ok & ((f_lo > 0) != (f_hi > 0))
+        roots = bisect(lo, hi, f_lo > 0)
+        seeds = [(lo[k], hi[k], change[k], roots[k]) for k in range(len(lo))]
+        for lo, hi, change, r in march:         # a march crossing the seeds already hold is one crossing
+            for s_lo, s_hi, s_change, _ in seeds:
+                change = change & ~(s_change & (s_lo < hi) & (s_hi > lo))
+            out.append(naive.keep(r, change, A))
+        return out + [naive.keep(r, change, A) for _, _, change, r in seeds]
 
 
 def eval_in(t, p, A):

@@ -37,13 +37,13 @@ _OPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
 def _error(message, text, col, key):
     """An InputError pointing at 1-based column ``col`` of ``text``."""
     col = max(1, min(col, len(text) + 1))
-    return InputError(f"column {col}: {message}\n    {text}\n    {' ' * (col - 1)}^", key=key)
+    return InputError(f"{message} at column {col}\n    {text}\n    {' ' * (col - 1)}^", key=key)
 
 
 def parse(text: str, key: str = "f"):
     """The tree of expression ``text`` (see the module), or InputError with the column."""
     if not isinstance(text, str) or not text.strip():
-        raise InputError("must be a non-empty expression in x, y, z", key=key)
+        raise InputError("must be a non-empty expression in x, y, z (empty at column 1)", key=key)
     if "\n" in text or "\r" in text:
         raise _error("the expression must be on one line", text, text.find("\n") + 1, key)
     # '^' -> '**': remember where each character of the new text came from
@@ -287,7 +287,19 @@ def _iconst(c, n):
     return np.full(n, float(c)), np.full(n, float(c))
 
 
+IV_EPS = 4.5e-16
+"""Outward rounding of every interval operation: each end moved by this much of itself (two
+float64 ulps; the GLSL's ``IV_EPS`` is float's where it casts in float)."""
+
+
 def _interval(t, lo, hi, d):
+    (a, b), (da, db) = _interval_raw(t, lo, hi, d)
+    if t[0] in ("num", "var"):
+        return (a, b), (da, db)
+    return (a - IV_EPS * np.abs(a), b + IV_EPS * np.abs(b)), (da - IV_EPS * np.abs(da), db + IV_EPS * np.abs(db))
+
+
+def _interval_raw(t, lo, hi, d):
     k = t[0]
     n = len(lo)
     zero = _iconst(0.0, n)
@@ -494,8 +506,8 @@ class _Emitter:
             de = {"+": f"{wa} + {wb}", "-": f"{wa} - {wb}.yx",
                   "*": f"iv_mul({wa}, {b}) + iv_mul({a}, {wb})",
                   "/": f"iv_div(iv_mul({wa}, {b}) - iv_mul({a}, {wb}).yx, iv_mul({b}, {b}))"}[k]
-        self.lines.append(f"    real2 {v} = {e};")
-        self.lines.append(f"    real2 {w} = iv_clamp({de});")
+        self.lines.append(f"    real2 {v} = {e};" if k in ("num", "var") else f"    real2 {v} = iv_out({e});")
+        self.lines.append(f"    real2 {w} = iv_out({de});")
         return v
 
 

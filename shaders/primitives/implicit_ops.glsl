@@ -31,6 +31,20 @@ const real2 IV_ALL = real2(-T_INF, T_INF);
 
 real2 iv_clamp(real2 a) { return clamp(a, real2(-T_INF), real2(T_INF)); }
 
+// Outward rounding of each operation's result (GLSL has no rounding modes): each end moved by
+// IV_EPS of itself, a few ulps of the precision, so a feature at the edge of the precision is
+// not dropped (exp, log, sin and cos, approximations in GLSL, are not widened further).
+#ifdef PRECISE
+const double IV_EPS = 1e-15lf;
+const double IV_ABS = 1e-7lf;
+#else
+const float IV_EPS = 5e-7;
+const float IV_ABS = 1e-7;
+#endif
+real2 iv_out(real2 a) {
+    return iv_clamp(a + real2(-1.0, 1.0) * (IV_EPS * abs(a) + IV_ABS * IV_EPS));
+}
+
 real2 iv_mul(real2 a, real2 b) {
     real p0 = a.x * b.x, p1 = a.x * b.y, p2 = a.y * b.x, p3 = a.y * b.y;
     return iv_clamp(real2(min(min(p0, p1), min(p2, p3)), max(max(p0, p1), max(p2, p3))));
