@@ -32,6 +32,7 @@ Rows (one per object, path, level, zoom) hold these columns (docs/compare.md):
 from __future__ import annotations
 
 import statistics
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -48,6 +49,9 @@ COLUMNS = ("object", "type", "path", "family", "level", "triangles", "zoom", "si
            "silhouette_err_px_mean", "depth_err_rel_max", "normal_err_deg_max", "color_rmse", "geom_err_max",
            "geom_err_mean", "geom_err_rel", "memory_bytes", "upload_bytes", "vertices", "fragments", "frame_ms",
            "gl_ms", "pyrender_ms")
+TIMING = ("frame_ms", "gl_ms", "pyrender_ms")
+"""The columns measured by a clock; every other column is a function of the scene, the settings,
+the code and (for the image columns) the GL_RENDERER."""
 ZOOMS = (1.0, 10.0, 100.0, 1000.0, 10000.0)
 
 
@@ -142,46 +146,115 @@ def object_levels(obj, settings: Settings) -> list[tuple[str, str, object]]:
     return levels_of(obj, settings.decimation, settings.max_triangles)
 
 
+class ObjectSweep:
+    """What the cells of one object share, each part made once when a cell first
+    needs it and kept for the cells that follow: the object alone in the scene,
+    its silhouette point, its mesh levels (as trimesh and as drawn), each level's
+    geometric error, the twin's reference frame at a zoom (the last ``keep``
+    zooms), the pyrender timings. A *cell* is one row: (zoom, level), level None
+    for the procedural path. The serial sweep goes through an object's cells in
+    :meth:`cells` order; a Dask worker builds one of these per object it is given
+    (:mod:`gpuobjects.compare.cluster_worker`), so both compute every number by
+    the same code."""
+
+    def __init__(self, scene, obj, settings: Settings, levels=None, keep: int = 1, renderer=None):
+        self.obj, self.settings, self.keep = obj, settings, keep
+        self.camera = scene.camera.with_resolution(*settings.resolution)
+        self.alone = replace(scene, objects=(obj,), camera=self.camera)
+        self.point = silhouette_point(self.alone, self.camera)
+        if renderer is not None:            # a zoom beyond float64: refused before work
+            deepest = zoomed(self.camera, self.point, max(settings.zooms))
+            renderer.check_limits(self.alone.with_camera(deepest), deepest)
+        levels = object_levels(obj, settings) if levels is None else levels
+        self.meshes = [(fam, name, mesh, Mesh.from_level(mesh, obj.surface_material, name))
+                       for fam, name, mesh in levels]
+        lo, hi = obj.bounds()
+        self.radius = 0.5 * np.linalg.norm(hi - lo)
+        self.base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
+        self._geometry: dict[int, tuple[float, float]] = {}
+        self._references: dict[float, object] = {}
+        self._pyrender: dict[str, float] | None = None
+        self.pyrender_window: tuple[float, float] | None = None
+
+    def cells(self) -> list[tuple[float, int | None]]:
+        """(zoom, level index or None) of every row, in the rows' order."""
+        return [(zoom, level) for zoom in self.settings.zooms for level in (None, *range(len(self.meshes)))]
+
+    def levels(self) -> list[tuple[str, str, int]]:
+        """(family, name, triangles) of each level."""
+        return [(fam, name, len(mesh.faces)) for fam, name, mesh, _ in self.meshes]
+
+    def geometry(self, level: int) -> tuple[float, float]:
+        if level not in self._geometry:
+            self._geometry[level] = geometric_error(self.obj, self.meshes[level][2])
+        return self._geometry[level]
+
+    def view(self, zoom: float):
+        """(the object alone seen zoomed, its camera)."""
+        cam = zoomed(self.camera, self.point, zoom)
+        return self.alone.with_camera(cam), cam
+
+    def reference(self, zoom: float):
+        if zoom not in self._references:
+            while len(self._references) >= self.keep:
+                self._references.pop(next(iter(self._references)))
+            self._references[zoom] = render_reference(*self.view(zoom))
+        return self._references[zoom]
+
+    def pyrender_ms(self) -> dict[str, float]:
+        """{level name: ms} through pyrender, every level timed in one run when first asked
+        (perspective cameras, ``settings.pyrender``; else {}); its wall-clock window is kept."""
+        if self._pyrender is None:
+            self._pyrender = {}
+            if self.settings.pyrender and not self.camera.orthographic:
+                from .pyrender_timing import time_levels
+
+                start = time.time()
+                self._pyrender = time_levels([(name, mesh) for _, name, mesh, _ in self.meshes], self.camera,
+                                             frames=self.settings.frames)
+                self.pyrender_window = (start, time.time())
+        return self._pyrender
+
+    def drawn(self, zoom: float, level: int | None):
+        """(the scene a cell draws, its camera): the object, or its mesh level, seen zoomed."""
+        view, cam = self.view(zoom)
+        return (view if level is None else replace(view, objects=(self.meshes[level][3],))), cam
+
+    def row(self, renderer, zoom: float, level: int | None, windows: list | None = None) -> dict:
+        """The row of one cell. ``windows``, when given, gets the wall-clock (start, stop)
+        of each timing the row's timing columns come from."""
+        view, cam = self.view(zoom)
+        ref = self.reference(zoom)
+        start = time.time()
+        cost = measure_frame(renderer, *self.drawn(zoom, level), self.settings)
+        if windows is not None:
+            windows.append((start, time.time()))
+        metrics = image_metrics(cost.pop("frame"), ref, view, cam)
+        if level is None:
+            return {**self.base, "path": "procedural", "family": "", "level": "exact", "triangles": 0,
+                    "zoom": zoom, **metrics, "geom_err_max": 0.0, "geom_err_mean": 0.0, "geom_err_rel": 0.0,
+                    **cost}
+        fam, name, mesh, _ = self.meshes[level]
+        g_max, g_mean = self.geometry(level)
+        pyrender_ms = None
+        if zoom == self.settings.zooms[0]:
+            pyrender_ms = self.pyrender_ms().get(name)
+            if windows is not None and self.pyrender_window is not None:
+                windows.append(self.pyrender_window)
+        return {**self.base, "path": "mesh", "family": fam, "level": name, "triangles": len(mesh.faces),
+                "zoom": zoom, **metrics, "geom_err_max": g_max, "geom_err_mean": g_mean,
+                "geom_err_rel": g_max / self.radius, **cost, "pyrender_ms": pyrender_ms}
+
+
 def object_rows(renderer, scene, obj, settings: Settings, progress=None, levels=None) -> list[dict]:
     """The rows of one object: the procedural path and every level (``levels``, default
     :func:`object_levels`) at every zoom."""
-    camera = scene.camera.with_resolution(*settings.resolution)
-    alone = replace(scene, objects=(obj,), camera=camera)
-    point = silhouette_point(alone, camera)
-    deepest = zoomed(camera, point, max(settings.zooms))
-    renderer.check_limits(alone.with_camera(deepest), deepest)      # a zoom beyond float64: refused before work
-    levels = object_levels(obj, settings) if levels is None else levels
-    base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
+    sweep = ObjectSweep(scene, obj, settings, levels, renderer=renderer)
     rows = []
-    meshes = [(fam, name, mesh, Mesh.from_level(mesh, obj.surface_material, name)) for fam, name, mesh in levels]
-    geometry = {}
-    for fam, name, mesh, _ in meshes:
-        geometry[(fam, name)] = geometric_error(obj, mesh)
-    lo, hi = obj.bounds()
-    radius = 0.5 * np.linalg.norm(hi - lo)
-    pyrender_ms = {}
-    if settings.pyrender and not camera.orthographic:
-        from .pyrender_timing import time_levels
-
-        pyrender_ms = time_levels([(name, mesh) for _, name, mesh, _ in meshes], camera, frames=settings.frames)
-    for zoom in settings.zooms:
-        cam = zoomed(camera, point, zoom)
-        view = alone.with_camera(cam)
-        ref = render_reference(view, cam)
-        cost = measure_frame(renderer, view, cam, settings)
-        rows.append({**base, "path": "procedural", "family": "", "level": "exact", "triangles": 0, "zoom": zoom,
-                     **image_metrics(cost.pop("frame"), ref, view, cam), "geom_err_max": 0.0,
-                     "geom_err_mean": 0.0,
-                     "geom_err_rel": 0.0, **cost})
-        for fam, name, mesh, as_mesh in meshes:
-            cost = measure_frame(renderer, replace(view, objects=(as_mesh,)), cam, settings)
-            g_max, g_mean = geometry[(fam, name)]
-            rows.append({**base, "path": "mesh", "family": fam, "level": name, "triangles": len(mesh.faces),
-                         "zoom": zoom, **image_metrics(cost.pop("frame"), ref, view, cam), "geom_err_max": g_max,
-                         "geom_err_mean": g_mean, "geom_err_rel": g_max / radius, **cost,
-                         "pyrender_ms": pyrender_ms.get(name) if zoom == settings.zooms[0] else None})
-            if progress:
-                progress()
+    for zoom, level in sweep.cells():
+        rows.append(sweep.row(renderer, zoom, level))
+        if progress and level is not None:
+            progress()
     return rows
 
 
