@@ -113,46 +113,106 @@ def texture_view(texture, coverage, camera, zoomed_camera):
     return color, cov
 
 
+class ZoomDemo:
+    """What the demo's cells share: the subject alone, the point zoomed into, the
+    mesh levels (built here, once), the twin's coverage at a zoom (the last
+    ``keep`` zooms). A cell is one path at one zoom (:meth:`cell`) or one frame of
+    the animation (:meth:`animation_frame`); both take the texture, the 1x frame
+    (:meth:`texture`), made once for the whole demo. The serial run goes through
+    the cells in order; a Dask worker builds one of these per demo it is given and
+    is sent the point and the texture (:mod:`gpuobjects.compare.cluster_worker`)."""
+
+    def __init__(self, scene, settings: ZoomSettings, point=None, keep: int = 1, renderer=None):
+        self.obj = subject(scene)
+        self.settings, self.keep = settings, keep
+        self.camera = scene.camera
+        self.alone = replace(scene, objects=(self.obj,))
+        self.point = zoom_point(self.alone, self.camera, settings.at) if point is None else np.asarray(point)
+        if renderer is not None:            # a zoom beyond float64: refused before work
+            deepest = zoomed(self.camera, self.point, max(settings.zooms))
+            renderer.check_limits(self.alone.with_camera(deepest), deepest)
+        self.levels = [(name, len(mesh.faces), Mesh.from_level(mesh, self.obj.surface_material, name))
+                       for name, mesh in pick_levels(self.obj, settings.levels)]
+        self._truth: dict[float, np.ndarray] = {}
+
+    def texture(self, renderer):
+        """(colour, coverage) of the 1x frame: the texture path's image."""
+        base = renderer.render(self.alone, self.camera)
+        return base.color[..., :3], base.object_id > 0
+
+    def paths(self) -> list[tuple[str, str, int]]:
+        """(path, level, triangles) of each column: procedural, the mesh levels, the texture."""
+        return [("procedural", "exact", 0), *(("mesh", name, triangles) for name, triangles, _ in self.levels),
+                ("texture", f"{self.camera.width}x{self.camera.height}", 0)]
+
+    def truth(self, zoom: float) -> np.ndarray:
+        if zoom not in self._truth:
+            while len(self._truth) >= self.keep:
+                self._truth.pop(next(iter(self._truth)))
+            cam = zoomed(self.camera, self.point, zoom)
+            self._truth[zoom] = render_reference(self.alone.with_camera(cam), cam).object_id > 0
+        return self._truth[zoom]
+
+    def cell(self, renderer, zoom: float, k: int, texture):
+        """Path ``k`` of :meth:`paths` at ``zoom``: (its CSV row, (label, image, max error))."""
+        path, level, triangles = self.paths()[k]
+        cam = zoomed(self.camera, self.point, zoom)
+        view = self.alone.with_camera(cam)
+        truth = self.truth(zoom)
+        if path == "texture":
+            img, coverage = texture_view(*texture, self.camera, cam)
+        else:
+            drawn = view if path == "procedural" else replace(view, objects=(self.levels[k - 1][2],))
+            frame = renderer.render(drawn, cam)
+            img, coverage = frame.color[..., :3], frame.object_id > 0
+        err_max, err_mean = silhouette_error(coverage, truth, view, cam)
+        row = {"path": path, "level": level, "triangles": triangles, "zoom": zoom,
+               "silhouette_err_px_max": err_max, "silhouette_err_px_mean": err_mean}
+        return row, (f"{path} {level}" if path != "procedural" else "procedural", img, err_max)
+
+    def animation_zooms(self) -> list[float]:
+        return list(np.geomspace(min(self.settings.zooms), max(self.settings.zooms), self.settings.animation_frames))
+
+    def animation_frame(self, renderer, zoom: float, texture) -> np.ndarray:
+        """One frame of the continuous zoom (sRGB 8-bit): procedural | finest mesh level | texture."""
+        size = self.settings.animation_size
+        cam = zoomed(self.camera.with_resolution(size, size), self.point, zoom)
+        view = self.alone.with_camera(cam)
+        tiles = [renderer.render(view, cam).color[..., :3]]
+        if self.levels:
+            tiles.append(renderer.render(replace(view, objects=(self.levels[-1][2],)), cam).color[..., :3])
+        tiles.append(texture_view(*texture, self.camera, cam)[0])
+        strip = np.concatenate([np.pad(t, ((2, 2), (2, 2), (0, 0)), constant_values=1.0) for t in tiles], axis=1)
+        return to_srgb8(np.clip(strip, 0.0, 1.0))
+
+
 def run(renderer, scene, out_dir: Path, settings: ZoomSettings, progress=None) -> list[dict]:
     """Measure and write everything (see the module docstring); returns the CSV rows."""
-    obj = subject(scene)
-    camera = scene.camera
-    alone = replace(scene, objects=(obj,))
-    point = zoom_point(alone, camera, settings.at)
-    deepest = zoomed(camera, point, max(settings.zooms))
-    renderer.check_limits(alone.with_camera(deepest), deepest)      # a zoom beyond float64: refused before work
-    levels = [(name, len(mesh.faces), Mesh.from_level(mesh, obj.surface_material, name))
-              for name, mesh in pick_levels(obj, settings.levels)]
-    base = renderer.render(alone, camera)
-    texture, texture_cov = base.color[..., :3], base.object_id > 0
+    demo = ZoomDemo(scene, settings, renderer=renderer)
+    texture = demo.texture(renderer)
     rows, sheet = [], []
     for zoom in settings.zooms:
-        cam = zoomed(camera, point, zoom)
-        view = alone.with_camera(cam)
-        truth = render_reference(view, cam).object_id > 0
         images = []
-        frame = renderer.render(view, cam)
-        paths = [("procedural", "exact", 0, frame.color[..., :3], frame.object_id > 0)]
-        for name, triangles, mesh in levels:
-            f = renderer.render(replace(view, objects=(mesh,)), cam)
-            paths.append(("mesh", name, triangles, f.color[..., :3], f.object_id > 0))
-        color, cov = texture_view(texture, texture_cov, camera, cam)
-        paths.append(("texture", f"{camera.width}x{camera.height}", 0, color, cov))
-        for path, level, triangles, img, coverage in paths:
-            err_max, err_mean = silhouette_error(coverage, truth, view, cam)
-            rows.append({"path": path, "level": level, "triangles": triangles, "zoom": zoom,
-                         "silhouette_err_px_max": err_max, "silhouette_err_px_mean": err_mean})
-            images.append((f"{path} {level}" if path != "procedural" else "procedural", img, err_max))
+        for k in range(len(demo.paths())):
+            row, image = demo.cell(renderer, zoom, k, texture)
+            rows.append(row)
+            images.append(image)
         sheet.append((zoom, images))
         if progress:
             progress()
+    frames = [demo.animation_frame(renderer, zoom, texture) for zoom in demo.animation_zooms()]
+    write_outputs(out_dir, rows, sheet, demo.obj, frames)
+    return rows
+
+
+def write_outputs(out_dir: Path, rows, sheet, obj, frames) -> None:
+    """zoom.csv, contact_sheet.png, silhouette_error_vs_zoom.png and zoom.gif (``frames``: the
+    animation's sRGB 8-bit strips), each to a temporary name, renamed when complete."""
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_csv(out_dir / "zoom.csv", rows)
     _contact_sheet(out_dir / "contact_sheet.png", sheet, obj)
     _plot(out_dir / "silhouette_error_vs_zoom.png", rows)
-    _animation(out_dir / "zoom.gif", renderer, alone, camera, point, levels, texture, texture_cov, settings,
-               progress)
-    return rows
+    _animation(out_dir / "zoom.gif", frames)
 
 
 def _write_csv(path, rows):
@@ -212,23 +272,11 @@ def _plot(path, rows):
     atomic_write(path, buf.getvalue())
 
 
-def _animation(path, renderer, alone, camera, point, levels, texture, texture_cov, settings, progress=None):
+def _animation(path, frames):
     """The continuous zoom, procedural | finest mesh level | texture side by side, as a GIF."""
     from PIL import Image
 
-    size = settings.animation_size
-    small = camera.with_resolution(size, size)
-    lo, hi = min(settings.zooms), max(settings.zooms)
-    frames = []
-    for zoom in np.geomspace(lo, hi, settings.animation_frames):
-        cam = zoomed(small, point, zoom)
-        view = alone.with_camera(cam)
-        tiles = [renderer.render(view, cam).color[..., :3]]
-        if levels:
-            tiles.append(renderer.render(replace(view, objects=(levels[-1][2],)), cam).color[..., :3])
-        tiles.append(texture_view(texture, texture_cov, camera, cam)[0])
-        strip = np.concatenate([np.pad(t, ((2, 2), (2, 2), (0, 0)), constant_values=1.0) for t in tiles], axis=1)
-        frames.append(Image.fromarray(to_srgb8(np.clip(strip, 0.0, 1.0))))
+    images = [Image.fromarray(f) for f in frames]
     buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=90, loop=0)
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=90, loop=0)
     atomic_write(path, buf.getvalue())
