@@ -7,6 +7,8 @@ file and the key.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 from pathlib import Path
 
@@ -15,6 +17,32 @@ import numpy as np
 from .errors import InputError
 
 _MISSING = object()
+
+_FILES: contextvars.ContextVar = contextvars.ContextVar("gpuobjects_scene_files", default=None)
+
+
+class SceneFiles:
+    """The data files a scene names, while parsing it under :func:`scene_files`:
+    ``read`` maps each value as written in the file (``file = "meshes/plane.obj"``)
+    to the path read; ``local`` maps such values to a path to read instead."""
+
+    def __init__(self, local=None):
+        self.local = dict(local or {})
+        self.read: dict[str, Path] = {}
+
+
+@contextlib.contextmanager
+def scene_files(local=None):
+    """Within the block, every file a scene being parsed reads is recorded in the
+    yielded :class:`SceneFiles`; a value found in ``local`` (value as written ->
+    path) is read from there instead of beside the scene file (a sweep's worker
+    rebuilds the scene from the bytes it was sent, in its own folder)."""
+    files = SceneFiles(local)
+    token = _FILES.set(files)
+    try:
+        yield files
+    finally:
+        _FILES.reset(token)
 
 
 MAX_MAGNITUDE = 1e30
@@ -164,8 +192,12 @@ class Fields:
         value = self.string(key, default)
         if value is None:
             return None
-        base = Path(self.file).parent if self.file else Path.cwd()
-        path = (base / value).resolve()
+        files = _FILES.get()
+        if files is not None and value in files.local:
+            path = Path(files.local[value])
+        else:
+            base = Path(self.file).parent if self.file else Path.cwd()
+            path = (base / value).resolve()
         if not path.is_file():
             raise self.error(key, f"file not found: {path}")
         try:
@@ -173,6 +205,8 @@ class Fields:
                 pass
         except OSError as exc:
             raise self.error(key, f"cannot read {path}: {exc.strerror}") from None
+        if files is not None:
+            files.read[value] = path
         return path
 
     # -- end ------------------------------------------------------------------
