@@ -153,15 +153,16 @@ class ObjectSweep:
     geometric error, the twin's reference frame at a zoom (the last ``keep``
     zooms), the pyrender timings. A *cell* is one row: (zoom, level), level None
     for the procedural path. The serial sweep goes through an object's cells in
-    :meth:`cells` order; a Dask worker builds one of these per object it is given
-    (:mod:`gpuobjects.compare.cluster_worker`), so both compute every number by
-    the same code."""
+    :meth:`cells` order; on Dask, one worker builds the object's point and levels
+    and every worker that runs its cells makes its own sweep from those
+    (:meth:`parts`; :mod:`gpuobjects.compare.cluster_worker`), so the numbers are
+    computed by the same code and no level is built twice."""
 
-    def __init__(self, scene, obj, settings: Settings, levels=None, keep: int = 1, renderer=None):
+    def __init__(self, scene, obj, settings: Settings, levels=None, keep: int = 1, point=None, renderer=None):
         self.obj, self.settings, self.keep = obj, settings, keep
         self.camera = scene.camera.with_resolution(*settings.resolution)
         self.alone = replace(scene, objects=(obj,), camera=self.camera)
-        self.point = silhouette_point(self.alone, self.camera)
+        self.point = silhouette_point(self.alone, self.camera) if point is None else point
         if renderer is not None:            # a zoom beyond float64: refused before work
             deepest = zoomed(self.camera, self.point, max(settings.zooms))
             renderer.check_limits(self.alone.with_camera(deepest), deepest)
@@ -175,6 +176,11 @@ class ObjectSweep:
         self._references: dict[float, object] = {}
         self._pyrender: dict[str, float] | None = None
         self.pyrender_window: tuple[float, float] | None = None
+
+    def parts(self):
+        """(silhouette point, levels): what another process's sweep of the object can be
+        made from without building a level again."""
+        return self.point, [(fam, name, mesh) for fam, name, mesh, _ in self.meshes]
 
     def cells(self) -> list[tuple[float, int | None]]:
         """(zoom, level index or None) of every row, in the rows' order."""
@@ -220,9 +226,11 @@ class ObjectSweep:
         view, cam = self.view(zoom)
         return (view if level is None else replace(view, objects=(self.meshes[level][3],))), cam
 
-    def row(self, renderer, zoom: float, level: int | None, windows: list | None = None) -> dict:
+    def row(self, renderer, zoom: float, level: int | None, windows: list | None = None,
+            pyrender: bool = True) -> dict:
         """The row of one cell. ``windows``, when given, gets the wall-clock (start, stop)
-        of each timing the row's timing columns come from."""
+        of each timing the row's timing columns come from. ``pyrender`` False leaves a mesh
+        row's ``pyrender_ms`` None, for the caller to fill from :meth:`pyrender_ms` run apart."""
         view, cam = self.view(zoom)
         ref = self.reference(zoom)
         start = time.time()
@@ -237,7 +245,7 @@ class ObjectSweep:
         fam, name, mesh, _ = self.meshes[level]
         g_max, g_mean = self.geometry(level)
         pyrender_ms = None
-        if zoom == self.settings.zooms[0]:
+        if zoom == self.settings.zooms[0] and pyrender:
             pyrender_ms = self.pyrender_ms().get(name)
             if windows is not None and self.pyrender_window is not None:
                 windows.append(self.pyrender_window)

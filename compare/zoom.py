@@ -115,14 +115,15 @@ def texture_view(texture, coverage, camera, zoomed_camera):
 
 class ZoomDemo:
     """What the demo's cells share: the subject alone, the point zoomed into, the
-    mesh levels (built here, once), the twin's coverage at a zoom (the last
-    ``keep`` zooms). A cell is one path at one zoom (:meth:`cell`) or one frame of
-    the animation (:meth:`animation_frame`); both take the texture, the 1x frame
-    (:meth:`texture`), made once for the whole demo. The serial run goes through
-    the cells in order; a Dask worker builds one of these per demo it is given and
-    is sent the point and the texture (:mod:`gpuobjects.compare.cluster_worker`)."""
+    mesh levels as drawn, the twin's coverage at a zoom (the last ``keep`` zooms).
+    A cell is one path at one zoom (:meth:`cell`) or one frame of the animation
+    (:meth:`animation_frame`); both take the texture, the 1x frame (:meth:`texture`),
+    made once for the whole demo. The serial run goes through the cells in order;
+    on Dask one worker makes the point, the levels and the texture, and every
+    worker that runs cells makes its demo from them (``point``, ``levels``;
+    :mod:`gpuobjects.compare.cluster_worker`)."""
 
-    def __init__(self, scene, settings: ZoomSettings, point=None, keep: int = 1, renderer=None):
+    def __init__(self, scene, settings: ZoomSettings, point=None, levels=None, keep: int = 1, renderer=None):
         self.obj = subject(scene)
         self.settings, self.keep = settings, keep
         self.camera = scene.camera
@@ -131,8 +132,9 @@ class ZoomDemo:
         if renderer is not None:            # a zoom beyond float64: refused before work
             deepest = zoomed(self.camera, self.point, max(settings.zooms))
             renderer.check_limits(self.alone.with_camera(deepest), deepest)
-        self.levels = [(name, len(mesh.faces), Mesh.from_level(mesh, self.obj.surface_material, name))
-                       for name, mesh in pick_levels(self.obj, settings.levels)]
+        self.levels = levels if levels is not None else [
+            (name, len(mesh.faces), Mesh.from_level(mesh, self.obj.surface_material, name))
+            for name, mesh in pick_levels(self.obj, settings.levels)]
         self._truth: dict[float, np.ndarray] = {}
 
     def texture(self, renderer):
