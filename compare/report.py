@@ -14,12 +14,12 @@ from ..outputs import atomic_write
 from .sweep import COLUMNS
 
 
-def csv_bytes(rows) -> bytes:
+def csv_bytes(rows, columns=COLUMNS) -> bytes:
     out = io.StringIO()
-    w = csv.DictWriter(out, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    w = csv.DictWriter(out, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({k: r.get(k, "") for k in COLUMNS})
+        w.writerow({k: r.get(k, "") for k in columns})
     return out.getvalue().encode()
 
 
@@ -134,11 +134,12 @@ def plots(rows, folder: Path) -> list[Path]:
     return written
 
 
-def write_all(rows, folder, header: str, target=None) -> list[Path]:
+def write_all(rows, folder, header: str, target=None, columns=COLUMNS) -> list[Path]:
+    """Every output into ``folder``; ``columns``: the serial run's, or with a Dask run's after them."""
     folder = Path(folder)
-    atomic_write(folder / "results.csv", csv_bytes(rows))
+    atomic_write(folder / "results.csv", csv_bytes(rows, columns))
     atomic_write(folder / "results.json", json.dumps(
-        {"header": header, "rows": [{k: r.get(k) for k in COLUMNS} for r in rows],
+        {"header": header, "rows": [{k: r.get(k) for k in columns} for r in rows],
          "target": [{"object": t["object"], "zoom": t["zoom"], "target_px": t["target_px"],
                      "level": None if t["mesh"] is None else t["mesh"]["level"],
                      "triangles": None if t["mesh"] is None else t["mesh"]["triangles"]} for t in target or []]},

@@ -15,7 +15,9 @@ orthographic and huge, near-degenerate). For each cell:
 
 ``python -m gpuobjects.compare.stress -o docs/stress`` writes
 ``results.csv``, ``results.json`` and ``stress.md`` (the README links the
-table). The test suite runs a subset of cells against the same targets.
+table), all at once through a temporary folder; ``--workers N`` or
+``--scheduler ADDRESS`` runs the cells on Dask (docs/cluster.md). The test
+suite runs a subset of cells against the same targets.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ import sys
 from datetime import date
 from pathlib import Path
 
-from ..outputs import atomic_write
+from ..errors import InputError
+from ..outputs import atomic_write, staged_folder
 from .stress_cells import DEGENERATE, EXTREMES, KINDS, cell
 from .stress_checks import FLOAT32_LIMITED, FLOOR_FACTOR, measure
 
@@ -133,11 +136,12 @@ def main(argv=None) -> int:
     p.add_argument("--resolution", type=int, default=128)
     p.add_argument("--kinds", default=",".join(KINDS))
     p.add_argument("--extremes", default=",".join(EXTREMES))
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="run the cells on a local Dask cluster of N processes, each with its own GL context "
+                        "(docs/cluster.md)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the cells on a running Dask cluster, e.g. tcp://10.0.0.5:8786 (docs/cluster.md)")
     a = p.parse_args(argv)
-    from tqdm import tqdm
-
-    from ..gl.renderer import Renderer
-
     kinds = [k for k in a.kinds.split(",") if k]
     extremes = [e for e in a.extremes.split(",") if e]
     for k in kinds:
@@ -146,21 +150,56 @@ def main(argv=None) -> int:
     for e in extremes:
         if e not in EXTREMES:
             p.error(f"unknown extreme {e!r} (known: {', '.join(EXTREMES)})")
-    renderer = Renderer()
-    with tqdm(total=len(kinds) * len(extremes), file=sys.stderr, desc="stress cells") as bar:
-        rows = run_matrix(renderer, kinds, extremes, a.resolution, bar)
-    a.output.mkdir(parents=True, exist_ok=True)
-    atomic_write(a.output / "results.json", json.dumps(rows, indent=1).encode())
-    out = io.StringIO()
-    writer = csv.DictWriter(out, fieldnames=list(dict.fromkeys(k for r in rows for k in r)), lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write(a.output / "results.csv", out.getvalue().encode())
-    atomic_write(a.output / "stress.md", markdown(rows, renderer.gl_renderer, a.resolution).encode())
+    try:
+        return _run(a, kinds, extremes)
+    except InputError as exc:
+        print(f"{p.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{p.prog}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _run(a, kinds, extremes) -> int:
+    from tqdm import tqdm
+
+    from .cluster import ClusterSpec
+
+    spec = ClusterSpec.from_options(a.workers, a.scheduler)
+    if spec is None:
+        from ..gl.renderer import Renderer
+
+        renderer = Renderer()
+        with tqdm(total=len(kinds) * len(extremes), file=sys.stderr, desc="stress cells") as bar:
+            rows = run_matrix(renderer, kinds, extremes, a.resolution, bar)
+        renderer_name = renderer.gl_renderer
+    else:
+        from . import cluster_sweeps
+        from .cluster import Progress, Session, note
+
+        with Session(spec) as session:
+            note(f"stress matrix on {session.describe()}")
+            with tqdm(total=len(kinds) * len(extremes), file=sys.stderr, desc="stress cells") as bar:
+                rows, renderers = cluster_sweeps.stress(session, kinds, extremes, a.resolution, Progress(bar))
+        renderer_name = " / ".join(renderers)
+    a.output.resolve().parent.mkdir(parents=True, exist_ok=True)
+    with staged_folder(a.output) as stage:
+        write_outputs(stage, rows, renderer_name, a.resolution)
     status = [_status(r) for r in rows if r.get("applies")]
     print(f"{len(status)} cells: {status.count('meets')} meet the targets, {status.count('float32 floor')} are at "
           f"the float32 floor, {status.count('**misses**')} miss; {a.output / 'stress.md'}", file=sys.stderr)
     return 1 if "**misses**" in status else 0
+
+
+def write_outputs(folder: Path, rows, renderer_name: str, resolution: int) -> None:
+    """results.json, results.csv and stress.md into ``folder``."""
+    atomic_write(folder / "results.json", json.dumps(rows, indent=1).encode())
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=list(dict.fromkeys(k for r in rows for k in r)), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write(folder / "results.csv", out.getvalue().encode())
+    atomic_write(folder / "stress.md", markdown(rows, renderer_name, resolution).encode())
 
 
 if __name__ == "__main__":

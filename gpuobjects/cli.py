@@ -20,13 +20,25 @@ from .outputs import staged_folder
 from .resources import default_scene_path
 
 
+def _scene_path(args) -> Path:
+    return Path(args.scene) if args.scene else default_scene_path()
+
+
 def _scene_and_camera(args):
     from .scene import load_scene
 
-    path = Path(args.scene) if args.scene else default_scene_path()
+    path = _scene_path(args)
     scene = load_scene(path, camera=args.camera, time=args.time)
+    _warnings(path, scene)
+    return scene, _camera(args, scene)
+
+
+def _warnings(path, scene) -> None:
     for line in scene.warnings:
         print(f"gpuobjects: warning: {path}: {line}", file=sys.stderr)
+
+
+def _camera(args, scene):
     camera = scene.camera
     width, height = args.width, args.height
     for name, value in (("--width", width), ("--height", height)):
@@ -44,7 +56,7 @@ def _scene_and_camera(args):
         if samples < 1:
             raise InputError(f"--samples must be at least 1, got {samples}")
         camera = camera.with_samples(samples)
-    return scene, camera
+    return camera
 
 
 def _renderer(args):
@@ -162,6 +174,28 @@ def _triangle_budgets(text) -> tuple[int, ...]:
     return levels
 
 
+def _cluster_spec(args):
+    """``--workers`` / ``--scheduler``: where the sweep runs (None: here, serially; Dask is not imported)."""
+    from .compare.cluster import ClusterSpec
+
+    return ClusterSpec.from_options(args.workers, args.scheduler)
+
+
+def _bundle_and_camera(args):
+    """The scene as sent to a cluster's workers (its text and data files), the scene, the camera."""
+    from .compare.bundle import SceneBundle
+
+    bundle, scene = SceneBundle.of(_scene_path(args))
+    return bundle, scene, _camera(args, scene)
+
+
+def _progress_bar(args, desc, unit, total=None):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr,
+                disable=not sys.stderr.isatty() and not args.progress)
+
+
 def cmd_zoom(args) -> int:
     from tqdm import tqdm
 
@@ -179,13 +213,17 @@ def cmd_zoom(args) -> int:
         at = (x, y)
     if args.frames < 2:
         raise InputError("--frames (of the animation) must be >= 2")
-    scene, camera = _scene_and_camera(args)
     settings = ZoomSettings(zooms=zooms, levels=levels, at=at, animation_frames=args.frames)
-    renderer = _renderer(args)
-    renderer.check_limits(scene, camera)
-    with tqdm(total=len(zooms), desc="zoom", file=sys.stderr, disable=not sys.stderr.isatty() and not args.progress) as bar, \
-            staged_folder(out) as stage:
-        rows = run(renderer, scene.with_camera(camera), stage, settings, progress=bar.update)
+    spec = _cluster_spec(args)
+    if spec is None:
+        scene, camera = _scene_and_camera(args)
+        renderer = _renderer(args)
+        renderer.check_limits(scene, camera)
+        with tqdm(total=len(zooms), desc="zoom", file=sys.stderr,
+                  disable=not sys.stderr.isatty() and not args.progress) as bar, staged_folder(out) as stage:
+            rows = run(renderer, scene.with_camera(camera), stage, settings, progress=bar.update)
+    else:
+        rows = _zoom_on_cluster(args, spec, out, settings)
     worst = {}
     for r in rows:
         key = r["path"] if r["path"] == "procedural" else f"{r['path']} {r['level']}"
@@ -194,6 +232,23 @@ def cmd_zoom(args) -> int:
     print(f"wrote {out}/ (contact_sheet.png, zoom.gif, silhouette_error_vs_zoom.png, zoom.csv); worst silhouette "
           f"error over {len(zooms)} zooms: {summary}", file=sys.stderr)
     return 0
+
+
+def _zoom_on_cluster(args, spec, out, settings):
+    from .compare import cluster_sweeps
+    from .compare.cluster import Progress, Session, note
+    from .compare.zoom import subject, write_outputs
+
+    bundle, scene, camera = _bundle_and_camera(args)
+    obj = subject(scene)
+    with Session(spec) as session:
+        note(f"zoom on {session.describe()}")
+        with _progress_bar(args, "zoom", "cell", 0) as bar:
+            rows, sheet, frames = cluster_sweeps.zoom(session, bundle, camera.resolution, settings, args.sphere_path,
+                                                      Progress(bar))
+    with staged_folder(out) as stage:
+        write_outputs(stage, rows, sheet, obj, frames)
+    return rows
 
 
 def cmd_view(args) -> int:
@@ -225,7 +280,11 @@ def cmd_compare(args) -> int:
         raise InputError("--frames and --max-triangles must be >= 1")
     if args.target_error is not None and not args.target_error > 0.0:
         raise InputError(f"--target-error must be > 0 pixels, got {args.target_error:g}")
-    scene, camera = _scene_and_camera(args)
+    spec = _cluster_spec(args)
+    if spec is None:
+        scene, camera = _scene_and_camera(args)
+    else:
+        bundle, scene, camera = _bundle_and_camera(args)
     objects = [o for o in scene.objects if o.MESH_LEVELS]
     if not objects:
         raise InputError("the scene has no GPU Object to compare (meshes and sphere sets are left out)",
@@ -233,6 +292,8 @@ def cmd_compare(args) -> int:
     settings = Settings(resolution=camera.resolution, zooms=zooms, frames=args.frames,
                         decimation=not args.no_decimation, max_triangles=args.max_triangles,
                         pyrender=not args.no_pyrender)
+    if spec is not None:
+        return _compare_on_cluster(args, spec, out, bundle, scene, camera, settings)
     renderer = _renderer(args)
     renderer.check_limits(scene, camera)
     rows = []
@@ -250,6 +311,28 @@ def cmd_compare(args) -> int:
     target = cheapest(rows, args.target_error) if args.target_error is not None else None
     with staged_folder(out) as stage:
         written = write_all(rows, stage, header, target)
+    print(f"wrote {len(written)} files to {out} ({len(rows)} rows)", file=sys.stderr)
+    return 0
+
+
+def _compare_on_cluster(args, spec, out, bundle, scene, camera, settings) -> int:
+    import datetime
+
+    from .compare import cluster_sweeps
+    from .compare.cluster import Progress, Session, note
+    from .compare.report import write_all
+    from .compare.sweep import COLUMNS, cheapest
+
+    with Session(spec) as session:
+        note(f"compare on {session.describe()}")
+        with _progress_bar(args, "compare", "cell", 0) as bar:
+            rows, about = cluster_sweeps.compare(session, bundle, scene, settings, args.sphere_path, Progress(bar),
+                                                 exclusive=args.exclusive_timing)
+    header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, zooms "
+              f"{', '.join(f'{z:g}' for z in settings.zooms)}; {about} {datetime.date.today()}.")
+    target = cheapest(rows, args.target_error) if args.target_error is not None else None
+    with staged_folder(out) as stage:
+        written = write_all(rows, stage, header, target, columns=COLUMNS + cluster_sweeps.CLUSTER_COLUMNS)
     print(f"wrote {len(written)} files to {out} ({len(rows)} rows)", file=sys.stderr)
     return 0
 
@@ -282,6 +365,18 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gpuobjects", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
+
+    def cluster_args(p, timing=False):
+        p.add_argument("--workers", type=int, metavar="N",
+                       help="run the sweep's cells on a local Dask cluster of N processes, each with its own GL "
+                            "context (docs/cluster.md)")
+        p.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run the sweep's cells on a running Dask cluster, e.g. tcp://10.0.0.5:8786 "
+                            "(dask scheduler; dask worker ADDRESS --nthreads 1 on each GPU; docs/cluster.md)")
+        if timing:
+            p.add_argument("--exclusive-timing", action="store_true",
+                           help="with --workers or --scheduler: after the sweep, time every cell again with its "
+                                "host running nothing else of the sweep (a serial run always times so)")
 
     def scene_args(p):
         p.add_argument("scene", nargs="?", help="scene file: TOML, or a USD stage (.usda, .usdc, .usd, .usdz); "
@@ -338,6 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--no-decimation", action="store_true", help="leave out the fast-simplification family")
     compare.add_argument("--no-pyrender", action="store_true", help="do not time the meshes through pyrender")
     compare.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
+    cluster_args(compare, timing=True)
     compare.set_defaults(func=cmd_compare)
 
     zoom = sub.add_parser("zoom", help="the resolution-independence demo: procedural vs mesh levels vs a texture")
@@ -349,6 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
     zoom.add_argument("--at", help="zoom into the hit under pixel X,Y (from the top left) instead of the silhouette")
     zoom.add_argument("--frames", type=int, default=36, help="frames of the animated zoom")
     zoom.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
+    cluster_args(zoom)
     zoom.set_defaults(func=cmd_zoom)
 
     comp = sub.add_parser("composite", help="render the scene's GPU Objects over an RGBA + Z plate from any "
