@@ -53,16 +53,18 @@ def _compare_cells(session, job, scene_f, objects, pyrender: bool, progress):
     """Every cell's row and timings, {(object position, zoom, level + 1): cell}, sorted; every
     task's record; each object's plan (a future: its point and levels, on the worker that built them).
 
-    An object's plan builds its levels on some worker; its cells then go to that worker, and
-    so does the pyrender timing of its levels (one task, as in the serial sweep). A cell that
-    runs elsewhere (its worker busy or gone) is sent the plan's levels, not built again."""
+    An object's plan builds its levels on some worker; its cells then go to that worker, and so
+    do the tasks that make what they share (a zoom's reference frame, a level's geometric error)
+    and the pyrender timing of its levels (one task, as in the serial sweep). A task that runs
+    elsewhere (its worker busy or gone) is sent the plan's levels and what its cell shares,
+    none of it made again."""
     gather = session.gather()
     plans = {}
     for pos, index in enumerate(objects):
         plans[index] = session.submit(tasks.compare_plan, job, scene_f, index, key=f"compare-plan-{job.token}-{index}")
         gather.add(session.submit(tasks.compare_levels, job, plans[index], key=f"compare-levels-{job.token}-{index}"),
                    ("levels", pos, index))
-    cells, records, pyrender_ms = {}, [], {}
+    cells, records, pyrender_ms, given_records = {}, [], {}, set()
     for tag, result in gather:
         records.append(result.record)
         kind, pos, index = tag[:3]
@@ -76,16 +78,24 @@ def _compare_cells(session, job, scene_f, objects, pyrender: bool, progress):
                 gather.add(session.submit(tasks.compare_pyrender, job, scene_f, plan, index,
                                           key=f"compare-pyrender-{job.token}-{index}", worker=worker),
                            ("pyrender", pos, index))
+            # what the cells share, each made once: a zoom's reference frame, a level's geometric error
+            refs = {z: session.submit(tasks.compare_reference, job, scene_f, plan, index, z,
+                                      key=f"compare-reference-{job.token}-{index}-{z}", worker=worker)
+                    for z in range(len(job.settings.zooms))}
+            geometry = {level: session.submit(tasks.compare_geometry, job, scene_f, plan, index, level,
+                                              key=f"compare-geometry-{job.token}-{index}-{level}", worker=worker)
+                        for level in range(len(levels))}
             for z, level in todo:
-                gather.add(session.submit(tasks.compare_cell, job, scene_f, plan, index, z, level,
-                                          key=f"compare-cell-{job.token}-{index}-{z}-{level}", worker=worker),
-                           ("cell", pos, index, z, level))
+                gather.add(session.submit(tasks.compare_cell, job, scene_f, plan, refs[z], geometry.get(level), index,
+                                          z, level, key=f"compare-cell-{job.token}-{index}-{z}-{level}",
+                                          worker=worker), ("cell", pos, index, z, level))
         elif kind == "pyrender":
             ms, window = result.value
             pyrender_ms[pos] = (ms, [(result.record, window)] if window else [])
         else:
             z, level = tag[3:]
-            row, windows = result.value
+            row, windows, given = result.value
+            given_records.update(given)
             cells[(pos, z, level + 1)] = dict(index=index, z=z, level=level, row=row,
                                               timings=[(result.record, w) for w in windows])
             progress.update()
@@ -94,7 +104,7 @@ def _compare_cells(session, job, scene_f, objects, pyrender: bool, progress):
             ms, timings = pyrender_ms[pos]
             c["row"] = {**c["row"], "pyrender_ms": ms.get(c["row"]["level"])}
             c["timings"] = c["timings"] + timings
-    return dict(sorted(cells.items())), records, plans
+    return dict(sorted(cells.items())), records + sorted(given_records, key=lambda r: r.start), plans
 
 
 def _retime(session, job, scene_f, plans, cells, records, progress):

@@ -215,6 +215,10 @@ def _object_sweep(bundle, job: CompareJob, index: int, plan=None):
     return objects[index]
 
 
+def _gl_name(job) -> str:
+    return renderer(job.sphere_path).gl_renderer
+
+
 @task
 def compare_plan(job: CompareJob, bundle, index: int):
     """Object ``index``'s silhouette point and mesh levels, built here once for every worker
@@ -239,14 +243,32 @@ def compare_pyrender(job: CompareJob, bundle, plan, index: int):
 
 
 @task
-def compare_cell(job: CompareJob, bundle, plan, index: int, zoom: int, level: int):
-    """The row of one cell (``level`` -1: procedural; ``pyrender_ms`` left to
-    :func:`compare_pyrender`) and the wall-clock window of its timing."""
+def compare_reference(job: CompareJob, bundle, plan, index: int, zoom: int):
+    """The twin's frame of object ``index`` at zoom ``zoom``, for every cell at that zoom."""
+    return _object_sweep(bundle, job, index, plan).reference(job.settings.zooms[zoom]), _gl_name(job)
+
+
+@task
+def compare_geometry(job: CompareJob, bundle, plan, index: int, level: int):
+    """Level ``level``'s geometric error (max, mean), for its cells at every zoom."""
+    return _object_sweep(bundle, job, index, plan).geometry(level), _gl_name(job)
+
+
+@task
+def compare_cell(job: CompareJob, bundle, plan, reference, geometry, index: int, zoom: int, level: int):
+    """The row of one cell (``level`` -1: procedural, ``geometry`` None), given its zoom's
+    reference frame and its level's geometric error (``pyrender_ms`` left to
+    :func:`compare_pyrender`): (row, the wall-clock window of its timing, the records of
+    the tasks it was given)."""
     sweep = _object_sweep(bundle, job, index, plan)
+    z = job.settings.zooms[zoom]
+    sweep.given(zoom=z, reference=reference.value, level=level,
+                geometry=None if geometry is None else geometry.value)
     r = renderer(job.sphere_path)
     windows = []
-    row = sweep.row(r, job.settings.zooms[zoom], None if level < 0 else level, windows, pyrender=False)
-    return (row, windows), r.gl_renderer
+    row = sweep.row(r, z, None if level < 0 else level, windows, pyrender=False)
+    given = [reference.record] + ([] if geometry is None else [geometry.record])
+    return (row, windows, given), r.gl_renderer
 
 
 @task
@@ -342,5 +364,6 @@ def stress_cell(job: StressJob, kind: str, extreme: str):
 
 
 __all__ = ["CompareJob", "Done", "Failed", "StressJob", "TaskRecord", "ZoomJob", "alive", "code_digest",
-           "compare_cell", "compare_levels", "compare_plan", "compare_pyrender", "compare_retime", "dask_setup",
+           "compare_cell", "compare_geometry", "compare_levels", "compare_plan", "compare_pyrender", "compare_reference",
+           "compare_retime", "dask_setup",
            "forget", "renderer", "stress_cell", "zoom_base", "zoom_cell", "zoom_frame"]

@@ -202,10 +202,18 @@ class ObjectSweep:
 
     def reference(self, zoom: float):
         if zoom not in self._references:
-            while len(self._references) >= self.keep:
-                self._references.pop(next(iter(self._references)))
-            self._references[zoom] = render_reference(*self.view(zoom))
+            self.given(zoom=zoom, reference=render_reference(*self.view(zoom)))
         return self._references[zoom]
+
+    def given(self, zoom=None, reference=None, level=None, geometry=None) -> None:
+        """Take what another process computed by this same code: the reference frame at
+        ``zoom``, level ``level``'s geometric error."""
+        if reference is not None:
+            while zoom not in self._references and len(self._references) >= self.keep:
+                self._references.pop(next(iter(self._references)))
+            self._references[zoom] = reference
+        if geometry is not None:
+            self._geometry[level] = geometry
 
     def pyrender_ms(self) -> dict[str, float]:
         """{level name: ms} through pyrender, every level timed in one run when first asked
