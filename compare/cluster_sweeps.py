@@ -167,9 +167,10 @@ def _about(rows, exclusive: bool) -> str:
     hosts = sorted({r["host"] for r in rows})
     renderers = sorted({r["gl_renderer"] for r in rows})
     busy = sum(bool(r["contended"]) for r in rows)
-    timing = "re-timed one cell at a time per host (--exclusive-timing)" if exclusive else "timed during the sweep"
-    return (f"Run on Dask ({len(hosts)} host(s): {', '.join(hosts)}; GL_RENDERER {' / '.join(renderers)}); "
-            f"times {timing}, {busy} of {len(rows)} rows contended (another worker busy on the host).")
+    timing = "measured again one cell at a time per host (--exclusive-timing)" if exclusive else \
+        "measured during the sweep"
+    return (f"Run on Dask ({len(hosts)} host(s): {', '.join(hosts)}; GL_RENDERER: {' / '.join(renderers)}); "
+            f"timings {timing}, {busy} of {len(rows)} rows contended (another worker busy on the host meanwhile).")
 
 
 # -- zoom -----------------------------------------------------------------------------------

@@ -147,7 +147,7 @@ def test_exclusive_timing_times_every_cell_with_the_host_otherwise_idle(tmp_path
     table = check_same_as_serial(serial, out, renderer.gl_renderer)
     assert {r["contended"] for r in table} == {"False"}
     assert all(float(r["frame_ms"]) > 0 for r in table)
-    assert "re-timed one cell at a time per host" in (out / "summary.md").read_text()
+    assert "measured again one cell at a time per host" in (out / "summary.md").read_text()
 
 
 @pytest.mark.gl
