@@ -23,6 +23,7 @@ import datetime
 import hashlib
 import json
 import os
+import resource
 import shlex
 import socket
 import subprocess
@@ -40,15 +41,18 @@ UNTIMED = [c for c in COLUMNS if c not in TIMING]
 
 
 def run(scene, compare_args, workers, folder: Path) -> dict:
-    """One sweep (``workers`` None: serial), timed: wall seconds, its rows, their untimed digest."""
+    """One sweep (``workers`` None: serial), timed: wall and CPU seconds, its rows, their untimed digest."""
     out = folder / ("serial" if workers is None else f"workers-{workers}")
     command = [sys.executable, "-m", "gpuobjects", "compare", str(scene), "-o", str(out), *compare_args]
     if workers is not None:
         command += ["--workers", str(workers)]
     load = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(command, cwd=folder, capture_output=True, text=True)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     if done.returncode != 0:
         sys.exit(f"{shlex.join(command)} failed ({done.returncode}):\n{done.stderr[-2000:]}")
     with open(out / "results.csv") as f:
@@ -57,8 +61,8 @@ def run(scene, compare_args, workers, folder: Path) -> dict:
     for r in rows:
         h.update("\x1f".join(r[c] for c in UNTIMED).encode() + b"\n")
     header = json.loads((out / "results.json").read_text())["header"]
-    return dict(workers=workers, wall=wall, load=load, rows=rows, digest=h.hexdigest()[:16], header=header,
-                contended=sum(r.get("contended") == "True" for r in rows))
+    return dict(workers=workers, wall=wall, cpu=cpu, load=(load, os.getloadavg()[0]), rows=rows,
+                digest=h.hexdigest()[:16], header=header, contended=sum(r.get("contended") == "True" for r in rows))
 
 
 def table(runs, command: str, scene: Path) -> str:
@@ -71,18 +75,21 @@ def table(runs, command: str, scene: Path) -> str:
         f"`{command}`; {datetime.date.today()}; GL_RENDERER: {' / '.join(renderers)}; {socket.gethostname()}, "
         f"{os.cpu_count()} cores. Written by docs/cluster_timing.py, never by hand (docs/cluster.md).", "",
         "Each run is one process (`gpuobjects compare ... --workers N`; *serial*: no Dask), timed from its start "
-        "to its exit, cluster start-up and shut-down included, the runs one after the other. *load* is the "
-        "machine's 1-minute load average as the run started (this machine is shared). The untimed columns "
+        "to its exit, cluster start-up and shut-down included, the runs one after the other. *CPU* is the "
+        "user and system time of the run and every process under it (workers, llvmpipe's threads, pyrender), "
+        "the work it did whatever else ran; *load* is the machine's 1-minute load average as the run started "
+        "and as it ended (this machine is shared: others' work slows a run's wall time). The untimed columns "
         f"are every column but {', '.join(TIMING)} and host, gl_renderer, contended: each run's are hashed "
         "in row order and set against the first run's.", "",
-        "| run | wall time | × first run | load | rows | contended rows | untimed columns (sha256) "
+        "| run | wall time | × first run | CPU | load | rows | contended rows | untimed columns (sha256) "
         "| equal to the first run |",
-        "|---|---|---|---|---|---|---|---|"]
+        "|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         name = "serial" if r["workers"] is None else f"--workers {r['workers']}"
         same = r["digest"] == first["digest"]
         lines.append(f"| {name} | {r['wall'] / 60:.1f} min ({r['wall']:.0f} s) | {r['wall'] / first['wall']:.2f} | "
-                     f"{r['load']:.1f} | {len(r['rows'])} | {r['contended'] if r['workers'] else '–'} | "
+                     f"{r['cpu']:.0f} s | {r['load'][0]:.1f} → {r['load'][1]:.1f} | {len(r['rows'])} | "
+                     f"{r['contended'] if r['workers'] else '–'} | "
                      f"`{r['digest']}` | {'yes' if same else '**no**'} |")
     worst = {}
     for row in first["rows"]:
