@@ -18,6 +18,7 @@ import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..errors import InputError
 from ..fields import scene_files
 from ..scene import Scene, load_scene, parse_scene
 
@@ -30,12 +31,20 @@ class SceneBundle:
     digest: str                                 # sha256 of all of it
 
     @classmethod
-    def of(cls, path) -> tuple["SceneBundle", Scene]:
-        """The bundle of the scene file ``path`` and the scene parsed from it (bad
-        input raises the parser's :class:`~gpuobjects.errors.InputError`)."""
+    def of(cls, path, camera=None, time=None) -> tuple["SceneBundle", Scene]:
+        """The bundle of the TOML scene file ``path`` and the scene parsed from it (bad input
+        raises the parser's :class:`~gpuobjects.errors.InputError`; ``camera`` and ``time``
+        as :func:`~gpuobjects.scene.load_scene` takes them, which refuses them for TOML)."""
+        from ..usd import is_stage
+
         path = Path(path)
+        if is_stage(path):
+            # a stage's layers and assets are found by USD's resolver, not by this parser:
+            # what a worker would need of them is not recorded here
+            raise InputError("a USD stage is not sent to Dask workers (only TOML scenes and the files they "
+                             "name are); run this sweep without --workers / --scheduler", file=path)
         with scene_files() as files:
-            scene = load_scene(path)
+            scene = load_scene(path, camera=camera, time=time)
         text = path.read_bytes().decode("utf-8")
         data = tuple((value, Path(p).read_bytes()) for value, p in sorted(files.read.items()))
         h = hashlib.sha256(text.encode())

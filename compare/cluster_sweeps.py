@@ -32,8 +32,9 @@ def _token() -> str:
 # -- compare ----------------------------------------------------------------------------
 def compare(session, bundle, scene, settings, sphere_path: str, progress, exclusive: bool = False):
     """The sweep's rows in the serial order, each with :data:`CLUSTER_COLUMNS`; and a
-    sentence for the summary's header (where it ran, what was contended)."""
-    job = CompareJob(_token(), code_digest(), settings, sphere_path)
+    sentence for the summary's header (where it ran, what was contended). ``scene`` is seen
+    by the command line's camera; the workers are sent that camera with the bundle."""
+    job = CompareJob(_token(), code_digest(), settings, sphere_path, scene.camera)
     objects = [i for i, o in enumerate(scene.objects) if o.MESH_LEVELS]
     pyrender = settings.pyrender and not scene.camera.orthographic
     scene_f = session.scatter(bundle)
@@ -174,9 +175,10 @@ def _about(rows, exclusive: bool) -> str:
 
 
 # -- zoom -----------------------------------------------------------------------------------
-def zoom(session, bundle, resolution, settings, sphere_path: str, progress):
-    """(rows, contact-sheet images by zoom, animation frames) of the zoom demo, in the serial order."""
-    job = ZoomJob(_token(), code_digest(), settings, tuple(resolution), sphere_path)
+def zoom(session, bundle, camera, settings, sphere_path: str, progress):
+    """(rows, contact-sheet images by zoom, animation frames) of the zoom demo seen by ``camera``
+    (the command line's), in the serial order."""
+    job = ZoomJob(_token(), code_digest(), settings, camera, sphere_path)
     scene_f = session.scatter(bundle)
     base_f = session.submit(tasks.zoom_base, job, scene_f, key=f"zoom-base-{job.token}")
     paths = value(base_f.result())[3]

@@ -194,6 +194,7 @@ class CompareJob:
     code: str
     settings: object      # compare.sweep.Settings
     sphere_path: str
+    camera: object        # the camera as the command line made it (resolution, samples)
 
 
 def _object_sweep(bundle, job: CompareJob, index: int, plan=None):
@@ -203,15 +204,15 @@ def _object_sweep(bundle, job: CompareJob, index: int, plan=None):
 
     state = _sweep_state(job)
     if "scene" not in state:
-        scene = _scene(bundle)
-        r = renderer(job.sphere_path)
-        r.check_limits(scene, scene.camera.with_resolution(*job.settings.resolution))
+        scene = _scene(bundle).with_camera(job.camera)
+        renderer(job.sphere_path).check_limits(scene, job.camera)
         state["scene"], state["objects"] = scene, {}
     objects = state["objects"]
     if index not in objects:
         scene = state["scene"]
         point, levels = (None, None) if plan is None else plan.value
-        objects[index] = ObjectSweep(scene, scene.objects[index], job.settings, levels=levels, keep=2, point=point)
+        objects[index] = ObjectSweep(scene, scene.objects[index], job.settings, levels=levels, keep=2, point=point,
+                                     renderer=renderer(job.sphere_path))
     return objects[index]
 
 
@@ -305,7 +306,7 @@ class ZoomJob:
     token: str
     code: str
     settings: object      # compare.zoom.ZoomSettings
-    resolution: tuple[int, int]
+    camera: object        # the camera as the command line made it (resolution, samples)
     sphere_path: str
 
 
@@ -314,11 +315,11 @@ def _zoom_demo(bundle, job: ZoomJob, base=None):
 
     state = _sweep_state(job)
     if "demo" not in state:
-        scene = _scene(bundle)
-        scene = scene.with_camera(scene.camera.with_resolution(*job.resolution))
-        renderer(job.sphere_path).check_limits(scene)
+        scene = _scene(bundle).with_camera(job.camera)
+        r = renderer(job.sphere_path)
+        r.check_limits(scene)
         point, _, levels, _ = (None, None, None, None) if base is None else base.value
-        state["demo"] = ZoomDemo(scene, job.settings, point=point, levels=levels, keep=2)
+        state["demo"] = ZoomDemo(scene, job.settings, point=point, levels=levels, keep=2, renderer=r)
     return state["demo"]
 
 

@@ -185,7 +185,9 @@ def _bundle_and_camera(args):
     """The scene as sent to a cluster's workers (its text and data files), the scene, the camera."""
     from .compare.bundle import SceneBundle
 
-    bundle, scene = SceneBundle.of(_scene_path(args))
+    path = _scene_path(args)
+    bundle, scene = SceneBundle.of(path, camera=args.camera, time=args.time)
+    _warnings(path, scene)
     return bundle, scene, _camera(args, scene)
 
 
@@ -244,7 +246,7 @@ def _zoom_on_cluster(args, spec, out, settings):
     with Session(spec) as session:
         note(f"zoom on {session.describe()}")
         with _progress_bar(args, "zoom", "cell", 0) as bar:
-            rows, sheet, frames = cluster_sweeps.zoom(session, bundle, camera.resolution, settings, args.sphere_path,
+            rows, sheet, frames = cluster_sweeps.zoom(session, bundle, camera, settings, args.sphere_path,
                                                       Progress(bar))
     with staged_folder(out) as stage:
         write_outputs(stage, rows, sheet, obj, frames)
@@ -326,8 +328,8 @@ def _compare_on_cluster(args, spec, out, bundle, scene, camera, settings) -> int
     with Session(spec) as session:
         note(f"compare on {session.describe()}")
         with _progress_bar(args, "compare", "cell", 0) as bar:
-            rows, about = cluster_sweeps.compare(session, bundle, scene, settings, args.sphere_path, Progress(bar),
-                                                 exclusive=args.exclusive_timing)
+            rows, about = cluster_sweeps.compare(session, bundle, scene.with_camera(camera), settings,
+                                                 args.sphere_path, Progress(bar), exclusive=args.exclusive_timing)
     header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, zooms "
               f"{', '.join(f'{z:g}' for z in settings.zooms)}; {about} {datetime.date.today()}.")
     target = cheapest(rows, args.target_error) if args.target_error is not None else None

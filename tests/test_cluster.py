@@ -89,6 +89,12 @@ def test_bad_cluster_options_exit_2(tmp_path, args, words):
     assert not (tmp_path / "o").exists()
 
 
+def test_a_usd_stage_is_refused_before_any_cluster_starts(tmp_path):
+    r = cli("compare", scene_dir() / "stage.usda", "-o", tmp_path / "o", "--workers", "2", cwd=tmp_path)
+    assert r.returncode == 2 and "USD stage is not sent to Dask workers" in r.stderr, r.stderr
+    assert "Dask workers on" not in r.stderr and not (tmp_path / "o").exists()
+
+
 def test_unreachable_scheduler_exits_2_naming_it(tmp_path, scene_file):
     address = f"tcp://127.0.0.1:{free_port()}"              # nothing listens there
     env = {"DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"}
@@ -152,7 +158,7 @@ def test_exclusive_timing_times_every_cell_with_the_host_otherwise_idle(tmp_path
 
 @pytest.mark.gl
 def test_zoom_on_two_local_workers_writes_the_serial_outputs_byte_for_byte(tmp_path, scene_file):
-    args = (scene_file, "--width", 40, "--zooms", "1,30,1000", "--levels", "16,256", "--frames", 3)
+    args = (scene_file, "--width", 40, "--samples", 4, "--zooms", "1,30,1000", "--levels", "16,256", "--frames", 3)
     assert cli("zoom", *args, "-o", tmp_path / "serial", cwd=tmp_path).returncode == 0
     r = cli("zoom", *args, "-o", tmp_path / "dask", "--workers", "2", cwd=tmp_path)
     assert r.returncode == 0, r.stderr

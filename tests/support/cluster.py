@@ -74,8 +74,9 @@ def write_scene(folder: Path) -> Path:
     return path
 
 
-COMPARE_ARGS = ("--zooms", "1,100", "--frames", "1", "--max-triangles", "300", "--no-decimation")
-"""A sweep of the scene that takes seconds: 2 objects x (procedural + 3 or 4 levels) x 2 zooms."""
+COMPARE_ARGS = ("--zooms", "1,100", "--frames", "1", "--max-triangles", "300", "--no-decimation", "--samples", "4")
+"""A sweep of the scene that takes seconds: 2 objects x (procedural + 3 or 4 levels) x 2 zooms; 4 samples
+a pixel, which only the command line's camera has (the workers must be sent it, not the scene's)."""
 
 
 def rows(path) -> tuple[list[str], list[dict]]:
