@@ -201,7 +201,8 @@ class Implicit(Primitive):
         axes = [np.linspace(lo[i], hi[i], n) for i in range(3)]
         x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
         spacing = tuple((hi - lo) / (n - 1))
-        verts, faces, _, _ = marching_cubes(self.field(x).reshape(n, n, n), 0.0, spacing=spacing)
+        field = np.concatenate([self.field(x[i:i + (1 << 20)]) for i in range(0, len(x), 1 << 20)])  # bounded memory
+        verts, faces, _, _ = marching_cubes(field.reshape(n, n, n), 0.0, spacing=spacing)
         verts = verts + lo
         mesh = trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces[:, ::-1], process=True)
         mesh.fix_normals()
