@@ -227,7 +227,8 @@ def _dual(t, p):
         if name in ("min", "max"):
             (a, ga), (b, gb) = _dual(t[2], p), _dual(t[3], p)
             pick = (a <= b) if name == "min" else (a >= b)
-            return np.where(pick, a, b), np.where(pick[:, None], ga, gb)
+            value = np.minimum(a, b) if name == "min" else np.maximum(a, b)     # NaN (undefined) propagates
+            return value, np.where(pick[:, None], ga, gb)
         v, g = _dual(t[2], p)
         if name == "sqrt":
             s = np.sqrt(v)
