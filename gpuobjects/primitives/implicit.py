@@ -274,8 +274,8 @@ class Implicit(Primitive):
         def f_at(t):
             return eval_in(self.tree, naive.add(ol, naive.mul(dl, t)), A)
 
-        def bisect(lo, hi, lo_out):
-            for _ in range(64):
+        def bisect(lo, hi, lo_out, steps=56):         # 2^-56 of a march step: past float64's last bit
+            for _ in range(steps):
                 mid = (lo + hi) / 2
                 same = (f_at(mid) > 0) == lo_out
                 lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
@@ -308,7 +308,7 @@ class Implicit(Primitive):
         lo, hi = A.array(tk0 - delta), A.array(tk0 + delta)
         f_lo, f_hi = f_at(lo), f_at(hi)
         change = hit & ok & ((f_lo > 0) != (f_hi > 0))
-        roots = bisect(lo, hi, f_lo > 0)
+        roots = bisect(lo, hi, f_lo > 0, steps=24)    # from 2e-11 of t to 1e-18 of it
         seeds = [(lo[k], hi[k], change[k], roots[k]) for k in range(len(lo))]
         for lo, hi, change, r in march:         # a march crossing the seeds already hold is one crossing
             for s_lo, s_hi, s_change, _ in seeds:
