@@ -107,6 +107,31 @@ def edges(ids, depth, normal=None):
     return ndimage.binary_dilation(edge)
 
 
+COVERAGE_SUB = 8
+"""Sub-pixel rays per side of the twin's area coverage (:func:`coverage_error`)."""
+
+
+def coverage_error(frame, ref, scene, camera, sub: int = COVERAGE_SUB) -> tuple[float, float]:
+    """Mean and max ``|alpha - area coverage|`` over the pixels next to the twin's silhouette:
+    the frame's alpha (a fraction at N samples, 0 or 1 at one) against the share of the
+    pixel's area the true object covers, by ``sub`` x ``sub`` twin rays in each. (0, 0) without
+    a scene or where the frame has no silhouette."""
+    if scene is None or camera is None:
+        return 0.0, 0.0
+    truth = ref.coverage
+    band = ndimage.binary_dilation(truth) & ndimage.binary_dilation(~truth)
+    rows, cols = np.nonzero(band)
+    if len(rows) == 0:
+        return 0.0, 0.0
+    area = np.zeros(len(rows))
+    for i in range(sub):
+        for j in range(sub):
+            area += covered(scene, camera, cols + (j + 0.5) / sub, rows + (i + 0.5) / sub)
+    area /= sub * sub
+    err = np.abs(frame.color[rows, cols, 3].astype(np.float64) - area)
+    return float(err.mean()), float(err.max())
+
+
 def image_metrics(frame, ref, scene=None, camera=None) -> dict:
     truth = ref.coverage
     s_max, s_mean = silhouette_error(frame.coverage, truth, scene, camera)
@@ -122,4 +147,5 @@ def image_metrics(frame, ref, scene=None, camera=None) -> dict:
     either = frame.coverage | truth
     diff = frame.color[either, :3] - ref.color[either, :3]
     out["color_rmse"] = float(np.sqrt(np.mean(diff ** 2))) if either.any() else 0.0
+    out["coverage_err_mean"], out["coverage_err_max"] = coverage_error(frame, ref, scene, camera)
     return out

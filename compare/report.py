@@ -46,19 +46,22 @@ def summary(rows, header: str, target=None, command: str | None = None) -> str:
         out.write(f"Written by `{command}`. ")
     out.write(f"{header}\n\n")
     out.write("At zoom 1, each object's procedural path and every mesh level: silhouette error (px, max / "
-              "mean), max relative depth error, max normal error, colour RMSE, geometric error relative to the "
+              "mean), coverage error (|alpha - true area coverage| on silhouette pixels, mean / max, at the "
+              "camera's samples per pixel), max relative depth error, max normal error, colour RMSE, geometric error relative to the "
               "object's bounding radius, GPU memory, vertices and fragments per frame, frame time, the frame "
               "time relative to the procedural path, and the same mesh through pyrender's OffscreenRenderer "
               "(draw and read-back).\n\n")
-    out.write("| object | path | level | triangles | silhouette px (max / mean) | depth rel. | normal deg | "
-              "colour RMSE | geom. rel. | memory B | vertices | fragments | frame ms | × procedural | pyrender ms |\n")
-    out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+    out.write("| object | path | level | triangles | silhouette px (max / mean) | coverage (mean / max) | depth rel. | "
+              "normal deg | colour RMSE | geom. rel. | memory B | vertices | fragments | frame ms | × procedural | "
+              "pyrender ms |\n")
+    out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for obj in dict.fromkeys(r["object"] for r in rows):
         here = [r for r in rows if r["object"] == obj and r["zoom"] == 1.0]
         proc = next(r for r in here if r["path"] == "procedural")
         for r in here:
             out.write(f"| {obj} | {r['path']} | {r['level']} | {r['triangles']} | "
                       f"{r['silhouette_err_px']:.2f} / {r['silhouette_err_px_mean']:.2f} | "
+                      f"{r['coverage_err_mean']:.3f} / {r['coverage_err_max']:.2f} | "
                       f"{r['depth_err_rel_max']:.1e} | {r['normal_err_deg_max']:.2f} | {r['color_rmse']:.4f} | "
                       f"{r['geom_err_rel']:.1e} | {r['memory_bytes']} | {r['vertices']} | {r['fragments']} | "
                       f"{r['frame_ms']:.2f} | {r['frame_ms'] / proc['frame_ms']:.2f} | "

@@ -8,6 +8,11 @@ Rows (one per object, path, level, zoom) hold these columns (docs/compare.md):
   whose coverage differs from the twin's, the distance from the pixel's
   centre to the true silhouette, found by bisecting the twin's coverage to
   1e-4 px (``metrics.silhouette_error``); 0 where coverage agrees.
+* ``coverage_err_mean``, ``coverage_err_max``: over the pixels next to the twin's
+  silhouette, the frame's alpha (the covered share of the pixel's ``samples``, the
+  camera's, ``--samples N``; 0 or 1 at one) against the true area coverage, 8 x 8
+  twin rays a pixel (``metrics.coverage_error``): the mesh-vs-procedural trade at
+  equal samples.
 * ``depth_err_rel_max``, ``normal_err_deg_max``: where both show the object,
   a pixel away from the twin's silhouettes, depth jumps and creases.
 * ``color_rmse``: over the pixels either covers, linear RGB.
@@ -171,7 +176,7 @@ class ObjectSweep:
                        for fam, name, mesh in levels]
         lo, hi = obj.bounds()
         self.radius = 0.5 * np.linalg.norm(hi - lo)
-        self.base = dict(object=obj.name or obj.TYPE, type=obj.TYPE)
+        self.base = dict(object=obj.name or obj.TYPE, type=obj.TYPE, samples=self.camera.samples)
         self._geometry: dict[int, tuple[float, float]] = {}
         self._references: dict[float, object] = {}
         self._pyrender: dict[str, float] | None = None

@@ -161,3 +161,23 @@ def test_compare_bad_options_exit_2(tmp_path, args, words):
                        capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2 and words in r.stderr, r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_coverage_error_at_equal_samples(renderer):
+    """The coverage column: at one sample alpha is 0 or 1, off the true area coverage by about
+    a quarter on silhouette pixels; at 4 samples the procedural path's error falls by half
+    or more, and the coarsest mesh level's stays above the procedural's at the same count."""
+    ball = Sphere.make([0.0, 0.0, 0.0], 1.0, Material("grey", (0.7, 0.7, 0.7), 0.3, 20.0))
+    by = {}
+    for samples in (1, 4):
+        cam = Camera(eye=[0.0, 0.0, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(64, 64), samples=samples)
+        sc = scene(cam, ball)
+        rows = object_rows(renderer, sc, ball, Settings(resolution=(64, 64), zooms=(1.0,), frames=1, warmup=0,
+                                                        decimation=False, max_triangles=200, pyrender=False))
+        assert all(r["samples"] == samples for r in rows)
+        by[samples] = rows
+    proc = {n: next(r for r in rows if r["path"] == "procedural") for n, rows in by.items()}
+    assert 0.08 < proc[1]["coverage_err_mean"] < 0.35
+    assert proc[4]["coverage_err_mean"] < 0.5 * proc[1]["coverage_err_mean"]
+    coarse = min((r for r in by[4] if r["path"] == "mesh"), key=lambda r: r["triangles"])
+    assert coarse["coverage_err_mean"] > proc[4]["coverage_err_mean"]
