@@ -99,7 +99,7 @@ def cmd_bench(args) -> int:
     renderer = _renderer(args)
     renderer.check_limits(scene, camera)
     gpu_scene = renderer.prepare(scene)
-    target = renderer.target(camera.width, camera.height)
+    target = renderer.target(camera.width, camera.height, renderer.needs_normals(scene))
     renderer.draw(gpu_scene, camera, target)
     renderer.ctx.finish()
     first_frame_ms = (time.perf_counter() - t0) * 1e3
@@ -217,6 +217,26 @@ def cmd_zoom(args) -> int:
         raise InputError("--frames (of the animation) must be >= 2")
     settings = ZoomSettings(zooms=zooms, levels=levels, at=at, animation_frames=args.frames)
     spec = _cluster_spec(args)
+    if at is not None and spec is None:
+        from .compare import zoom_shadow
+
+        scene, camera = _scene_and_camera(args)
+        light = zoom_shadow.shadow_light_at(scene, camera, at)
+        if light is not None:
+            renderer = _renderer(args)
+            renderer.check_limits(scene, camera)
+            with tqdm(total=len(zooms), desc="zoom (shadow edge)", file=sys.stderr,
+                      disable=not sys.stderr.isatty() and not args.progress) as bar, staged_folder(out) as stage:
+                rows = zoom_shadow.run(renderer, scene.with_camera(camera), stage, zooms, at, light,
+                                       progress=bar.update)
+            worst = {}
+            for r in rows:
+                worst[r["path"]] = max(worst.get(r["path"], 0.0), r["edge_error_px"])
+            summary = ", ".join(f"{k} {v:.2g} px" for k, v in worst.items())
+            print(f"pixel ({at[0]:g}, {at[1]:g}) lies in light[{light}]'s shadow: zoomed into its edge; wrote {out}/ "
+                  f"(contact_sheet.png, shadow_edge_error_vs_zoom.png, zoom.csv); worst mean edge error over "
+                  f"{len(zooms)} zooms: {summary}", file=sys.stderr)
+            return 0
     if spec is None:
         scene, camera = _scene_and_camera(args)
         renderer = _renderer(args)
@@ -308,7 +328,8 @@ def cmd_compare(args) -> int:
             bar.set_postfix_str(obj.name or obj.TYPE)
             rows += object_rows(renderer, scene.with_camera(camera), obj, settings, progress=lambda: bar.update(1),
                                 levels=obj_levels)
-    header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, zooms {', '.join(f'{z:g}' for z in zooms)}; "
+    header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, {camera.samples} sample(s) per pixel, zooms "
+              f"{', '.join(f'{z:g}' for z in zooms)}; "
               f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}.")
     target = cheapest(rows, args.target_error) if args.target_error is not None else None
     with staged_folder(out) as stage:
@@ -444,7 +465,9 @@ def build_parser() -> argparse.ArgumentParser:
     zoom.add_argument("--zooms", default="1,10,100,1000,10000", help="zoom factors, comma separated (>= 1)")
     zoom.add_argument("--levels", default="100,500,2000,30000",
                       help="mesh levels as triangle budgets (the nearest subdivision level each); '' for none")
-    zoom.add_argument("--at", help="zoom into the hit under pixel X,Y (from the top left) instead of the silhouette")
+    zoom.add_argument("--at", help="zoom into the hit under pixel X,Y (from the top left) instead of the silhouette; "
+                      "a pixel in a shadowed light's shadow zooms into that shadow's edge, exact against maps "
+                      "(docs/shadows.md)")
     zoom.add_argument("--frames", type=int, default=36, help="frames of the animated zoom")
     zoom.add_argument("--progress", action="store_true", help="show progress even when stderr is not a terminal")
     cluster_args(zoom)

@@ -81,19 +81,55 @@ DEFAULT_MATERIAL = Material()
 LIGHT_TYPES = ("directional", "point", "ambient")
 
 
+SHADOWS = ("none", "map", "exact")
+"""A light's shadows (docs/shadows.md): none; a depth map every pass renders into; or
+analytic shadow rays against the scene's GPU Objects (meshes, CSG and sets through a map)."""
+DEFAULT_SHADOW_RESOLUTION = 2048
+MAX_SHADOWED_LIGHTS = 8
+"""Lights that cast shadows, at most: each is one texture unit and one block of generated
+shader code (``<generated/shadow_apply.glsl>``, gpuobjects/primitives/generated.py)."""
+
+
+MAX_EXACT_OCCLUDERS = 64
+"""Analytic GPU Objects a light's exact shadow rays test (a uniform array of 64 x
+``PRIM_VEC4S`` vec4 in the fragment stage: 768 of the 1024 vectors GL 4.x guarantees);
+beyond it the light's shadows are cast by a map of every object, with a warning."""
+
+
+def exact_occluders(objects) -> list:
+    """The objects exact shadow rays test themselves (the analytic kinds,
+    :data:`gpuobjects.primitives.kinds.PRIMITIVES`, the single sphere among them); the
+    others (meshes, CSG, sphere sets) cast through a map."""
+    from .primitives.kinds import PRIMITIVES
+
+    return [o for o in objects if type(o) in PRIMITIVES]
+
+
+def exact_fallback(objects) -> bool:
+    """Whether an exact light falls back to a map of everything (too many occluders)."""
+    return len(exact_occluders(objects)) > MAX_EXACT_OCCLUDERS
+
+
 @dataclass(frozen=True)
 class Light:
     """One light. ``vector`` is the direction the light travels (directional)
-    or its position (point); unused for ambient."""
+    or its position (point); unused for ambient. ``shadow``: :data:`SHADOWS`;
+    ``shadow_resolution``: the side of its depth map (a point light's cube's faces)."""
 
     type: str
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     intensity: float = 1.0
     vector: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shadow: str = "none"
+    shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION
 
     @property
     def radiance(self) -> np.ndarray:
         return np.asarray(self.color) * self.intensity
+
+    @property
+    def casts_shadows(self) -> bool:
+        return self.shadow != "none"
 
     @classmethod
     def from_fields(cls, f: Fields) -> "Light":
@@ -111,8 +147,39 @@ class Light:
             vector = vector / norm
         elif kind == "point":
             vector = f.vector("position", 3)
+        shadow = f.string("shadow", "none", choices=SHADOWS)
+        resolution = f.integer("shadow_resolution", DEFAULT_SHADOW_RESOLUTION, minimum=16)
+        if kind == "ambient" and (shadow != "none" or f.has("shadow_resolution")):
+            raise f.error("shadow" if shadow != "none" else "shadow_resolution",
+                          "an ambient light comes from everywhere and casts no shadow "
+                          "(for contact darkening see [ambient_occlusion])")
+        if f.has("shadow_resolution") and shadow == "none":
+            raise f.error("shadow_resolution", "applies to a light with shadow = \"map\" or \"exact\"")
         f.finish()
-        return cls(kind, tuple(map(float, color)), float(intensity), tuple(map(float, vector)))
+        return cls(kind, tuple(map(float, color)), float(intensity), tuple(map(float, vector)), shadow, int(resolution))
+
+
+@dataclass(frozen=True)
+class AmbientOcclusion:
+    """Screen-space ambient occlusion of the frame (docs/shadows.md): per pixel, the share of
+    ``samples`` points of the hemisphere of ``radius`` (world units) about its normal that lie
+    behind the frame's depth, the colour darkened by ``intensity`` times it."""
+
+    radius: float = 0.5
+    samples: int = 16
+    intensity: float = 1.0
+
+    MAX_SAMPLES = 64
+
+    @classmethod
+    def from_fields(cls, f: Fields) -> "AmbientOcclusion":
+        radius = f.positive("radius", cls.radius)
+        samples = f.integer("samples", cls.samples, minimum=1)
+        if samples > cls.MAX_SAMPLES:
+            raise f.error("samples", f"at most {cls.MAX_SAMPLES} samples per pixel, got {samples}")
+        intensity = f.number("intensity", cls.intensity, minimum=0.0, maximum=1.0)
+        f.finish()
+        return cls(float(radius), int(samples), float(intensity))
 
 
 def default_lights() -> tuple[Light, ...]:

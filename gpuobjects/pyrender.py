@@ -18,8 +18,10 @@ the camera's projection in float64, correct for orthographic cameras too
 
 What the GPU Objects see of the pyrender scene: the main camera (perspective
 with square pixels, orthographic, or centred intrinsics), and its lights,
-converted by :func:`lights_from_pyrender` (or ``lights=`` of your own). They
-cast no shadows into pyrender's shadow maps and receive none.
+converted by :func:`lights_from_pyrender` (or ``lights=`` of your own). Under
+``RenderFlags.SHADOWS_DIRECTIONAL`` / ``SHADOWS_SPOT`` they are drawn into pyrender's
+shadow maps after its meshes (:func:`shadow_camera`) and read them back when shaded
+(:func:`received_shadows`): they cast onto pyrender's meshes and receive their shadows.
 
 Contexts: pyrender makes its EGL context current and, on ``delete()``,
 terminates the EGL display, which on Mesa is the display every other EGL
@@ -185,6 +187,73 @@ def lights_from_pyrender(scene: "pyrender.Scene", objects=()) -> tuple[Light, ..
     return tuple(lights)
 
 
+def _fill_mesh_bounds(scene: "pyrender.Scene") -> None:
+    """Give each of ``scene``'s meshes its bounds as pyrender 0.1.45 computes them: its
+    ``Mesh.bounds`` uses ``np.infty``, gone from NumPy 2, and the shadow maps read the scene's
+    bounds, so without this any ``RenderFlags.SHADOWS_*`` frame raises AttributeError."""
+    for node in scene.mesh_nodes:
+        mesh = node.mesh
+        if getattr(mesh, "_bounds", None) is None:
+            lo = np.min([p.bounds[0] for p in mesh.primitives], axis=0)
+            hi = np.max([p.bounds[1] for p in mesh.primitives], axis=0)
+            mesh._bounds = np.array([lo, hi], dtype=np.float64)
+
+
+def shadow_camera(scene: "pyrender.Scene", light_node) -> Camera:
+    """Our camera of the shadow map pyrender draws for ``light_node`` (its
+    ``_get_light_cam_matrices``: a directional light's orthographic camera at the scene's
+    centroid moved back by its scale, a spot light's perspective one at the light), in
+    pyrender's depth mapping (OpenGL's; orthographic the same as ours)."""
+    from pyrender.constants import SHADOW_TEX_SZ
+
+    light = light_node.light
+    pose = _rigid_pose(scene.get_pose(light_node), "light").copy()
+    s = scene.scale
+    pcam = light._get_shadow_camera(s)
+    forward = -pose[:3, 2]
+    if isinstance(light, pyrender.DirectionalLight):
+        pose[:3, 3] = scene.centroid - forward * s
+    eye = pose[:3, 3]
+    size = (SHADOW_TEX_SZ, SHADOW_TEX_SZ)
+    if isinstance(pcam, pyrender.OrthographicCamera):
+        return Camera(eye=eye, target=eye + forward, up=pose[:3, 1], projection="orthographic",
+                      view_height=2.0 * pcam.ymag, near=pcam.znear, far=pcam.zfar, resolution=size)
+    return Camera(eye=eye, target=eye + forward, up=pose[:3, 1], fov_y=float(np.degrees(pcam.yfov)),
+                  near=pcam.znear, far=pcam.zfar, resolution=size, depth_mapping="opengl")
+
+
+def received_shadows(ctx, shadowed, camera: Camera):
+    """The frame's shadows (:class:`gpuobjects.gl.shadows.FrameShadows`) read from pyrender's
+    maps: ``shadowed`` = (light index among the non-ambient lights, our camera of its map,
+    pyrender's texture) per light pyrender drew a map for; None when none."""
+    from .gl.shadows import UNIT0, FrameShadows
+    from .gl.shaders import gl_matrix
+
+    if not shadowed:
+        return None
+    out = FrameShadows()
+    out.defines["USE_SHADOWS"] = None
+    world_from_view = camera.world_from_view()
+    for k, (index, cam, texture) in enumerate(shadowed):
+        out.defines[f"SHADOW_{k}"] = index
+        out.defines[f"SHADOW_MAP_{k}"] = None
+        if not cam.orthographic:
+            out.defines[f"SHADOW_PERSPECTIVE_{k}"] = None
+        hx, hy = cam.half_extent
+        out.uniforms[f"u_shadow_from_view_{k}"] = gl_matrix(cam.view_from_world() @ world_from_view)
+        out.uniforms[f"u_shadow_proj_{k}"] = (float(hx), float(hy), float(cam.near), float(cam.far))
+        out.uniforms[f"u_shadow_map_{k}"] = UNIT0 + k
+        out.maps.append((UNIT0 + k, _External(ctx.external_texture(texture._texid, cam.resolution, 1, 0, "f4"))))
+    return out
+
+
+class _External:
+    """A texture another renderer owns, bound like a shadow map (never released here)."""
+
+    def __init__(self, texture):
+        self.texture = texture
+
+
 def _objects_of(objects) -> tuple:
     if isinstance(objects, Scene):
         return tuple(objects.objects)
@@ -276,11 +345,25 @@ class OffscreenRenderer:
             read_back = inner._read_main_framebuffer
             raw = {}
 
+            shadowed = []          # (light index among the non-ambient, our camera of its map, its texture)
+            shadow_pass = inner._shadow_mapping_pass
+            wanted = flags & (pyrender.RenderFlags.SHADOWS_DIRECTIONAL | pyrender.RenderFlags.SHADOWS_SPOT)
+
+            def shadow_pass_then_cast(pscene, light_node, pflags):
+                # pyrender's meshes are in the light's map; GPU Objects go in with the same mapping
+                shadow_pass(pscene, light_node, pflags)
+                cam = shadow_camera(pscene, light_node)
+                if gpu_scene.passes:
+                    fbo = self.ctx.detect_framebuffer(inner._shadow_fb)
+                    self.renderer.draw_over(gpu_scene, cam, fbo, lights=())
+                shadowed.append((list(pscene.light_nodes).index(light_node), cam, light_node.light.shadow_texture))
+
             def draw_then_read(pscene, pflags):
                 # pyrender's mesh pass is done; its multisampled framebuffer is bound
                 if gpu_scene.passes:
                     fbo = self.ctx.detect_framebuffer(inner._main_fb_ms)
-                    self.renderer.draw_over(gpu_scene, camera, fbo, lights=lights, output_gamma=OUTPUT_GAMMA)
+                    self.renderer.draw_over(gpu_scene, camera, fbo, lights=lights, output_gamma=OUTPUT_GAMMA,
+                                            shadows=received_shadows(self.ctx, shadowed, camera))
                 out = read_back(pscene, pflags)
                 # read_back resolved the samples into _main_fb: its depth, raw, read
                 # as pyrender reads it (moderngl's read would leave the FBO's read buffer at GL_NONE)
@@ -290,10 +373,15 @@ class OffscreenRenderer:
                 return out
 
             inner._read_main_framebuffer = draw_then_read
+            if wanted:
+                _fill_mesh_bounds(scene)
+                inner._shadow_mapping_pass = shadow_pass_then_cast
             try:
                 out = self._pyrender.render(scene, flags, seg_node_map)
             finally:
                 del inner._read_main_framebuffer
+                if wanted:
+                    del inner._shadow_mapping_pass
         finally:
             self._egl.make_current(caller)
         window = raw["depth"].reshape(height, width)[::-1]

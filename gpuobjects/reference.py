@@ -90,7 +90,9 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0), ray
         transmitted = None
         if material.uses_refraction:
             transmitted = _transmitted(obj, origins[rows], p, d, n, entering, material.ior, camera)
-        color[rows, :3] = shade(p, n, d, material, scene.lights, scene.environment_radiance, transmitted, entering)
+        visibility = light_visibility(scene, p, camera.eye)
+        color[rows, :3] = shade(p, n, d, material, scene.lights, scene.environment_radiance, transmitted, entering,
+                                visibility)
         color[rows, 3] = 1.0
     return ReferenceFrame(
         color=color.reshape(h, w, 4),
@@ -98,6 +100,98 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0), ray
         object_id=(k + 1).astype(np.int32).reshape(h, w),
         normal=normal.reshape(h, w, 3),
     )
+
+
+SHADOW_RAY_START = 1e-4
+"""A shadow ray starts this far along, times 1 + the point's distance from the eye (the GPU's
+lighting/shadows.glsl alike): past the rounding of the point it leaves, and short of any
+occluder but one in contact."""
+
+
+def shadow_ray_start(points, eye) -> np.ndarray:
+    """(R,) where each point's shadow ray starts (:data:`SHADOW_RAY_START`)."""
+    return SHADOW_RAY_START * (1.0 + np.linalg.norm(points - np.asarray(eye, dtype=np.float64), axis=-1))
+
+
+def light_visibility(scene, points, eye, lights=None) -> list:
+    """Per light of ``scene`` (or ``lights``): None where it casts no shadow, else (R,) 1.0 where
+    the segment from each world point towards it meets no object and 0.0 where it does
+    (the exact shadow; every object casts, meshes and sets too). ``eye``: the camera's, which
+    sets where each ray starts (:func:`shadow_ray_start`)."""
+    lights = scene.lights if lights is None else lights
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    out = []
+    start = None
+    for light in lights:
+        if not light.casts_shadows or light.type == "ambient" or len(points) == 0:
+            out.append(None)
+            continue
+        if start is None:
+            start = shadow_ray_start(points, eye)
+        if light.type == "directional":
+            dirs = np.broadcast_to(-np.asarray(light.vector, dtype=np.float64), points.shape).copy()
+            t_max = np.full(len(points), np.inf)
+        else:
+            to = np.asarray(light.vector, dtype=np.float64) - points
+            t_max = np.linalg.norm(to, axis=-1)
+            dirs = to / t_max[:, None]
+        blocked = np.zeros(len(points), dtype=bool)
+        for obj in scene.objects:
+            rows = np.flatnonzero(~blocked)
+            if len(rows) == 0:
+                break
+            t, _, _ = obj.first_hit(points[rows], dirs[rows], start[rows], t_max[rows])
+            blocked[rows[np.isfinite(t)]] = True
+        out.append(np.where(blocked, 0.0, 1.0))
+    return out
+
+
+def visibility_frame(scene, camera: Camera | None = None, light: int = 0, offset=(0.0, 0.0)) -> np.ndarray:
+    """(H, W): the share of light ``light`` (an index into ``scene.lights``, which must cast
+    shadows) each pixel's visible point receives, NaN where nothing is hit (tests and the
+    shadow-edge measurements: docs/shadows_table.py)."""
+    camera = camera or scene.camera
+    if not scene.lights[light].casts_shadows:
+        raise ValueError(f"light {light} casts no shadow")
+    t, k, _, _, origins, dirs, _ = trace(scene, camera, offset)
+    out = np.full(len(t), np.nan)
+    hit = k >= 0
+    points = origins[hit] + t[hit, None] * dirs[hit]
+    out[hit] = light_visibility(scene, points, camera.eye, lights=[scene.lights[light]])[0]
+    return out.reshape(camera.height, camera.width)
+
+
+def ambient_occlusion(scene, ao, camera: Camera | None = None, rays: int = 256, seed: int = 0) -> np.ndarray:
+    """(H, W) the ray-traced occlusion of each pixel's visible point, NaN where nothing: the
+    share of ``rays`` cosine-distributed directions about its normal (turned to the eye) that
+    meet an object within ``ao.radius`` (:class:`~gpuobjects.lighting.AmbientOcclusion`). The
+    reference the screen-space estimate is measured against (docs/shadows.md); slow, for
+    small frames."""
+    camera = camera or scene.camera
+    t, k, _, geometric, origins, dirs, _ = trace(scene, camera)
+    out = np.full(len(t), np.nan)
+    hit = np.flatnonzero(k >= 0)
+    p = origins[hit] + t[hit, None] * dirs[hit]
+    n = geometric[hit]
+    n = np.where((np.einsum("rk,rk->r", n, dirs[hit]) > 0.0)[:, None], -n, n)
+    a = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    tx = np.cross(n, a)
+    tx /= np.linalg.norm(tx, axis=1, keepdims=True)
+    ty = np.cross(n, tx)
+    rng = np.random.default_rng(seed)
+    start = shadow_ray_start(p, camera.eye)
+    occluded = np.zeros(len(hit))
+    for _ in range(rays):
+        u, phi = rng.random(len(hit)), 2.0 * np.pi * rng.random(len(hit))
+        r = np.sqrt(u)
+        d = (r * np.cos(phi))[:, None] * tx + (r * np.sin(phi))[:, None] * ty + np.sqrt(1.0 - u)[:, None] * n
+        blocked = np.zeros(len(hit), dtype=bool)
+        for obj in scene.objects:
+            th, _, _ = obj.first_hit(p, d, start, np.full(len(hit), ao.radius))
+            blocked |= np.isfinite(th)
+        occluded += blocked
+    out[hit] = occluded / rays
+    return out.reshape(camera.height, camera.width)
 
 
 def _shading_groups(scene, camera, k, hit, origins, dirs):

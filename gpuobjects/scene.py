@@ -18,10 +18,11 @@ from .camera import Camera
 from .environment import Environment
 from .errors import InputError
 from .fields import Fields
-from .lighting import DEFAULT_MATERIAL, Light, Material, default_lights
+from .lighting import (DEFAULT_MATERIAL, MAX_EXACT_OCCLUDERS, MAX_SHADOWED_LIGHTS, AmbientOcclusion, Light, Material,
+                       default_lights, exact_fallback, exact_occluders)
 from .primitives import OBJECT_TYPES
 
-TOP_LEVEL_KEYS = ("camera", "light", "material", "object", "environment")
+TOP_LEVEL_KEYS = ("camera", "light", "material", "object", "environment", "ambient_occlusion")
 DEFAULT_BACKGROUND = (0.02, 0.02, 0.025)
 
 
@@ -42,6 +43,7 @@ class Scene:
     path: Path | None = None
     environment: Environment | None = None
     warnings: tuple[str, ...] = ()
+    ambient_occlusion: AmbientOcclusion | None = None
 
     def environment_radiance(self, dirs) -> np.ndarray:
         """(R, 3) radiance arriving from unit world directions: the
@@ -169,6 +171,13 @@ def parse_scene(text: str, path=None) -> Scene:
                    for i, t in enumerate(_array_of_tables(data, "light", path)))
     if not lights:
         lights = _camera_lights(camera)
+    _check_shadowed(lights, path)
+    ambient_occlusion = None
+    if "ambient_occlusion" in data:
+        if not isinstance(data["ambient_occlusion"], dict):
+            raise InputError("must be a table ([ambient_occlusion])", file=path, key="ambient_occlusion")
+        ambient_occlusion = AmbientOcclusion.from_fields(Fields(data["ambient_occlusion"], file=path,
+                                                                where="ambient_occlusion"))
 
     context = _Context(materials)
     objects = []
@@ -178,7 +187,28 @@ def parse_scene(text: str, path=None) -> Scene:
         kind = f.string("type", choices=tuple(OBJECT_TYPES))
         f.where = f"{where} ({kind})"
         objects.append(OBJECT_TYPES[kind].from_fields(f, context))
-    return Scene(camera, tuple(objects), lights, background, None if path is None else Path(path), environment)
+    return Scene(camera, tuple(objects), lights, background, None if path is None else Path(path), environment,
+                 warnings=_shadow_warnings(lights, objects), ambient_occlusion=ambient_occlusion)
+
+
+def _shadow_warnings(lights, objects) -> tuple[str, ...]:
+    """What an exact light beyond its occluder limit does instead (gpuobjects/gl/shadows.py)."""
+    if not any(light.shadow == "exact" for light in lights) or not exact_fallback(objects):
+        return ()
+    count = len(exact_occluders(objects))
+    return tuple(f"light[{i}]: exact shadows test at most {MAX_EXACT_OCCLUDERS} analytic GPU Objects and the "
+                 f"scene has {count}; this light's shadows are cast by a map of every object"
+                 for i, light in enumerate(lights) if light.shadow == "exact")
+
+
+def _check_shadowed(lights, path) -> None:
+    """At most MAX_SHADOWED_LIGHTS lights cast shadows."""
+    count = 0
+    for i, light in enumerate(lights):
+        count += light.casts_shadows
+        if light.casts_shadows and count > MAX_SHADOWED_LIGHTS:
+            raise InputError(f"at most {MAX_SHADOWED_LIGHTS} lights cast shadows; this is the {count}th",
+                             file=path, where=f"light[{i}]", key="shadow")
 
 
 def _array_of_tables(data, key, path):

@@ -35,7 +35,7 @@ def _dot(a, b):
     return np.einsum("rk,rk->r", a, b)
 
 
-def blinn_phong(positions, normals, view_dirs, albedo, specular, shininess, lights):
+def blinn_phong(positions, normals, view_dirs, albedo, specular, shininess, lights, visibility=None):
     """Diffuse (with ambient) and specular Blinn-Phong terms.
 
     Parameters
@@ -46,6 +46,9 @@ def blinn_phong(positions, normals, view_dirs, albedo, specular, shininess, ligh
     albedo : (R, 3) float64
     specular, shininess : (R,) float64
     lights : sequence of :class:`gpuobjects.lighting.Light`
+    visibility : sequence (one per light) of (R,) float64 in [0, 1] or None: the share of
+        each point's light that arrives (shadows, :func:`gpuobjects.reference.light_visibility`);
+        None: all of it
 
     Returns
     -------
@@ -53,7 +56,7 @@ def blinn_phong(positions, normals, view_dirs, albedo, specular, shininess, ligh
     """
     diffuse = np.zeros_like(positions)
     spec_sum = np.zeros_like(positions)
-    for light in lights:
+    for i, light in enumerate(lights):
         radiance = light.radiance
         if light.type == "ambient":
             diffuse += albedo * radiance
@@ -69,6 +72,8 @@ def blinn_phong(positions, normals, view_dirs, albedo, specular, shininess, ligh
         n_dot_h = np.maximum(_dot(normals, half), 0.0)
         lit = n_dot_l > 0.0
         spec = np.where(lit, specular * n_dot_h ** shininess, 0.0)
+        if visibility is not None and visibility[i] is not None:
+            radiance = visibility[i][:, None] * radiance
         diffuse += albedo * np.maximum(n_dot_l, 0.0)[:, None] * radiance
         spec_sum += spec[:, None] * radiance
     return diffuse, spec_sum
@@ -170,7 +175,8 @@ def interior_exit(hits, points, dirs, ior, max_internal=MAX_INTERNAL):
     return d / norm, reflections
 
 
-def shade(positions, facing_normals, dirs, material, lights, environment, transmitted=None, entering=None):
+def shade(positions, facing_normals, dirs, material, lights, environment, transmitted=None, entering=None,
+          visibility=None):
     """The whole model of :mod:`gpuobjects.lighting` for surface points of one material.
 
     Parameters
@@ -184,11 +190,12 @@ def shade(positions, facing_normals, dirs, material, lights, environment, transm
         object (needed when the material refracts)
     entering : (R,) bool, the ray enters the object's inside here (the
         outward normal faces the eye); needed when the material refracts
+    visibility : per light, the share of it each point receives (see :func:`blinn_phong`)
     """
     r = len(positions)
     albedo = np.broadcast_to(np.asarray(material.color, dtype=np.float64), (r, 3))
     diffuse, specular = blinn_phong(positions, facing_normals, -dirs, albedo,
-                                    np.full(r, material.specular), np.full(r, material.shininess), lights)
+                                    np.full(r, material.specular), np.full(r, material.shininess), lights, visibility)
     color = diffuse
     cos = _dot(facing_normals, -dirs)
     if material.uses_environment:

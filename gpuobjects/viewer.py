@@ -201,8 +201,9 @@ class Viewer:
     def draw(self, overlay: bool = True) -> None:
         start = time.perf_counter()
         cam = self.camera
-        target = self.renderer.target(cam.width, cam.height)
-        self.renderer.draw(self._gpu(self.current), cam, target)
+        gpu = self._gpu(self.current)
+        target = self.renderer.target(cam.width, cam.height, self.renderer.needs_normals(gpu.scene))
+        self.renderer.draw(gpu, cam, target)
         image = to_srgb8(target.read(cam).color)
         if overlay:
             image = _with_text(image, self.readout())

@@ -19,7 +19,7 @@ pytestmark = pytest.mark.gl
 
 GOLDEN = Path(__file__).parent / "golden"
 FAILURES = Path(__file__).parent / "failures"
-SCENES = ["mixed_occlusion", "sphere_set", "gallery", "paper_fig5", "csg_classic", "paper_fig6a", "paper_fig6b",
+SCENES = ["mixed_occlusion", "shadows", "sphere_set", "gallery", "paper_fig5", "csg_classic", "paper_fig6a", "paper_fig6b",
           "stage.usda"]
 # 8-bit sRGB codes: llvmpipe and GPUs may round the last bit differently,
 # and edge pixels may flip; a broken renderer changes far more than this.

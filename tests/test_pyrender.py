@@ -294,3 +294,47 @@ def test_a_failed_or_forgotten_plugin_frees_its_context(renderer):
     after_leak = renderer.render(small)
     for frame in (after_failure, after_leak):
         assert np.array_equal(before.color, frame.color) and np.array_equal(before.depth, frame.depth)
+
+
+def test_gpu_objects_cast_into_and_receive_pyrenders_shadows(plugin):
+    """Under RenderFlags.SHADOWS_DIRECTIONAL and a light straight down: a GPU Object sphere
+    shadows pyrender's floor (dark exactly under its disk, off the maps' band), and a pyrender
+    mesh slab shadows a GPU Object box under it; without the flag neither shadow is there."""
+    from gpuobjects.camera import look_at
+    from gpuobjects.primitives import Box
+    import trimesh
+
+    floor = trimesh.Trimesh(np.array([[-3, 0, -3], [3, 0, -3], [3, 0, 3], [-3, 0, 3]], dtype=np.float64),
+                            [[0, 2, 1], [0, 3, 2]], process=False)
+    slab = trimesh.creation.box(extents=[0.8, 0.1, 0.8])
+    slab.apply_translation([1.2, 1.6, 0.0])
+    scene = pyrender.Scene(ambient_light=[0.15, 0.15, 0.15], bg_color=[0.0, 0.0, 0.0, 0.0])
+    grey = pyrender.MetallicRoughnessMaterial(baseColorFactor=[0.8, 0.8, 0.8, 1.0], metallicFactor=0.0,
+                                              roughnessFactor=1.0)
+    for mesh in (floor, slab):
+        scene.add(pyrender.Mesh.from_trimesh(mesh, material=grey, smooth=False))
+    eye = np.array([0.0, 4.0, 4.0])
+    scene.add(pyrender.PerspectiveCamera(yfov=np.radians(45.0), znear=0.5, zfar=30.0),
+              pose=np.linalg.inv(look_at(eye, [0.0, 0.0, 0.0], [0.0, 1.0, 0.0])))
+    down = np.linalg.inv(look_at([0.0, 5.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, -1.0]))
+    scene.add(pyrender.DirectionalLight(intensity=3.0), pose=down)
+    ball = SPHERE.__class__.make([-1.0, 1.0, 0.0], 0.5, SPHERE.material)
+    block = Box(np.array([1.2, 0.3, 0.0]), np.array([0.5, 0.3, 0.5]), material=SPHERE.material)
+    flags = pyrender.RenderFlags.SHADOWS_DIRECTIONAL
+    lit, depth = plugin.render(scene, [ball, block])
+    shaded, _ = plugin.render(scene, [ball, block], flags=flags)
+    camera = gpr.camera_from_pyrender(scene, W, H)
+    o, d = camera.world_rays()
+    p = o + (depth / (d @ camera.forward))[..., None] * d
+    on_floor = (np.abs(p[..., 1]) < 0.05) & (depth > 0)
+    r = np.hypot(p[..., 0] + 1.0, p[..., 2])
+    under = on_floor & (r < 0.5 - 0.12)
+    clear = on_floor & (r > 0.5 + 0.12) & (np.abs(p[..., 0] - 1.2) > 0.6)
+    brightness = shaded.astype(np.float64).sum(axis=-1)
+    before = lit.astype(np.float64).sum(axis=-1)
+    assert under.sum() > 20 and clear.sum() > 200
+    assert np.all(brightness[under] < 0.6 * before[under]), "the sphere casts no shadow on pyrender's floor"
+    assert np.abs(brightness[clear] - before[clear]).max() <= 3 * 3, "shadow where the sphere casts none"
+    top = (np.abs(p[..., 1] - 0.6) < 0.05) & (np.abs(p[..., 0] - 1.2) < 0.3) & (np.abs(p[..., 2]) < 0.3)
+    assert top.sum() > 10
+    assert np.all(brightness[top] < 0.6 * before[top]), "pyrender's slab casts no shadow on the GPU Object"

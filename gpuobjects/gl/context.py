@@ -87,6 +87,8 @@ class RawGL:
         self._enable = ctypes.CFUNCTYPE(None, u)(load("glEnable"))
         self._disable = ctypes.CFUNCTYPE(None, u)(load("glDisable"))
         self.has_sample_shading = ctx.version_code >= 400 or "GL_ARB_sample_shading" in ctx.extensions
+        self._copy_image_sub_data = ctypes.CFUNCTYPE(None, u, u, i, i, i, i, u, u, i, i, i, i, i, i, i)(
+            load("glCopyImageSubData")) if ctx.version_code >= 430 else None
         self._get_internalformat_iv = ctypes.CFUNCTYPE(None, u, u, u, i, ctypes.POINTER(i))(
             load("glGetInternalformativ")) if ctx.version_code >= 420 else None
 
@@ -100,6 +102,16 @@ class RawGL:
         self._bind_texture(GL_TEXTURE_2D, texture.glo)
         self._tex_image_2d(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT32F, w, h, 0, GL_DEPTH_COMPONENT, GL_FLOAT, None)
         self._bind_texture(GL_TEXTURE_2D, 0)
+
+    def copy_depth(self, source: moderngl.Texture, dest: moderngl.Texture, width: int, height: int,
+                   x: int = 0, y: int = 0) -> None:
+        """Copy ``width`` x ``height`` texels of depth texture ``source`` into ``dest`` at (x, y)
+        (glCopyImageSubData, GL 4.3: shadow maps, gpuobjects/gl/shadows.py)."""
+        if self._copy_image_sub_data is None:
+            raise RuntimeError("shadow maps need GL 4.3 (glCopyImageSubData); this context is "
+                               f"{self.ctx.version_code}")
+        self._copy_image_sub_data(source.glo, GL_TEXTURE_2D, 0, 0, 0, 0, dest.glo, GL_TEXTURE_2D, 0, x, y, 0,
+                                  width, height, 1)
 
     def make_depth_float32_multisample(self, texture: moderngl.Texture, samples: int) -> None:
         """Re-specify a moderngl multisampled depth texture (24-bit) as GL_DEPTH_COMPONENT32F."""

@@ -17,6 +17,8 @@ from .frame import Frame, RenderTarget
 from .passes import PASSES, EnvironmentPass, View
 from .samples import MASK, SHADE, MultisampleTarget, Sampling, check_samples
 from .shaders import ProgramCache, ShaderLibrary
+from .ambient import AmbientOcclusionPass
+from .shadows import Shadows
 from .sphere_pass import SpherePass, _size
 
 DEPTH_MODES = ("auto", "clip_control", "frag_depth")
@@ -43,13 +45,15 @@ class GpuScene:
         return sum(p.upload_bytes for p in self._all())
 
     def view(self, camera: Camera, *, normals: bool, mesh_writes_depth: bool, lights=None,
-             output_gamma: float | None = None, sampling=None) -> View:
+             output_gamma: float | None = None, sampling=None, shadows=None, depth_only: bool = False) -> View:
         """The per-frame state of this scene seen by ``camera`` (lit by the scene's
-        lights unless ``lights`` are given); ``sampling``: the multisampled colour pass's."""
+        lights unless ``lights`` are given); ``sampling``: the multisampled colour pass's;
+        ``shadows``: the frame's maps and defines (:mod:`gpuobjects.gl.shadows`)."""
         return View(camera, self.scene.lights if lights is None else lights, normals=normals,
                     mesh_writes_depth=mesh_writes_depth, background=self.scene.background,
                     environment=self.environment, output_gamma=output_gamma, fp64=self.fp64,
-                    precision=self.precision, sampling=sampling, scene=self.scene)
+                    precision=self.precision, sampling=sampling, scene=self.scene, shadows=shadows,
+                    depth_only=depth_only)
 
     def release(self) -> None:
         for p in self._all():
@@ -114,6 +118,8 @@ class Renderer:
         self._targets: dict[tuple, RenderTarget] = {}
         self._multisample: dict[tuple, MultisampleTarget] = {}
         self._resolve_vaos = VertexArrays(self.ctx)
+        self.shadows = Shadows(self)
+        self.ambient = AmbientOcclusionPass(self)
 
     @property
     def limits(self) -> Limits:
@@ -230,10 +236,14 @@ class Renderer:
         ``extra_defines`` go to the analytic primitives' programs (tests and
         measurements: ``OUTPUT_SPANS``); they draw one sample."""
         scene = gpu_scene.scene
-        view = gpu_scene.view(camera, normals=target.normals, mesh_writes_depth=self.depth_mode == "frag_depth")
+        shadows = self.shadows.frame(gpu_scene, camera)
+        view = gpu_scene.view(camera, normals=target.normals, mesh_writes_depth=self.depth_mode == "frag_depth",
+                              shadows=shadows)
         env = gpu_scene.environment
         if env is not None:
             env.bind()
+        if shadows is not None:
+            shadows.bind()
         self._begin(target, scene.background, camera)
         if scene.shows_environment:
             # Behind everything: no depth test, and the depth buffer stays cleared.
@@ -246,7 +256,14 @@ class Renderer:
             else:
                 p.draw(view)
         if camera.samples > 1 and not extra_defines:
-            self._draw_samples(gpu_scene, camera, target, plate)
+            self._draw_samples(gpu_scene, camera, target, plate, shadows)
+        if scene.ambient_occlusion is not None and not extra_defines:
+            self.ambient.draw(target, camera, view, scene.ambient_occlusion)
+
+    @staticmethod
+    def needs_normals(scene) -> bool:
+        """Whether frames of ``scene`` need the normals attachment (ambient occlusion reads it)."""
+        return scene.ambient_occlusion is not None
 
     def frame_bytes(self, camera: Camera, normals: bool = False) -> int:
         """Bytes of the frame's attachments at ``camera``'s size and samples (what
@@ -276,12 +293,14 @@ class Renderer:
             mode = SHADE if self.limits.sample_shading else MASK
         return Sampling(samples, tuple(self.raw.sample_position(i) for i in range(samples)), mode)
 
-    def _draw_samples(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, plate=None) -> None:
-        """The colour at ``camera.samples`` per pixel, box filtered into ``target``'s colour."""
+    def _draw_samples(self, gpu_scene: GpuScene, camera: Camera, target: RenderTarget, plate=None,
+                      shadows=None) -> None:
+        """The colour at ``camera.samples`` per pixel, box filtered into ``target``'s colour
+        (``shadows``: the frame's, rendered once for both)."""
         scene = gpu_scene.scene
         ms = self.multisample_target(camera.width, camera.height, camera.samples)
         view = gpu_scene.view(camera, normals=False, mesh_writes_depth=self.depth_mode == "frag_depth",
-                              sampling=ms.sampling)
+                              sampling=ms.sampling, shadows=shadows)
         ms.clear(scene.background, camera.depth_clear)
         self.ctx.viewport = (0, 0, *ms.size)
         self._state(camera)
@@ -320,7 +339,7 @@ class Renderer:
                 p.draw(view)
 
     def draw_over(self, gpu_scene: GpuScene, camera: Camera, framebuffer: moderngl.Framebuffer, *,
-                  lights=None, output_gamma: float | None = None) -> None:
+                  lights=None, output_gamma: float | None = None, shadows=None) -> None:
         """Draw every pass into ``framebuffer`` without clearing it.
 
         The framebuffer may be another renderer's (:mod:`gpuobjects.pyrender`):
@@ -331,7 +350,9 @@ class Renderer:
         of display values. A multisampled ``framebuffer`` (pyrender's) gets
         one ray per sample, each sample's own depth (:mod:`gpuobjects.gl.samples`).
         The GL state this changes is put back to GL's defaults (blend, scissor,
-        clip distance, sample mask off; depth test on, LESS).
+        clip distance, sample mask off; depth test on, LESS). ``shadows``: the frame's
+        (:class:`~gpuobjects.gl.shadows.FrameShadows`, the other renderer's maps: its lights'
+        shadows on the GPU Objects), bound here.
         """
         if camera.depth_mapping != "reversed" and self.depth_mode != "frag_depth":
             raise ValueError("drawing with another renderer's depth mapping needs depth_mode='frag_depth'")
@@ -342,7 +363,9 @@ class Renderer:
         samples = self.raw.framebuffer_samples()
         sampling = self.sampling_of_bound(samples) if samples > 1 else None
         view = gpu_scene.view(camera, normals=False, mesh_writes_depth=self.depth_mode == "frag_depth",
-                              lights=lights, output_gamma=output_gamma, sampling=sampling)
+                              lights=lights, output_gamma=output_gamma, sampling=sampling, shadows=shadows)
+        if shadows is not None:
+            shadows.bind()
         ctx.viewport = (0, 0, camera.width, camera.height)
         self._state(camera)
         try:
@@ -406,7 +429,7 @@ class Renderer:
         self.check_limits(scene, camera)
         gpu_scene = self.prepare(scene)
         try:
-            target = self.target(camera.width, camera.height, normals)
+            target = self.target(camera.width, camera.height, normals or self.needs_normals(scene))
             self.draw(gpu_scene, camera, target, plate)
             return target.read(camera)
         finally:
@@ -470,4 +493,6 @@ class Renderer:
             ms.release()
         self._multisample.clear()
         self._resolve_vaos.release()
+        self.shadows.release()
+        self.ambient.release()
         self.programs.release()

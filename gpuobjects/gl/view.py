@@ -35,7 +35,7 @@ class View:
     def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
                  background=(0.0, 0.0, 0.0), environment=None,
                  output_gamma: float | None = None, fp64: bool = False, precision: str = "auto",
-                 sampling=None, scene=None):
+                 sampling=None, scene=None, shadows=None, depth_only: bool = False):
         self.camera = camera
         self.scene = scene
         """The scene drawn (the twin's fallback casts from it: gpuobjects/gl/twin_pass.py)."""
@@ -79,6 +79,13 @@ class View:
             self.defines["ROUND_POINTS"] = None
             if sampling.mode == "shade":
                 self.defines["SAMPLES"] = sampling.count
+        self.shadows = shadows
+        """The frame's shadows (:class:`~gpuobjects.gl.shadows.FrameShadows`), or None."""
+        if shadows is not None:
+            self.defines.update(shadows.defines)
+        if depth_only:
+            # a light's shadow map: every pass writes its depth, shading skipped
+            self.defines["DEPTH_ONLY"] = None
         self.mesh_defines = dict(self.defines)
         if mesh_writes_depth:
             self.mesh_defines["MESH_WRITES_DEPTH"] = None
@@ -95,6 +102,8 @@ class View:
         if colors:
             self.uniforms["u_light_color"] = np.array(colors)
             self.uniforms["u_light_vector"] = np.array(vectors)
+        if shadows is not None:
+            self.uniforms.update(shadows.uniforms)
         # What environment lookups need: the image (bound to its unit by the
         # renderer each frame) or the background colour.
         if environment is not None:

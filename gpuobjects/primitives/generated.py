@@ -8,7 +8,13 @@ library under their include names (``gpuobjects.gl.shaders.ShaderLibrary``):
   the inverse, for the layout's round-trip test);
 * ``<generated/csg_leaves.glsl>``: ``CSG_FOR_EACH_TYPE(RUN)``, one loop per
   leaf kind of the registry (:data:`gpuobjects.primitives.kinds.CSG_KINDS`)
-  whose ``CSG_HAS_<TYPE>`` the program's prefix defines.
+  whose ``CSG_HAS_<TYPE>`` the program's prefix defines;
+* ``<generated/occluders.glsl>``: the same for exact shadows' occluders, every analytic
+  kind (``OCC_HAS_<TYPE>``, ``OCC_<TYPE>_BEGIN``/``_END``), with the kinds' chunks;
+* ``<generated/shadow_uniforms.glsl>`` and ``<generated/shadow_apply.glsl>``: the
+  uniforms and the visibility of each shadowed light ``k`` below
+  :data:`gpuobjects.lighting.MAX_SHADOWED_LIGHTS` whose ``SHADOW_<k>`` the prefix defines
+  (lighting/shadows.glsl, gpuobjects/gl/shadows.py).
 
 Nothing here is text replacement inside a shipped chunk: each is a whole
 chunk, and the assembler resolves its ``#ifdef`` s like any other's.
@@ -18,6 +24,7 @@ from __future__ import annotations
 
 import functools
 
+from ..lighting import MAX_SHADOWED_LIGHTS
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import constants_glsl
 
@@ -39,6 +46,59 @@ def csg_leaves_glsl() -> str:
     return "\n".join(lines) + "\n"
 
 
+def occluders_glsl() -> str:
+    lines = ["// Generated from PRIMITIVES (gpuobjects/primitives/kinds.py): do not edit.",
+             "// Exact shadows' occluders are ordered by kind: OCC_<TYPE>_BEGIN <= k < OCC_<TYPE>_END; one",
+             "// loop per kind present (gpuobjects/gl/shadows.py), as CSG's leaves (generated/csg_leaves.glsl).",
+             "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in PRIMITIVES)]
+    for kind in PRIMITIVES:
+        t, name = kind.TYPE.upper(), kind.LAYOUT.name
+        lines += [f"#ifdef OCC_HAS_{t}", f"#include <primitives/{name}.glsl>",
+                  f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, intersect_{name}, unpack_{name})",
+                  "#else", f"#define OCC_RUN_{t}(RUN)", "#endif"]
+    return "\n".join(lines) + "\n"
+
+
+def shadow_uniforms_glsl() -> str:
+    lines = [f"// Generated for MAX_SHADOWED_LIGHTS = {MAX_SHADOWED_LIGHTS} (gpuobjects/lighting.py): do not edit.",
+             "// SHADOW_<k> = the light's index among the lights of Lighting; SHADOW_MAP_<k>: it has a depth",
+             "// map (a cube's six faces in a 3 x 2 atlas under SHADOW_CUBE_<k>; another renderer's perspective",
+             "// map in OpenGL's depth mapping under SHADOW_PERSPECTIVE_<k>), gpuobjects/gl/shadows.py.",
+             "#include <generated/constants.glsl>",
+             "#ifdef SHADOW_CUBES", "uniform mat3 u_cube_rotation[6];", "#endif",
+             "#ifdef SHADOW_EXACT", "uniform vec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "#endif"]
+    for k in range(MAX_SHADOWED_LIGHTS):
+        lines += [f"#ifdef SHADOW_MAP_{k}", f"uniform sampler2D u_shadow_map_{k};",
+                  f"uniform mat4 u_shadow_from_view_{k};", f"uniform vec4 u_shadow_proj_{k};", "#endif"]
+    return "\n".join(lines) + "\n"
+
+
+def shadow_apply_glsl() -> str:
+    lines = [f"// Generated for MAX_SHADOWED_LIGHTS = {MAX_SHADOWED_LIGHTS} (gpuobjects/lighting.py): do not edit.",
+             "// Each shadowed light's share of its light at p (view space), n facing the eye."]
+    for k in range(MAX_SHADOWED_LIGHTS):
+        lines += [f"#ifdef SHADOW_{k}", f"float shadow_visibility_{k}(vec3 p, vec3 n, vec4 lv) {{",
+                  "    float v = 1.0;", f"#ifdef SHADOW_MAP_{k}", f"#ifdef SHADOW_CUBE_{k}",
+                  f"    v = cube_visibility(u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, p, n, lv);",
+                  "#else", f"#ifdef SHADOW_PERSPECTIVE_{k}",
+                  f"    v = spot_visibility(u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, p, n, lv);",
+                  "#else",
+                  f"    v = map_visibility(u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, p, n, lv);",
+                  "#endif", "#endif", "#endif", f"#ifdef SHADOW_EXACT_{k}", "    if (v > 0.0) v *= exact_visibility(p, n, lv);",
+                  "#endif", "    return v;", "}", "#endif"]
+    lines += ["", "void apply_shadows(inout Lighting lights, vec3 p, vec3 n) {"]
+    for k in range(MAX_SHADOWED_LIGHTS):
+        lines += [f"#ifdef SHADOW_{k}",
+                  f"    lights.color[SHADOW_{k}].rgb *= shadow_visibility_{k}(p, n, lights.vector[SHADOW_{k}]);",
+                  "#endif"]
+    lines += ["}"]
+    return "\n".join(lines) + "\n"
+
+
+GENERATED = {"generated/occluders.glsl": occluders_glsl, "generated/shadow_uniforms.glsl": shadow_uniforms_glsl,
+             "generated/shadow_apply.glsl": shadow_apply_glsl}
+
+
 @functools.cache
 def chunk(name: str) -> str | None:
     """The text of generated chunk ``name``, or None where no such chunk exists."""
@@ -46,6 +106,8 @@ def chunk(name: str) -> str | None:
         return constants_glsl()
     if name == "generated/csg_leaves.glsl":
         return csg_leaves_glsl()
+    if name in GENERATED:
+        return GENERATED[name]()
     if name.startswith("layout/") and name.endswith(".glsl"):
         layouts = {kind.LAYOUT.name: kind.LAYOUT for kind in PRIMITIVES}
         stem = name[len("layout/"):-len(".glsl")]
@@ -58,7 +120,7 @@ def chunk(name: str) -> str | None:
 
 def names() -> list[str]:
     """Every generated chunk's include name."""
-    return ["generated/constants.glsl", "generated/csg_leaves.glsl",
+    return ["generated/constants.glsl", "generated/csg_leaves.glsl", *GENERATED,
             *(f"layout/{kind.LAYOUT.name}.glsl" for kind in PRIMITIVES)]
 
 

@@ -10,7 +10,12 @@ void shade_material_and_write(Camera cam, Ray ray, Hit hit, Material m, vec3 tra
     vec3 p = ray.origin + hit.t * ray.dir;
     bool entering = dot(hit.normal, ray.dir) <= 0.0;
     vec3 facing = entering ? hit.normal : -hit.normal;
-    vec3 color = shade(Surface(p, facing, -ray.dir), m, scene_lighting(), entering, transmitted);
+#ifdef DEPTH_ONLY
+    // A light's shadow map (gpuobjects/gl/shadows.py): the depth alone matters.
+    vec3 color = vec3(0.0);
+#else
+    vec3 color = shade(Surface(p, facing, -ray.dir), m, lighting_at(p, facing), entering, transmitted);
+#endif
     write_outputs(color, hit.normal);
     gl_FragDepth = window_depth(cam, -p.z);
 }

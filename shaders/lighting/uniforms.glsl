@@ -38,3 +38,17 @@ Material object_material() {
 #endif
     return m;
 }
+
+#ifdef USE_SHADOWS
+#include <lighting/shadows.glsl>
+#endif
+
+// The lights as they reach point p (view space) of normal `facing` (turned to the eye):
+// under USE_SHADOWS each shadowed light scaled by its visibility there.
+Lighting lighting_at(vec3 p, vec3 facing) {
+    Lighting lights = scene_lighting();
+#ifdef USE_SHADOWS
+    apply_shadows(lights, p, facing);
+#endif
+    return lights;
+}

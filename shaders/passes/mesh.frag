@@ -23,7 +23,12 @@ void main() {
 #else
     vec3 transmitted = vec3(0.0);
 #endif
-    vec3 color = shade(Surface(v_position, facing, -ray.dir), m, scene_lighting(), gl_FrontFacing, transmitted);
+#ifdef DEPTH_ONLY
+    vec3 color = vec3(0.0);         // a light's shadow map: the depth alone matters
+#else
+    vec3 color = shade(Surface(v_position, facing, -ray.dir), m, lighting_at(v_position, facing), gl_FrontFacing,
+                       transmitted);
+#endif
     write_outputs(color, n);
 #ifdef MESH_WRITES_DEPTH
     // Fallback without glClipControl (and inside another renderer's frame):

@@ -1,0 +1,247 @@
+"""Shadows on the GPU (docs/shadows.md): per shadowed light, a depth map every pass renders
+into with the exact depth it writes into the frame, and exact shadow rays against the
+scene's analytic GPU Objects; what a frame's programs read of them (the ``SHADOW_*``
+defines, their uniforms, the maps bound to their units). Shaders: lighting/shadows.glsl
+and the chunks generated for it (gpuobjects/primitives/generated.py). Twin:
+:func:`gpuobjects.reference.light_visibility`.
+
+* A **directional** light's map is orthographic, fitted to the scene's bounds (everything
+  that can cast or receive), square, ``shadow_resolution`` texels a side.
+* A **point** light's map is a cube of six 90-degree faces (:data:`CUBE_FACES`), each
+  ``shadow_resolution`` a side, side by side in one 3 x 2 atlas texture.
+* ``shadow = "exact"``: the analytic kinds (:data:`gpuobjects.primitives.kinds.PRIMITIVES`,
+  the single sphere included) are tested by a shadow ray per shaded point, at most
+  :data:`gpuobjects.lighting.MAX_EXACT_OCCLUDERS` of them; meshes, CSG objects and sphere sets still cast
+  through a map of them alone. Beyond the limit the light falls back to a map of every
+  object, and the scene says so (:func:`gpuobjects.lighting.exact_fallback`).
+
+A frame without a shadowed light makes none of this: no define, no uniform, no texture.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..camera import Camera, look_at
+from ..lighting import exact_fallback
+from ..primitives.base import ViewTransform
+from ..primitives.kinds import PRIMITIVES
+from .shaders import gl_matrix
+
+UNIT0 = 8
+"""Light ``k``'s map is bound to texture unit ``UNIT0 + k`` (units below are the passes')."""
+
+CUBE_FACES = (((1.0, 0.0, 0.0), (0.0, -1.0, 0.0)), ((-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
+              ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), ((0.0, -1.0, 0.0), (0.0, 0.0, -1.0)),
+              ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)), ((0.0, 0.0, -1.0), (0.0, -1.0, 0.0)))
+"""A point light's faces (forward, up): +X, -X, +Y, -Y, +Z, -Z; face ``f`` is atlas tile
+(f % 3, f // 3). The shader picks the face by the major axis (lighting/shadows.glsl)."""
+
+
+def is_occluder(obj) -> bool:
+    """Whether exact shadow rays test ``obj`` itself (an analytic kind), not its map."""
+    return type(obj) in PRIMITIVES
+
+
+def scene_box(objects, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """The box holding every object (clipped to ``camera.far`` about its target where an
+    object is unbounded): what a directional map covers."""
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for obj in objects:
+        a, b = (np.asarray(v, dtype=np.float64) for v in obj.bounds())
+        lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+    reach = camera.far
+    lo = np.maximum(lo, camera.target - reach)
+    hi = np.minimum(hi, camera.target + reach)
+    if not np.all(hi >= lo):
+        lo = hi = np.asarray(camera.target, dtype=np.float64)
+    return lo, hi
+
+
+def _up_for(direction) -> np.ndarray:
+    axes = np.eye(3)
+    return axes[int(np.argmin(np.abs(axes @ np.asarray(direction))))]
+
+
+def directional_camera(light, lo, hi, resolution: int) -> Camera:
+    """The orthographic camera of a directional light's map over the box [lo, hi]."""
+    center = 0.5 * (lo + hi)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6 * max(1.0, float(np.abs(center).max())))
+    d = np.asarray(light.vector, dtype=np.float64)
+    near = 0.05 * radius
+    eye = center - d * (radius + 2.0 * near)
+    return Camera(eye=eye, target=center, up=_up_for(d), projection="orthographic",
+                  view_height=2.0 * radius * 1.01, near=near, far=2.0 * radius + 4.0 * near,
+                  resolution=(resolution, resolution))
+
+
+def cube_cameras(light, lo, hi, resolution: int) -> list[Camera]:
+    """The six 90-degree cameras of a point light's cube (:data:`CUBE_FACES`)."""
+    p = np.asarray(light.vector, dtype=np.float64)
+    center = 0.5 * (lo + hi)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
+    far = (float(np.linalg.norm(center - p)) + radius) * 1.01 + 1e-6
+    near = min(1e-3 * radius, 0.5 * far)
+    return [Camera(eye=p, target=p + np.asarray(f), up=np.asarray(u), fov_y=90.0, near=near, far=far,
+                   resolution=(resolution, resolution)) for f, u in CUBE_FACES]
+
+
+def depth_texture(ctx, raw, size):
+    texture = ctx.depth_texture(size)
+    raw.make_depth_float32(texture)
+    texture.compare_func = ""
+    texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    texture.repeat_x = texture.repeat_y = False
+    return texture
+
+
+class ShadowMap:
+    """One light's depth map texture (a cube's atlas), made once per size, and a framebuffer
+    of it alone (a directional light's map is drawn straight into it)."""
+
+    def __init__(self, ctx, raw, size):
+        self.size = size
+        self.texture = depth_texture(ctx, raw, size)
+        self.fbo = ctx.framebuffer(depth_attachment=self.texture)
+
+    def memory_bytes(self) -> int:
+        return self.size[0] * self.size[1] * 4
+
+    def release(self) -> None:
+        self.fbo.release()
+        self.texture.release()
+
+
+class FrameShadows:
+    """What a frame's programs read of its shadows: defines, uniforms, maps to bind."""
+
+    def __init__(self):
+        self.defines: dict = {}
+        self.uniforms: dict = {}
+        self.maps: list[tuple[int, ShadowMap]] = []
+        self.map_seconds = 0.0
+
+    def bind(self) -> None:
+        for unit, m in self.maps:
+            m.texture.use(unit)
+
+
+class Shadows:
+    """A renderer's shadow maps: rendered each frame before the frame itself."""
+
+    def __init__(self, renderer):
+        self.renderer = renderer
+        self._maps: dict[tuple, ShadowMap] = {}
+
+    def _map(self, k: int, size) -> ShadowMap:
+        key = (k, size)
+        m = self._maps.get(key)
+        if m is None:
+            r = self.renderer
+            m = self._maps[key] = ShadowMap(r.ctx, r.raw, size)
+        return m
+
+    def memory_bytes(self) -> int:
+        return sum(m.memory_bytes() for m in self._maps.values())
+
+    def frame(self, gpu_scene, camera: Camera, lights=None) -> FrameShadows | None:
+        """Render the maps of ``gpu_scene``'s shadowed lights for a frame seen by ``camera``;
+        None when no light casts shadows."""
+        scene = gpu_scene.scene
+        lights = scene.lights if lights is None else lights
+        shadowed = []
+        index = 0
+        for light in lights:
+            if light.type == "ambient":
+                continue
+            if light.casts_shadows:
+                shadowed.append((len(shadowed), index, light))
+            index += 1
+        if not shadowed:
+            return None
+        out = FrameShadows()
+        out.defines["USE_SHADOWS"] = None
+        view_from_world = camera.view_from_world()
+        world_from_view = np.linalg.inv(view_from_world)
+        lo, hi = scene_box(scene.objects, camera)
+        passes = gpu_scene.passes
+        fallback = exact_fallback(scene.objects)
+        occluders = [p.obj for p in passes if is_occluder(p.obj)]
+        for k, index, light in shadowed:
+            out.defines[f"SHADOW_{k}"] = index
+            exact = light.shadow == "exact" and not fallback
+            casters = [p for p in passes if not (exact and is_occluder(p.obj))]
+            if exact and occluders:
+                out.defines[f"SHADOW_EXACT_{k}"] = None
+                out.defines["SHADOW_EXACT"] = None
+            if not casters:
+                continue
+            out.defines[f"SHADOW_MAP_{k}"] = None
+            R = light.shadow_resolution
+            if light.type == "directional":
+                cam = directional_camera(light, lo, hi, R)
+                m = self._map(k, (R, R))
+                self._render(gpu_scene, casters, cam, m, (0, 0))
+                hx, hy = cam.half_extent
+                out.uniforms[f"u_shadow_from_view_{k}"] = gl_matrix(cam.view_from_world() @ world_from_view)
+                out.uniforms[f"u_shadow_proj_{k}"] = (float(hx), float(hy), float(cam.near), float(cam.far))
+            else:
+                cams = cube_cameras(light, lo, hi, R)
+                m = self._map(k, (3 * R, 2 * R))
+                for f, cam in enumerate(cams):
+                    self._render(gpu_scene, casters, cam, m, ((f % 3) * R, (f // 3) * R))
+                out.defines[f"SHADOW_CUBE_{k}"] = None
+                out.defines["SHADOW_CUBES"] = None
+                from_light = np.eye(4)
+                from_light[:3, 3] = -np.asarray(light.vector, dtype=np.float64)
+                out.uniforms[f"u_shadow_from_view_{k}"] = gl_matrix(from_light @ world_from_view)
+                out.uniforms[f"u_shadow_proj_{k}"] = (1.0, 1.0, float(cams[0].near), float(cams[0].far))
+                out.uniforms["u_cube_rotation"] = np.concatenate(
+                    [gl_matrix(look_at(np.zeros(3), np.asarray(f), np.asarray(u))[:3, :3]).ravel()
+                     for f, u in CUBE_FACES])
+            out.uniforms[f"u_shadow_map_{k}"] = UNIT0 + k
+            out.maps.append((UNIT0 + k, m))
+        if "SHADOW_EXACT" in out.defines:
+            ordered = sorted(occluders, key=lambda o: PRIMITIVES.index(type(o)))
+            transform = ViewTransform(view_from_world)
+            out.defines["OCC_COUNT"] = len(ordered)
+            start = 0
+            for kind in PRIMITIVES:
+                n = sum(1 for o in ordered if type(o) is kind)
+                if n:
+                    t = kind.TYPE.upper()
+                    out.defines[f"OCC_HAS_{t}"] = None
+                    out.defines[f"OCC_{t}_BEGIN"] = start
+                    out.defines[f"OCC_{t}_END"] = start + n
+                    start += n
+            out.uniforms["u_occluders"] = np.concatenate([o.gpu_params(transform) for o in ordered]).astype(
+                np.float64)
+        return out
+
+    def _face(self, size) -> ShadowMap:
+        """The depth-only framebuffer a cube's faces are drawn into, one at a time."""
+        return self._map(-1, size)
+
+    def _render(self, gpu_scene, casters, cam: Camera, shadow_map: ShadowMap, offset) -> None:
+        """Draw ``casters`` seen by ``cam``, depth only (``DEPTH_ONLY``: no shading), into
+        ``shadow_map``: straight in when it is the camera's size, else into a face copied in
+        at ``offset``."""
+        r = self.renderer
+        direct = shadow_map.size == cam.resolution
+        into = shadow_map if direct else self._face(cam.resolution)
+        view = gpu_scene.view(cam, normals=False, mesh_writes_depth=r.depth_mode == "frag_depth", lights=(),
+                              depth_only=True)
+        into.fbo.use()
+        into.fbo.clear(depth=cam.depth_clear)
+        r.ctx.viewport = (0, 0, *cam.resolution)
+        r._state(cam)
+        for p in casters:
+            p.draw(view)
+        if not direct:
+            r.raw.copy_depth(into.texture, shadow_map.texture, cam.width, cam.height, *offset)
+
+    def release(self) -> None:
+        for m in self._maps.values():
+            m.release()
+        self._maps.clear()

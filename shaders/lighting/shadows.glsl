@@ -1,0 +1,142 @@
+// Shadows (docs/shadows.md): each shadowed light's share of its light at a shaded point,
+// by its depth map (SHADOW_MAP_<k>: every pass rendered from the light with the depth it
+// writes into the frame, gpuobjects/gl/shadows.py) and by analytic shadow rays against the
+// scene's GPU Objects (SHADOW_EXACT_<k>). Twin: gpuobjects/reference.py:light_visibility.
+// Included only under USE_SHADOWS: a frame without shadows compiles none of this.
+#include <lighting/blinn_phong.glsl>
+#include <common/uniforms.glsl>
+
+// A shadow ray starts this far along, times 1 + the point's distance from the eye
+// (= SHADOW_RAY_START in gpuobjects/reference.py).
+const float SHADOW_RAY_START = 1.0e-4;
+// The receiver's point is moved this many map texels along its normal before the lookup
+// (normal offset), and compared with a bias of (1 + tan of the light's angle) texels
+// (slope-scaled, at most SHADOW_MAX_SLOPE): no acne, and the shadow stays attached.
+const float SHADOW_NORMAL_OFFSET = 1.0;
+const float SHADOW_MAX_SLOPE = 8.0;
+
+float shadow_slope_bias(float texel, float cos_t) {
+    float c = clamp(cos_t, 0.05, 1.0);
+    return texel * (1.0 + min(sqrt(1.0 - c * c) / c, SHADOW_MAX_SLOPE));
+}
+
+// How a map stores the light's view depth d: forward orthographic z = (d - near) / (far - near)
+// (a directional light's), reversed perspective z = near / d (a cube's faces), or OpenGL's
+// perspective z = far / (far - near) (1 - near / d) (another renderer's spot light map:
+// gpuobjects/pyrender.py); proj.z, proj.w: near, far.
+const int SHADOW_ORTHO = 0;
+const int SHADOW_REVERSED = 1;
+const int SHADOW_OPENGL = 2;
+
+float shadow_depth(sampler2D map, ivec2 q, vec4 proj, int mapping) {
+    float z = texelFetch(map, q, 0).r;
+    if (mapping == SHADOW_REVERSED) return z > 0.0 ? proj.z / z : 3.0e38;
+    if (mapping == SHADOW_OPENGL) return z < 1.0 ? proj.z / (1.0 - z * (proj.w - proj.z) / proj.w) : 3.0e38;
+    return proj.z + z * (proj.w - proj.z);
+}
+
+// Percentage-closer filtering: the share of the 3 x 3 texels about st (texel units within the
+// tile at lo of side size) whose surface lies beyond d - bias.
+float shadow_pcf(sampler2D map, ivec2 lo, ivec2 size, vec2 st, float d, float bias, vec4 proj, int mapping) {
+    ivec2 c = ivec2(floor(st));
+    float lit = 0.0;
+    for (int j = -1; j <= 1; ++j) {
+        for (int i = -1; i <= 1; ++i) {
+            ivec2 q = clamp(c + ivec2(i, j), ivec2(0), size - 1);
+            lit += d - bias <= shadow_depth(map, lo + q, proj, mapping) ? 1.0 : 0.0;
+        }
+    }
+    return lit / 9.0;
+}
+
+vec3 shadow_to_light(vec3 p, vec4 lv) {
+    return lv.w == 0.0 ? lv.xyz : normalize(lv.xyz - p);
+}
+
+// A directional light's orthographic map: from_view takes this view's points to the light's
+// view space; proj = (half width, half height, near, far).
+float map_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, vec4 lv) {
+    float cos_t = dot(n, shadow_to_light(p, lv));
+    if (cos_t <= 0.0) return 1.0;           // facing away: unlit by Blinn-Phong already
+    ivec2 size = textureSize(map, 0);
+    float texel = 2.0 * proj.x / float(size.x);
+    vec3 q = (from_view * vec4(p + n * (SHADOW_NORMAL_OFFSET * texel), 1.0)).xyz;
+    vec2 uv = 0.5 * q.xy / proj.xy + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
+    return shadow_pcf(map, ivec2(0), size, uv * vec2(size), -q.z, shadow_slope_bias(texel, cos_t), proj,
+                      SHADOW_ORTHO);
+}
+
+// Another renderer's perspective map of a spot light in OpenGL's depth mapping (pyrender's,
+// gpuobjects/pyrender.py): proj = (tan of the half angles, near, far).
+float spot_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, vec4 lv) {
+    float cos_t = dot(n, shadow_to_light(p, lv));
+    if (cos_t <= 0.0) return 1.0;
+    ivec2 size = textureSize(map, 0);
+    float d0 = -(from_view * vec4(p, 1.0)).z;
+    if (d0 <= proj.z) return 1.0;
+    float texel = 2.0 * proj.x * d0 / float(size.x);
+    vec3 q = (from_view * vec4(p + n * (SHADOW_NORMAL_OFFSET * texel), 1.0)).xyz;
+    vec2 uv = 0.5 * q.xy / (-q.z * proj.xy) + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
+    return shadow_pcf(map, ivec2(0), size, uv * vec2(size), -q.z, shadow_slope_bias(texel, cos_t), proj,
+                      SHADOW_OPENGL);
+}
+
+#ifdef SHADOW_CUBES
+// The faces' rotations, light-centred world axes to each face's view (+X, -X, +Y, -Y, +Z, -Z:
+// gpuobjects/gl/shadows.py CUBE_FACES), and their tiles in the map's 3 x 2 atlas.
+// (u_cube_rotation[6], declared in generated/shadow_uniforms.glsl)
+
+// A point light's cube: from_view takes this view's points to world axes about the light;
+// proj = (1, 1, near, far) of the faces' 90-degree perspective.
+float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, vec4 lv) {
+    float cos_t = dot(n, shadow_to_light(p, lv));
+    if (cos_t <= 0.0) return 1.0;
+    int side = textureSize(map, 0).y / 2;
+    vec3 w = (from_view * vec4(p, 1.0)).xyz;
+    vec3 a = abs(w);
+    float texel = 2.0 * max(a.x, max(a.y, a.z)) / float(side);
+    w = (from_view * vec4(p + n * (SHADOW_NORMAL_OFFSET * texel), 1.0)).xyz;
+    a = abs(w);
+    int f = a.x >= a.y && a.x >= a.z ? (w.x > 0.0 ? 0 : 1) : a.y >= a.z ? (w.y > 0.0 ? 2 : 3) : (w.z > 0.0 ? 4 : 5);
+    vec3 v = u_cube_rotation[f] * w;
+    float d = -v.z;
+    vec2 uv = clamp(0.5 * v.xy / d + 0.5, 0.0, 1.0);
+    return shadow_pcf(map, ivec2(f % 3, f / 3) * side, ivec2(side), uv * float(side), d,
+                      shadow_slope_bias(texel, cos_t), proj, SHADOW_REVERSED);
+}
+#endif
+
+#ifdef SHADOW_EXACT
+// The scene's analytic GPU Objects: u_occluders, PRIM_VEC4S vec4 each in view space, ordered
+// by kind (generated/shadow_uniforms.glsl).
+#include <common/primitive.glsl>
+#include <generated/occluders.glsl>
+
+#define OCC_TEST(BEGIN, END, INTERSECT, UNPACK) \
+    for (int k = BEGIN; k < END; ++k) { \
+        real4 q[PRIM_VEC4S]; \
+        for (int i = 0; i < PRIM_VEC4S; ++i) q[i] = real4(u_occluders[k * PRIM_VEC4S + i]); \
+        RHit h; \
+        if (INTERSECT(r, UNPACK(q), range, h)) return 0.0; \
+    }
+
+// 0 where the segment from p towards the light meets an occluder, else 1: the exact shadow.
+float exact_visibility(vec3 p, vec3 n, vec4 lv) {
+    vec3 dir = lv.xyz;
+    float t_max = 3.0e38;
+    if (lv.w != 0.0) {
+        vec3 to = lv.xyz - p;
+        t_max = length(to);
+        dir = to / t_max;
+    }
+    if (dot(n, dir) <= 0.0) return 1.0;     // facing away: unlit by Blinn-Phong already
+    RRay r = RRay(real3(p), real3(dir));
+    real2 range = real2(SHADOW_RAY_START * (1.0 + length(p)), t_max);
+    OCC_FOR_EACH_TYPE(OCC_TEST)
+    return 1.0;
+}
+#endif
+
+#include <generated/shadow_apply.glsl>

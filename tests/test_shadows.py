@@ -1,0 +1,378 @@
+"""Shadows (docs/shadows.md): the scene keys, the twin's shadow rays against the analytic
+shadow, and GL's maps and exact shadow rays against the twin per pixel."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.ndimage import binary_dilation
+
+from gpuobjects import Camera, Material, SphereSet
+from gpuobjects.gl.renderer import Renderer
+from gpuobjects.gl.shadows import directional_camera, scene_box
+from gpuobjects.lighting import MAX_EXACT_OCCLUDERS, AmbientOcclusion, Light
+from gpuobjects.reference import ambient_occlusion, render_reference, trace, visibility_frame
+from gpuobjects.scene import Scene, parse_scene
+
+from support.catalogue import CLOSED, make
+from support.frames import interior
+from support.scenes import CAMERA, GREY, box_mesh, error_of, plane_mesh, sphere
+from support.tolerances import COLOR_TOL
+
+AMBIENT = 0.2
+RADIUS = 0.5
+HEIGHT = 1.0
+
+
+def down(shadow, resolution=512):
+    return (Light("ambient", intensity=AMBIENT),
+            Light("directional", vector=(0.0, -1.0, 0.0), shadow=shadow, shadow_resolution=resolution))
+
+
+def grounded(shadow, camera=None, resolution=512, *objects):
+    """A sphere of radius 0.5 centred 1 above a mesh floor, lit straight down."""
+    camera = camera or Camera(eye=[0.0, 3.0, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(96, 72))
+    return Scene(camera, (plane_mesh(2.0), sphere([0.0, HEIGHT, 0.0], RADIUS), *objects), down(shadow, resolution))
+
+
+def floor_points(sc):
+    """(H, W, 3) world points the pixels see and (H, W) whether it is the floor (object 1)."""
+    t, k, _, _, o, d, _ = trace(sc)
+    p = (o + t[:, None] * d).reshape(sc.camera.height, sc.camera.width, 3)
+    return p, (k == 0).reshape(sc.camera.height, sc.camera.width)
+
+
+def under_disk(points):
+    return np.hypot(points[..., 0], points[..., 2]) < RADIUS
+
+
+def band(mask, pixels):
+    """Pixels within ``pixels`` of an edge of ``mask``."""
+    edge = mask ^ binary_dilation(mask) | mask ^ ~binary_dilation(~mask)
+    return binary_dilation(edge, iterations=max(1, int(np.ceil(pixels))))
+
+
+# -- scene keys ---------------------------------------------------------------------
+
+def test_light_shadow_keys_parse():
+    sc = parse_scene(CAMERA + """
+[[light]]
+type = "point"
+position = [1.0, 2.0, 3.0]
+shadow = "map"
+shadow_resolution = 256
+[[light]]
+type = "directional"
+direction = [0.0, -1.0, 0.0]
+shadow = "exact"
+""")
+    assert [(l.shadow, l.shadow_resolution) for l in sc.lights] == [("map", 256), ("exact", 2048)]
+
+
+@pytest.mark.parametrize("light, key, words", [
+    ('type = "ambient"\nshadow = "map"', "shadow", "ambient light"),
+    ('type = "directional"\ndirection = [0, -1, 0]\nshadow_resolution = 512', "shadow_resolution", "applies to"),
+    ('type = "directional"\ndirection = [0, -1, 0]\nshadow = "soft"', "shadow", "soft"),
+    ('type = "directional"\ndirection = [0, -1, 0]\nshadow = "map"\nshadow_resolution = 4', "shadow_resolution",
+     "16"),
+])
+def test_bad_shadow_keys_name_the_light_and_key(light, key, words):
+    exc = error_of(CAMERA + "[[light]]\n" + light + "\n")
+    assert exc.key == key and "light[0]" in str(exc) and words in str(exc)
+
+
+def test_more_than_eight_shadowed_lights_refused():
+    lights = "".join(f'[[light]]\ntype = "point"\nposition = [{i}.0, 3.0, 0.0]\nshadow = "map"\n' for i in range(9))
+    exc = error_of(CAMERA + lights)
+    assert exc.key == "shadow" and "light[8]" in str(exc)
+
+
+# -- the twin -------------------------------------------------------------------------
+
+def test_twin_shadow_is_the_disk_under_the_sphere():
+    """Lit straight down, the floor's shadowed points are exactly those under the sphere's disk,
+    and they receive the ambient light alone."""
+    sc = grounded("exact")
+    points, floor = floor_points(sc)
+    vis = visibility_frame(sc, light=1)
+    assert floor.sum() > 2000 and under_disk(points)[floor].sum() > 100
+    assert np.array_equal(vis[floor] == 0.0, under_disk(points)[floor])
+    ref = render_reference(sc)
+    shadowed = floor & under_disk(points)
+    np.testing.assert_allclose(ref.color[shadowed, :3], np.broadcast_to(np.asarray(GREY.color) * AMBIENT, (shadowed.sum(), 3)),
+                               rtol=0, atol=1e-12)
+    unshadowed = render_reference(Scene(sc.camera, sc.objects, down("none")))
+    assert np.array_equal(unshadowed.color[floor & ~under_disk(points)], ref.color[floor & ~under_disk(points)])
+
+
+# -- GL against the twin ---------------------------------------------------------------
+
+def shadowed_in(frame, floor):
+    """Floor pixels the GL frame shades darker than halfway between ambient and lit."""
+    lit = np.asarray(GREY.color) * (AMBIENT + 1.0)
+    return floor & (frame.color[..., 1] < 0.5 * (lit[1] + GREY.color[1] * AMBIENT))
+
+
+@pytest.mark.parametrize("shadow", ["exact", "map"])
+def test_floor_shadow_against_the_disk(renderer, shadow):
+    """The floor's shadowed pixels: those under the disk, off a 1-px band (exact) or the
+    map's filter footprint (3 texels each side: the 3 x 3 filter, the normal offset)."""
+    sc = grounded(shadow)
+    frame = renderer.render(sc)
+    points, floor = floor_points(sc)
+    expected = floor & under_disk(points)
+    if shadow == "exact":
+        skip = band(expected, 1)
+    else:
+        cam = directional_camera(sc.lights[1], *scene_box(sc.objects, sc.camera), 512)
+        texel = cam.view_height / 512
+        r = np.hypot(points[..., 0], points[..., 2])
+        skip = np.abs(r - RADIUS) < 3.0 * texel
+    got = shadowed_in(frame, floor)
+    wrong = (got != expected) & floor & ~skip
+    assert not wrong.any(), f"{wrong.sum()} floor pixels shadowed wrongly, e.g. {np.argwhere(wrong)[:4].tolist()}"
+    inside = expected & ~binary_dilation(~expected, iterations=2)
+    assert inside.sum() > 50
+    np.testing.assert_allclose(frame.color[inside, :3], np.broadcast_to(np.asarray(GREY.color) * AMBIENT, (inside.sum(), 3)),
+                               atol=COLOR_TOL)
+
+
+def compare_shadowed(renderer, sc, light=1, band_px=1.0, min_shadowed=30):
+    """GL colour equals the twin's off the objects' edges and off ``band_px`` of the twin's
+    shadow edges; returns the number of compared shadowed pixels."""
+    frame = renderer.render(sc)
+    ref = render_reference(sc)
+    vis = visibility_frame(sc, light=light)
+    shadow = np.nan_to_num(vis, nan=1.0) < 0.5
+    compared = interior(ref.object_id, 1) & (ref.object_id > 0) & ~band(shadow, band_px)
+    err = np.abs(frame.color[..., :3] - ref.color[..., :3]).max(axis=-1)
+    assert err[compared].max() <= COLOR_TOL, (
+        f"colour off by {err[compared].max() * 255:.1f}/255 at {np.argwhere(compared & (err > COLOR_TOL))[:4].tolist()}")
+    assert (compared & shadow).sum() >= min_shadowed, f"only {(compared & shadow).sum()} shadowed pixels compared"
+    return frame, ref
+
+
+def texels_in_pixels(sc, light=1):
+    """The map's texel over the frame's pixel at the scene's target: the map's band in pixels."""
+    cam = directional_camera(sc.lights[light], *scene_box(sc.objects, sc.camera), sc.lights[light].shadow_resolution)
+    texel = cam.view_height / cam.width
+    pixel = 2.0 * np.linalg.norm(sc.camera.eye - sc.camera.target) * sc.camera.half_extent[1] / sc.camera.height
+    return 3.0 * texel / pixel + 1.0
+
+
+@pytest.mark.parametrize("label", [*CLOSED, "circle"])
+@pytest.mark.parametrize("shadow", ["exact", "map"])
+def test_every_kind_casts_onto_the_floor(renderer, label, shadow):
+    rng = np.random.default_rng(abs(hash(label)) % 2**32)
+    caster = make(label, rng, scale=0.8, offset=(0.0, 1.3, 0.0))
+    light = Light("directional", vector=tuple(np.array([0.3, -1.0, 0.2]) / np.linalg.norm([0.3, -1.0, 0.2])),
+                  shadow=shadow, shadow_resolution=1024)
+    cam = Camera(eye=[0.0, 5.0, 2.5], target=[0.0, 0.0, 0.0], fov_y=50.0, resolution=(96, 72))
+    sc = Scene(cam, (plane_mesh(2.5), caster), (Light("ambient", intensity=AMBIENT), light))
+    compare_shadowed(renderer, sc, band_px=1.0 if shadow == "exact" else texels_in_pixels(sc), min_shadowed=5)
+
+
+@pytest.mark.parametrize("shadow", ["exact", "map"])
+def test_objects_shadow_each_other(renderer, shadow):
+    """A GPU Object shadowing another (the sphere on a box), a mesh shadowing a GPU Object
+    (a mesh slab over a second sphere): every receiver against the twin."""
+    rng = np.random.default_rng(5)
+    box = make("box", rng, scale=0.5, offset=(-0.6, 0.3, 0.0))
+    slab = box_mesh([0.8, 1.6, 0.0], [0.8, 0.1, 0.8])
+    cam = Camera(eye=[0.0, 3.0, 4.5], target=[0.0, 0.5, 0.0], fov_y=45.0, resolution=(96, 72))
+    lights = (Light("ambient", intensity=AMBIENT),
+              Light("directional", vector=(0.0, -1.0, 0.0), shadow=shadow, shadow_resolution=1024))
+    sc = Scene(cam, (plane_mesh(2.5), box, sphere([-0.6, 1.4, 0.0], 0.3), sphere([0.8, 0.6, 0.0], 0.3), slab), lights)
+    frame, ref = compare_shadowed(renderer, sc, band_px=1.0 if shadow == "exact" else texels_in_pixels(sc),
+                                  min_shadowed=15)
+    vis = visibility_frame(sc, light=1)
+    for receiver in (2, 4):     # the box under the first sphere, the second sphere under the slab
+        assert np.sum((ref.object_id == receiver) & (vis == 0.0)) > 5
+
+
+@pytest.mark.parametrize("shadow", ["exact", "map"])
+def test_csg_hole_lets_light_through(renderer, shadow):
+    """A plate with a hole (CSG difference) over the floor: light through the hole, the
+    plate's shadow about it (the CSG casts through the map in both modes)."""
+    sc = parse_scene("""
+[camera]
+eye = [0.0, 3.0, 3.5]
+target = [0.0, 0.0, 0.0]
+fov_y = 45.0
+resolution = [96, 72]
+[[light]]
+type = "ambient"
+intensity = 0.2
+[[light]]
+type = "directional"
+direction = [0.0, -1.0, 0.0]
+shadow = "%s"
+shadow_resolution = 1024
+[[object]]
+type = "box"
+center = [0.0, -0.05, 0.0]
+half_extents = [2.0, 0.05, 2.0]
+[[object]]
+type = "csg"
+tree = "difference(plate, hole)"
+[object.shapes.plate]
+type = "box"
+center = [0.0, 1.0, 0.0]
+half_extents = [0.8, 0.05, 0.8]
+[object.shapes.hole]
+type = "cylinder"
+start = [0.0, 0.8, 0.0]
+end = [0.0, 1.2, 0.0]
+radius = 0.4
+""" % shadow)
+    compare_shadowed(renderer, sc, band_px=texels_in_pixels(sc))
+    vis = visibility_frame(sc, light=1)
+    points, floor = floor_points(sc)
+    r = np.hypot(points[..., 0], points[..., 2])
+    assert np.all(vis[floor & (r < 0.35)] == 1.0) and np.all(vis[floor & (r > 0.45) & (np.abs(points[..., 0]) < 0.75)
+                                                                   & (np.abs(points[..., 2]) < 0.75)] == 0.0)
+
+
+def test_sphere_sets_cast_the_same_shadow_by_every_path(renderer):
+    centers = np.array([[x, 1.0, z] for x in (-0.8, 0.0, 0.8) for z in (-0.8, 0.0, 0.8)])
+    spheres = SphereSet(centers, np.full(len(centers), 0.3), Material("red", (0.9, 0.2, 0.15), 0.5, 40.0))
+    cam = Camera(eye=[0.0, 5.0, 2.0], target=[0.0, 0.0, 0.0], fov_y=50.0, resolution=(128, 96))
+    sc = Scene(cam, (plane_mesh(2.0), spheres), down("map", 1024))
+    frames = {}
+    for path in ("quads", "points", "splat"):
+        r = Renderer(renderer.ctx, sphere_path=path)
+        try:
+            frames[path], _ = compare_shadowed(r, sc, band_px=texels_in_pixels(sc), min_shadowed=10)
+        finally:
+            r.release()
+    assert np.abs(frames["quads"].color - frames["splat"].color).max() <= 1.0 / 255
+    assert np.abs(frames["quads"].color - frames["points"].color).max() <= 1.0 / 255
+
+
+def test_point_light_cube(renderer):
+    """A point light above the sphere: its shadow on the floor is the disk's central projection."""
+    for shadow in ("exact", "map"):
+        lights = (Light("ambient", intensity=AMBIENT),
+                  Light("point", vector=(0.1, 2.5, 0.2), shadow=shadow, shadow_resolution=512))
+        sc = grounded(shadow)
+        sc = Scene(sc.camera, sc.objects, lights)
+        compare_shadowed(renderer, sc, band_px=1.0 if shadow == "exact" else 4.0)
+
+
+def test_exact_shadow_edge_at_a_thousandfold_zoom(renderer):
+    """Zoomed 1000x onto the shadow's edge, the exact shadow's edge is the disk's, off 1 px."""
+    edge = np.array([RADIUS, 0.0, 0.0])
+    base = Camera(eye=[0.0, 3.0, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(64, 64))
+    cam = Camera(eye=edge + (base.eye - base.target), target=edge, fov_y=40.0 / 1000.0, near=0.1,
+                 resolution=(64, 64))
+    sc = grounded("exact", cam)
+    frame = renderer.render(sc)
+    points, floor = floor_points(sc)
+    expected = floor & under_disk(points)
+    assert 0.2 < expected.mean() < 0.8
+    wrong = (shadowed_in(frame, floor) != expected) & ~band(expected, 1)
+    assert not wrong.any(), f"{wrong.sum()} pixels off the disk's edge at 1000x"
+
+
+def test_multisampled_frame_keeps_the_shadow(renderer):
+    sc = grounded("exact")
+    one = renderer.render(sc)
+    four = renderer.render(Scene(sc.camera.with_samples(4), sc.objects, sc.lights))
+    points, floor = floor_points(sc)
+    inside = floor & under_disk(points)
+    inside &= ~binary_dilation(~inside, iterations=2)
+    np.testing.assert_allclose(four.color[inside, :3], one.color[inside, :3], atol=COLOR_TOL)
+
+
+def test_no_shadow_no_shadow_code(renderer):
+    """A frame without a shadowed light builds programs without any shadow code."""
+    fresh = Renderer(renderer.ctx)
+    try:
+        fresh.render(grounded("none"))
+        sources = [p.source for p in fresh.programs]
+        assert sources and not any("apply_shadows" in s or "u_shadow" in s for s in sources)
+        fresh.render(grounded("exact"))
+        assert any("apply_shadows" in p.source for p in fresh.programs)
+    finally:
+        fresh.release()
+
+
+def test_exact_occluder_limit_falls_back_with_a_warning():
+    many = "".join(f'[[object]]\ntype = "sphere"\ncenter = [{i * 0.1}, 0.0, 0.0]\nradius = 0.01\n'
+                   for i in range(MAX_EXACT_OCCLUDERS + 1))
+    sc = parse_scene(CAMERA + '[[light]]\ntype = "directional"\ndirection = [0, -1, 0]\nshadow = "exact"\n' + many)
+    assert any("light[0]" in w and "map" in w for w in sc.warnings)
+
+
+# -- ambient occlusion -------------------------------------------------------------------
+
+def occlusion_of(renderer, sc, ao):
+    """The darkening SSAO gives each pixel: 1 - colour with it / colour without (intensity 1)."""
+    plain = renderer.render(sc).color[..., :3].mean(axis=-1)
+    dark = renderer.render(Scene(sc.camera, sc.objects, sc.lights, ambient_occlusion=ao)).color[..., :3].mean(axis=-1)
+    return np.where(plain > 0, 1.0 - dark / np.maximum(plain, 1e-12), 0.0)
+
+
+AO_CAMERA = Camera(eye=[0.0, 2.0, 3.0], target=[0.0, 0.3, 0.0], fov_y=40.0, resolution=(96, 72))
+AO_LIGHTS = (Light("ambient", intensity=1.0),)
+
+
+def test_ssao_leaves_a_flat_floor_alone(renderer):
+    ao = AmbientOcclusion(radius=0.5, samples=32, intensity=1.0)
+    occ = occlusion_of(renderer, Scene(AO_CAMERA, (plane_mesh(2.0),), AO_LIGHTS), ao)
+    assert np.abs(occ).max() <= 1.0 / 255
+
+
+def test_ssao_against_the_ray_traced_twin(renderer):
+    """A sphere resting on a mesh floor: the screen-space occlusion of every pixel against the
+    twin's ray-traced occlusion (256 rays), on the floor about the contact and on the sphere."""
+    ao = AmbientOcclusion(radius=0.5, samples=32, intensity=1.0)
+    sc = Scene(AO_CAMERA, (plane_mesh(2.0), sphere([0.0, 0.5, 0.0], 0.5)), AO_LIGHTS)
+    occ = occlusion_of(renderer, sc, ao)
+    ref = ambient_occlusion(Scene(sc.camera, sc.objects, sc.lights, ambient_occlusion=ao), ao, rays=256)
+    seen = interior(np.nan_to_num(ref, nan=-1.0) >= 0, 2) & np.isfinite(ref)
+    assert ref[seen].max() > 0.4 and occ[seen].max() > 0.4       # the contact is dark in both
+    err = np.abs(occ - ref)[seen]
+    assert err.mean() < 0.03, f"mean occlusion error {err.mean():.3f}"
+    assert np.percentile(err, 99) < 0.25
+
+
+def test_ssao_darkens_gpu_objects_and_meshes_alike(renderer):
+    """The same box on the floor, once a mesh and once analytic: the same darkening, since
+    both write the same exact depth and normals."""
+    ao = AmbientOcclusion(radius=0.4, samples=16, intensity=0.8)
+    analytic = parse_scene(CAMERA + '[[object]]\ntype = "box"\ncenter = [0.0, 0.3, 0.0]\n'
+                           'half_extents = [0.3, 0.3, 0.3]\n').objects[0]
+    floor = plane_mesh(2.0)
+    a = occlusion_of(renderer, Scene(AO_CAMERA, (floor, box_mesh([0.0, 0.3, 0.0], [0.6, 0.6, 0.6])), AO_LIGHTS), ao)
+    b = occlusion_of(renderer, Scene(AO_CAMERA, (floor, analytic), AO_LIGHTS), ao)
+    ids = renderer.render(Scene(AO_CAMERA, (floor, analytic), AO_LIGHTS)).object_id
+    inner = interior(ids, 3) & (ids > 0)
+    assert a[inner].max() > 0.1
+    assert np.abs(a - b)[inner].max() <= 2.0 / 255
+
+
+@pytest.mark.parametrize("body, key", [
+    ("radius = 0.0", "radius"), ("samples = 65", "samples"), ("intensity = 1.5", "intensity"), ("blur = 2", "blur"),
+])
+def test_bad_ambient_occlusion_keys(body, key):
+    exc = error_of(CAMERA + "[ambient_occlusion]\n" + body + "\n")
+    assert exc.key == key and "ambient_occlusion" in str(exc)
+
+
+def test_zoom_into_a_shadow_edge(renderer, tmp_path):
+    """`zoom --at` a shadow pixel: the exact edge stays on the twin's at every zoom, the map's
+    drifts off by pixels once its texels are larger than the frame's."""
+    from gpuobjects.compare import zoom_shadow
+
+    sc = grounded("map", resolution=512)
+    points, floor = floor_points(sc)
+    shadowed = np.argwhere(floor & under_disk(points) & ~band(under_disk(points), 3))
+    row, col = shadowed[len(shadowed) // 2]
+    at = (col + 0.5, row + 0.5)
+    assert zoom_shadow.shadow_light_at(sc, sc.camera, at) == 1
+    rows = zoom_shadow.run(renderer, sc, tmp_path, (1.0, 100.0), at, 1, cell=64)
+    error = {(r["path"], r["zoom"]): r["edge_error_px"] for r in rows}
+    assert error[("exact", 1.0)] <= 0.05 and error[("exact", 100.0)] <= 0.05
+    assert error[("map 128", 100.0)] > 1.0 and error[("map 128", 100.0)] > error[("map 128", 1.0)]
+    assert {p.name for p in tmp_path.iterdir()} >= {"contact_sheet.png", "shadow_edge_error_vs_zoom.png", "zoom.csv"}
