@@ -169,6 +169,9 @@ class GpuObject:
     DRAWN_BY = ""
     CSG_LEAF = False
     """A closed instance may be a CSG leaf (its chunk gives ``hits_<name>``)."""
+    EXACT_OCCLUDER = True
+    """Exact shadow rays may test it themselves (an analytic kind whose chunk is its own,
+    gpuobjects/gl/shadows.py); else it casts through a shadow map."""
     EXAMPLES: tuple[str, ...] = ("",)
     """The variants :meth:`example` builds, the first the default."""
     DEGENERATE: str | None = None

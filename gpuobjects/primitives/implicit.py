@@ -56,6 +56,8 @@ class Implicit(Primitive):
 
     TYPE = "implicit"
     CSG_LEAF = True
+    EXACT_OCCLUDER = False
+    """Its chunk is made per expression: exact shadows see it through a map (docs/implicit.md)."""
     closed = True
     EXAMPLES = ("sphere",)
     DEGENERATE = None
