@@ -102,7 +102,7 @@ def exact_occluders(objects) -> list:
     others (meshes, CSG, sphere sets) cast through a map."""
     from .primitives.kinds import PRIMITIVES
 
-    return [o for o in objects if type(o) in PRIMITIVES]
+    return [o for o in objects if type(o) in PRIMITIVES and type(o).EXACT_OCCLUDER]
 
 
 def exact_fallback(objects) -> bool:
