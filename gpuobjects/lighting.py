@@ -90,26 +90,6 @@ MAX_SHADOWED_LIGHTS = 8
 shader code (``<generated/shadow_apply.glsl>``, gpuobjects/primitives/generated.py)."""
 
 
-MAX_EXACT_OCCLUDERS = 64
-"""Analytic GPU Objects a light's exact shadow rays test (a uniform array of 64 x
-``PRIM_VEC4S`` vec4 in the fragment stage: 768 of the 1024 vectors GL 4.x guarantees);
-beyond it the light's shadows are cast by a map of every object, with a warning."""
-
-
-def exact_occluders(objects) -> list:
-    """The objects exact shadow rays test themselves (the analytic kinds,
-    :data:`gpuobjects.primitives.kinds.PRIMITIVES`, the single sphere among them); the
-    others (meshes, CSG, sphere sets) cast through a map."""
-    from .primitives.kinds import PRIMITIVES
-
-    return [o for o in objects if type(o) in PRIMITIVES]
-
-
-def exact_fallback(objects) -> bool:
-    """Whether an exact light falls back to a map of everything (too many occluders)."""
-    return len(exact_occluders(objects)) > MAX_EXACT_OCCLUDERS
-
-
 @dataclass(frozen=True)
 class Light:
     """One light. ``vector`` is the direction the light travels (directional)

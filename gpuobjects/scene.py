@@ -18,9 +18,9 @@ from .camera import Camera
 from .environment import Environment
 from .errors import InputError
 from .fields import Fields
-from .lighting import (DEFAULT_MATERIAL, MAX_EXACT_OCCLUDERS, MAX_SHADOWED_LIGHTS, AmbientOcclusion, Light, Material,
-                       default_lights, exact_fallback, exact_occluders)
+from .lighting import DEFAULT_MATERIAL, MAX_SHADOWED_LIGHTS, AmbientOcclusion, Light, Material, default_lights
 from .primitives import OBJECT_TYPES
+from .primitives.kinds import MAX_EXACT_OCCLUDERS, exact_fallback, exact_occluders
 
 TOP_LEVEL_KEYS = ("camera", "light", "material", "object", "environment", "ambient_occlusion")
 DEFAULT_BACKGROUND = (0.02, 0.02, 0.025)

@@ -3,6 +3,8 @@ shadow, and GL's maps and exact shadow rays against the twin per pixel."""
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 from scipy.ndimage import binary_dilation
@@ -10,7 +12,8 @@ from scipy.ndimage import binary_dilation
 from gpuobjects import Camera, Material, SphereSet
 from gpuobjects.gl.renderer import Renderer
 from gpuobjects.gl.shadows import directional_camera, scene_box
-from gpuobjects.lighting import MAX_EXACT_OCCLUDERS, AmbientOcclusion, Light
+from gpuobjects.lighting import AmbientOcclusion, Light
+from gpuobjects.primitives.kinds import MAX_EXACT_OCCLUDERS
 from gpuobjects.reference import ambient_occlusion, render_reference, trace, visibility_frame
 from gpuobjects.scene import Scene, parse_scene
 
@@ -163,7 +166,7 @@ def texels_in_pixels(sc, light=1):
 @pytest.mark.parametrize("label", [*CLOSED, "circle"])
 @pytest.mark.parametrize("shadow", ["exact", "map"])
 def test_every_kind_casts_onto_the_floor(renderer, label, shadow):
-    rng = np.random.default_rng(abs(hash(label)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(label.encode()))
     caster = make(label, rng, scale=0.8, offset=(0.0, 1.3, 0.0))
     light = Light("directional", vector=tuple(np.array([0.3, -1.0, 0.2]) / np.linalg.norm([0.3, -1.0, 0.2])),
                   shadow=shadow, shadow_resolution=1024)

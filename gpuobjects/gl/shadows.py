@@ -11,9 +11,9 @@ and the chunks generated for it (gpuobjects/primitives/generated.py). Twin:
   ``shadow_resolution`` a side, side by side in one 3 x 2 atlas texture.
 * ``shadow = "exact"``: the analytic kinds (:data:`gpuobjects.primitives.kinds.PRIMITIVES`,
   the single sphere included) are tested by a shadow ray per shaded point, at most
-  :data:`gpuobjects.lighting.MAX_EXACT_OCCLUDERS` of them; meshes, CSG objects and sphere sets still cast
+  :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDERS` of them; meshes, CSG objects and sphere sets still cast
   through a map of them alone. Beyond the limit the light falls back to a map of every
-  object, and the scene says so (:func:`gpuobjects.lighting.exact_fallback`).
+  object, and the scene says so (:func:`gpuobjects.primitives.kinds.exact_fallback`).
 
 A frame without a shadowed light makes none of this: no define, no uniform, no texture.
 """
@@ -24,9 +24,8 @@ import moderngl
 import numpy as np
 
 from ..camera import Camera, look_at
-from ..lighting import exact_fallback
 from ..primitives.base import ViewTransform
-from ..primitives.kinds import PRIMITIVES
+from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders
 from .shaders import gl_matrix
 
 UNIT0 = 8
@@ -40,8 +39,8 @@ CUBE_FACES = (((1.0, 0.0, 0.0), (0.0, -1.0, 0.0)), ((-1.0, 0.0, 0.0), (0.0, -1.0
 
 
 def is_occluder(obj) -> bool:
-    """Whether exact shadow rays test ``obj`` itself (an analytic kind), not its map."""
-    return type(obj) in PRIMITIVES
+    """Whether exact shadow rays test ``obj`` itself, not its map (:func:`exact_occluders`)."""
+    return bool(exact_occluders([obj]))
 
 
 def scene_box(objects, camera: Camera) -> tuple[np.ndarray, np.ndarray]:

@@ -30,4 +30,23 @@ PRIMITIVES = (Sphere, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron,
 CSG_KINDS = tuple(kind for kind in PRIMITIVES if kind.CSG_LEAF)
 """The kinds a CSG object may hold as leaves (closed instances of them)."""
 
-__all__ = ["CSG_KINDS", "PRIMITIVES"]
+MAX_EXACT_OCCLUDERS = 64
+"""Analytic GPU Objects a light's exact shadow rays test (a uniform array of 64 x
+``PRIM_VEC4S`` vec4 in the fragment stage: 768 of the 1024 vectors GL 4.x guarantees);
+beyond it the light's shadows are cast by a map of every object, with a warning
+(docs/shadows.md)."""
+
+
+def exact_occluders(objects) -> list:
+    """The objects exact shadow rays test themselves: instances of the analytic kinds
+    (:data:`PRIMITIVES`, the single sphere among them) whose chunk is the shipped
+    ``primitives/<name>.glsl`` (gpuobjects/gl/shadows.py); the others (meshes, CSG, sets)
+    cast through a map."""
+    return [o for o in objects if type(o) in PRIMITIVES and o.shader_chunk == f"primitives/{o.LAYOUT.name}.glsl"]
+
+
+def exact_fallback(objects) -> bool:
+    """Whether an exact light falls back to a map of everything (too many occluders)."""
+    return len(exact_occluders(objects)) > MAX_EXACT_OCCLUDERS
+
+__all__ = ["CSG_KINDS", "MAX_EXACT_OCCLUDERS", "PRIMITIVES", "exact_fallback", "exact_occluders"]
