@@ -157,3 +157,101 @@ def generate_points(kind: str, count: int, seed: int = 0, extent: float = 1.0) -
         u /= np.linalg.norm(u, axis=1, keepdims=True)
         out.append(extent * (center + axes * u * rng.uniform(0.0, 1.0, (n, 1)) ** (1.0 / 3.0)))
     return np.concatenate(out)
+
+
+def is_pdb(path) -> bool:
+    """Whether ``path`` names a PDB file (``.pdb`` or ``.pdb.gz``)."""
+    name = Path(path).name.lower()
+    return name.endswith(".pdb") or name.endswith(".pdb.gz")
+
+
+def read_pdb_atoms(path) -> dict:
+    """The atoms of a PDB file's first model, and its CONECT records.
+
+    Returns a dict of arrays, one row per ATOM/HETATM record in file order:
+    ``positions`` (N, 3) float64, ``elements``, ``names``, ``residues``
+    (residue names), ``chains`` (str), ``residue_numbers`` (int), ``bfactors``
+    (float64, 0 where the column is blank), ``serials`` (int, -1 where blank),
+    and ``conect``: (M, 2) int64 pairs of atom indices (rows here) that CONECT
+    records bond, each pair once, smaller index first (records naming atoms
+    not in the first model are skipped). Every failure is an
+    :class:`InputError` naming the file and line.
+    """
+    import gzip
+
+    path = Path(path)
+    opener = gzip.open if path.suffix.lower() == ".gz" else open
+    rows, elements, names, residues, chains, numbers, bfactors, serials = [], [], [], [], [], [], [], []
+    conect = []
+    in_model = True
+    try:
+        with opener(path, "rt", encoding="ascii", errors="replace") as fh:
+            for number, line in enumerate(fh, 1):
+                record = line[:6]
+                if record.startswith("ENDMDL"):
+                    in_model = False            # the first model's atoms only; CONECT records follow
+                    continue
+                if record == "CONECT":
+                    try:
+                        fields = [line[c:c + 5].strip() for c in (6, 11, 16, 21, 26)]
+                        ids = [int(v) for v in fields if v]
+                    except ValueError:
+                        raise InputError(f"line {number}: CONECT serials (columns 7-31) are not integers: "
+                                         f"{line[6:31].rstrip()!r}", file=path) from None
+                    conect += [(ids[0], other) for other in ids[1:]]
+                    continue
+                if record not in ("ATOM  ", "HETATM") or not in_model:
+                    continue
+                try:
+                    rows.append((float(line[30:38]), float(line[38:46]), float(line[46:54])))
+                except ValueError:
+                    raise InputError(f"line {number}: atom coordinates (columns 31-54) are not numbers: "
+                                     f"{line[30:54]!r}", file=path) from None
+                elements.append(pdb_element(line))
+                names.append(line[12:16].strip())
+                residues.append(line[17:20].strip())
+                chains.append(line[21:22].strip())
+                try:
+                    numbers.append(int(line[22:26]) if line[22:26].strip() else 0)
+                    bfactors.append(float(line[60:66]) if line[60:66].strip() else 0.0)
+                    serials.append(int(line[6:11]) if line[6:11].strip() else -1)
+                except ValueError:
+                    raise InputError(f"line {number}: the serial, residue number or B-factor is not a number",
+                                     file=path) from None
+    except InputError:
+        raise
+    except Exception as exc:  # a damaged file
+        raise InputError(f"cannot read PDB file ({type(exc).__name__}): {exc}", file=path) from None
+    if not rows:
+        raise InputError("PDB file holds no ATOM or HETATM records", file=path)
+    positions = np.array(rows, dtype=np.float64)
+    if not np.all(np.isfinite(positions)) or np.abs(positions).max() > MAX_MAGNITUDE:
+        raise InputError("atom coordinates must be finite and within range", file=path)
+    serials = np.array(serials, dtype=np.int64)
+    index = {int(s): i for i, s in enumerate(serials) if s >= 0}
+    pairs = {tuple(sorted((index[a], index[b]))) for a, b in conect if a in index and b in index and a != b}
+    return dict(positions=positions, elements=np.array(elements), names=np.array(names),
+                residues=np.array(residues), chains=np.array(chains),
+                residue_numbers=np.array(numbers, dtype=np.int64), bfactors=np.array(bfactors), serials=serials,
+                conect=np.array(sorted(pairs), dtype=np.int64).reshape(-1, 2))
+
+
+COLOR_BY = ("element", "chain", "residue", "bfactor")
+"""What a structure's atoms may be coloured by (``color_by``)."""
+
+
+def atom_colors(atoms: dict, by: str = "element") -> np.ndarray:
+    """(N, 3) linear RGB of :func:`read_pdb_atoms`' atoms: by ``element`` (Jmol's CPK colours),
+    ``chain`` or ``residue`` (name; a qualitative cycle, :func:`gpuobjects.colors.category_colors`)
+    or ``bfactor`` (viridis over the data's range)."""
+    from . import colors
+
+    if by == "element":
+        return colors.element_colors(atoms["elements"])
+    if by == "chain":
+        return colors.category_colors(atoms["chains"])
+    if by == "residue":
+        return colors.category_colors(atoms["residues"])
+    if by == "bfactor":
+        return colors.colormap(atoms["bfactors"], "viridis")
+    raise ValueError(by)

@@ -12,7 +12,7 @@ the environment image, or the background colour.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -106,7 +106,9 @@ def _shading_groups(scene, camera, k, hit, origins, dirs):
         rows = np.flatnonzero(k == index)
         obj = scene.objects[index]
         if obj.TYPE != "csg":
-            yield rows, obj, obj.material
+            cos = dirs[rows] @ camera.forward
+            albedo = obj.instance_albedo(origins[rows], dirs[rows], camera.near / cos, camera.far / cos)
+            yield rows, obj, obj.material if albedo is None else replace(obj.material, color=albedo)
             continue
         cos = dirs[rows] @ camera.forward
         _, _, leaf = obj.first_hit_leaf(origins[rows], dirs[rows], camera.near / cos, camera.far / cos)

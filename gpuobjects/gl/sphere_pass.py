@@ -68,12 +68,15 @@ class SpherePass(Pass):
         per-pixel index i + 1 names sphere ``order[i]``."""
         packed = spheres.pack()[self.order]
         self.instances = self.buffer(packed)
+        colors = spheres.pack_colors()
+        self.colors = None if colors is None else self.buffer(colors[self.order])
+        """Per-sphere colours (4 bytes each, the cells' order; ``SET_COLORS``), or None."""
         self.spheres = spheres
         self.instances_double = None       # the spheres in float64, made on the first precise frame
         self.precision = FLOAT32
         self.storage_limit = device.limits.storage_block if device.limits.has_compute else None
         uploaded = UploadedSet(self.instances, self.count, self.world_from_object, obj.material, object_id,
-                               obj.bounds(), cells, packed)
+                               obj.bounds(), cells, packed, self.colors)
         self.splat = SplatPath(device, self.buffers, uploaded, options.splat) if self.path == "splat" else None
         self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" else None
         """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
@@ -98,14 +101,15 @@ class SpherePass(Pass):
         spheres = obj.as_sphere_set()
         n = len(spheres)
         options, limits = device.options, device.limits
+        per_sphere = 16 + (4 if spheres.colors is not None else 0)
         if cls.path_for(device, spheres) != "splat":
-            return 16 * n
+            return per_sphere * n
         if limits.storage_block < options.splat_min_block:
             raise InputError(f"the splat path binds the set in windows of at least 128 spheres "
                              f"({_size(options.splat_min_block)}); this GL context's "
                              f"GL_MAX_SHADER_STORAGE_BLOCK_SIZE is {_size(limits.storage_block)}: use "
                              f"--sphere-path points (or auto, which takes points here)", where=where)
-        return 16 * n + SplatPath.splat_memory(n, camera.width, camera.height, limits.storage_block, options.splat)
+        return per_sphere * n + SplatPath.splat_memory(n, camera.width, camera.height, limits.storage_block, options.splat)
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.spheres.bounds()
@@ -125,10 +129,24 @@ class SpherePass(Pass):
         else:
             self.draw_raster(view, points=self.path == "points" and not extra_defines, **extra_defines)
 
+    def _material(self, view: View) -> tuple[dict, dict]:
+        """The material's defines and uniforms, and ``SET_COLORS`` for a set with colours."""
+        defines, uniforms = material_setup(view, self.obj.material)
+        if self.colors is not None:
+            defines = {**defines, "SET_COLORS": None}
+        return defines, uniforms
+
+    def _attributes(self, per_instance: str) -> list:
+        """The vertex arrays' attributes: the spheres and, where given, their colours."""
+        out = [(self.instances, "4f" + per_instance, "a_sphere")]
+        if self.colors is not None:
+            out.append((self.colors, "u" + per_instance, "a_color"))
+        return out
+
     def draw_raster(self, view: View, points: bool = False, **extra_defines) -> None:
         """The set by instanced quads, or (``points``) by points and the quads for the
         spheres GL would not draw whole as a point."""
-        defines, uniforms = material_setup(view, self.obj.material)
+        defines, uniforms = self._material(view)
         # GLSL 4.20 declares conservative depth (reversed Z only: depth_less)
         conservative = self.device.options.conservative_depth and self.device.limits.version >= 420 \
             and not view.camera.depth_forward
@@ -145,8 +163,7 @@ class SpherePass(Pass):
             program.set(**common, u_max_point_size=max_point_size)
             self.ctx.enable(moderngl.PROGRAM_POINT_SIZE)
             try:
-                self.vertex_array(program, [(self.instances, "4f", "a_sphere")]).render(moderngl.POINTS,
-                                                                                       vertices=self.count)
+                self.vertex_array(program, self._attributes("")).render(moderngl.POINTS, vertices=self.count)
             finally:
                 self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
         runs = [(0, self.count)]
@@ -161,10 +178,13 @@ class SpherePass(Pass):
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
                                     version=version)
         program.set(**common)
-        vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
+        vao = self.vertex_array(program, self._attributes("/i"))
         location = program.prog["a_sphere"].location
+        color_location = program.prog["a_color"].location if self.colors is not None else None
         for first, count in runs:
             vao.bind(location, "f", self.instances, "4f", offset=16 * first, divisor=1)
+            if color_location is not None:
+                vao.bind(color_location, "i", self.colors, "u", offset=4 * first, divisor=1)
             vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
 
     def draw_precise(self, view: View, **extra_defines) -> None:
@@ -174,12 +194,13 @@ class SpherePass(Pass):
             packed[:, :3] = self.spheres.centers - self.spheres.anchor
             packed[:, 3] = self.spheres.radii
             self.instances_double = self.buffer(packed[self.order])
-        defines, uniforms = material_setup(view, self.obj.material)
+        defines, uniforms = self._material(view)
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines,
                                                                  "PRECISE": None}, version=PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
-        vao = self.vertex_array(program, [(self.instances_double, "4f8/i", "a_sphere")])
+        attributes = [(self.instances_double, "4f8/i", "a_sphere")] + self._attributes("/i")[1:]
+        vao = self.vertex_array(program, attributes)
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
     def quad_runs(self, view: View, max_point_size: float) -> list[tuple[int, int]]:

@@ -39,7 +39,8 @@ class UploadedSet:
     """A sphere set as its pass uploaded it, what the splat path draws from: the
     spheres' buffer (one vec4 each, in the cells' order), their count, float64
     ``world_from_object`` (the anchor), material, object id, world bounds, the
-    cells and the packed array itself."""
+    cells, the packed array itself and, for a set with colours, their buffer
+    (4 bytes a sphere, the same order; ``SET_COLORS``)."""
 
     instances: moderngl.Buffer
     count: int
@@ -49,6 +50,7 @@ class UploadedSet:
     bounds: tuple
     cells: SetCells
     packed: np.ndarray
+    colors: moderngl.Buffer | None = None
 
 @dataclass
 class _Frame:
@@ -155,6 +157,8 @@ class SplatPath:
     def _bind_window(self, base: int, owned: int) -> None:
         size = 16 * min(owned + 64, self.count - base)
         self.spheres.instances.bind_to_storage_buffer(0, offset=16 * base, size=size)
+        if self.spheres.colors is not None:
+            self.spheres.colors.bind_to_storage_buffer(16, offset=4 * base, size=size // 4)
 
     # -- the frame --------------------------------------------------------------
     def draw(self, view: View) -> bool:
@@ -230,7 +234,15 @@ class SplatPath:
                       u_max_side=opt.max_side, u_tiles_x=tiles_x, u_tie_capacity=opt.tie_capacity)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
                       view.screen_rect(*self.spheres.bounds), camera_uniforms, common, view_from_object,
-                      material_setup(view, self.spheres.material))
+                      self._material(view))
+
+    def _material(self, view: View) -> tuple[dict, dict]:
+        """The shading programs' defines and uniforms: the material's, and ``SET_COLORS``
+        where the set has colours (bound at 16, window by window: :meth:`_bind_window`)."""
+        defines, uniforms = material_setup(view, self.spheres.material)
+        if self.spheres.colors is not None:
+            defines = {**defines, "SET_COLORS": None}
+        return defines, uniforms
 
     def _cast(self, frame: _Frame) -> dict | None:
         """The depth passes. Returns the frame size's lists of shown spheres where this frame

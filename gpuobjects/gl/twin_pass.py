@@ -25,13 +25,12 @@ from ..reference import render_reference
 VERTEX, FRAGMENT = "passes/background.vert", "passes/twin.frag"
 
 
-def _visible_part(obj, camera, rect):
-    """``obj``, or for a sphere set the spheres that can reach the pixels of ``rect``."""
-    if obj.TYPE != "spheres":
-        return obj
+def visible_instances(centers, radii, camera, rect) -> np.ndarray:
+    """(N,) bool: the instances whose bounding spheres (world ``centers``, ``radii``, float64)
+    can reach the pixels of ``rect`` (x, y, w, h) and lie beyond near."""
     view_from_world = camera.view_from_world()
-    v = obj.centers @ view_from_world[:3, :3].T + view_from_world[:3, 3]
-    r = obj.radii
+    v = centers @ view_from_world[:3, :3].T + view_from_world[:3, 3]
+    r = radii
     w, h = camera.resolution
     x0, y0, rw, rh = rect
     hx, hy = camera.half_extent
@@ -47,11 +46,20 @@ def _visible_part(obj, camera, rect):
             d = -v[:, 2]
             keep &= (c - lo * d) / np.hypot(1.0, lo) >= -r
             keep &= (hi * d - c) / np.hypot(1.0, hi) >= -r
+    return keep
+
+
+def _visible_part(obj, camera, rect):
+    """``obj``, or for a set (``instance_spheres``) the instances that can reach the pixels of ``rect``."""
+    spheres = obj.instance_spheres()
+    if spheres is None:
+        return obj
+    keep = visible_instances(*spheres, camera, rect)
     if keep.all():
         return obj
     if not keep.any():
         return None
-    return replace(obj, centers=obj.centers[keep], radii=obj.radii[keep])
+    return obj.subset(keep)
 
 
 class TwinCast:

@@ -206,6 +206,17 @@ class GpuObject:
     def contains(self, points):
         raise TypeError(f"{self.TYPE} is not a solid")
 
+    def instance_spheres(self):
+        """For a set: a bounding sphere per instance, (centres (N, 3), radii (N,)) float64, and
+        ``subset(keep)`` gives the set of those ``keep`` selects (culling on the CPU); None, the
+        default: one object."""
+        return None
+
+    def instance_albedo(self, origins, dirs, t_min, t_max):
+        """(R, 3) the albedo of what each ray (each a hit) meets first, for sets with per-instance
+        colours (:mod:`gpuobjects.colors`); None, the default: the material's colour everywhere."""
+        return None
+
     def first_surface(self, origins, dirs, t_min, t_max):
         """``hits(o, d, rows)``: the crossings of the surface each ray meets first (refraction's
         way out, :func:`gpuobjects.shading.interior_exit`): the one surface here, for a set the

@@ -109,6 +109,10 @@ class Mesh:
         tri = self.world_triangles().reshape(-1, 3)
         return tri.min(axis=0), tri.max(axis=0)
 
+    def instance_albedo(self, origins, dirs, t_min, t_max):
+        """None: a mesh has its material's one colour (GpuObject.instance_albedo)."""
+        return None
+
     def first_hit(self, origins, dirs, t_min, t_max, chunk_pairs=4_000_000):
         """Möller-Trumbore in float64 over all triangles.
 

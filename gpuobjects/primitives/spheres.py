@@ -1,7 +1,9 @@
 """Sphere sets (``type = "spheres"``): many spheres drawn in one pass.
 
 GPU layout: one ``vec4`` per sphere, 16 bytes: centre relative to the
-object's float64 anchor (xyz, float32) and radius (w). The anchor is folded
+object's float64 anchor (xyz, float32) and radius (w); a set given colours
+(``colors``, :mod:`gpuobjects.colors`) adds four bytes per sphere (sRGB8, in
+a buffer of its own), a set without has none. The anchor is folded
 into the camera-relative ``view_from_object`` matrix on the CPU in float64,
 so world offsets far from the origin cost no float32 precision. The twin of
 one sphere's crossings is here too (:func:`intersect_spheres`), shared with
@@ -11,10 +13,11 @@ one sphere's crossings is here too (:func:`intersect_spheres`), shared with
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .. import colors as set_colors
 from .. import loaders
 from ..errors import InputError
 from ..fields import Fields
@@ -124,6 +127,8 @@ class SphereSet(GpuObject):
     centers : (N, 3) float64
     radii : (N,) float64, all > 0
     material : Material
+    colors : (N, 3) float64 linear RGB in [0, 1], or None
+        Per-sphere albedo (the material gives the rest); None: the material's colour.
     """
 
     TYPE = "spheres"
@@ -138,6 +143,7 @@ class SphereSet(GpuObject):
     radii: np.ndarray
     material: Material = field(default_factory=Material)
     name: str = ""
+    colors: np.ndarray | None = None
 
     def __post_init__(self):
         centers = np.ascontiguousarray(self.centers, dtype=np.float64).reshape(-1, 3)
@@ -152,6 +158,8 @@ class SphereSet(GpuObject):
             raise InputError(f"radius must be finite and > 0 (sphere {bad} has {radii[bad]:g})", key="radius")
         object.__setattr__(self, "centers", centers)
         object.__setattr__(self, "radii", radii)
+        if self.colors is not None:
+            object.__setattr__(self, "colors", set_colors.check_colors(self.colors, len(centers)))
 
     def __len__(self):
         return len(self.centers)
@@ -168,6 +176,31 @@ class SphereSet(GpuObject):
         out[:, :3] = self.centers - self.anchor
         out[:, 3] = self.radii
         return out
+
+    def pack_colors(self) -> np.ndarray | None:
+        """(N,) uint32: each sphere's albedo as sRGB8 (:func:`gpuobjects.colors.pack`), 4 bytes
+        per sphere; None for a set without colours."""
+        return None if self.colors is None else set_colors.pack(self.colors)
+
+    @functools.cached_property
+    def albedo(self) -> np.ndarray | None:
+        """(N, 3) the albedo the GPU shades each sphere with (its packed colour decoded), or None."""
+        return None if self.colors is None else set_colors.decode(self.pack_colors())
+
+    def instance_albedo(self, origins, dirs, t_min, t_max):
+        """(R, 3) the albedo of the sphere each ray meets first, or None: one colour for all."""
+        if self.colors is None:
+            return None
+        index = self.first_hit_index(origins, dirs, t_min, t_max)[2]
+        return self.albedo[np.maximum(index, 0)]
+
+    def instance_spheres(self):
+        return self.centers, self.radii
+
+    def subset(self, keep) -> "SphereSet":
+        """The spheres ``keep`` (a mask or indices) selects, with their colours."""
+        return replace(self, centers=self.centers[keep], radii=self.radii[keep],
+                       colors=None if self.colors is None else self.colors[keep])
 
     @functools.cached_property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -272,9 +305,17 @@ class SphereSet(GpuObject):
         else:
             raise f.error("radius", "is required (the point file has no per-sphere radii)")
         name = f.string("name", "")
+        colors = set_colors.read_colors(f, len(centers))
+        if f.has("color_by"):
+            if not (f.has("file") and loaders.is_pdb(f.path("file"))):
+                raise f.error("color_by", "applies to a .pdb file's atoms ('file')")
+            if colors is not None:
+                raise f.error("color_by", "give one of 'color_by', 'colors' or 'values'")
+            colors = loaders.atom_colors(loaders.read_pdb_atoms(f.path("file")),
+                                         f.string("color_by", choices=loaders.COLOR_BY))
         f.finish()
         try:
-            return cls(centers, radii, material, name)
+            return cls(centers, radii, material, name, colors)
         except InputError as exc:
             raise exc.located(file=f.file, where=f.where) from None
 

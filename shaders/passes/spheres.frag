@@ -10,6 +10,10 @@
 #endif
 
 flat in real4 v_sphere;                         // (double under PRECISE: spheres.vert)
+#ifdef SET_COLORS
+#include <common/set_color.glsl>
+flat in vec3 v_color;                           // the sphere's albedo (spheres.vert)
+#endif
 
 void main() {
 #ifdef BOUND_ONLY
@@ -26,6 +30,10 @@ void main() {
 #else
     vec3 transmitted = vec3(0.0);
 #endif
+#ifdef SET_COLORS
+    shade_material_and_write(cam, float_ray(ray), float_hit(hit), set_material(v_color), transmitted);
+#else
     shade_and_write(cam, float_ray(ray), float_hit(hit), transmitted);
+#endif
 #endif
 }

@@ -35,6 +35,18 @@ uniform mat4 u_view_from_object;                // camera-relative, includes the
 #endif
 
 flat out real4 v_sphere;                        // view-space centre, radius
+#ifdef SET_COLORS
+// Per-sphere colour (common/set_color.glsl): pulled beside the sphere, or an instance attribute.
+#include <common/set_color.glsl>
+#ifdef SPHERES_PULLED
+layout(std430, binding = 16) readonly buffer SetColors { uint set_colors[]; };
+#define A_COLOR set_colors[big[gl_InstanceID] - u_sphere_base]
+#else
+layout(location = 2) in uint a_color;           // (location 2: a PRECISE dvec4 takes 0 and 1)
+#define A_COLOR a_color
+#endif
+flat out vec3 v_color;
+#endif
 
 void main() {
     Camera cam = scene_camera();
@@ -47,6 +59,9 @@ void main() {
     }
 #endif
     real4 packed_sphere = A_SPHERE;
+#ifdef SET_COLORS
+    v_color = set_color(A_COLOR);
+#endif
     Sphere s = Sphere((VIEW_FROM_OBJECT * real4(packed_sphere.xyz, 1.0)).xyz, packed_sphere.w);
     v_sphere = real4(s.center, s.radius);
 #ifdef SPHERES_NOT_POINTS

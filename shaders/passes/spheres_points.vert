@@ -19,11 +19,19 @@ uniform mat4 u_view_from_object;                // camera-relative, includes the
 uniform float u_max_point_size;                 // GL_POINT_SIZE_RANGE's upper end
 
 flat out vec4 v_sphere;                         // view-space centre, radius
+#ifdef SET_COLORS
+#include <common/set_color.glsl>
+layout(location = 2) in uint a_color;           // per-sphere colour (as spheres.vert)
+flat out vec3 v_color;
+#endif
 
 void main() {
     Camera cam = scene_camera();
     Sphere s = Sphere((u_view_from_object * vec4(a_sphere.xyz, 1.0)).xyz, a_sphere.w);
     v_sphere = vec4(s.center, s.radius);
+#ifdef SET_COLORS
+    v_color = set_color(a_color);
+#endif
     gl_ClipDistance[0] = 1.0;                   // the near plane's clip distance: nothing to clip
     vec2 centre;
     float size;

@@ -41,6 +41,12 @@ layout(std430, binding = 10) readonly buffer Ties {     // only the count is rea
     uint tie_count;
 };
 
+#ifdef SET_COLORS
+// Per-sphere colour (common/set_color.glsl), bound window by window as the spheres are.
+#include <common/set_color.glsl>
+layout(std430, binding = 16) readonly buffer SetColors { uint set_colors[]; };
+#endif
+
 uniform mat4 u_view_from_object;
 uniform uint u_sphere_base;     // this draw resolves the pixels won by spheres
 uniform uint u_sphere_owned;    // u_sphere_base .. u_sphere_base + u_sphere_owned - 1
@@ -98,6 +104,11 @@ void main() {
 #else
     vec3 transmitted = vec3(0.0);
 #endif
+#ifdef SET_COLORS
+    shade_material_and_write(cam, ray, hit, set_material(set_color(set_colors[owned ? id - 1u - u_sphere_base : 0u])),
+                             transmitted);
+#else
     shade_and_write(cam, ray, hit, transmitted);
+#endif
     gl_FragDepth = z;           // the splat's own depth, bit for bit
 }
