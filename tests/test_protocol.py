@@ -31,6 +31,7 @@ KIND_TABLE = {
     "parallelogram": ("primitive", False),
     "capsule": ("primitive", True),
     "spheres": ("spheres", False),
+    "cylinders": ("cylinders", False),
     "csg": ("csg", False),
 }
 

@@ -20,10 +20,11 @@ from ..primitives.base import ViewTransform
 from ..primitives.layout import PRIM_VEC4S
 from .device import Device, VertexArrays
 from .shaders import PRECISE_VERSION, gl_matrix
+from .cylinder_pass import CylinderPass
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
 
-__all__ = ["PASSES", "CsgPass", "EnvironmentPass", "MeshPass", "Pass", "PrimitivePass", "SpherePass", "View",
+__all__ = ["PASSES", "CsgPass", "CylinderPass", "EnvironmentPass", "MeshPass", "Pass", "PrimitivePass", "SpherePass", "View",
            "material_setup", "translate"]
 
 
@@ -252,5 +253,6 @@ class EnvironmentPass:
         self.texture.release()
 
 
-PASSES = {"primitive": PrimitivePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass}
+PASSES = {"primitive": PrimitivePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass,
+          "cylinders": CylinderPass}
 """The pass of each ``DRAWN_BY`` (:class:`~gpuobjects.primitives.base.GpuObject`)."""

@@ -5,8 +5,8 @@ Every GPU Object kind implements the protocol of
 :class:`~gpuobjects.primitives.base.GpuObject` (scene reading, GPU layout,
 twin, mesh levels, distance, the stress catalogue's example, the textbook
 formulation); the analytic kinds are registered in
-:mod:`gpuobjects.primitives.kinds`, and :data:`KINDS` adds the sphere set and
-CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
+:mod:`gpuobjects.primitives.kinds`, and :data:`KINDS` adds the sphere and cylinder
+sets and CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from .cone import Cone
 from .conic import Conic
 from .csg import Csg
 from .cylinder import Cylinder
+from .cylinders import CylinderSet
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import PRIM_VEC4S
 from .mesh import Mesh
@@ -30,7 +31,7 @@ from .spheres import SphereSet
 from .tetrahedron import Tetrahedron
 from .triangle import Triangle
 
-KINDS = (*PRIMITIVES, SphereSet, Csg)
+KINDS = (*PRIMITIVES, SphereSet, CylinderSet, Csg)
 """Every GPU Object kind: the analytic ones, sphere sets and CSG."""
 OBJECT_TYPES = {cls.TYPE: cls for cls in (*KINDS, Mesh)}
 """Scene ``type`` -> the class that reads its ``[[object]]`` table."""
@@ -46,6 +47,6 @@ def catalogue() -> list[tuple[str, type, str]]:
     return out
 
 
-__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "GpuObject", "KINDS", "Mesh",
-           "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
+__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "GpuObject",
+           "KINDS", "Mesh", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
            "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]
