@@ -21,10 +21,11 @@ from ..primitives.layout import PRIM_VEC4S
 from .device import Device, VertexArrays
 from .shaders import PRECISE_VERSION, gl_matrix
 from .cylinder_pass import CylinderPass
+from .parts_pass import PartsPass
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
 
-__all__ = ["PASSES", "CsgPass", "CylinderPass", "EnvironmentPass", "MeshPass", "Pass", "PrimitivePass", "SpherePass", "View",
+__all__ = ["PASSES", "CsgPass", "CylinderPass", "PartsPass", "EnvironmentPass", "MeshPass", "Pass", "PrimitivePass", "SpherePass", "View",
            "material_setup", "translate"]
 
 
@@ -254,5 +255,5 @@ class EnvironmentPass:
 
 
 PASSES = {"primitive": PrimitivePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass,
-          "cylinders": CylinderPass}
+          "cylinders": CylinderPass, "parts": PartsPass}
 """The pass of each ``DRAWN_BY`` (:class:`~gpuobjects.primitives.base.GpuObject`)."""

@@ -6,7 +6,7 @@ Every GPU Object kind implements the protocol of
 twin, mesh levels, distance, the stress catalogue's example, the textbook
 formulation); the analytic kinds are registered in
 :mod:`gpuobjects.primitives.kinds`, and :data:`KINDS` adds the sphere and cylinder
-sets and CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
+sets, molecules and CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from .cylinders import CylinderSet
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import PRIM_VEC4S
 from .mesh import Mesh
+from .molecule import Molecule
 from .parallelepiped import Parallelepiped
 from .parallelogram import Parallelogram
 from .quadric import Quadric
@@ -31,7 +32,7 @@ from .spheres import SphereSet
 from .tetrahedron import Tetrahedron
 from .triangle import Triangle
 
-KINDS = (*PRIMITIVES, SphereSet, CylinderSet, Csg)
+KINDS = (*PRIMITIVES, SphereSet, CylinderSet, Molecule, Csg)
 """Every GPU Object kind: the analytic ones, sphere sets and CSG."""
 OBJECT_TYPES = {cls.TYPE: cls for cls in (*KINDS, Mesh)}
 """Scene ``type`` -> the class that reads its ``[[object]]`` table."""
@@ -48,5 +49,5 @@ def catalogue() -> list[tuple[str, type, str]]:
 
 
 __all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "GpuObject",
-           "KINDS", "Mesh", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
+           "KINDS", "Mesh", "Molecule", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
            "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]
