@@ -21,7 +21,6 @@ from ..primitives.layout import PRIM_VEC4S
 from .device import Device, VertexArrays
 from .shaders import PRECISE_VERSION, gl_matrix
 from .cylinder_pass import CylinderPass
-from .parts_pass import PartsPass
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
 
@@ -252,6 +251,47 @@ class EnvironmentPass:
     def release(self) -> None:
         self.vaos.release()
         self.texture.release()
+
+
+class PartsPass(Pass):
+    """An object drawn as parts (``DRAWN_BY = "parts"``: a molecule's atoms and bonds): the
+    passes of ``obj.parts``, each its kind's, drawn in order under the object's one id
+    (composition: no pass knows it draws a part)."""
+
+    RAY_CAST = True
+
+    def __init__(self, device: Device, obj, object_id):
+        super().__init__(device, obj, object_id)
+        self.parts = [PASSES[p.DRAWN_BY](device, p, object_id) for p in obj.parts]
+
+    @classmethod
+    def memory_need(cls, device: Device, obj, camera, where) -> int:
+        return sum(PASSES[p.DRAWN_BY].memory_need(device, p, camera, where) for p in obj.parts)
+
+    @property
+    def masks_samples(self) -> bool:
+        return any(p.masks_samples for p in self.parts)
+
+    @property
+    def precision(self) -> str:
+        """The first part's precision in the last frame (the tests' view of a pass)."""
+        return self.parts[0].precision
+
+    @property
+    def upload_bytes(self) -> int:
+        return sum(p.upload_bytes for p in self.parts)
+
+    def memory_bytes(self) -> int:
+        return sum(p.memory_bytes() for p in self.parts)
+
+    def draw(self, view: View, **extra_defines) -> None:
+        for p in self.parts:
+            p.draw(view, **extra_defines)
+
+    def release(self):
+        for p in self.parts:
+            p.release()
+        super().release()
 
 
 PASSES = {"primitive": PrimitivePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass,

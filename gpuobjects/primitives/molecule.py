@@ -1,6 +1,6 @@
 """Molecules (``type = "molecule"``): a structure file's atoms as a sphere set and its bonds
 as a cylinder set, drawn as one object (``DRAWN_BY = "parts"``: each part by its own pass,
-:class:`~gpuobjects.gl.parts_pass.PartsPass`, under the molecule's object id).
+:class:`~gpuobjects.gl.passes.PartsPass`, under the molecule's object id).
 
 Styles: ``spacefill``, van der Waals spheres (:data:`gpuobjects.loaders.VDW_RADII`);
 ``ball_and_stick``, spheres at 0.25 of the van der Waals radius and bonds of
