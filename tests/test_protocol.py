@@ -31,7 +31,7 @@ KIND_TABLE = {
     "parallelogram": ("primitive", False),
     "capsule": ("primitive", True),
     "spheres": ("spheres", False),
-    "cylinders": ("cylinders", False),
+    "cylinders": ("instances", False),
     "molecule": ("parts", False),
     "csg": ("csg", False),
 }

@@ -20,11 +20,11 @@ from ..primitives.base import ViewTransform
 from ..primitives.layout import PRIM_VEC4S
 from .device import Device, VertexArrays
 from .shaders import PRECISE_VERSION, gl_matrix
-from .cylinder_pass import CylinderPass
+from .instance_pass import InstancePass
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
 
-__all__ = ["PASSES", "CsgPass", "CylinderPass", "PartsPass", "EnvironmentPass", "MeshPass", "Pass", "PrimitivePass", "SpherePass", "View",
+__all__ = ["PASSES", "CsgPass", "InstancePass", "PartsPass", "EnvironmentPass", "MeshPass", "Pass", "PrimitivePass", "SpherePass", "View",
            "material_setup", "translate"]
 
 
@@ -295,5 +295,5 @@ class PartsPass(Pass):
 
 
 PASSES = {"primitive": PrimitivePass, "spheres": SpherePass, "mesh": MeshPass, "csg": CsgPass,
-          "cylinders": CylinderPass, "parts": PartsPass}
+          "instances": InstancePass, "parts": PartsPass}
 """The pass of each ``DRAWN_BY`` (:class:`~gpuobjects.primitives.base.GpuObject`)."""

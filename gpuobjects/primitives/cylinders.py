@@ -7,8 +7,8 @@ colour per half (bonds coloured by their two atoms; :mod:`gpuobjects.colors`).
 Each instance is ray cast per fragment of the single cylinder's own bound
 (``cylinder_bound_vertex``, the quadrilateral around both caps' outlines on
 screen), with exact depth; the crossings are the single cylinder's
-(``shaders/primitives/cylinder.glsl``), drawn by
-:class:`~gpuobjects.gl.cylinder_pass.CylinderPass`. The twin is the single
+(``shaders/primitives/cylinder.glsl``), drawn by the instanced sets' pass,
+:class:`~gpuobjects.gl.instance_pass.InstancePass`. The twin is the single
 cylinder's (:func:`~gpuobjects.primitives.axial.axial_hits`) per instance.
 """
 
@@ -45,7 +45,10 @@ class CylinderSet(GpuObject):
     """
 
     TYPE = "cylinders"
-    DRAWN_BY = "cylinders"
+    DRAWN_BY = "instances"
+    PROGRAM = ("passes/cylinders.vert", "passes/cylinders.frag")
+    ATTRIBUTES = ("4f 4f", "a_mid", "a_half_axis")
+    BOUND_VERTICES = 6
     MESH_LEVELS = False
     EXAMPLES = ("", "open")
     FLOAT32_LIMITED = {"grazing": None, "on surface": None}
@@ -109,11 +112,24 @@ class CylinderSet(GpuObject):
 
     def pack(self) -> np.ndarray:
         """(N, 8) float32: midpoint - anchor, radius, half axis (mid to end), 0. 32 bytes a cylinder."""
-        out = np.zeros((len(self), 8), dtype=np.float32)
-        out[:, :3] = self.mids - self.anchor
-        out[:, 3] = self.radii
-        out[:, 4:7] = 0.5 * (self.ends - self.starts)
+        return self.pack_rows(slice(None), np.float32)
+
+    def pack_rows(self, keep, dtype=np.float64) -> np.ndarray:
+        """The rows of :meth:`pack` that ``keep`` selects, formed in float64, cast to ``dtype``."""
+        out = np.zeros((len(self.radii[keep]), 8), dtype=dtype)
+        out[:, :3] = self.mids[keep] - self.anchor
+        out[:, 3] = self.radii[keep]
+        out[:, 4:7] = 0.5 * (self.ends[keep] - self.starts[keep])
         return out
+
+    def bytes_per_instance(self) -> int:
+        return 32 + (0 if self.colors is None else 8 if self.per_half else 4)
+
+    def instance_defines(self) -> dict:
+        return {} if self.capped else {"CYLINDERS_OPEN": None}
+
+    def instance_uniforms(self) -> dict:
+        return {"u_capped": int(self.capped)}
 
     def pack_colors(self) -> np.ndarray | None:
         """(N,) or (N, 2) uint32 sRGB8 words (:func:`gpuobjects.colors.pack`), or None."""

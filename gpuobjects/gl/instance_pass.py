@@ -1,12 +1,19 @@
-"""The cylinder-set pass: one instance per cylinder, its bound the single cylinder's
-six-vertex quadrilateral (``passes/cylinders.vert``), ray cast per fragment with exact
-depth (``passes/cylinders.frag``).
+"""The pass of instanced sets (``DRAWN_BY = "instances"``: cylinder and ellipsoid sets): one
+instance per member, its bound the single shape's (the kind's vertex stage), ray cast per
+fragment with exact depth.
+
+The kind declares what the pass draws (:class:`~gpuobjects.primitives.cylinders.CylinderSet`,
+:class:`~gpuobjects.primitives.ellipsoids.EllipsoidSet`): ``PROGRAM`` (vertex and fragment
+stage), ``ATTRIBUTES`` (the moderngl format and names of its per-instance rows),
+``BOUND_VERTICES``, ``pack()`` (float32 rows relative to ``anchor``), ``pack_rows(keep, dtype)``
+(the rows ``keep`` selects in any float type), ``instance_defines()`` and
+``instance_uniforms()``, and its colours (``pack_colors()``, ``per_half``).
 
 A view that needs more than float32 (:mod:`gpuobjects.precision`) is cast in double
-(``PRECISE``): the cylinders whose bounding spheres reach the set's screen rectangle,
-found in float64 on the CPU and uploaded in float64 that frame, each drawn as the
-viewport scissored to that rectangle (a zoomed view holds few of them); on a
-context without doubles, by the float64 twin (:mod:`gpuobjects.gl.twin_pass`).
+(``PRECISE``): the members whose bounding spheres reach the set's screen rectangle, found in
+float64 on the CPU and uploaded in float64 that frame, each drawn as the viewport scissored
+to that rectangle (a zoomed view holds few of them); on a context without doubles, by the
+float64 twin (:mod:`gpuobjects.gl.twin_pass`).
 """
 
 from __future__ import annotations
@@ -21,12 +28,10 @@ from .twin_pass import visible_instances
 from .view import Pass, View, material_setup, translate
 
 
-class CylinderPass(Pass):
-    """A cylinder set (:class:`~gpuobjects.primitives.cylinders.CylinderSet`): 32 bytes per
-    cylinder, and 4 (8 with a colour per half) for a set with colours."""
+class InstancePass(Pass):
+    """An instanced set: the kind's rows (``pack()``), and 4 bytes a member for a set with
+    colours (8 with a colour per half)."""
 
-    VERTEX = "passes/cylinders.vert"
-    FRAGMENT = "passes/cylinders.frag"
     RAY_CAST = True
 
     def __init__(self, device: Device, obj, object_id):
@@ -40,7 +45,7 @@ class CylinderPass(Pass):
 
     @classmethod
     def memory_need(cls, device: Device, obj, camera, where) -> int:
-        return len(obj) * (32 + (0 if obj.colors is None else 8 if obj.per_half else 4))
+        return len(obj) * obj.bytes_per_instance()
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.obj.bounds()
@@ -53,19 +58,19 @@ class CylinderPass(Pass):
             self.draw_precise(view, lo, hi, **extra_defines)
             return
         defines, uniforms = self._material(view)
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines})
-        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_capped=int(self.obj.capped),
+        program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines})
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
-        attributes = [(self.instances, "4f 4f/i", "a_mid", "a_half_axis")] + self._color_attribute(self.colors)
-        self.vertex_array(program, attributes).render(moderngl.TRIANGLES, vertices=6, instances=self.count)
+        attributes = [(self.instances, self.obj.ATTRIBUTES[0] + "/i", *self.obj.ATTRIBUTES[1:])] + \
+            self._color_attribute(self.colors)
+        self.vertex_array(program, attributes).render(moderngl.TRIANGLES, vertices=self.obj.BOUND_VERTICES,
+                                                      instances=self.count)
 
     def _material(self, view: View) -> tuple[dict, dict]:
         defines, uniforms = material_setup(view, self.obj.material)
         if self.colors is not None:
             defines = {**defines, "SET_COLORS": None, **({"SET_COLOR_HALVES": None} if self.obj.per_half else {})}
-        if not self.obj.capped:
-            defines = {**defines, "CYLINDERS_OPEN": None}
-        return defines, uniforms
+        return {**defines, **self.obj.instance_defines()}, {**uniforms, **self.obj.instance_uniforms()}
 
     def _color_attribute(self, buffer) -> list:
         if buffer is None:
@@ -73,7 +78,7 @@ class CylinderPass(Pass):
         return [(buffer, ("2u" if self.obj.per_half else "u") + "/i", "a_color")]
 
     def draw_precise(self, view: View, lo, hi, **extra_defines) -> None:
-        """The cylinders that can reach the set's rectangle, in float64, cast in double."""
+        """The members that can reach the set's rectangle, in float64, cast in double."""
         cam = view.camera
         rect = view.screen_rect(lo, hi) or (0, 0, cam.width, cam.height)
         if rect[2] <= 0 or rect[3] <= 0:
@@ -81,27 +86,22 @@ class CylinderPass(Pass):
         keep = np.flatnonzero(visible_instances(*self.obj.instance_spheres(), cam, rect))
         if len(keep) == 0:
             return
-        part = self.obj.subset(keep)
-        packed = np.zeros((len(part), 8), dtype=np.float64)
-        packed[:, :3] = part.mids - self.obj.anchor
-        packed[:, 3] = part.radii
-        packed[:, 4:7] = 0.5 * (part.ends - part.starts)
-        buffers = [self.ctx.buffer(packed.tobytes())]
+        buffers = [self.ctx.buffer(np.ascontiguousarray(self.obj.pack_rows(keep, np.float64)).tobytes())]
         colors = self.obj.pack_colors()
         if colors is not None:
             buffers.append(self.ctx.buffer(np.ascontiguousarray(colors[keep]).tobytes()))
         defines, uniforms = self._material(view)
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines,
-                                                                 "PRECISE": None}, version=PRECISE_VERSION)
+        program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines, "PRECISE": None},
+                                    version=PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
-                    u_capped=int(self.obj.capped),
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
-        attributes = [(buffers[0], "4f8 4f8/i", "a_mid", "a_half_axis")] + \
+        rows = self.obj.ATTRIBUTES[0].replace("f", "f8")
+        attributes = [(buffers[0], rows + "/i", *self.obj.ATTRIBUTES[1:])] + \
             self._color_attribute(buffers[1] if colors is not None else None)
         vao = self.ctx.vertex_array(program.prog, attributes)
         self.ctx.scissor = rect
         try:
-            vao.render(moderngl.TRIANGLES, vertices=3, instances=len(part))
+            vao.render(moderngl.TRIANGLES, vertices=3, instances=len(keep))
         finally:
             self.ctx.scissor = None
             vao.release()
@@ -109,4 +109,4 @@ class CylinderPass(Pass):
                 b.release()
 
 
-__all__ = ["CylinderPass"]
+__all__ = ["InstancePass"]
