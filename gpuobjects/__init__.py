@@ -13,7 +13,7 @@ from .errors import GLContextError, GpuObjectsError, InputError, ShaderError
 from .gl.frame import Frame
 from .gl.renderer import Renderer
 from .lighting import Light, Material
-from .primitives import CylinderSet, Mesh, Sphere, SphereSet
+from .primitives import CylinderSet, EllipsoidSet, Mesh, Sphere, SphereSet
 from .reference import ReferenceFrame, render_reference
 from .scene import Scene, load_scene, parse_scene
 
@@ -21,6 +21,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Camera", "Frame", "GLContextError", "GpuObjectsError", "InputError", "Light", "Material", "Mesh",
-    "ReferenceFrame", "Renderer", "Scene", "ShaderError", "CylinderSet", "Sphere", "SphereSet", "load_scene",
+    "ReferenceFrame", "Renderer", "Scene", "ShaderError", "CylinderSet", "EllipsoidSet", "Sphere", "SphereSet", "load_scene",
     "parse_scene", "render_reference",
 ]

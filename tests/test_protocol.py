@@ -32,6 +32,7 @@ KIND_TABLE = {
     "capsule": ("primitive", True),
     "spheres": ("spheres", False),
     "cylinders": ("instances", False),
+    "ellipsoids": ("instances", False),
     "molecule": ("parts", False),
     "csg": ("csg", False),
 }

@@ -5,8 +5,8 @@ Every GPU Object kind implements the protocol of
 :class:`~gpuobjects.primitives.base.GpuObject` (scene reading, GPU layout,
 twin, mesh levels, distance, the stress catalogue's example, the textbook
 formulation); the analytic kinds are registered in
-:mod:`gpuobjects.primitives.kinds`, and :data:`KINDS` adds the sphere and cylinder
-sets, molecules and CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
+:mod:`gpuobjects.primitives.kinds`, and :data:`KINDS` adds the sphere, cylinder and
+ellipsoid sets, molecules and CSG. Meshes (:class:`Mesh`) are the other objects a scene holds.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from .conic import Conic
 from .csg import Csg
 from .cylinder import Cylinder
 from .cylinders import CylinderSet
+from .ellipsoids import EllipsoidSet
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import PRIM_VEC4S
 from .mesh import Mesh
@@ -32,7 +33,7 @@ from .spheres import SphereSet
 from .tetrahedron import Tetrahedron
 from .triangle import Triangle
 
-KINDS = (*PRIMITIVES, SphereSet, CylinderSet, Molecule, Csg)
+KINDS = (*PRIMITIVES, SphereSet, CylinderSet, EllipsoidSet, Molecule, Csg)
 """Every GPU Object kind: the analytic ones, sphere sets and CSG."""
 OBJECT_TYPES = {cls.TYPE: cls for cls in (*KINDS, Mesh)}
 """Scene ``type`` -> the class that reads its ``[[object]]`` table."""
@@ -48,6 +49,6 @@ def catalogue() -> list[tuple[str, type, str]]:
     return out
 
 
-__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "GpuObject",
+__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "EllipsoidSet", "GpuObject",
            "KINDS", "Mesh", "Molecule", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
            "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]

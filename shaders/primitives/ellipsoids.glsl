@@ -1,0 +1,22 @@
+// A member of an ellipsoid set (twin EllipsoidSet in gpuobjects/primitives/ellipsoids.py):
+// the single ellipsoid of primitives/quadric.glsl, centre + M u with |u| <= 1.
+#include <primitives/quadric.glsl>
+
+// The Quadric of the ellipsoid with view-space centre and orthogonal semi-axis columns of M.
+Quadric ellipsoid_quadric(real3 center, real3 m0, real3 m1, real3 m2) {
+    Quadric q;
+    q.anchor = center;
+    q.ellipsoid = true;
+    q.m[0] = m0;
+    q.m[1] = m1;
+    q.m[2] = m2;
+    q.a_diag = real3(0.0);
+    q.k = 0.0;
+    q.a_off = real3(0.0);
+    q.capped = true;
+    q.q = real3(0.0);
+    q.half_axis[0] = real3(0.0);
+    q.half_axis[1] = real3(0.0);
+    q.half_axis[2] = real3(0.0);
+    return q;
+}
