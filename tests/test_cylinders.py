@@ -143,3 +143,20 @@ def test_a_bad_file_is_named(tmp_path):
     np.save(tmp_path / "c.npy", np.zeros((3, 5)))
     err = error_of(_cylinders('file = "c.npy"\nradius = 0.1'), tmp_path)
     assert err.key == "file" and "(N, 6) or (N, 7)" in err.message and "c.npy" in err.message
+
+
+def test_the_bounds_cover_every_hit_and_stay_tight_with_colours(renderer):
+    """Each member's bound (drawn alone, BOUND_ONLY, colours given) covers at least the pixels
+    the set covers, and at most 2.5 fragments a covered pixel per member for a set of one."""
+    from gpuobjects import EllipsoidSet, SphereSet
+
+    cam = CASES["perspective"]
+    rng = np.random.default_rng(3)
+    for obj in (CylinderSet([[-0.6, -0.3, 0.1]], [[0.5, 0.4, -0.2]], 0.25, True, MATTE, "", [[[1, 0, 0], [0, 0, 1]]]),
+                EllipsoidSet([[0.1, 0.0, 0.0]], [0.7, 0.4, 0.2], [[0.3, 0.2, 0.1, 0.9]], MATTE, "", [[0.2, 0.9, 0.1]]),
+                SphereSet(rng.uniform(-0.5, 0.5, (5, 3)), 0.3, MATTE, "", rng.uniform(0, 1, (5, 3)))):
+        sc = scene(cam, obj)
+        covered = int(renderer.render(sc).coverage.sum())
+        fragments = renderer.bound_fragments(sc)[1]
+        assert covered > 300 and covered <= fragments <= 2.5 * covered * (len(obj) if obj.TYPE == "spheres" else 1), \
+            (obj.TYPE, covered, fragments)

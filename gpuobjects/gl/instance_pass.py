@@ -62,7 +62,7 @@ class InstancePass(Pass):
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
         attributes = [(self.instances, self.obj.ATTRIBUTES[0] + "/i", *self.obj.ATTRIBUTES[1:])] + \
-            self._color_attribute(self.colors)
+            self._color_attribute(self.colors, program)
         self.vertex_array(program, attributes).render(moderngl.TRIANGLES, vertices=self.obj.BOUND_VERTICES,
                                                       instances=self.count)
 
@@ -72,8 +72,9 @@ class InstancePass(Pass):
             defines = {**defines, "SET_COLORS": None, **({"SET_COLOR_HALVES": None} if self.obj.per_half else {})}
         return {**defines, **self.obj.instance_defines()}, {**uniforms, **self.obj.instance_uniforms()}
 
-    def _color_attribute(self, buffer) -> list:
-        if buffer is None:
+    def _color_attribute(self, buffer, program) -> list:
+        """The colours' attribute, where the program reads them (BOUND_ONLY does not)."""
+        if buffer is None or "a_color" not in program.members:
             return []
         return [(buffer, ("2u" if self.obj.per_half else "u") + "/i", "a_color")]
 
@@ -97,7 +98,7 @@ class InstancePass(Pass):
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
         rows = self.obj.ATTRIBUTES[0].replace("f", "f8")
         attributes = [(buffers[0], rows + "/i", *self.obj.ATTRIBUTES[1:])] + \
-            self._color_attribute(buffers[1] if colors is not None else None)
+            self._color_attribute(buffers[1] if colors is not None else None, program)
         vao = self.ctx.vertex_array(program.prog, attributes)
         self.ctx.scissor = rect
         try:

@@ -136,10 +136,11 @@ class SpherePass(Pass):
             defines = {**defines, "SET_COLORS": None}
         return defines, uniforms
 
-    def _attributes(self, per_instance: str) -> list:
-        """The vertex arrays' attributes: the spheres and, where given, their colours."""
+    def _attributes(self, per_instance: str, program) -> list:
+        """The vertex arrays' attributes: the spheres and, where given and read (BOUND_ONLY
+        does not), their colours."""
         out = [(self.instances, "4f" + per_instance, "a_sphere")]
-        if self.colors is not None:
+        if self.colors is not None and "a_color" in program.members:
             out.append((self.colors, "u" + per_instance, "a_color"))
         return out
 
@@ -163,7 +164,7 @@ class SpherePass(Pass):
             program.set(**common, u_max_point_size=max_point_size)
             self.ctx.enable(moderngl.PROGRAM_POINT_SIZE)
             try:
-                self.vertex_array(program, self._attributes("")).render(moderngl.POINTS, vertices=self.count)
+                self.vertex_array(program, self._attributes("", program)).render(moderngl.POINTS, vertices=self.count)
             finally:
                 self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
         runs = [(0, self.count)]
@@ -178,9 +179,10 @@ class SpherePass(Pass):
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
                                     version=version)
         program.set(**common)
-        vao = self.vertex_array(program, self._attributes("/i"))
+        attributes = self._attributes("/i", program)
+        vao = self.vertex_array(program, attributes)
         location = program.prog["a_sphere"].location
-        color_location = program.prog["a_color"].location if self.colors is not None else None
+        color_location = program.prog["a_color"].location if len(attributes) > 1 else None
         for first, count in runs:
             vao.bind(location, "f", self.instances, "4f", offset=16 * first, divisor=1)
             if color_location is not None:
@@ -199,7 +201,7 @@ class SpherePass(Pass):
                                                                  "PRECISE": None}, version=PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
-        attributes = [(self.instances_double, "4f8/i", "a_sphere")] + self._attributes("/i")[1:]
+        attributes = [(self.instances_double, "4f8/i", "a_sphere")] + self._attributes("/i", program)[1:]
         vao = self.vertex_array(program, attributes)
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
