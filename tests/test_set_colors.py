@@ -193,3 +193,21 @@ def test_colours_follow_the_set_through_windows_wide_spheres_samples_and_double(
     fz, rz = renderer.render(sz), render_reference(sz)
     hit = rz.object_id > 0
     assert hit.sum() > 100 and np.abs(fz.color[hit, :3] - rz.color[hit, :3]).max() <= 2.0 / 255
+
+
+def test_a_pdb_set_colours_by_element_or_chain_when_asked(tmp_path):
+    from gpuobjects import load_scene
+
+    lines = "".join(f"ATOM  {i + 1:5d}  {e:<3s} ALA {c}   1    {i:8.3f}{0.0:8.3f}{0.0:8.3f}  1.00  0.00          {e:>2s}\n"
+                    for i, (e, c) in enumerate([("C", "A"), ("O", "A"), ("N", "B"), ("S", "B")]))
+    (tmp_path / "m.pdb").write_text(lines)
+    path = tmp_path / "s.toml"
+    path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\n')
+    assert load_scene(path).objects[0].colors is None                 # not asked: the material's colour
+    path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\ncolor_by = "element"\n')
+    np.testing.assert_allclose(load_scene(path).objects[0].colors, set_colors.element_colors(["C", "O", "N", "S"]))
+    path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\ncolor_by = "chain"\n')
+    got = load_scene(path).objects[0].colors
+    assert np.all(got[0] == got[1]) and np.all(got[2] == got[3]) and np.any(got[0] != got[2])
+    err = error_of(_spheres_scene('color_by = "element"'))
+    assert err.exit_status == 2 and err.key == "color_by" and ".pdb" in err.message
