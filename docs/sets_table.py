@@ -4,8 +4,9 @@ after another.
 
     python docs/sets_table.py           # writes docs/tables/sets.md
 
-Each set fills the cube [-1, 1]^3 at random (seeded), its members' size shrinking as
-n^(-1/3) so every set covers about the same share of the 512 x 512 frame. "bytes / instance"
+Each set fills the cube [-1, 1]^3 at random (seeded; the coloured set has the plain one's
+members), their size shrinking as n^(-1/3) so every set covers about the same share of the
+512 x 512 frame. "bytes / instance"
 is what the set uploads per member (its rows and, coloured, its colour words); "GPU
 buffers" all the pass allocated (the splat path's per-pixel and per-group buffers
 included). "fragments / covered px" is the bounds' overdraw: the fragments the
@@ -32,18 +33,20 @@ CAMERA = Camera([0.4, 0.3, 3.2], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], "perspective"
 
 
 def make(kind: str, n: int, colored: bool):
+    """The set of ``kind`` with ``n`` members; coloured or not, the same members."""
     rng = np.random.default_rng(n)
     centers = rng.uniform(-1.0, 1.0, (n, 3))
     size = 0.6 * n ** (-1.0 / 3.0)
+    d = rng.normal(size=(n, 3))
+    axes = size * rng.uniform([0.2, 0.12, 0.06], [0.4, 0.24, 0.12], (n, 3))
+    turns = rng.normal(size=(n, 4))
     colors = rng.uniform(0.0, 1.0, (n, 3)) if colored else None
     if kind == "spheres":
         return SphereSet(centers, 0.3 * size, colors=colors)
     if kind == "cylinders":
-        d = rng.normal(size=(n, 3))
         d *= 0.5 * size / np.linalg.norm(d, axis=1, keepdims=True)
         return CylinderSet(centers - d, centers + d, 0.15 * size, colors=colors)
-    return EllipsoidSet(centers, size * rng.uniform([0.2, 0.12, 0.06], [0.4, 0.24, 0.12], (n, 3)),
-                        rng.normal(size=(n, 4)), colors=colors)
+    return EllipsoidSet(centers, axes, turns, colors=colors)
 
 
 def measure(renderer: Renderer, obj, frames: int) -> dict:
