@@ -142,3 +142,22 @@ def test_a_damaged_pdb_is_named(tmp_path):
     err = error_of(_molecule('file = "bad.pdb"'), tmp_path)
     assert err.exit_status == 2 and err.key == "file" and "bad.pdb" in err.message + str(err.file)
     assert "line 1" in err.message and err.where == "object[0] (molecule)"
+
+
+def test_the_vtk_peer_gets_our_atoms_radii_and_bonds():
+    """compare/molecule_peers.py hands VTK the very atoms, radii, elements and bonds we draw, and
+    its table counts each row against our best of its case."""
+    from gpuobjects.compare import molecule_peers
+
+    name, sc, arrays = next(molecule_peers.cases())
+    (mol,) = sc.objects
+    np.testing.assert_array_equal(arrays["points"], mol.positions)
+    np.testing.assert_array_equal(arrays["radii"], mol.atoms.radii)
+    np.testing.assert_array_equal(arrays["bonds"], mol.bonds)
+    assert list(arrays["elements"]) == list(mol.elements) and float(arrays["bond_radius"]) == 0.15
+    rows = [{"case": name, "members": 9, "peer": "gpuobjects (atoms: splat)", "median_ms": 10.0, "renderer": "gl",
+             "times_ours": 1.0},
+            {"case": name, "members": 9, "peer": "VTK", "median_ms": 25.0, "times_ours": 2.5},
+            {"case": name, "members": 9, "peer": "VTK", "error": "No module named 'vtk'"}]
+    text = molecule_peers.markdown(rows, 5, "python -m gpuobjects.compare.molecule_peers")
+    assert "| 25.0 | 2.5 |" in text and "No module named 'vtk'" in text and "GL_RENDERER: gl" in text
