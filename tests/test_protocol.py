@@ -31,6 +31,9 @@ KIND_TABLE = {
     "parallelogram": ("primitive", False),
     "capsule": ("primitive", True),
     "spheres": ("spheres", False),
+    "cylinders": ("instances", False),
+    "ellipsoids": ("instances", False),
+    "molecule": ("parts", False),
     "csg": ("csg", False),
 }
 

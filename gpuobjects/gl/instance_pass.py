@@ -1,0 +1,113 @@
+"""The pass of instanced sets (``DRAWN_BY = "instances"``: cylinder and ellipsoid sets): one
+instance per member, its bound the single shape's (the kind's vertex stage), ray cast per
+fragment with exact depth.
+
+The kind declares what the pass draws (:class:`~gpuobjects.primitives.cylinders.CylinderSet`,
+:class:`~gpuobjects.primitives.ellipsoids.EllipsoidSet`): ``PROGRAM`` (vertex and fragment
+stage), ``ATTRIBUTES`` (the moderngl format and names of its per-instance rows),
+``BOUND_VERTICES``, ``pack()`` (float32 rows relative to ``anchor``), ``pack_rows(keep, dtype)``
+(the rows ``keep`` selects in any float type), ``instance_defines()`` and
+``instance_uniforms()``, and its colours (``pack_colors()``, ``per_half``).
+
+A view that needs more than float32 (:mod:`gpuobjects.precision`) is cast in double
+(``PRECISE``): the members whose bounding spheres reach the set's screen rectangle, found in
+float64 on the CPU and uploaded in float64 that frame, each drawn as the viewport scissored
+to that rectangle (a zoomed view holds few of them); on a context without doubles, by the
+float64 twin (:mod:`gpuobjects.gl.twin_pass`).
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..precision import DOUBLE, FLOAT32, TWIN
+from .device import Device
+from .shaders import PRECISE_VERSION, gl_matrix, gl_matrix64
+from .twin_pass import visible_instances
+from .view import Pass, View, material_setup, translate
+
+
+class InstancePass(Pass):
+    """An instanced set: the kind's rows (``pack()``), and 4 bytes a member for a set with
+    colours (8 with a colour per half)."""
+
+    RAY_CAST = True
+
+    def __init__(self, device: Device, obj, object_id):
+        super().__init__(device, obj, object_id)
+        self.count = len(obj)
+        self.world_from_object = translate(obj.anchor)
+        self.instances = self.buffer(obj.pack())
+        colors = obj.pack_colors()
+        self.colors = None if colors is None else self.buffer(colors)
+        self.precision = FLOAT32
+
+    @classmethod
+    def memory_need(cls, device: Device, obj, camera, where) -> int:
+        return len(obj) * obj.bytes_per_instance()
+
+    def draw(self, view: View, **extra_defines) -> None:
+        lo, hi = self.obj.bounds()
+        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
+            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+        if self.precision == TWIN:
+            self.twin_cast(view, lo, hi)
+            return
+        if self.precision == DOUBLE:
+            self.draw_precise(view, lo, hi, **extra_defines)
+            return
+        defines, uniforms = self._material(view)
+        program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines})
+        program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
+                    u_view_from_object=gl_matrix(view.view_from(self.world_from_object)))
+        attributes = [(self.instances, self.obj.ATTRIBUTES[0] + "/i", *self.obj.ATTRIBUTES[1:])] + \
+            self._color_attribute(self.colors, program)
+        self.vertex_array(program, attributes).render(moderngl.TRIANGLES, vertices=self.obj.BOUND_VERTICES,
+                                                      instances=self.count)
+
+    def _material(self, view: View) -> tuple[dict, dict]:
+        defines, uniforms = material_setup(view, self.obj.material)
+        if self.colors is not None:
+            defines = {**defines, "SET_COLORS": None, **({"SET_COLOR_HALVES": None} if self.obj.per_half else {})}
+        return {**defines, **self.obj.instance_defines()}, {**uniforms, **self.obj.instance_uniforms()}
+
+    def _color_attribute(self, buffer, program) -> list:
+        """The colours' attribute, where the program reads them (BOUND_ONLY does not)."""
+        if buffer is None or "a_color" not in program.members:
+            return []
+        return [(buffer, ("2u" if self.obj.per_half else "u") + "/i", "a_color")]
+
+    def draw_precise(self, view: View, lo, hi, **extra_defines) -> None:
+        """The members that can reach the set's rectangle, in float64, cast in double."""
+        cam = view.camera
+        rect = view.screen_rect(lo, hi) or (0, 0, cam.width, cam.height)
+        if rect[2] <= 0 or rect[3] <= 0:
+            return
+        keep = np.flatnonzero(visible_instances(*self.obj.instance_spheres(), cam, rect))
+        if len(keep) == 0:
+            return
+        buffers = [self.ctx.buffer(np.ascontiguousarray(self.obj.pack_rows(keep, np.float64)).tobytes())]
+        colors = self.obj.pack_colors()
+        if colors is not None:
+            buffers.append(self.ctx.buffer(np.ascontiguousarray(colors[keep]).tobytes()))
+        defines, uniforms = self._material(view)
+        program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines, "PRECISE": None},
+                                    version=PRECISE_VERSION)
+        program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
+                    u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
+        rows = self.obj.ATTRIBUTES[0].replace("f", "f8")
+        attributes = [(buffers[0], rows + "/i", *self.obj.ATTRIBUTES[1:])] + \
+            self._color_attribute(buffers[1] if colors is not None else None, program)
+        vao = self.ctx.vertex_array(program.prog, attributes)
+        self.ctx.scissor = rect
+        try:
+            vao.render(moderngl.TRIANGLES, vertices=3, instances=len(keep))
+        finally:
+            self.ctx.scissor = None
+            vao.release()
+            for b in buffers:
+                b.release()
+
+
+__all__ = ["InstancePass"]
