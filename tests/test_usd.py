@@ -14,6 +14,7 @@ from support.cli import run
 from support.frames import check_against_twin, interior
 from gpuobjects.reference import unstable_pixels
 from gpuobjects.scene import load_scene, parse_scene
+from gpuobjects import SphereSet
 
 pxr = pytest.importorskip("pxr")
 
@@ -349,7 +350,9 @@ def PointInstancer "Set"
     np.testing.assert_array_equal(fa.color, fb.color)
 
 
-def test_per_point_colours_take_the_first_and_say_so(tmp_path):
+def test_per_point_colours_are_each_spheres(tmp_path, renderer):
+    """A Points prim's per-point displayColor: each sphere's own colour (the set's per-sphere
+    colour, sRGB8), equal to the TOML set with `colors`; no warning."""
     body = f"""
 def Points "Set"
 {{
@@ -359,9 +362,17 @@ def Points "Set"
 }}
 """
     sc = load_scene(write(tmp_path, stage_text(body)))
-    assert sc.objects[0].material.color == (1.0, 0.0, 0.0)
+    want = np.array([(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1)], dtype=np.float64)
+    np.testing.assert_array_equal(sc.objects[0].colors, want)
     assert np.all(sc.objects[0].radii == 0.25)
-    assert any("first colour" in w and "/Set" in w for w in sc.warnings)
+    assert not any("/Set" in w and "colour" in w for w in sc.warnings)
+    frame = renderer.render(sc)
+    red = frame.color[..., 0] > 2.0 * np.maximum(frame.color[..., 1], frame.color[..., 2])
+    blue = frame.color[..., 2] > 2.0 * np.maximum(frame.color[..., 0], frame.color[..., 1])
+    assert red.sum() > 10 and blue.sum() > 10
+    s = sc.objects[0]
+    toml = replace(sc, objects=(SphereSet(s.centers, s.radii, s.material, "toml", colors=want),))
+    np.testing.assert_array_equal(renderer.render(toml).color, frame.color)
 
 
 # -- meshes ---------------------------------------------------------------------------------------

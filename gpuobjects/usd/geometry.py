@@ -139,9 +139,19 @@ def points(reader, prim):
     centers = points @ world[:3, :3].T + world[:3, 3]
     radii = 0.5 * widths * _radius_scale(reader, prim, world[:3, :3])
     try:
-        reader.objects.append(SphereSet(centers, radii, material(reader, prim), name))
+        per = _per_sphere(display_colors(reader, prim, per_item=True), len(centers))
+        reader.objects.append(SphereSet(centers, radii, material(reader, prim, per_item=per is not None), name,
+                                        colors=per))
     except InputError as exc:
         raise exc.located(file=reader.path, where=name) from None
+
+
+def _per_sphere(colors, n):
+    """A Points prim's displayColor as the set's per-sphere colours (clipped to [0, 1]: the
+    set stores sRGB8) where it holds one per point, else None (the material has its first)."""
+    if colors is None or len(colors) != n or n < 2:
+        return None
+    return np.clip(colors, 0.0, 1.0)
 
 
 def _widths(reader, prim, n):
@@ -187,7 +197,7 @@ def instancer(reader, prim):
     if hidden is not None and len(hidden):
         visible &= ~np.isin(ids if ids is not None else np.arange(len(indices)), hidden)
     world = reader.world(prim)
-    colors = display_colors(reader, prim)
+    colors = display_colors(reader, prim, per_item=True)
     for p, target in enumerate(targets):
         proto = reader.stage.GetPrimAtPath(target)
         if not proto:
@@ -211,10 +221,14 @@ def instancer(reader, prim):
             centers = full[:, :3, 3]
             scales = _radius_scales(reader, prim, full[:, :3, :3])
             look = material(reader, sphere)
-            if colors is not None:
+            per = None
+            if colors is not None and len(colors) == len(indices) and len(colors) > 1:
+                per = colors[sel]                   # one colour per instance
+            elif colors is not None:
                 look = replace(look, name=f"{name} displayColor", color=tuple(map(float, colors[0])))
             try:
-                reader.objects.append(SphereSet(centers, r * scales, look, f"{name}:{sphere.GetName()}"))
+                reader.objects.append(SphereSet(centers, r * scales, look, f"{name}:{sphere.GetName()}",
+                                                colors=None if per is None else np.clip(per, 0.0, 1.0)))
             except InputError as exc:
                 raise exc.located(file=reader.path, where=name) from None
 

@@ -33,9 +33,10 @@ def roughness_from_shininess(shininess: float) -> float:
     return float(min(1.0, max(ROUGHNESS_MIN, (2.0 / (float(shininess) + 2.0)) ** 0.25)))
 
 
-def material(reader, prim) -> Material:
+def material(reader, prim, per_item: bool = False) -> Material:
     """The material of ``prim``: the UsdPreviewSurface bound to it (read once per material),
-    else its ``displayColor`` on the default material, else the default material."""
+    else its ``displayColor`` on the default material, else the default material
+    (``per_item``: as :func:`display_colors`)."""
     from pxr import UsdShade
 
     bound, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial(UsdShade.Tokens.full)
@@ -45,14 +46,15 @@ def material(reader, prim) -> Material:
             reader.materials[key] = preview_surface(reader, bound)
         if reader.materials[key] is not None:
             return reader.materials[key]
-    color = display_colors(reader, prim)
+    color = display_colors(reader, prim, per_item)
     if color is not None:
         return replace(DEFAULT_MATERIAL, name=f"{prim.GetPath()} displayColor", color=tuple(map(float, color[0])))
     return DEFAULT_MATERIAL
 
 
-def display_colors(reader, prim):
-    """(N, 3) ``primvars:displayColor`` (flattened), or None."""
+def display_colors(reader, prim, per_item: bool = False):
+    """(N, 3) ``primvars:displayColor`` (flattened), or None. ``per_item``: the caller draws
+    one colour per point or instance (sphere sets), so several colours are not reported."""
     from pxr import UsdGeom
 
     pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("displayColor")
@@ -64,7 +66,7 @@ def display_colors(reader, prim):
     c = np.asarray(v, dtype=np.float64).reshape(-1, 3)
     if not np.all(np.isfinite(c)) or np.any(c < 0.0):
         raise reader.error(prim, "primvars:displayColor", "colours must be finite and >= 0")
-    if len(c) > 1 and np.ptp(c, axis=0).max() > 0.0:
+    if len(c) > 1 and np.ptp(c, axis=0).max() > 0.0 and not per_item:
         reader.report.add("colours", prim.GetPath(), "per-face, per-point or per-instance displayColor is drawn "
                         "as the first colour (the renderer has one colour per object)")
     return c
