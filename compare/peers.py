@@ -196,7 +196,22 @@ def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | No
             "samples": max(1, samples)}
 
 
+def _floor(renderer, camera, atomics: bool, frames: int) -> float:
+    """The floor of a frame at ``camera``'s size and samples (gpuobjects/gl/floor.py), measured
+    now, in this process."""
+    from ..gl.floor import FloorProbe
+
+    probe = FloorProbe(renderer)
+    try:
+        return probe.measure(renderer.target(camera.width, camera.height), camera, atomics, frames, 2)
+    finally:
+        probe.release()
+
+
 def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[dict]:
+    """The rows of one scene: gpuobjects' paths, then each peer; every row with the floor of a
+    frame of its size and samples measured just before it (``floor_ms``; with the splat path's
+    atomics for the splat rows and the peers', the path ``auto`` draws these sets by)."""
     from ..gl.renderer import Renderer
     from ..scene import load_scene
 
@@ -212,12 +227,13 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
             gpu = r.prepare(sc)
             try:
                 target = r.target(camera.width, camera.height)
+                floor_ms = _floor(r, camera, path == "splat", frames)
                 ms = statistics.median(r.time_frames(gpu, camera, target, frames, 2))
             finally:
                 gpu.release()
             rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": f"gpuobjects ({path})",
                          "median_ms": ms, "renderer": base.gl_renderer, "size": list(sc.camera.resolution),
-                         "samples": samples})
+                         "samples": samples, "floor_ms": floor_ms})
             if progress:
                 progress(rows[-1])
     with tempfile.TemporaryDirectory() as tmp:
@@ -227,7 +243,12 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
             if peer.startswith("pyrender") and len(obj) > PYRENDER_LIMIT:
                 result = {"error": f"not run above {PYRENDER_LIMIT:,} spheres (minutes per frame)"}
             else:
+                # the floor at the samples the peer draws with (its default multisampling: four here)
+                floor_samples = max(counts) if peer.endswith("-default") else 1
+                floor_ms = _floor(base, sc.camera.with_samples(floor_samples), True, frames)
                 result = _peer(peer, npz, max(3, frames // 4) if peer.startswith("pyrender") else frames)
+                if "median_ms" in result:
+                    result = {**result, "floor_ms": floor_ms, "floor_samples": floor_samples}
             rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": LABELS[peer], **result})
             if progress:
                 progress(rows[-1])
@@ -235,8 +256,9 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
 
 
 def count_against_ours(rows: list[dict]) -> list[dict]:
-    """Each measured row's fps, and its time over gpuobjects' best at the same samples per
-    pixel (``times_ours``; absent where gpuobjects has no row at those samples)."""
+    """Each measured row's fps, its time over gpuobjects' best at the same samples per
+    pixel (``times_ours``; absent where gpuobjects has no row at those samples) and over the
+    floor measured before it (``x_floor``, where it has ``floor_ms``)."""
     best = {}
     for r in rows:
         if r["peer"].startswith("gpuobjects") and "median_ms" in r:
@@ -246,6 +268,8 @@ def count_against_ours(rows: list[dict]) -> list[dict]:
             r["fps"] = 1e3 / r["median_ms"]
             if r.get("samples", 1) in best:
                 r["times_ours"] = r["median_ms"] / best[r.get("samples", 1)]
+            if r.get("floor_ms"):
+                r["x_floor"] = r["median_ms"] / r["floor_ms"]
     return rows
 
 
@@ -256,16 +280,21 @@ def markdown(rows, frames, command="python -m gpuobjects.compare.peers") -> str:
     lines = [f"GL_RENDERER: {renderer}; {', '.join(f'{w} x {h}' for w, h in sizes)}, median of {frames} frames "
              f"(pyrender: of {max(3, frames // 4)}); "
              f"{date.today()}; `{command}`. Every row is counted against "
-             "gpuobjects' best at the same samples per pixel (`x our best`).", "",
-             "| scene | spheres | renderer | samples | median ms | fps | x our best |", "|---|---|---|---|---|---|---|"]
+             "gpuobjects' best at the same samples per pixel (`x our best`), and against the floor of a "
+             "frame of its size and samples measured just before it in this process (`floor ms`, "
+             "`x floor`: a clear, one full-screen pass writing every attachment and depth, and for "
+             "the splat rows and the peers one atomic per pixel; gpuobjects/gl/floor.py).", "",
+             "| scene | spheres | renderer | samples | median ms | fps | x our best | floor ms | x floor |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         samples = r.get("samples", 1)
         if "median_ms" in r:
             ratio = f"{r['times_ours']:.1f}" if "times_ours" in r else "no gpuobjects row at these samples"
+            floor = f"{r['floor_ms']:.1f} | {r['x_floor']:.1f}" if "x_floor" in r else "– | –"
             lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | {samples} | {r['median_ms']:.1f} | "
-                         f"{r['fps']:.1f} | {ratio} |")
+                         f"{r['fps']:.1f} | {ratio} | {floor} |")
         else:
-            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | | – | – | {r['error']} |")
+            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | | – | – | {r['error']} | – | – |")
     return "\n".join(lines) + "\n"
 
 

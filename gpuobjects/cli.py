@@ -95,6 +95,11 @@ def cmd_bench(args) -> int:
     if args.orbit:                      # the eye turning about the target, from the first frame's view on
         from .viewer import orbit
         cameras = [orbit(camera, math.radians(args.orbit * k), 0.0) for k in range(1, args.warmup + args.frames + 1)]
+    # the floor (gpuobjects/gl/floor.py) at the frame's size and samples, just before the frames
+    from .gl.floor import FloorProbe, uses_atomics
+    probe = FloorProbe(renderer)
+    floor_ms = probe.measure(target, camera, uses_atomics(gpu_scene), args.frames, args.warmup)
+    probe.release()
     times = renderer.time_frames(gpu_scene, camera, target, args.frames, args.warmup, cameras=cameras)
     result = {
         "scene": str(scene.path),
@@ -107,6 +112,9 @@ def cmd_bench(args) -> int:
         "min_ms": min(times),
         "max_ms": max(times),
         "fps": 1e3 / statistics.median(times),
+        "floor_ms": floor_ms,
+        "floor_atomics": uses_atomics(gpu_scene),
+        "x_floor": statistics.median(times) / floor_ms,
         "first_frame_ms": first_frame_ms,
         "programs": len(renderer.programs),
         "samples": camera.samples,
@@ -126,7 +134,8 @@ def cmd_bench(args) -> int:
         print(f"{result['scene']}: {camera.width}x{camera.height}"
               + (f" at {camera.samples} samples" if camera.samples > 1 else "") + f", median {result['median_ms']:.2f} ms "
               f"({result['fps']:.1f} fps), min {result['min_ms']:.2f}, max {result['max_ms']:.2f} ms over "
-              f"{args.frames} frames on {result['renderer']}"
+              f"{args.frames} frames on {result['renderer']}; "
+              f"floor {floor_ms:.2f} ms, {result['x_floor']:.1f}x it"
               + (f", turning {args.orbit:g} degrees a frame" if args.orbit else ""))
     gpu_scene.release()
     return 0

@@ -84,6 +84,9 @@ def test_bench_json(tmp_path, renderer):
     assert result["objects"] == {"mesh": 3, "sphere": 3}
     assert result["frames"] == 3 and result["min_ms"] <= result["median_ms"] <= result["max_ms"]
     assert result["width"] == 128 and result["height"] == 80
+    # the floor (gpuobjects/gl/floor.py), measured in the same process: no splat path, no atomics
+    assert result["floor_ms"] > 0.0 and result["floor_atomics"] is False
+    assert result["x_floor"] == pytest.approx(result["median_ms"] / result["floor_ms"])
 
 
 def test_bench_orbit_turns_the_eye_every_frame(tmp_path, renderer, monkeypatch):
@@ -149,6 +152,8 @@ def test_bench_reports_the_sphere_path_it_was_told(tmp_path, renderer):
         r = run("bench", scene, "--frames", 1, "--warmup", 0, "--json", "--width", 48, "--sphere-path", path,
                 cwd=tmp_path)
         assert r.returncode == 0, r.stderr
-        assert json.loads(r.stdout)["sphere_paths"] == [path]
+        result = json.loads(r.stdout)
+        assert result["sphere_paths"] == [path]
+        assert result["floor_atomics"] == (path == "splat") and result["floor_ms"] > 0.0
     r = run("bench", scene, "--sphere-path", "sprites", cwd=tmp_path)
     assert r.returncode == 2 and "invalid choice" in r.stderr

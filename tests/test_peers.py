@@ -50,21 +50,24 @@ def test_each_peer_draws_our_picture_with_the_samples_its_row_says(renderer, tmp
 def test_the_table_states_samples_and_counts_ours_as_the_best():
     rows = [{"scene": "s", "spheres": 10, "peer": "gpuobjects (splat)", "median_ms": 2.0, "renderer": "r",
              "size": [64, 48], "samples": 1},
-            {"scene": "s", "spheres": 10, "peer": "VTK", "median_ms": 5.0, "samples": 4},
+            {"scene": "s", "spheres": 10, "peer": "VTK", "median_ms": 5.0, "samples": 4, "floor_ms": 0.5},
             {"scene": "s", "spheres": 10, "peer": "pyrender", "error": "not installed"}]
     for r in rows:
         if "median_ms" in r:
             r["fps"], r["times_ours"] = 1e3 / r["median_ms"], r["median_ms"] / 2.0
+    rows[1]["x_floor"] = 10.0
     text = peers.markdown(rows, 20)
     assert "64 x 48" in text and "512 x 512" not in text
-    assert "| s | 10 | VTK | 4 | 5.0 | 200.0 | 2.5 |" in text
-    assert "| s | 10 | pyrender | | – | – | not installed |" in text
+    assert "| s | 10 | VTK | 4 | 5.0 | 200.0 | 2.5 | 0.5 | 10.0 |" in text
+    assert "| s | 10 | gpuobjects (splat) | 1 | 2.0 | 500.0 | 1.0 | – | – |" in text
+    assert "| s | 10 | pyrender | | – | – | not installed | – | – |" in text
 
 
 def test_rows_are_counted_against_ours_at_equal_samples():
     rows = [{"scene": "s", "spheres": 10, "peer": "gpuobjects (splat)", "median_ms": 2.0, "samples": 1,
              "renderer": "r", "size": [64, 48]},
-            {"scene": "s", "spheres": 10, "peer": "gpuobjects (quads)", "median_ms": 3.0, "samples": 1},
+            {"scene": "s", "spheres": 10, "peer": "gpuobjects (quads)", "median_ms": 3.0, "samples": 1,
+             "floor_ms": 1.5},
             {"scene": "s", "spheres": 10, "peer": "gpuobjects (splat)", "median_ms": 8.0, "samples": 4},
             {"scene": "s", "spheres": 10, "peer": "VTK", "median_ms": 5.0, "samples": 1},
             {"scene": "s", "spheres": 10, "peer": "VTK, its default multisampling", "median_ms": 12.0, "samples": 4},
@@ -72,4 +75,16 @@ def test_rows_are_counted_against_ours_at_equal_samples():
             {"scene": "s", "spheres": 10, "peer": "pyrender", "error": "not installed"}]
     out = peers.count_against_ours(rows)
     assert [r.get("times_ours") for r in out] == [1.0, 1.5, 1.0, 2.5, 1.5, None, None]
+    assert [r.get("x_floor") for r in out] == [None, 2.0, None, None, None, None, None]
     assert "no gpuobjects row at these samples" in peers.markdown(out, 20)
+
+
+def test_every_row_of_ours_has_the_floor_measured_before_it(renderer, tmp_path):
+    toml = tmp_path / "set.toml"
+    toml.write_text('[camera]\neye = [0.3, 0.4, 3.2]\ntarget = [0, 0, 0]\nfov_y = 40\nresolution = [64, 48]\n'
+                    '[[object]]\ntype = "spheres"\ngenerate = "blob"\ncount = 200\nradius = 0.05\n')
+    rows = peers.measure(toml, 1, peers=())
+    assert {r["peer"] for r in rows} >= {"gpuobjects (quads)", "gpuobjects (points)", "gpuobjects (splat)"}
+    for r in rows:
+        assert r["floor_ms"] > 0.0 and r["x_floor"] == r["median_ms"] / r["floor_ms"]
+    assert "| x floor |" in peers.markdown(rows, 1)
