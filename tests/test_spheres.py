@@ -252,6 +252,47 @@ def test_splat_culling_phases_never_change_the_frame(paths):
         np.testing.assert_array_equal(frames[name].color, frames["full"].color)
 
 
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it",
+                                  "close: wide spheres and the near plane", "windowed", "every pixel repaired",
+                                  "sparse"])
+def test_splat_resolve_over_the_tiles_holding_splats_gives_the_same_frame(paths, case):
+    """The resolve drawn as one quad per 8 x 8 tile that holds a splat
+    (``tile_resolve_overdraw``) instead of one full-screen triangle: the very
+    frame, bit for bit, and the tiles listed are exactly those holding a pixel
+    some sphere won."""
+    sc = scene(CASES["perspective"][0], blob(1500, radius=0.01)) if case == "sparse" else \
+        _scene(case if case in CASES else "perspective")
+    extra = {"mark_every_pixel": True} if case == "every pixel repaired" else {}
+    whole = splat(paths["splat"], tile_resolve_overdraw=0.0, **extra)
+    tiled = splat(paths["splat"], tile_resolve_overdraw=np.inf, **extra)
+    if case == "windowed":
+        whole, tiled = whole.with_limits(storage_block=16 * 1400), tiled.with_limits(storage_block=16 * 1400)
+    frame = whole.render(sc)
+    gpu = tiled.prepare(sc)
+    try:
+        w, h = sc.camera.resolution
+        target = tiled.target(w, h)
+        tiled.draw(gpu, sc.camera, target)
+        f = target.read(sc.camera)
+        (p,) = [q for q in gpu.passes if getattr(q, "splat", None)]
+        assert (case == "windowed") == (len(p.splat.windows()) > 1)
+        words = p.splat.pixel_words((w, h)).reshape(h, w)
+        listed = np.frombuffer(p.splat._occupied[(w, h)].read(), dtype=np.uint32)
+        count = int(listed[1])
+        held = np.zeros((-(-h // 8), -(-w // 8)), dtype=bool)
+        ys, xs = np.nonzero(words)
+        held[ys // 8, xs // 8] = True
+        tiles_x = held.shape[1]
+        assert count > 0 and sorted(listed[5:5 + count]) == sorted(int(t) for t in np.flatnonzero(held.ravel()))
+        if case == "sparse":
+            assert count < tiles_x * held.shape[0]      # tiles left out
+    finally:
+        gpu.release()
+    np.testing.assert_array_equal(f.object_id, frame.object_id)
+    np.testing.assert_array_equal(f.depth, frame.depth)
+    np.testing.assert_array_equal(f.color, frame.color)
+
+
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it"])
 @pytest.mark.parametrize("capacity", ["list", "full list"])
 def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, case, capacity):

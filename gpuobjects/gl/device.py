@@ -116,6 +116,13 @@ class SplatOptions:
     through the repair."""
     max_side: float = 32.0
     """Spheres wider than this many pixels go to the instanced quads."""
+    tile_resolve_overdraw: float = 0.5
+    """The resolve drawn as one quad per 8 x 8 tile that holds a splat (the tiles listed by a
+    pass over the set's rectangle, ``passes/spheres_occupied.comp``) instead of one full-screen
+    triangle over the rectangle, where the spheres' projected area is under this many times the
+    rectangle (sparse sets, whose empty pixels the full-screen resolve runs for nothing);
+    0: never. Measured (docs/tables/splat_fixed_cost.md): 64 spheres at 0.1 took half the time,
+    sets at 0.9 and above were within noise or slower (the pass over the tiles)."""
     mark_every_pixel: bool = False
     """Tests: the resolve marks every pixel, so that all go through the repair and its draw."""
     late_stores: bool = False

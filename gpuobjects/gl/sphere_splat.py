@@ -11,7 +11,8 @@ A frame, in order (:meth:`SplatPath.draw`):
    the tiles' farthest depths (:meth:`SplatPath._cast`);
 3. the ties (:meth:`SplatPath._settle_ties`);
 4. the resolve, which shades each pixel once and marks the pixels a lost race
-   left wrong, then the repair of those (:meth:`SplatPath._resolve`);
+   left wrong, then the repair of those (:meth:`SplatPath._resolve`); for a
+   sparse set, over the tiles that hold a splat only;
 5. the spheres this frame showed, listed for the next (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`);
 6. the wide spheres, by an indirect instanced-quad draw (:meth:`SplatPath._draw_wide`).
 """
@@ -61,6 +62,7 @@ class _Frame:
     tiles: tuple                # 8 x 8 tiles across, down
     buffers: tuple              # depth, index, tile depths, tile marks, tile list
     rect: tuple | None          # the set's screen rectangle (None: the whole view)
+    overdraw: float             # the spheres' projected area over that rectangle (SetCells.overdraw)
     camera_uniforms: dict
     common: dict                # the depth passes' uniforms
     view_from_object: bytes
@@ -92,6 +94,7 @@ class SplatPath:
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
     REPAIR_TILES = "passes/spheres_tiles.vert"
+    OCCUPIED = "passes/spheres_occupied.comp"
 
     LIVE_OFFSET = 256
     """Where the group cull's list starts in its buffer, after its DispatchIndirectCommand: the
@@ -114,6 +117,9 @@ class SplatPath:
         self.shown = ShownSpheres(device, buffers, self.count)
         self._big = None
         self._survivors = None
+        self._occupied: dict[tuple[int, int], moderngl.Buffer] = {}
+        self.last_overdraw = None
+        """The last frame's overdraw estimate (:meth:`SetCells.overdraw`), what its choices went by."""
 
     @classmethod
     def splat_memory(cls, count: int, width: int, height: int, storage_limit: int | None = None,
@@ -128,7 +134,7 @@ class SplatPath:
         bits = 4 * -(-count // 32)
         stride = (storage_limit // 16 - 64) // 64 * 64 if storage_limit else count
         windows = -(-count // max(stride, 64)) if storage_limit and 16 * count > storage_limit else 1
-        return (8 * pixels + 12 * tiles + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
+        return (8 * pixels + 16 * tiles + 20 + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
                 + 16 + 4 * min(count, options.big_capacity) + 32 * windows + 16 + 16 * options.tie_capacity
                 + 16 + 4 * min(count, options.survivor_capacity) + 2 * (16 + 4 * min(count, pixels)) + 2 * bits)
 
@@ -228,8 +234,10 @@ class SplatPath:
                            if k in view.uniforms}
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=opt.max_side, u_tiles_x=tiles_x, u_tie_capacity=opt.tie_capacity)
+        rect = view.screen_rect(*self.spheres.bounds)
+        self.last_overdraw = self.cells.overdraw(cam, rect)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
-                      view.screen_rect(*self.spheres.bounds), camera_uniforms, common, view_from_object,
+                      rect, self.last_overdraw, camera_uniforms, common, view_from_object,
                       material_setup(view, self.spheres.material))
 
     def _cast(self, frame: _Frame) -> dict | None:
@@ -243,7 +251,7 @@ class SplatPath:
         reduce = self.programs.compute(self.TILES, view.defines)
         group_cull = self.programs.compute(self.GROUPS, view.defines)
         rect = frame.rect
-        overdraw = self.cells.overdraw(cam, rect)
+        overdraw = frame.overdraw
         dense = overdraw >= opt.cull_overdraw
         phases = opt.phases if dense else opt.phases_thin
         # dense sets of spheres of a few pixels and more: the culled phases compacted, and the spheres
@@ -342,12 +350,24 @@ class SplatPath:
         self.ctx.scissor = frame.rect
         try:
             mark_all = {"RESOLVE_MARK_ALL": None} if opt.mark_every_pixel else {}
-            resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
-                                        version=COMPUTE_VERSION)
-            for base, owned in windows:
-                self._bind_window(base, owned)
-                resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
-                self.vaos.get(resolve, []).render(moderngl.TRIANGLES, vertices=3)
+            if frame.overdraw < opt.tile_resolve_overdraw:
+                # a sparse set: the tiles that hold a splat, one quad each
+                occupied = self._occupied_tiles(frame)
+                occupied.bind_to_storage_buffer(11)
+                resolve = self.programs.get(self.REPAIR_TILES, self.RESOLVE,
+                                            {**view.defines, **defines, **mark_all, "TILES_OCCUPIED": None},
+                                            version=COMPUTE_VERSION)
+                for base, owned in windows:
+                    self._bind_window(base, owned)
+                    resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
+                    self.vaos.get(resolve, []).render_indirect(occupied, moderngl.TRIANGLE_STRIP, count=1)
+            else:
+                resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
+                                            version=COMPUTE_VERSION)
+                for base, owned in windows:
+                    self._bind_window(base, owned)
+                    resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
+                    self.vaos.get(resolve, []).render(moderngl.TRIANGLES, vertices=3)
             self.ctx.memory_barrier()
             repair = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
             for w, ((base, owned), g0) in enumerate(zip(windows, frame.starts)):
@@ -365,6 +385,27 @@ class SplatPath:
                                                                  first=w)
         finally:
             self.ctx.scissor = None
+
+    def _occupied_tiles(self, frame: _Frame) -> moderngl.Buffer:
+        """The tiles of the set's rectangle that hold a splat, listed after their draw's
+        DrawArraysIndirectCommand (``passes/spheres_occupied.comp``)."""
+        cam = frame.view.camera
+        tiles_x, tiles_y = frame.tiles
+        size = (cam.width, cam.height)
+        if size not in self._occupied:
+            self._occupied[size] = self.buffers.reserve(20 + 4 * tiles_x * tiles_y)
+        occupied = self._occupied[size]
+        occupied.write(np.array([4, 0, 0, 0, 0], dtype=np.uint32).tobytes())
+        x, y, w, h = frame.rect if frame.rect is not None else (0, 0, cam.width, cam.height)
+        first = (x // 8, y // 8)
+        count = (-(-(x + w) // 8) - first[0], -(-(y + h) // 8) - first[1])
+        if count[0] > 0 and count[1] > 0:
+            occupied.bind_to_storage_buffer(11)
+            scan = self.programs.compute(self.OCCUPIED, frame.view.defines)
+            scan.set(**frame.camera_uniforms, u_tiles_x=tiles_x, u_tile_origin=first, u_tile_count=count)
+            scan.prog.run(-(-count[0] // 8), -(-count[1] // 8))
+            self.ctx.memory_barrier()
+        return occupied
 
     def _draw_wide(self, frame: _Frame) -> bool:
         """The spheres wider than ``max_side`` by indirect instanced quads, their count left on

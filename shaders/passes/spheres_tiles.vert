@@ -1,9 +1,18 @@
 // One quad per 8 x 8 tile that the splat path's resolve listed as holding a
 // marked pixel (passes/spheres_resolve.frag, RESOLVE_REPAIRED draws only
 // these): instance k covers tile listed_tiles[k], the resolve's tile_list.
+// TILES_OCCUPIED: the tiles holding a splat instead, for the resolve drawn tile
+// by tile (passes/spheres_occupied.comp lists them).
 #include <common/uniforms.glsl>
 
+#ifdef TILES_OCCUPIED
+layout(std430, binding = 11) readonly buffer ListedTiles {
+    uint occupied_command[5];
+    uint listed_tiles[];
+};
+#else
 layout(std430, binding = 9) readonly buffer ListedTiles { uint listed_tiles[]; };
+#endif
 
 uniform int u_tiles_x;
 
