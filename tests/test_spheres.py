@@ -258,8 +258,8 @@ def test_splat_culling_phases_never_change_the_frame(paths):
 def test_splat_resolve_over_the_tiles_holding_splats_gives_the_same_frame(paths, case):
     """The resolve drawn as one quad per 8 x 8 tile that holds a splat
     (``tile_resolve_overdraw``) instead of one full-screen triangle: the very
-    frame, bit for bit, and the tiles listed are exactly those holding a pixel
-    some sphere won."""
+    frame, bit for bit, and every tile holding a pixel some sphere won is
+    flagged."""
     sc = scene(CASES["perspective"][0], blob(1500, radius=0.01)) if case == "sparse" else \
         _scene(case if case in CASES else "perspective")
     extra = {"mark_every_pixel": True} if case == "every pixel repaired" else {}
@@ -277,15 +277,13 @@ def test_splat_resolve_over_the_tiles_holding_splats_gives_the_same_frame(paths,
         (p,) = [q for q in gpu.passes if getattr(q, "splat", None)]
         assert (case == "windowed") == (len(p.splat.windows()) > 1)
         words = p.splat.pixel_words((w, h)).reshape(h, w)
-        listed = np.frombuffer(p.splat._occupied[(w, h)].read(), dtype=np.uint32)
-        count = int(listed[1])
-        held = np.zeros((-(-h // 8), -(-w // 8)), dtype=bool)
+        flagged = np.frombuffer(p.splat._held[(w, h)].read(), dtype=np.uint32).reshape(-(-h // 8), -(-w // 8)) != 0
+        held = np.zeros_like(flagged)
         ys, xs = np.nonzero(words)
         held[ys // 8, xs // 8] = True
-        tiles_x = held.shape[1]
-        assert count > 0 and sorted(listed[5:5 + count]) == sorted(int(t) for t in np.flatnonzero(held.ravel()))
+        assert held.any() and not (held & ~flagged).any()       # every tile holding a splat is drawn
         if case == "sparse":
-            assert count < tiles_x * held.shape[0]      # tiles left out
+            assert flagged.sum() < 0.75 * flagged.size          # and tiles are left out
     finally:
         gpu.release()
     np.testing.assert_array_equal(f.object_id, frame.object_id)

@@ -63,6 +63,7 @@ class _Frame:
     buffers: tuple              # depth, index, tile depths, tile marks, tile list
     rect: tuple | None          # the set's screen rectangle (None: the whole view)
     overdraw: float             # the spheres' projected area over that rectangle (SetCells.overdraw)
+    tile_held: moderngl.Buffer | None   # the resolve drawn tile by tile: the tiles' flags
     camera_uniforms: dict
     common: dict                # the depth passes' uniforms
     view_from_object: bytes
@@ -94,7 +95,6 @@ class SplatPath:
     RESOLVE = "passes/spheres_resolve.frag"
     FULL_SCREEN = "passes/background.vert"
     REPAIR_TILES = "passes/spheres_tiles.vert"
-    OCCUPIED = "passes/spheres_occupied.comp"
 
     LIVE_OFFSET = 256
     """Where the group cull's list starts in its buffer, after its DispatchIndirectCommand: the
@@ -117,7 +117,7 @@ class SplatPath:
         self.shown = ShownSpheres(device, buffers, self.count)
         self._big = None
         self._survivors = None
-        self._occupied: dict[tuple[int, int], moderngl.Buffer] = {}
+        self._held: dict[tuple[int, int], moderngl.Buffer] = {}
         self.last_overdraw = None
         """The last frame's overdraw estimate (:meth:`SetCells.overdraw`), what its choices went by."""
 
@@ -134,7 +134,7 @@ class SplatPath:
         bits = 4 * -(-count // 32)
         stride = (storage_limit // 16 - 64) // 64 * 64 if storage_limit else count
         windows = -(-count // max(stride, 64)) if storage_limit and 16 * count > storage_limit else 1
-        return (8 * pixels + 16 * tiles + 20 + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
+        return (8 * pixels + 16 * tiles + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
                 + 16 + 4 * min(count, options.big_capacity) + 32 * windows + 16 + 16 * options.tie_capacity
                 + 16 + 4 * min(count, options.survivor_capacity) + 2 * (16 + 4 * min(count, pixels)) + 2 * bits)
 
@@ -236,8 +236,15 @@ class SplatPath:
                       u_max_side=opt.max_side, u_tiles_x=tiles_x, u_tie_capacity=opt.tie_capacity)
         rect = view.screen_rect(*self.spheres.bounds)
         self.last_overdraw = self.cells.overdraw(cam, rect)
+        held = None
+        if self.last_overdraw < opt.tile_resolve_overdraw:     # a sparse set: the resolve tile by tile
+            if size not in self._held:
+                self._held[size] = buffers.reserve(4 * tiles_x * tiles_y)
+            held = self._held[size]
+            raw.fill_buffer(held, 0)
+            held.bind_to_storage_buffer(16)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
-                      rect, self.last_overdraw, camera_uniforms, common, view_from_object,
+                      rect, self.last_overdraw, held, camera_uniforms, common, view_from_object,
                       material_setup(view, self.spheres.material))
 
     def _cast(self, frame: _Frame) -> dict | None:
@@ -248,6 +255,8 @@ class SplatPath:
         camera_uniforms, common = frame.camera_uniforms, frame.common
         opt = self.options
         late = {"SPLAT_LATE_STORES": None} if opt.late_stores else {}
+        if frame.tile_held is not None:
+            late["SPLAT_MARK_TILES"] = None
         reduce = self.programs.compute(self.TILES, view.defines)
         group_cull = self.programs.compute(self.GROUPS, view.defines)
         rect = frame.rect
@@ -350,17 +359,24 @@ class SplatPath:
         self.ctx.scissor = frame.rect
         try:
             mark_all = {"RESOLVE_MARK_ALL": None} if opt.mark_every_pixel else {}
-            if frame.overdraw < opt.tile_resolve_overdraw:
-                # a sparse set: the tiles that hold a splat, one quad each
-                occupied = self._occupied_tiles(frame)
-                occupied.bind_to_storage_buffer(11)
+            if frame.tile_held is not None:
+                # a sparse set: one quad per tile of its rectangle that a sphere flagged
+                cam = view.camera
+                x, y, w, h = frame.rect if frame.rect is not None else (0, 0, cam.width, cam.height)
+                first = (x // 8, y // 8)
+                count = (-(-(x + w) // 8) - first[0], -(-(y + h) // 8) - first[1])
+                frame.tile_held.bind_to_storage_buffer(16)
                 resolve = self.programs.get(self.REPAIR_TILES, self.RESOLVE,
-                                            {**view.defines, **defines, **mark_all, "TILES_OCCUPIED": None},
+                                            {**view.defines, **defines, **mark_all, "TILES_HELD": None},
                                             version=COMPUTE_VERSION)
                 for base, owned in windows:
+                    if count[0] <= 0 or count[1] <= 0:
+                        break
                     self._bind_window(base, owned)
-                    resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
-                    self.vaos.get(resolve, []).render_indirect(occupied, moderngl.TRIANGLE_STRIP, count=1)
+                    resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity,
+                                u_tile_origin=first, u_tile_count_x=count[0])
+                    self.vaos.get(resolve, []).render(moderngl.TRIANGLE_STRIP, vertices=4,
+                                                      instances=count[0] * count[1])
             else:
                 resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
                                             version=COMPUTE_VERSION)
@@ -385,27 +401,6 @@ class SplatPath:
                                                                  first=w)
         finally:
             self.ctx.scissor = None
-
-    def _occupied_tiles(self, frame: _Frame) -> moderngl.Buffer:
-        """The tiles of the set's rectangle that hold a splat, listed after their draw's
-        DrawArraysIndirectCommand (``passes/spheres_occupied.comp``)."""
-        cam = frame.view.camera
-        tiles_x, tiles_y = frame.tiles
-        size = (cam.width, cam.height)
-        if size not in self._occupied:
-            self._occupied[size] = self.buffers.reserve(20 + 4 * tiles_x * tiles_y)
-        occupied = self._occupied[size]
-        occupied.write(np.array([4, 0, 0, 0, 0], dtype=np.uint32).tobytes())
-        x, y, w, h = frame.rect if frame.rect is not None else (0, 0, cam.width, cam.height)
-        first = (x // 8, y // 8)
-        count = (-(-(x + w) // 8) - first[0], -(-(y + h) // 8) - first[1])
-        if count[0] > 0 and count[1] > 0:
-            occupied.bind_to_storage_buffer(11)
-            scan = self.programs.compute(self.OCCUPIED, frame.view.defines)
-            scan.set(**frame.camera_uniforms, u_tiles_x=tiles_x, u_tile_origin=first, u_tile_count=count)
-            scan.prog.run(-(-count[0] // 8), -(-count[1] // 8))
-            self.ctx.memory_barrier()
-        return occupied
 
     def _draw_wide(self, frame: _Frame) -> bool:
         """The spheres wider than ``max_side`` by indirect instanced quads, their count left on

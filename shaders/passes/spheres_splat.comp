@@ -27,6 +27,11 @@
 //                 (passes/spheres_seen.comp), cast first as the occluders;
 //                 SPLAT_SKIP_LISTED: the cells' groups after those, skipping
 //                 them, so each sphere is cast once.
+//                 SPLAT_MARK_TILES: a sphere that made a pixel nearer also
+//                 flags the 8 x 8 tiles of its box (tile_held), for the
+//                 resolve drawn tile by tile (passes/spheres_tiles.vert,
+//                 TILES_HELD): every pixel some sphere won lies in a flagged
+//                 tile.
 //   SPLAT_PASS 1: the repair, dispatched indirectly and only when the
 //                 resolve marked a pixel: at each marked pixel, the sphere
 //                 whose hit equals the stored depth writes its index + 1
@@ -118,6 +123,10 @@ layout(std430, binding = 12) readonly buffer ListedBits { uint listed_bits[]; };
 #if SPLAT_PASS == 1
 // Non-zero in each 8 x 8 tile where the resolve marked a pixel.
 layout(std430, binding = 7) readonly buffer TileMarks { uint tile_marks[]; };
+#endif
+
+#ifdef SPLAT_MARK_TILES
+layout(std430, binding = 16) writeonly buffer TileHeld { uint tile_held[]; };
 #endif
 
 uniform mat4 u_view_from_object;
@@ -243,5 +252,11 @@ void main() {
         }
     }
     if (nearest || tie_hi.x >= 0) atomicOr(won[i >> 5], 1u << (i & 31u));
+#ifdef SPLAT_MARK_TILES
+    if (nearest) {
+        for (int ty = first.y >> 3; ty <= last.y >> 3; ++ty)
+            for (int tx = first.x >> 3; tx <= last.x >> 3; ++tx) tile_held[ty * u_tiles_x + tx] = 1u;
+    }
+#endif
 #endif
 }
