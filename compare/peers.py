@@ -2,9 +2,9 @@
 
     python -m gpuobjects.compare.peers [SCENE ...] [--frames 20] [-o docs/peers]
 
-For each sphere-set scene (default: the bunny, the ribosome-size set, the
-molecule and the million spheres) and the same points, radii, camera and
-resolution, the median frame time of
+For each sphere-set scene (default: the bunny, the volume-filled blob, the
+ribosome-size set, the molecule and the million spheres) and the same
+points, radii, camera and resolution, the median frame time of
 
 * gpuobjects, its three paths (instanced quads; points; the compute splat path),
   at one sample per pixel and at four (``--samples 4``: a ray per sample);
@@ -20,7 +20,9 @@ resolution, the median frame time of
   multisampled renderbuffers are made single-sampled here.
 
 Each row is counted against gpuobjects' best at the same samples per pixel
-(``x our best``): the same points, radii, camera, resolution and samples.
+(``x our best``): the same points, radii, camera, resolution and samples;
+and against the floor of a frame of its size and samples, measured in this
+process just before the row (``x floor``, gpuobjects/gl/floor.py).
 
 The peers run in their own processes (each makes its own EGL context
 current). A peer that is not installed is reported as such: ``pip install
@@ -45,7 +47,7 @@ import numpy as np
 
 from ..outputs import atomic_write
 
-DEFAULT_SCENES = ("bunny_spheres", "ribosome_size", "molecule", "million_spheres")
+DEFAULT_SCENES = ("bunny_spheres", "blob_spheres", "ribosome_size", "molecule", "million_spheres")
 PYRENDER_LIMIT = 150_000
 """Above this many spheres pyrender's icospheres (12 M triangles) take minutes a frame: not run."""
 

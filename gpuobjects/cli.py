@@ -135,6 +135,7 @@ def cmd_bench(args) -> int:
         "upload_bytes": gpu_scene.upload_bytes(),
         "depth_mode": renderer.depth_mode,
         "sphere_paths": sorted({p.path for p in gpu_scene.passes if hasattr(p, "path")}),
+        "frame_sphere_paths": sorted({p.frame_path for p in gpu_scene.passes if getattr(p, "frame_path", None)}),
         "precisions": [{"object": p.object_id - 1, "type": p.obj.TYPE, "precision": p.precision}
                        for p in gpu_scene.passes if hasattr(p, "precision")],
         "renderer": renderer.gl_renderer,
@@ -406,7 +407,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--sphere-path", choices=Renderer.SPHERE_PATHS, default="auto",
                        help="how sphere sets are drawn: instanced quads, one point per sphere (quads where "
                             "GL would not draw the point whole), the compute splat path (GL 4.3), or auto "
-                            "(splat from 4,096 spheres where available, else points)")
+                            "(splat from 4,096 spheres where available, a frame of tiny or wide spheres by points; "
+                            "points from 256, else quads)")
 
     render = sub.add_parser("render", help="render one frame headless to PNG (sRGB) or EXR (RGBA + Z)")
     scene_args(render)

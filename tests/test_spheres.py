@@ -472,13 +472,45 @@ def test_points_path_draws_each_sphere_as_a_point_or_a_quad(paths, case):
 
 
 def test_path_choice(renderer):
-    small, large = blob(100), blob(5000)
+    tiny, small, large = blob(100), blob(300), blob(5000)
     auto = Renderer(renderer.ctx)
     want = "splat" if renderer.has_compute else "points"
-    assert auto.sphere_path_for(small) == "points" and auto.sphere_path_for(large) == want
+    assert auto.sphere_path_for(tiny) == "quads" and auto.sphere_path_for(small) == "points"
+    assert auto.sphere_path_for(large) == want
     assert Renderer(renderer.ctx, sphere_path="quads").sphere_path_for(large) == "quads"
     with pytest.raises(ValueError, match="sphere_path"):
         Renderer(renderer.ctx, sphere_path="sprites")
+
+
+@pytest.mark.parametrize("count, radius, want", [
+    (5000, 0.002, "points"),        # few spheres of about a pixel: points
+    (5000, 0.2, "splat"),           # of about a hundred pixels: the splat path
+    (5000, -0.2, "points"),         # seen 4 times larger, mostly wider than the splat path casts: points
+    (20000, 0.002, "splat"),        # many of about a pixel: the splat path
+])
+def test_auto_draws_a_splat_set_frame_by_points_where_points_are_faster(paths, count, radius, want):
+    """``auto``'s splat sets: each frame by the splat path or by points, as the frame's
+    estimated pixels per sphere say (PassOptions.splat_small_spheres), and the frame that of
+    the path it names (points: the quads' frame, bit for bit)."""
+    cam = CASES["perspective"][0]
+    if radius < 0:
+        cam = cam.with_resolution(4 * cam.width, 4 * cam.height)
+    spheres = SphereSet(generate_points("blob", count, 3), np.full(count, abs(radius)))
+    sc = scene(cam, spheres)
+    auto = Renderer(paths["splat"].ctx)
+    gpu = auto.prepare(sc)
+    try:
+        target = auto.target(*sc.camera.resolution)
+        auto.draw(gpu, sc.camera, target)
+        (p,) = gpu.passes
+        assert p.path == "splat" and p.frame_path == want
+        f = target.read(sc.camera)
+    finally:
+        gpu.release()
+    ref = paths[want].render(sc)
+    np.testing.assert_array_equal(f.object_id, ref.object_id)
+    np.testing.assert_array_equal(f.depth, ref.depth)
+    np.testing.assert_array_equal(f.color, ref.color)
 
 
 def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):

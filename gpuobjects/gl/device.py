@@ -150,7 +150,8 @@ class PassOptions:
     ``sphere_path``: how sphere sets are drawn (``auto``: splat from
     ``splat_min_spheres`` where the context has GL 4.3 and its storage blocks
     hold a window of ``splat_min_block`` bytes, else points from
-    ``points_min_spheres``, else quads)."""
+    ``points_min_spheres``, else quads; a splat set's frame whose spheres are tiny and few,
+    or mostly wider than the splat path casts, by points: ``splat_small_spheres``)."""
 
     sphere_path: str = "auto"
     splat: SplatOptions = field(default_factory=SplatOptions)
@@ -162,9 +163,23 @@ class PassOptions:
     times faster (docs/performance.md)."""
     splat_min_block: int = 16 * 128
     """The splat path binds a set in windows of at least 128 spheres."""
-    points_min_spheres: int = 64
+    points_min_spheres: int = 256
     """Below this many spheres, ``auto`` draws quads: the points path's second program and draw
-    (the quads for the spheres it leaves) cost more than its points save."""
+    (the quads for the spheres it leaves) cost more than its points save (64 spheres: points
+    1.2 times the quads' time at every size but 30 px, docs/tables/auto_sweep.md)."""
+    splat_small_spheres: int = 16384
+    """Where ``auto`` takes the splat path for a set, a frame of fewer spheres than this whose
+    spheres cover under ``splat_min_area`` pixels on average is drawn by points instead:
+    4,096 spheres of 0.5 and 2 pixels in radius took points 0.4 to 0.5 times the splat path's
+    time, 32,768 spheres of 0.5 pixels 1.2 times (docs/tables/auto_sweep.md)."""
+    splat_min_area: float = 50.0
+    """(pixels) See ``splat_small_spheres``: 4,096 spheres of 8 pixels in radius (200 px) were
+    drawn faster by the splat path."""
+    splat_wide_fraction: float = 1.0
+    """A frame of a splat-path set whose spheres cover on average more than this times the area
+    of a sphere ``max_side`` across is drawn by points: the splat path would send most of them
+    to its quads, which the points path beats (4,096 spheres of 30 pixels in radius: points
+    0.8 times the splat path's time)."""
     conservative_depth: bool = True
     """The sphere quads declare ``depth_less`` (GLSL 4.20, reversed Z) so the GPU keeps early depth tests."""
     precision: str = "auto"

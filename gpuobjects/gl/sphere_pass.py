@@ -75,7 +75,12 @@ class SpherePass(Pass):
         uploaded = UploadedSet(self.instances, self.count, self.world_from_object, obj.material, object_id,
                                obj.bounds(), cells, packed)
         self.splat = SplatPath(device, self.buffers, uploaded, options.splat) if self.path == "splat" else None
-        self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" else None
+        # auto's splat sets may draw a frame by points (frame_path_for)
+        self.points_frames = self.path == "splat" and options.sphere_path == "auto"
+        self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" or self.points_frames \
+            else None
+        self.frame_path = None
+        """The path the last frame was drawn by (``auto``'s splat sets: splat or points)."""
         """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
 
     @property
@@ -112,18 +117,40 @@ class SpherePass(Pass):
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
             view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
         if self.precision == TWIN:
+            self.frame_path = "twin"
             self.twin_cast(view, lo, hi)
             return
         if self.precision == DOUBLE:
+            self.frame_path = "quads"
             self.draw_precise(view, **extra_defines)
             return
         per_pixel = 4 * view.camera.width * view.camera.height
         fits = self.storage_limit is None or per_pixel <= self.storage_limit
-        if self.splat is not None and not extra_defines and fits:
+        self.frame_path = self.frame_path_for(view) if not extra_defines else "quads"
+        if self.frame_path == "splat" and not fits:
+            self.frame_path = "quads"
+        if self.frame_path == "splat":
             if self.splat.draw(view):
                 self.draw_raster(view)
         else:
-            self.draw_raster(view, points=self.path == "points" and not extra_defines, **extra_defines)
+            self.draw_raster(view, points=self.frame_path == "points", **extra_defines)
+
+    def frame_path_for(self, view: View) -> str:
+        """The path of this frame: the set's, but for ``auto``'s splat sets, points where the
+        frame's spheres (estimated per cell, :meth:`SetCells.overdraw`) are tiny and few, or
+        mostly wider than the splat path casts (``PassOptions.splat_small_spheres``). Points and
+        the splat path give the same frame within the paths' 1/255."""
+        if not self.points_frames:
+            return self.path
+        options = self.device.options
+        cam = view.camera
+        rect = view.screen_rect(*self.spheres.bounds())
+        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
+        mean = self.cells.overdraw(cam, rect) * area / self.count       # pixels per sphere
+        wide = options.splat_wide_fraction * np.pi * (options.splat.max_side / 2.0) ** 2
+        if mean > wide or (self.count < options.splat_small_spheres and mean < options.splat_min_area):
+            return "points"
+        return "splat"
 
     def draw_raster(self, view: View, points: bool = False, **extra_defines) -> None:
         """The set by instanced quads, or (``points``) by points and the quads for the
