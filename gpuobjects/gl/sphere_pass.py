@@ -79,9 +79,9 @@ class SpherePass(Pass):
         self.points_frames = self.path == "splat" and options.sphere_path == "auto"
         self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" or self.points_frames \
             else None
+        """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
         self.frame_path = None
         """The path the last frame was drawn by (``auto``'s splat sets: splat or points)."""
-        """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
 
     @property
     def masks_samples(self) -> bool:
