@@ -252,6 +252,45 @@ def test_splat_culling_phases_never_change_the_frame(paths):
         np.testing.assert_array_equal(frames[name].color, frames["full"].color)
 
 
+@pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it",
+                                  "close: wide spheres and the near plane", "windowed", "every pixel repaired",
+                                  "sparse"])
+def test_splat_resolve_over_the_tiles_holding_splats_gives_the_same_frame(paths, case):
+    """The resolve drawn as one quad per 8 x 8 tile that holds a splat
+    (``tile_resolve_overdraw``) instead of one full-screen triangle: the very
+    frame, bit for bit, and every tile holding a pixel some sphere won is
+    flagged."""
+    sc = scene(CASES["perspective"][0], blob(1500, radius=0.01)) if case == "sparse" else \
+        _scene(case if case in CASES else "perspective")
+    extra = {"mark_every_pixel": True} if case == "every pixel repaired" else {}
+    whole = splat(paths["splat"], tile_resolve_overdraw=0.0, **extra)
+    tiled = splat(paths["splat"], tile_resolve_overdraw=np.inf, **extra)
+    if case == "windowed":
+        whole, tiled = whole.with_limits(storage_block=16 * 1400), tiled.with_limits(storage_block=16 * 1400)
+    frame = whole.render(sc)
+    gpu = tiled.prepare(sc)
+    try:
+        w, h = sc.camera.resolution
+        target = tiled.target(w, h)
+        tiled.draw(gpu, sc.camera, target)
+        f = target.read(sc.camera)
+        (p,) = [q for q in gpu.passes if getattr(q, "splat", None)]
+        assert (case == "windowed") == (len(p.splat.windows()) > 1)
+        words = p.splat.pixel_words((w, h)).reshape(h, w)
+        flagged = np.frombuffer(p.splat._held[(w, h)].read(), dtype=np.uint32).reshape(-(-h // 8), -(-w // 8)) != 0
+        held = np.zeros_like(flagged)
+        ys, xs = np.nonzero(words)
+        held[ys // 8, xs // 8] = True
+        assert held.any() and not (held & ~flagged).any()       # every tile holding a splat is drawn
+        if case == "sparse":
+            assert flagged.sum() < 0.75 * flagged.size          # and tiles are left out
+    finally:
+        gpu.release()
+    np.testing.assert_array_equal(f.object_id, frame.object_id)
+    np.testing.assert_array_equal(f.depth, frame.depth)
+    np.testing.assert_array_equal(f.color, frame.color)
+
+
 @pytest.mark.parametrize("case", ["perspective", "orthographic", "mesh through it"])
 @pytest.mark.parametrize("capacity", ["list", "full list"])
 def test_splat_spheres_seen_a_frame_ago_drawn_first_give_the_same_frames(paths, case, capacity):
@@ -433,13 +472,45 @@ def test_points_path_draws_each_sphere_as_a_point_or_a_quad(paths, case):
 
 
 def test_path_choice(renderer):
-    small, large = blob(100), blob(5000)
+    tiny, small, large = blob(100), blob(300), blob(5000)
     auto = Renderer(renderer.ctx)
     want = "splat" if renderer.has_compute else "points"
-    assert auto.sphere_path_for(small) == "points" and auto.sphere_path_for(large) == want
+    assert auto.sphere_path_for(tiny) == "quads" and auto.sphere_path_for(small) == "points"
+    assert auto.sphere_path_for(large) == want
     assert Renderer(renderer.ctx, sphere_path="quads").sphere_path_for(large) == "quads"
     with pytest.raises(ValueError, match="sphere_path"):
         Renderer(renderer.ctx, sphere_path="sprites")
+
+
+@pytest.mark.parametrize("count, radius, want", [
+    (5000, 0.002, "points"),        # few spheres of about a pixel: points
+    (5000, 0.2, "splat"),           # of about a hundred pixels: the splat path
+    (5000, -0.2, "points"),         # seen 4 times larger, mostly wider than the splat path casts: points
+    (20000, 0.002, "splat"),        # many of about a pixel: the splat path
+])
+def test_auto_draws_a_splat_set_frame_by_points_where_points_are_faster(paths, count, radius, want):
+    """``auto``'s splat sets: each frame by the splat path or by points, as the frame's
+    estimated pixels per sphere say (PassOptions.splat_small_spheres), and the frame that of
+    the path it names (points: the quads' frame, bit for bit)."""
+    cam = CASES["perspective"][0]
+    if radius < 0:
+        cam = cam.with_resolution(4 * cam.width, 4 * cam.height)
+    spheres = SphereSet(generate_points("blob", count, 3), np.full(count, abs(radius)))
+    sc = scene(cam, spheres)
+    auto = Renderer(paths["splat"].ctx)
+    gpu = auto.prepare(sc)
+    try:
+        target = auto.target(*sc.camera.resolution)
+        auto.draw(gpu, sc.camera, target)
+        (p,) = gpu.passes
+        assert p.path == "splat" and p.frame_path == want
+        f = target.read(sc.camera)
+    finally:
+        gpu.release()
+    ref = paths[want].render(sc)
+    np.testing.assert_array_equal(f.object_id, ref.object_id)
+    np.testing.assert_array_equal(f.depth, ref.depth)
+    np.testing.assert_array_equal(f.color, ref.color)
 
 
 def test_splat_memory_is_16_bytes_per_sphere_plus_the_frame(paths):
