@@ -33,6 +33,9 @@ KIND_TABLE = {
     "torus": ("primitive", True),
     "implicit": ("primitive", True),
     "spheres": ("spheres", False),
+    "cylinders": ("instances", False),
+    "ellipsoids": ("instances", False),
+    "molecule": ("parts", False),
     "csg": ("csg", False),
 }
 

@@ -68,15 +68,23 @@ class SpherePass(Pass):
         per-pixel index i + 1 names sphere ``order[i]``."""
         packed = spheres.pack()[self.order]
         self.instances = self.buffer(packed)
+        colors = spheres.pack_colors()
+        self.colors = None if colors is None else self.buffer(colors[self.order])
+        """Per-sphere colours (4 bytes each, the cells' order; ``SET_COLORS``), or None."""
         self.spheres = spheres
         self.instances_double = None       # the spheres in float64, made on the first precise frame
         self.precision = FLOAT32
         self.storage_limit = device.limits.storage_block if device.limits.has_compute else None
         uploaded = UploadedSet(self.instances, self.count, self.world_from_object, obj.material, object_id,
-                               obj.bounds(), cells, packed)
+                               obj.bounds(), cells, packed, self.colors)
         self.splat = SplatPath(device, self.buffers, uploaded, options.splat) if self.path == "splat" else None
-        self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" else None
+        # auto's splat sets may draw a frame by points (frame_path_for)
+        self.points_frames = self.path == "splat" and options.sphere_path == "auto"
+        self.group_bounds = group_bounds(packed, cells.flat) if self.path == "points" or self.points_frames \
+            else None
         """The points path: per work group of the cells' order, its bounding sphere (quad_runs)."""
+        self.frame_path = None
+        """The path the last frame was drawn by (``auto``'s splat sets: splat or points)."""
 
     @property
     def masks_samples(self) -> bool:
@@ -98,37 +106,75 @@ class SpherePass(Pass):
         spheres = obj.as_sphere_set()
         n = len(spheres)
         options, limits = device.options, device.limits
+        per_sphere = 16 + (4 if spheres.colors is not None else 0)
         if cls.path_for(device, spheres) != "splat":
-            return 16 * n
+            return per_sphere * n
         if limits.storage_block < options.splat_min_block:
             raise InputError(f"the splat path binds the set in windows of at least 128 spheres "
                              f"({_size(options.splat_min_block)}); this GL context's "
                              f"GL_MAX_SHADER_STORAGE_BLOCK_SIZE is {_size(limits.storage_block)}: use "
                              f"--sphere-path points (or auto, which takes points here)", where=where)
-        return 16 * n + SplatPath.splat_memory(n, camera.width, camera.height, limits.storage_block, options.splat)
+        return per_sphere * n + SplatPath.splat_memory(n, camera.width, camera.height, limits.storage_block, options.splat)
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.spheres.bounds()
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
             view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
         if self.precision == TWIN:
+            self.frame_path = "twin"
             self.twin_cast(view, lo, hi)
             return
         if self.precision == DOUBLE:
+            self.frame_path = "quads"
             self.draw_precise(view, **extra_defines)
             return
         per_pixel = 4 * view.camera.width * view.camera.height
         fits = self.storage_limit is None or per_pixel <= self.storage_limit
-        if self.splat is not None and not extra_defines and fits:
+        self.frame_path = self.frame_path_for(view) if not extra_defines else "quads"
+        if self.frame_path == "splat" and not fits:
+            self.frame_path = "quads"
+        if self.frame_path == "splat":
             if self.splat.draw(view):
                 self.draw_raster(view)
         else:
-            self.draw_raster(view, points=self.path == "points" and not extra_defines, **extra_defines)
+            self.draw_raster(view, points=self.frame_path == "points", **extra_defines)
+
+    def frame_path_for(self, view: View) -> str:
+        """The path of this frame: the set's, but for ``auto``'s splat sets, points where the
+        frame's spheres (estimated per cell, :meth:`SetCells.overdraw`) are tiny and few, or
+        mostly wider than the splat path casts (``PassOptions.splat_small_spheres``). Points and
+        the splat path give the same frame within the paths' 1/255."""
+        if not self.points_frames:
+            return self.path
+        options = self.device.options
+        cam = view.camera
+        rect = view.screen_rect(*self.spheres.bounds())
+        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
+        mean = self.cells.overdraw(cam, rect) * area / self.count       # pixels per sphere
+        wide = options.splat_wide_fraction * np.pi * (options.splat.max_side / 2.0) ** 2
+        if mean > wide or (self.count < options.splat_small_spheres and mean < options.splat_min_area):
+            return "points"
+        return "splat"
+
+    def _material(self, view: View) -> tuple[dict, dict]:
+        """The material's defines and uniforms, and ``SET_COLORS`` for a set with colours."""
+        defines, uniforms = material_setup(view, self.obj.material)
+        if self.colors is not None:
+            defines = {**defines, "SET_COLORS": None}
+        return defines, uniforms
+
+    def _attributes(self, per_instance: str, program) -> list:
+        """The vertex arrays' attributes: the spheres and, where given and read (BOUND_ONLY
+        does not), their colours."""
+        out = [(self.instances, "4f" + per_instance, "a_sphere")]
+        if self.colors is not None and "a_color" in program.members:
+            out.append((self.colors, "u" + per_instance, "a_color"))
+        return out
 
     def draw_raster(self, view: View, points: bool = False, **extra_defines) -> None:
         """The set by instanced quads, or (``points``) by points and the quads for the
         spheres GL would not draw whole as a point."""
-        defines, uniforms = material_setup(view, self.obj.material)
+        defines, uniforms = self._material(view)
         # GLSL 4.20 declares conservative depth (reversed Z only: depth_less)
         conservative = self.device.options.conservative_depth and self.device.limits.version >= 420 \
             and not view.camera.depth_forward
@@ -145,8 +191,7 @@ class SpherePass(Pass):
             program.set(**common, u_max_point_size=max_point_size)
             self.ctx.enable(moderngl.PROGRAM_POINT_SIZE)
             try:
-                self.vertex_array(program, [(self.instances, "4f", "a_sphere")]).render(moderngl.POINTS,
-                                                                                       vertices=self.count)
+                self.vertex_array(program, self._attributes("", program)).render(moderngl.POINTS, vertices=self.count)
             finally:
                 self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
         runs = [(0, self.count)]
@@ -161,10 +206,14 @@ class SpherePass(Pass):
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines},
                                     version=version)
         program.set(**common)
-        vao = self.vertex_array(program, [(self.instances, "4f/i", "a_sphere")])
+        attributes = self._attributes("/i", program)
+        vao = self.vertex_array(program, attributes)
         location = program.prog["a_sphere"].location
+        color_location = program.prog["a_color"].location if len(attributes) > 1 else None
         for first, count in runs:
             vao.bind(location, "f", self.instances, "4f", offset=16 * first, divisor=1)
+            if color_location is not None:
+                vao.bind(color_location, "i", self.colors, "u", offset=4 * first, divisor=1)
             vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
 
     def draw_precise(self, view: View, **extra_defines) -> None:
@@ -174,12 +223,13 @@ class SpherePass(Pass):
             packed[:, :3] = self.spheres.centers - self.spheres.anchor
             packed[:, 3] = self.spheres.radii
             self.instances_double = self.buffer(packed[self.order])
-        defines, uniforms = material_setup(view, self.obj.material)
+        defines, uniforms = self._material(view)
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines,
                                                                  "PRECISE": None}, version=PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
-        vao = self.vertex_array(program, [(self.instances_double, "4f8/i", "a_sphere")])
+        attributes = [(self.instances_double, "4f8/i", "a_sphere")] + self._attributes("/i", program)[1:]
+        vao = self.vertex_array(program, attributes)
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
     def quad_runs(self, view: View, max_point_size: float) -> list[tuple[int, int]]:

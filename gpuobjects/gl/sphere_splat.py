@@ -11,7 +11,8 @@ A frame, in order (:meth:`SplatPath.draw`):
    the tiles' farthest depths (:meth:`SplatPath._cast`);
 3. the ties (:meth:`SplatPath._settle_ties`);
 4. the resolve, which shades each pixel once and marks the pixels a lost race
-   left wrong, then the repair of those (:meth:`SplatPath._resolve`);
+   left wrong, then the repair of those (:meth:`SplatPath._resolve`); for a
+   sparse set, over the tiles that hold a splat only;
 5. the spheres this frame showed, listed for the next (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`);
 6. the wide spheres, by an indirect instanced-quad draw (:meth:`SplatPath._draw_wide`).
 """
@@ -39,7 +40,8 @@ class UploadedSet:
     """A sphere set as its pass uploaded it, what the splat path draws from: the
     spheres' buffer (one vec4 each, in the cells' order), their count, float64
     ``world_from_object`` (the anchor), material, object id, world bounds, the
-    cells and the packed array itself."""
+    cells, the packed array itself and, for a set with colours, their buffer
+    (4 bytes a sphere, the same order; ``SET_COLORS``)."""
 
     instances: moderngl.Buffer
     count: int
@@ -49,6 +51,7 @@ class UploadedSet:
     bounds: tuple
     cells: SetCells
     packed: np.ndarray
+    colors: moderngl.Buffer | None = None
 
 @dataclass
 class _Frame:
@@ -61,6 +64,8 @@ class _Frame:
     tiles: tuple                # 8 x 8 tiles across, down
     buffers: tuple              # depth, index, tile depths, tile marks, tile list
     rect: tuple | None          # the set's screen rectangle (None: the whole view)
+    overdraw: float             # the spheres' projected area over that rectangle (SetCells.overdraw)
+    tile_held: moderngl.Buffer | None   # the resolve drawn tile by tile: the tiles' flags
     camera_uniforms: dict
     common: dict                # the depth passes' uniforms
     view_from_object: bytes
@@ -114,6 +119,9 @@ class SplatPath:
         self.shown = ShownSpheres(device, buffers, self.count)
         self._big = None
         self._survivors = None
+        self._held: dict[tuple[int, int], moderngl.Buffer] = {}
+        self.last_overdraw = None
+        """The last frame's overdraw estimate (:meth:`SetCells.overdraw`), what its choices went by."""
 
     @classmethod
     def splat_memory(cls, count: int, width: int, height: int, storage_limit: int | None = None,
@@ -128,7 +136,7 @@ class SplatPath:
         bits = 4 * -(-count // 32)
         stride = (storage_limit // 16 - 64) // 64 * 64 if storage_limit else count
         windows = -(-count // max(stride, 64)) if storage_limit and 16 * count > storage_limit else 1
-        return (8 * pixels + 12 * tiles + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
+        return (8 * pixels + 16 * tiles + bits + (8 + 16 + 8) * groups + cls.LIVE_OFFSET
                 + 16 + 4 * min(count, options.big_capacity) + 32 * windows + 16 + 16 * options.tie_capacity
                 + 16 + 4 * min(count, options.survivor_capacity) + 2 * (16 + 4 * min(count, pixels)) + 2 * bits)
 
@@ -155,6 +163,8 @@ class SplatPath:
     def _bind_window(self, base: int, owned: int) -> None:
         size = 16 * min(owned + 64, self.count - base)
         self.spheres.instances.bind_to_storage_buffer(0, offset=16 * base, size=size)
+        if self.spheres.colors is not None:
+            self.spheres.colors.bind_to_storage_buffer(16, offset=4 * base, size=size // 4)
 
     # -- the frame --------------------------------------------------------------
     def draw(self, view: View) -> bool:
@@ -228,9 +238,26 @@ class SplatPath:
                            if k in view.uniforms}
         common = dict(**camera_uniforms, u_view_from_object=view_from_object, u_big_capacity=capacity,
                       u_max_side=opt.max_side, u_tiles_x=tiles_x, u_tie_capacity=opt.tie_capacity)
+        rect = view.screen_rect(*self.spheres.bounds)
+        self.last_overdraw = self.cells.overdraw(cam, rect)
+        held = None
+        if self.last_overdraw < opt.tile_resolve_overdraw:     # a sparse set: the resolve tile by tile
+            if size not in self._held:
+                self._held[size] = buffers.reserve(4 * tiles_x * tiles_y)
+            held = self._held[size]
+            raw.fill_buffer(held, 0)
+            held.bind_to_storage_buffer(17)
         return _Frame(view, windows, starts, ends, (tiles_x, tiles_y), (depth, index, tiles, tile_marks, tile_list),
-                      view.screen_rect(*self.spheres.bounds), camera_uniforms, common, view_from_object,
-                      material_setup(view, self.spheres.material))
+                      rect, self.last_overdraw, held, camera_uniforms, common, view_from_object,
+                      self._material(view))
+
+    def _material(self, view: View) -> tuple[dict, dict]:
+        """The shading programs' defines and uniforms: the material's, and ``SET_COLORS``
+        where the set has colours (bound at 16, window by window: :meth:`_bind_window`)."""
+        defines, uniforms = material_setup(view, self.spheres.material)
+        if self.spheres.colors is not None:
+            defines = {**defines, "SET_COLORS": None}
+        return defines, uniforms
 
     def _cast(self, frame: _Frame) -> dict | None:
         """The depth passes. Returns the frame size's lists of shown spheres where this frame
@@ -240,10 +267,12 @@ class SplatPath:
         camera_uniforms, common = frame.camera_uniforms, frame.common
         opt = self.options
         late = {"SPLAT_LATE_STORES": None} if opt.late_stores else {}
+        if frame.tile_held is not None:
+            late["SPLAT_MARK_TILES"] = None
         reduce = self.programs.compute(self.TILES, view.defines)
         group_cull = self.programs.compute(self.GROUPS, view.defines)
         rect = frame.rect
-        overdraw = self.cells.overdraw(cam, rect)
+        overdraw = frame.overdraw
         dense = overdraw >= opt.cull_overdraw
         phases = opt.phases if dense else opt.phases_thin
         # dense sets of spheres of a few pixels and more: the culled phases compacted, and the spheres
@@ -342,12 +371,31 @@ class SplatPath:
         self.ctx.scissor = frame.rect
         try:
             mark_all = {"RESOLVE_MARK_ALL": None} if opt.mark_every_pixel else {}
-            resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
-                                        version=COMPUTE_VERSION)
-            for base, owned in windows:
-                self._bind_window(base, owned)
-                resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
-                self.vaos.get(resolve, []).render(moderngl.TRIANGLES, vertices=3)
+            if frame.tile_held is not None:
+                # a sparse set: one quad per tile of its rectangle that a sphere flagged
+                cam = view.camera
+                x, y, w, h = frame.rect if frame.rect is not None else (0, 0, cam.width, cam.height)
+                first = (x // 8, y // 8)
+                count = (-(-(x + w) // 8) - first[0], -(-(y + h) // 8) - first[1])
+                frame.tile_held.bind_to_storage_buffer(17)
+                resolve = self.programs.get(self.REPAIR_TILES, self.RESOLVE,
+                                            {**view.defines, **defines, **mark_all, "TILES_HELD": None},
+                                            version=COMPUTE_VERSION)
+                for base, owned in windows:
+                    if count[0] <= 0 or count[1] <= 0:
+                        break
+                    self._bind_window(base, owned)
+                    resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity,
+                                u_tile_origin=first, u_tile_count_x=count[0])
+                    self.vaos.get(resolve, []).render(moderngl.TRIANGLE_STRIP, vertices=4,
+                                                      instances=count[0] * count[1])
+            else:
+                resolve = self.programs.get(self.FULL_SCREEN, self.RESOLVE, {**view.defines, **defines, **mark_all},
+                                            version=COMPUTE_VERSION)
+                for base, owned in windows:
+                    self._bind_window(base, owned)
+                    resolve.set(**shared, u_sphere_base=base, u_sphere_owned=owned, u_tie_capacity=opt.tie_capacity)
+                    self.vaos.get(resolve, []).render(moderngl.TRIANGLES, vertices=3)
             self.ctx.memory_barrier()
             repair = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 1})
             for w, ((base, owned), g0) in enumerate(zip(windows, frame.starts)):
