@@ -30,6 +30,8 @@ KIND_TABLE = {
     "triangle": ("primitive", False),
     "parallelogram": ("primitive", False),
     "capsule": ("primitive", True),
+    "torus": ("primitive", True),
+    "implicit": ("primitive", True),
     "spheres": ("spheres", False),
     "cylinders": ("instances", False),
     "ellipsoids": ("instances", False),

@@ -21,6 +21,7 @@ from .csg import Csg
 from .cylinder import Cylinder
 from .cylinders import CylinderSet
 from .ellipsoids import EllipsoidSet
+from .implicit import Implicit
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import PRIM_VEC4S
 from .mesh import Mesh
@@ -31,6 +32,7 @@ from .quadric import Quadric
 from .sphere import Sphere
 from .spheres import SphereSet
 from .tetrahedron import Tetrahedron
+from .torus import Torus
 from .triangle import Triangle
 
 KINDS = (*PRIMITIVES, SphereSet, CylinderSet, EllipsoidSet, Molecule, Csg)
@@ -49,6 +51,6 @@ def catalogue() -> list[tuple[str, type, str]]:
     return out
 
 
-__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "EllipsoidSet", "GpuObject",
+__all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "EllipsoidSet", "GpuObject", "Implicit",
            "KINDS", "Mesh", "Molecule", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
-           "Sphere", "SphereSet", "Tetrahedron", "Triangle", "catalogue"]
+           "Sphere", "SphereSet", "Tetrahedron", "Torus", "Triangle", "catalogue"]

@@ -169,6 +169,9 @@ class GpuObject:
     DRAWN_BY = ""
     CSG_LEAF = False
     """A closed instance may be a CSG leaf (its chunk gives ``hits_<name>``)."""
+    EXACT_OCCLUDER = True
+    """Exact shadow rays may test it themselves (an analytic kind whose chunk is its own,
+    gpuobjects/gl/shadows.py); else it casts through a shadow map."""
     EXAMPLES: tuple[str, ...] = ("",)
     """The variants :meth:`example` builds, the first the default."""
     DEGENERATE: str | None = None
@@ -335,6 +338,17 @@ class Primitive(GpuObject):
     @property
     def shader_chunk(self) -> str:
         return f"primitives/{self.LAYOUT.name}.glsl"
+
+    @classmethod
+    def csg_chunk(cls, leaves) -> str:
+        """The chunk a CSG program includes for its ``leaves`` of this kind (the kind's own; a
+        kind whose chunk is generated per object, the implicit surface, names its leaves')."""
+        return f"primitives/{cls.LAYOUT.name}.glsl"
+
+    @classmethod
+    def csg_numbered(cls, leaves) -> list:
+        """A CSG object's leaves of this kind as its program sees them (by default themselves)."""
+        return list(leaves)
 
     # -- scene files --------------------------------------------------------------
     @classmethod

@@ -6,6 +6,8 @@ library under their include names (``gpuobjects.gl.shaders.ShaderLibrary``):
 * ``<layout/<name>.glsl>``: a kind's struct and ``unpack_<name>`` from its
   :class:`~gpuobjects.primitives.layout.Layout` (and ``<layout/<name>_flatten.glsl>``,
   the inverse, for the layout's round-trip test);
+* ``<generated/implicit/<key>.glsl>``: the functions of a set of implicit surfaces'
+  expressions (:mod:`gpuobjects.primitives.implicit_expr`), made as the objects are;
 * ``<generated/csg_leaves.glsl>``: ``CSG_FOR_EACH_TYPE(RUN)``, one loop per
   leaf kind of the registry (:data:`gpuobjects.primitives.kinds.CSG_KINDS`)
   whose ``CSG_HAS_<TYPE>`` the program's prefix defines;
@@ -25,6 +27,7 @@ from __future__ import annotations
 import functools
 
 from ..lighting import MAX_SHADOWED_LIGHTS
+from . import implicit_expr
 from .kinds import CSG_KINDS, PRIMITIVES
 from .layout import constants_glsl
 
@@ -46,12 +49,17 @@ def csg_leaves_glsl() -> str:
     return "\n".join(lines) + "\n"
 
 
+OCCLUDER_KINDS = tuple(kind for kind in PRIMITIVES if kind.EXACT_OCCLUDER)
+"""The kinds exact shadow rays test themselves (the implicit surface, whose chunk is made per
+expression, casts through a map like meshes)."""
+
+
 def occluders_glsl() -> str:
     lines = ["// Generated from PRIMITIVES (gpuobjects/primitives/kinds.py): do not edit.",
              "// Exact shadows' occluders are ordered by kind: OCC_<TYPE>_BEGIN <= k < OCC_<TYPE>_END; one",
              "// loop per kind present (gpuobjects/gl/shadows.py), as CSG's leaves (generated/csg_leaves.glsl).",
-             "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in PRIMITIVES)]
-    for kind in PRIMITIVES:
+             "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in OCCLUDER_KINDS)]
+    for kind in OCCLUDER_KINDS:
         t, name = kind.TYPE.upper(), kind.LAYOUT.name
         lines += [f"#ifdef OCC_HAS_{t}", f"#include <primitives/{name}.glsl>",
                   f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, intersect_{name}, unpack_{name})",
@@ -99,9 +107,15 @@ GENERATED = {"generated/occluders.glsl": occluders_glsl, "generated/shadow_unifo
              "generated/shadow_apply.glsl": shadow_apply_glsl}
 
 
-@functools.cache
 def chunk(name: str) -> str | None:
     """The text of generated chunk ``name``, or None where no such chunk exists."""
+    if name.startswith(implicit_expr.PREFIX):       # made as implicit objects are (implicit_expr.register)
+        return implicit_expr.CHUNKS.get(name)
+    return _static_chunk(name)
+
+
+@functools.cache
+def _static_chunk(name: str) -> str | None:
     if name == "generated/constants.glsl":
         return constants_glsl()
     if name == "generated/csg_leaves.glsl":
