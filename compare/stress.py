@@ -186,12 +186,27 @@ def _run(a, kinds, extremes, argv) -> int:
         renderer_name = " / ".join(renderers)
     a.output.resolve().parent.mkdir(parents=True, exist_ok=True)
     with staged_folder(a.output) as stage:
-        command = shlex.join(["python", "-m", "gpuobjects.compare.stress", *(sys.argv[1:] if argv is None else argv)])
+        command = shlex.join(["python", "-m", "gpuobjects.compare.stress",
+                              *_without_cluster(sys.argv[1:] if argv is None else argv)])
         write_outputs(stage, rows, renderer_name, a.resolution, command)
     status = [_status(r) for r in rows if r.get("applies")]
     print(f"{len(status)} cells: {status.count('meets')} meet the targets, {status.count('float32 floor')} are at "
           f"the float32 floor, {status.count('**misses**')} miss; {a.output / 'stress.md'}", file=sys.stderr)
     return 1 if "**misses**" in status else 0
+
+
+def _without_cluster(args) -> list[str]:
+    """The command line less where it ran (``--workers``, ``--scheduler``): the outputs are the
+    same wherever the cells ran, byte for byte, their header included."""
+    out, skip = [], False
+    for a in map(str, args):
+        if skip:
+            skip = False
+        elif a in ("--workers", "--scheduler"):
+            skip = True
+        elif not a.startswith(("--workers=", "--scheduler=")):
+            out.append(a)
+    return out
 
 
 def write_outputs(folder: Path, rows, renderer_name: str, resolution: int, command: str) -> None:

@@ -172,13 +172,15 @@ def test_zoom_on_two_local_workers_writes_the_serial_outputs_byte_for_byte(tmp_p
 @pytest.mark.gl
 def test_stress_matrix_on_two_local_workers_equals_serial(tmp_path):
     args = ["--resolution", "24", "--kinds", "sphere,box,cone", "--extremes", "reference,offset 1e7,inside"]
+    # the same -o in two folders: stress.md's header holds the command (less --workers)
     for name, extra in (("serial", []), ("dask", ["--workers", "2"])):
-        r = subprocess.run([sys.executable, "-m", "gpuobjects.compare.stress", "-o", str(tmp_path / name), *args,
-                            *extra], capture_output=True, text=True, cwd=tmp_path)
+        (tmp_path / name).mkdir()
+        r = subprocess.run([sys.executable, "-m", "gpuobjects.compare.stress", "-o", "out", *args,
+                            *extra], capture_output=True, text=True, cwd=tmp_path / name)
         assert r.returncode == 0, r.stderr
     for name in ("results.json", "results.csv", "stress.md"):
-        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "dask" / name).read_bytes(), name
-    assert [(r["kind"], r["extreme"]) for r in json.loads((tmp_path / "dask" / "results.json").read_text())][:2] == \
+        assert (tmp_path / "serial" / "out" / name).read_bytes() == (tmp_path / "dask" / "out" / name).read_bytes(), name
+    assert [(r["kind"], r["extreme"]) for r in json.loads((tmp_path / "dask" / "out" / "results.json").read_text())][:2] == \
         [("sphere", "reference"), ("sphere", "offset 1e7")]
 
 
