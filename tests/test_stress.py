@@ -130,10 +130,18 @@ def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, lo
 
 
 # -- the matrix on GL ----------------------------------------------------------------------
+SLOW_KINDS = {"implicit", "molecule"}
+"""Kinds whose cells take seconds each (the implicit kind's interval isolation and its mpmath
+oracle; the molecule's two sets): the default run takes a few of their extremes, the rest are
+in the long run (``--run-slow``)."""
+SLOW_KINDS_DEFAULT = ("reference", "grazing", "inside", "zoom 1e7")
 CELLS = [(k, e) for k in cells.KINDS for e in cells.EXTREMES]
+CELL_PARAMS = [pytest.param(k, e, id=f"{k}-{e}".replace(" ", "_"),
+                            marks=[pytest.mark.slow] if k in SLOW_KINDS and e not in SLOW_KINDS_DEFAULT else [])
+               for k, e in CELLS]
 
 
-@pytest.mark.parametrize("kind,extreme", CELLS, ids=[f"{k}-{e}".replace(" ", "_") for k, e in CELLS])
+@pytest.mark.parametrize("kind,extreme", CELL_PARAMS)
 def test_stress_cell(renderer, kind, extreme):
     cell = cells.cell(kind, extreme, 64)
     if cell.scene is None:
