@@ -212,7 +212,8 @@ def write_outputs(out_dir: Path, rows, sheet, obj, frames) -> None:
     animation's sRGB 8-bit strips), each to a temporary name, renamed when complete."""
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_csv(out_dir / "zoom.csv", rows)
-    _contact_sheet(out_dir / "contact_sheet.png", sheet, obj)
+    contact_sheet(out_dir / "contact_sheet.png", sheet,
+                  f"{obj.name or obj.TYPE}: zoom into a silhouette point (silhouette error, max)")
     _plot(out_dir / "silhouette_error_vs_zoom.png", rows)
     _animation(out_dir / "zoom.gif", frames)
 
@@ -225,7 +226,9 @@ def _write_csv(path, rows):
     atomic_write(path, out.getvalue().encode())
 
 
-def _contact_sheet(path, sheet, obj):
+def contact_sheet(path, sheet, title: str):
+    """The contact sheet: a row per zoom of ``sheet`` = [(zoom, [(label, linear RGB, error px)])],
+    under ``title`` (the shadow zoom's too, gpuobjects/compare/zoom_shadow.py)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -241,7 +244,7 @@ def _contact_sheet(path, sheet, obj):
             ax.set_title(f"{label}\n{err:.2g} px", fontsize=7)
             if j == 0:
                 ax.set_ylabel(f"zoom {zoom:g}x", fontsize=8)
-    fig.suptitle(f"{obj.name or obj.TYPE}: zoom into a silhouette point (silhouette error, max)", fontsize=9)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

@@ -18,13 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..images import to_srgb8
 from ..outputs import atomic_write
 from ..reference import trace, visibility_frame
 from .metrics import rays_at
 from .shadow_edges import edge_length, edge_point, gl_visibility, with_light
 from .sweep import zoomed
-from .zoom import _write_csv
+from .zoom import _write_csv, contact_sheet
 
 CELL = 192
 """Pixels a side of each cell (the demo's frames, square)."""
@@ -93,7 +92,8 @@ def run(renderer, scene, out_dir: Path, zooms, at, light: int, progress=None, ce
 def write_outputs(out_dir: Path, rows, sheet, scene, light) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_csv(out_dir / "zoom.csv", rows)
-    _contact_sheet(out_dir / "contact_sheet.png", sheet, light)
+    contact_sheet(out_dir / "contact_sheet.png", sheet,
+                  f"light[{light}]: zoom into a shadow edge (mean edge error; magenta: wrong side)")
     _plot(out_dir / "shadow_edge_error_vs_zoom.png", rows)
 
 
@@ -104,27 +104,6 @@ def _png(fig) -> bytes:
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
     return buf.getvalue()
-
-
-def _contact_sheet(path, sheet, light):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows, cols = len(sheet), len(sheet[0][1])
-    fig, axes = plt.subplots(rows, cols, figsize=(2.1 * cols, 2.25 * rows), squeeze=False)
-    for i, (zoom, images) in enumerate(sheet):
-        for j, (label, img, err) in enumerate(images):
-            ax = axes[i, j]
-            ax.imshow(to_srgb8(img), interpolation="nearest")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_title(f"{label}\n{err:.2g} px", fontsize=7)
-            if j == 0:
-                ax.set_ylabel(f"zoom {zoom:g}x", fontsize=8)
-    fig.suptitle(f"light[{light}]: zoom into a shadow edge (mean edge error; magenta: wrong side)", fontsize=9)
-    fig.tight_layout()
-    atomic_write(path, _png(fig))
 
 
 def _plot(path, rows):
