@@ -905,3 +905,129 @@ def test_an_unauthored_light_intensity_takes_usds_fallback_and_says_so(tmp_path)
     assert sc.lights[0].intensity == 50000.0
     assert sc.warnings == ("DistantLight inputs:intensity is not authored: USD's fallback 50000 is used as the "
                            "light's intensity: /Sun",)
+
+
+SETS_TOML = """
+[camera]
+eye = [0.6, 1.2, 7.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 40
+resolution = [160, 120]
+[[light]]
+type = "directional"
+direction = [-0.4, -0.7, -0.6]
+[[object]]
+type = "spheres"
+centers = [[-2.2, 0.9, 0], [-1.6, 1.2, 0.3], [-1.9, 0.4, -0.2]]
+radius = [0.35, 0.25, 0.3]
+colors = [[0.9, 0.1, 0.1], [0.1, 0.8, 0.2], [0.2, 0.3, 0.9]]
+[[object]]
+type = "ellipsoids"
+centers = [[0.2, 1.0, 0], [1.4, 0.9, 0.2]]
+axes = [[0.6, 0.3, 0.2], [0.25, 0.5, 0.35]]
+rotations = [[0.2, 0.1, 0.3, 0.93], [-0.4, 0.2, 0.1, 0.88]]
+colors = [[0.8, 0.7, 0.1], [0.1, 0.6, 0.7]]
+[[object]]
+type = "cylinders"
+starts = [[-2.0, -1.0, 0], [-0.6, -1.4, 0.2]]
+ends = [[-0.8, -0.4, 0.3], [0.4, -0.5, -0.4]]
+radius = [0.22, 0.15]
+colors = [[[0.9, 0.2, 0.2], [0.2, 0.2, 0.9]], [[0.9, 0.9, 0.2], [0.2, 0.9, 0.9]]]
+[[object]]
+type = "cylinders"
+starts = [[1.0, -1.2, 0.3], [1.1, -0.2, -0.2]]
+ends = [[2.2, -0.6, -0.2], [2.0, -1.6, 0.4]]
+radius = 0.2
+capped = false
+"""
+
+
+@pytest.mark.gl
+def test_export_round_trips_the_instanced_sets(renderer, tmp_path):
+    """Sphere, ellipsoid and cylinder sets, with per-member colours and bonds coloured by
+    halves, written as Points and point instancers and read back: the same sets (a bond
+    by halves as two half cylinders), the same frame off the band, depth within 1e-5."""
+    toml = tmp_path / "sets.toml"
+    toml.write_text(SETS_TOML)
+    out = tmp_path / "sets.usda"
+    r = run("export", toml, "-o", out, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    a, b = load_scene(toml), load_scene(out)
+    assert [o.TYPE for o in b.objects] == ["spheres", "ellipsoids", "cylinders", "cylinders"] and b.warnings == ()
+    assert [len(o) for o in b.objects] == [3, 2, 4, 2]
+    assert b.objects[2].capped and not b.objects[3].capped
+    # the same semi-axes (their order is the decomposition's, largest first)
+    np.testing.assert_allclose(np.sort(b.objects[1].axes), np.sort(a.objects[1].axes), rtol=1e-6)
+    # the first bond's halves: start to middle in its start colour, middle to end in its end colour
+    mid = 0.5 * (a.objects[2].starts[0] + a.objects[2].ends[0])
+    np.testing.assert_allclose(b.objects[2].starts[[0, 2]], [a.objects[2].starts[0], mid], atol=1e-6)
+    np.testing.assert_allclose(b.objects[2].ends[[0, 2]], [mid, a.objects[2].ends[0]], atol=1e-6)
+    np.testing.assert_allclose(b.objects[2].colors[[0, 2]], a.objects[2].colors[0], atol=1e-7)
+    _frames_equal(renderer, a, b, depth_rtol=1e-5, color_tol=1e-4)
+
+
+@pytest.mark.gl
+def test_export_writes_a_molecule_as_its_atoms_and_bonds(renderer, tmp_path):
+    """A molecule has no USD prim: it is written as Points (atoms, coloured by element) and a
+    point instancer of cylinders (bonds by halves) under one Xform, and draws the same."""
+    from gpuobjects.resources import scene_dir
+
+    sc = load_scene(scene_dir() / "molecule_ball_and_stick.toml")
+    sc = sc.with_camera(sc.camera.with_resolution(128, 128))
+    out = tmp_path / "m.usda"
+    from gpuobjects.usd.write import export_scene
+
+    export_scene(sc, out)
+    b = load_scene(out)
+    (mol,) = sc.objects
+    assert [o.TYPE for o in b.objects] == ["spheres", "cylinders"] and b.warnings == ()
+    assert len(b.objects[0]) == len(mol.atoms) and len(b.objects[1]) == 2 * len(mol.sticks)
+    fa, fb = renderer.render(sc), renderer.render(b)
+    unstable = unstable_pixels(sc, eps_px=1e-3)
+    assert not (((fa.object_id > 0) != (fb.object_id > 0)) & ~unstable).any()
+    m = interior(fa.object_id > 0, 1) & (fb.object_id > 0)
+    assert m.sum() > 500
+    assert (np.abs(fa.depth[m] - fb.depth[m]) / fa.depth[m]).max() <= 1e-5
+    assert np.abs(fa.color[m] - fb.color[m]).max() <= 1e-3
+
+
+def test_an_instancer_of_unevenly_scaled_spheres_and_of_cylinders(tmp_path):
+    """Instances that scale a unit sphere unevenly are ellipsoids with those semi-axes (turned
+    by the instance's quaternion); instances of a cylinder prototype are cylinders from
+    -height/2 to +height/2 along its axis, the radius scaled across it."""
+    body = """
+def PointInstancer "Set"
+{
+    rel prototypes = [</Set/Protos/Ball>, </Set/Protos/Rod>]
+    int[] protoIndices = [0, 1]
+    point3f[] positions = [(1, 2, 3), (-1, 0, 0)]
+    quatf[] orientationsf = [(0.70710678, 0, 0, 0.70710678), (1, 0, 0, 0)]
+    float3[] scales = [(2, 1, 0.5), (0.5, 3, 0.5)]
+    def Scope "Protos"
+    {
+        def Sphere "Ball"
+        {
+            double radius = 0.5
+        }
+        def Cylinder "Rod"
+        {
+            double radius = 0.2
+            double height = 2
+            uniform token axis = "Y"
+        }
+    }
+}
+"""
+    sc = load_scene(write(tmp_path, stage_text(body)))
+    ell, rods = sc.objects
+    assert ell.TYPE == "ellipsoids" and rods.TYPE == "cylinders" and sc.warnings == ()
+    # a quarter turn about z: the x semi-axis (2 x 0.5) lies along y, the y one (1 x 0.5) along x
+    frame = ell.frames[0]
+    np.testing.assert_allclose(sorted(np.linalg.norm(frame, axis=0)), [0.25, 0.5, 1.0], rtol=1e-6)
+    big = frame[:, np.argmax(np.linalg.norm(frame, axis=0))]
+    np.testing.assert_allclose(np.abs(big), [0, 1.0, 0], atol=1e-6)
+    np.testing.assert_allclose(ell.centers[0], [1, 2, 3], atol=1e-6)
+    # the rod: along y, half height 2/2 x 3, radius 0.2 x 0.5
+    np.testing.assert_allclose(rods.starts[0], [-1, -3, 0], atol=1e-6)
+    np.testing.assert_allclose(rods.ends[0], [-1, 3, 0], atol=1e-6)
+    np.testing.assert_allclose(rods.radii, [0.1], rtol=1e-6)

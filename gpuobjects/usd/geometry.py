@@ -7,9 +7,10 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from ..primitives import Mesh, SphereSet
+from ..primitives import CylinderSet, EllipsoidSet, Mesh, SphereSet
 from . import shapes
 from .looks import display_colors, material
 
@@ -173,8 +174,9 @@ def _widths(reader, prim, n):
 
 
 def instancer(reader, prim):
-    """A ``PointInstancer``: one :class:`SphereSet` per ``Sphere`` in its prototypes, over the
-    visible instances of that prototype."""
+    """A ``PointInstancer``: per prototype, one set over that prototype's visible instances:
+    a :class:`SphereSet` for each ``Sphere`` in it (an :class:`EllipsoidSet` where the
+    instances scale it unevenly), a :class:`CylinderSet` for each ``Cylinder``."""
     from pxr import UsdGeom
 
     name = str(prim.GetPath())
@@ -198,46 +200,103 @@ def instancer(reader, prim):
         visible &= ~np.isin(ids if ids is not None else np.arange(len(indices)), hidden)
     world = reader.world(prim)
     colors = display_colors(reader, prim, per_item=True)
+    # the instances' turns hold the digits of their quaternions: half (``orientations``) or
+    # float (``orientationsf``); a sphere counts as round, a cylinder as circular, within them
+    halves = inst.GetOrientationsAttr().HasAuthoredValue() and not inst.GetOrientationsfAttr().HasAuthoredValue()
+    rtol = HALF_RTOL if halves else FLOAT_RTOL
     for p, target in enumerate(targets):
         proto = reader.stage.GetPrimAtPath(target)
         if not proto:
             raise reader.error(prim, "prototypes", f"targets {target}, which is not on the stage")
-        spheres = [q for q in reader.Usd.PrimRange(proto) if q.GetTypeName() == "Sphere"]
-        others = [q for q in reader.Usd.PrimRange(proto) if q.IsA(UsdGeom.Gprim) and q.GetTypeName() != "Sphere"]
+        drawn = [q for q in reader.Usd.PrimRange(proto) if q.GetTypeName() in INSTANCED]
+        others = [q for q in reader.Usd.PrimRange(proto) if q.IsA(UsdGeom.Gprim) and q.GetTypeName() not in INSTANCED]
         if others:
-            reader.report.add("prototypes", others[0].GetPath(), "point instancer prototypes other than spheres are "
-                            "not drawn")
+            reader.report.add("prototypes", others[0].GetPath(), "point instancer prototypes other than spheres and "
+                            "cylinders are not drawn")
         sel = visible & (indices == p)
         if not sel.any():
             continue
-        for sphere in spheres:
-            # the sphere's transform below the prototype's root (whose own is in each instance's)
-            rel = np.array(reader.xforms.ComputeRelativeTransform(sphere, proto)[0], dtype=np.float64).T \
-                if sphere != proto else np.eye(4)
-            r = reader.number(sphere, "radius", 1.0)
-            if not r > 0.0:
-                raise reader.error(sphere, "radius", f"must be > 0, got {r:g}")
+        for shape in drawn:
+            # the shape's transform below the prototype's root (whose own is in each instance's)
+            rel = np.array(reader.xforms.ComputeRelativeTransform(shape, proto)[0], dtype=np.float64).T \
+                if shape != proto else np.eye(4)
             full = world @ mats[sel] @ rel
-            centers = full[:, :3, 3]
-            scales = _radius_scales(reader, prim, full[:, :3, :3])
-            look = material(reader, sphere)
+            look = material(reader, shape)
             per = None
             if colors is not None and len(colors) == len(indices) and len(colors) > 1:
-                per = colors[sel]                   # one colour per instance
+                per = np.clip(colors[sel], 0.0, 1.0)            # one colour per instance
             elif colors is not None:
                 look = replace(look, name=f"{name} displayColor", color=tuple(map(float, colors[0])))
             try:
-                reader.objects.append(SphereSet(centers, r * scales, look, f"{name}:{sphere.GetName()}",
-                                                colors=None if per is None else np.clip(per, 0.0, 1.0)))
+                reader.objects.append(INSTANCED[shape.GetTypeName()](reader, prim, shape, full, look,
+                                                                     f"{name}:{shape.GetName()}", per, rtol))
             except InputError as exc:
                 raise exc.located(file=reader.path, where=name) from None
 
 
-def _radius_scales(reader, prim, linear):
+def _instanced_spheres(reader, prim, sphere, full, look, name, per, rtol):
+    r = reader.number(sphere, "radius", 1.0)
+    if not r > 0.0:
+        raise reader.error(sphere, "radius", f"must be > 0, got {r:g}")
+    linear = full[:, :3, :3]
+    if _similar(linear, rtol).all():
+        return SphereSet(full[:, :3, 3], r * np.sqrt(np.einsum("nji,nji->n", linear, linear) / 3.0), look, name,
+                         colors=per)
+    # scaled unevenly: each instance an ellipsoid. M = U diag(s) V^T maps the unit sphere
+    # onto U diag(s) (the unit sphere again under V^T): semi-axes s along U's columns, U made
+    # a rotation by turning one column round where it is a mirror (the solid is symmetric)
+    u, axes, _ = np.linalg.svd(linear)
+    u[np.linalg.det(u) < 0.0, :, 2] *= -1.0
+    if not np.all(axes[:, 2] > 0.0):
+        raise reader.error(prim, "scales", "an instance's scales flatten its sphere to nothing")
+    return EllipsoidSet(full[:, :3, 3], r * axes, Rotation.from_matrix(u).as_quat(), look, name, colors=per)
+
+
+def _instanced_cylinders(reader, prim, cylinder, full, look, name, per, rtol):
+    r = reader.number(cylinder, "radius", 1.0)
+    h = reader.number(cylinder, "height", 2.0)
+    if not (r > 0.0 and h > 0.0):
+        raise reader.error(cylinder, "radius" if not r > 0.0 else "height", "must be > 0")
+    axis = reader.token(cylinder, "axis", "Z", ("X", "Y", "Z"))
+    k = "XYZ".index(axis)
+    linear = full[:, :3, :3]
+    along = linear[:, :, k] * (0.5 * h)
+    across = np.delete(linear, k, axis=2)               # the two columns across the axis
+    lengths = np.linalg.norm(across, axis=1)
+    cos = np.einsum("ni,ni->n", across[:, :, 0], across[:, :, 1]) / (lengths[:, 0] * lengths[:, 1])
+    side = np.einsum("nij,ni->nj", across, along / np.linalg.norm(along, axis=1, keepdims=True))
+    round_ = (np.abs(lengths[:, 0] - lengths[:, 1]) <= rtol * lengths.max(axis=1)) & (np.abs(cos) <= rtol) & \
+        (np.abs(side).max(axis=1) <= rtol * lengths.max(axis=1))
+    if not round_.all():
+        reader.report.add("elliptic cylinders", prim.GetPath(), "cylinders scaled unevenly across their axis or "
+                        "sheared are drawn round (radius scaled by the root of the cross-section's area)")
+    scale = np.sqrt(np.abs(np.linalg.norm(np.cross(across[:, :, 0], across[:, :, 1]), axis=1)))
+    attr = cylinder.GetAttribute("gpuobjects:capped")
+    capped = bool(attr.Get()) if attr and attr.HasAuthoredValue() else True
+    mid = full[:, :3, 3]
+    return CylinderSet(mid - along, mid + along, r * scale, capped, look, name, colors=per)
+
+
+INSTANCED = {"Sphere": _instanced_spheres, "Cylinder": _instanced_cylinders}
+"""The prototype prims a point instancer's instances are drawn as sets of."""
+
+FLOAT_RTOL = 1e-6
+"""Scales equal within this (relative) are equal under float quaternions (~1e-7 off unit)."""
+HALF_RTOL = 4e-3
+"""... and under half quaternions (``orientations``: 11 bits, ~1e-3 off unit)."""
+
+
+def _similar(linear, rtol=shapes.SIMILARITY_RTOL) -> np.ndarray:
+    """Which (N, 3, 3) linear maps are a rotation times one scale, within ``rtol``."""
     g = np.einsum("nji,njk->nik", linear, linear)
     s2 = np.einsum("nii->n", g) / 3.0
     off = np.abs(g - s2[:, None, None] * np.eye(3)).max(axis=(1, 2))
-    similar = off <= shapes.SIMILARITY_RTOL * s2
+    return off <= rtol * s2
+
+
+def _radius_scales(reader, prim, linear):
+    similar = _similar(linear)
+    s2 = np.einsum("nji,nji->n", linear, linear) / 3.0
     if not similar.all():
         reader.report.add("ellipsoidal points", prim.GetPath(), "points under a non-uniform scale are drawn as "
                         "spheres (radii scaled by the cube root of the determinant)")

@@ -7,9 +7,12 @@ the stage back gives the same solid: sphere -> ``Sphere``, ellipsoid ->
 edges, cylinder -> ``Cylinder``, cone -> ``Cone`` (an apex) or
 ``Cylinder_1`` (truncated), capsule -> ``Capsule``, parallelogram ->
 ``Plane``, sphere set -> ``Points`` (centres relative to their anchor, the
-anchor in the transform, as the GPU holds them), mesh -> ``Mesh``. The kinds
-USD lacks (triangle, tetrahedron, circle, conic, clipped quadrics, open
-cylinders and cones, CSG) are written as meshes: of each kind's mesh levels
+anchor in the transform, as the GPU holds them), ellipsoid and cylinder sets
+-> ``PointInstancer`` of a unit ``Sphere`` or ``Cylinder`` (a bond coloured by
+halves as two half cylinders), molecule -> an ``Xform`` of its atoms' Points
+and its bonds' instancer, mesh -> ``Mesh``. The kinds USD lacks (triangle,
+tetrahedron, circle, conic, clipped quadrics, open cylinders and cones, torus,
+implicit surfaces, CSG) are written as meshes: of each kind's mesh levels
 (the subdivision family, coarse to fine) the first whose geometric error,
 seen at the object's nearest point from the scene's camera, is within
 ``target_px`` pixels. Materials become ``UsdPreviewSurface`` (specular
@@ -46,6 +49,22 @@ def _matrix(linear, offset):
 def _set_transform(xformable, linear, offset):
     xformable.ClearXformOpOrder()
     xformable.AddTransformOp().Set(_matrix(linear, offset))
+
+
+def z_to(d) -> np.ndarray:
+    """(N, 4) unit quaternions [x, y, z, w] turning +z onto the unit vectors ``d`` (N, 3): the
+    half-way form (-d_y, d_x, 0, 1 + d_z), its w formed as (d_x^2 + d_y^2) / (1 - d_z) where
+    d_z < 0 so that it keeps its digits near -z, and a half turn about x at -z itself."""
+    d = np.asarray(d, dtype=np.float64).reshape(-1, 3)
+    sxy = d[:, 0] ** 2 + d[:, 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(d[:, 2] >= 0.0, 1.0 + d[:, 2], sxy / (1.0 - d[:, 2]))
+    q = np.stack([-d[:, 1], d[:, 0], np.zeros(len(d)), w], axis=1)
+    norm = np.linalg.norm(q, axis=1)
+    flip = norm < 1e-300
+    q[flip] = [1.0, 0.0, 0.0, 0.0]
+    norm[flip] = 1.0
+    return q / norm[:, None]
 
 
 def pixel_size(camera, obj) -> float:
@@ -182,7 +201,18 @@ class _Writer:
             g.CreatePointsAttr((obj.centers - obj.anchor).astype(np.float32))
             g.CreateWidthsAttr((2.0 * obj.radii).astype(np.float32))
             g.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+            if obj.colors is not None:
+                g.CreateDisplayColorPrimvar(UsdGeom.Tokens.vertex).Set(obj.colors.astype(np.float32))
             _set_transform(g, np.eye(3), obj.anchor)
+        elif kind == "ellipsoids":
+            g = self.instancer(path, "Sphere", obj.centers, obj.rotations, obj.axes, obj.colors)
+        elif kind == "cylinders":
+            g = self.cylinders(obj, path)
+        elif kind == "molecule":
+            g = UsdGeom.Xform.Define(s, path)       # its atoms and bonds below, the material bound here
+            self.object(obj.atoms, f"{path}/atoms")
+            if obj.sticks is not None:
+                self.object(obj.sticks, f"{path}/bonds")
         elif kind == "mesh":
             g = self.mesh(obj.vertices - obj.anchor, obj.faces, obj.normals,
                           obj.world_from_object[:3, :3], obj.world_from_object[:3, :3] @ obj.anchor
@@ -190,6 +220,54 @@ class _Writer:
         else:
             return None
         return g
+
+    def instancer(self, path, prototype, centers, rotations, scales, colors, capped=True):
+        """A ``PointInstancer`` of one unit ``prototype`` (``Sphere`` of radius 1, or ``Cylinder``
+        of radius 1 and height 1 along z), each instance at ``centers`` turned by ``rotations``
+        ([x, y, z, w]) and scaled by ``scales``: positions relative to the set's anchor (in the
+        instancer's transform) as the GPU holds them, float orientations (``orientationsf``)
+        and per-instance ``displayColor``."""
+        from pxr import Sdf, UsdGeom, Vt
+
+        g = UsdGeom.PointInstancer.Define(self.stage, path)
+        anchor = 0.5 * (centers.min(axis=0) + centers.max(axis=0))
+        proto_path = f"{path}/prototypes/{prototype.lower()}"
+        UsdGeom.Scope.Define(self.stage, f"{path}/prototypes")
+        if prototype == "Sphere":
+            UsdGeom.Sphere.Define(self.stage, proto_path).CreateRadiusAttr(1.0)
+        else:
+            cyl = UsdGeom.Cylinder.Define(self.stage, proto_path)
+            cyl.CreateRadiusAttr(1.0)
+            cyl.CreateHeightAttr(1.0)
+            cyl.CreateAxisAttr("Z")
+            if not capped:                  # USD's cylinder is closed; this reader opens it again
+                cyl.GetPrim().CreateAttribute("gpuobjects:capped", Sdf.ValueTypeNames.Bool).Set(False)
+        g.CreatePrototypesRel().SetTargets([proto_path])
+        n = len(centers)
+        g.CreateProtoIndicesAttr(Vt.IntArray.FromNumpy(np.zeros(n, dtype=np.int32)))
+        g.CreatePositionsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(centers - anchor, dtype=np.float32)))
+        g.CreateOrientationsfAttr(Vt.QuatfArray.FromNumpy(np.ascontiguousarray(rotations, dtype=np.float32)))
+        g.CreateScalesAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(scales, dtype=np.float32)))
+        if colors is not None:
+            pv = UsdGeom.PrimvarsAPI(g).CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray, UsdGeom.Tokens.vertex)
+            pv.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(colors, dtype=np.float32)))
+        _set_transform(g, np.eye(3), anchor)
+        return g
+
+    def cylinders(self, obj, path):
+        """A cylinder set as a point instancer of the unit cylinder; bonds coloured by halves
+        (``colors`` (N, 2, 3)) are written as two half cylinders each, so any USD reader
+        draws both colours where they are."""
+        starts, ends, radii, colors = obj.starts, obj.ends, obj.radii, obj.colors
+        if colors is not None and colors.ndim == 3:
+            mids = 0.5 * (starts + ends)
+            starts, ends = np.concatenate([starts, mids]), np.concatenate([mids, ends])
+            radii, colors = np.concatenate([radii, radii]), np.concatenate([colors[:, 0], colors[:, 1]])
+        axis = ends - starts
+        length = np.linalg.norm(axis, axis=1)
+        scales = np.stack([radii, radii, length], axis=1)
+        return self.instancer(path, "Cylinder", 0.5 * (starts + ends), z_to(axis / length[:, None]), scales,
+                              colors, capped=obj.capped)
 
     def axial(self, obj, path):
         """Cylinder, cone or capsule: the canonical prim along z, turned onto start -> end."""
