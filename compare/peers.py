@@ -1,6 +1,7 @@
 """Large sphere sets side by side with their peers, one run, one machine.
 
     python -m gpuobjects.compare.peers [SCENE ...] [--frames 20] [-o docs/peers]
+    python -m gpuobjects.compare.peers --molecules [--frames 10] [-o docs/peers]
 
 For each sphere-set scene (default: the bunny, the volume-filled blob, the
 ribosome-size set, the molecule and the million spheres) and the same
@@ -27,6 +28,21 @@ process just before the row (``x floor``, gpuobjects/gl/floor.py).
 The peers run in their own processes (each makes its own EGL context
 current). A peer that is not installed is reported as such: ``pip install
 -e '.[peers]'`` adds VTK. Writes ``peers.md`` and ``peers.json``.
+
+``--molecules``: two cases, the same atoms, bonds, radii, colours, camera,
+resolution and one sample per pixel, written to ``molecules.md`` and
+``molecules.json``:
+
+* the ball-and-stick protein of ``scenes/molecule_ball_and_stick.toml``:
+  gpuobjects (its atoms by each sphere path, its bonds by the cylinders)
+  against VTK's ``vtkOpenGLMoleculeMapper``, which draws the atoms with
+  ``vtkOpenGLSphereMapper`` and the bonds with ``vtkOpenGLStickMapper``,
+  coloured per atom (by element, VTK's own table) and each bond by its atoms'
+  halves, as ours are (``BondColorModeToDiscreteByAtom``; the atoms' radii
+  given as an array, so both draw the same spheres);
+* 1e6 cylinders alone (random in a cube, as ``docs/sets_table.py`` makes
+  them): the cylinder set against the same mapper's stick mapper drawing them
+  as bonds between 2e6 atoms it does not draw.
 """
 
 from __future__ import annotations
@@ -57,6 +73,8 @@ SAMPLES = (1, 4)
 (where this context draws four)."""
 
 PEERS = ("vtk", "vtk-default", "pyrender", "pyrender-default")
+CHILDREN = (*PEERS, "vtk-molecule")
+"""What one child process runs: a peer of the sphere sets, or VTK's molecule mapper."""
 """Each peer with one sample per pixel, and with the multisampling it draws with unless told otherwise."""
 LABELS = {"vtk": "VTK vtkOpenGLSphereMapper", "vtk-default": "VTK vtkOpenGLSphereMapper, its default multisampling",
           "pyrender": "pyrender, instanced icospheres",
@@ -64,7 +82,7 @@ LABELS = {"vtk": "VTK vtkOpenGLSphereMapper", "vtk-default": "VTK vtkOpenGLSpher
 
 
 def _peer(kind: str, npz: Path, frames: int, extra=()) -> dict:
-    """One peer's run in its own process (``kind``: one of ``PEERS``)."""
+    """One peer's run in its own process (``kind``: one of ``CHILDREN``)."""
     env = {**os.environ, "PYOPENGL_PLATFORM": "egl", "VTK_DEFAULT_OPENGL_WINDOW": "vtkEGLRenderWindow"}
     with tempfile.TemporaryDirectory() as tmp:      # a source checkout must not shadow the package
         out = subprocess.run([sys.executable, "-m", "gpuobjects.compare.peers", "--peer", kind, str(npz),
@@ -108,6 +126,24 @@ def run_vtk(data, frames: int, samples: int = 1, coverage: Path | None = None) -
         mapper.SetScaleArray("radius")
     else:
         mapper.SetRadius(float(radii[0]))
+    window, result = _vtk_frames(mapper, data, frames, samples)
+    if coverage is not None:               # the background is black: covered where any channel is not
+        w, h = (int(v) for v in data["size"])
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(window)
+        grab.Update()
+        image = grab.GetOutput()
+        rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3]
+        np.save(coverage, rgb.max(axis=2)[::-1] > 0)
+    return result
+
+
+def _vtk_frames(mapper, data, frames: int, samples: int | None = 1):
+    """(the window, its median frame and renderer): ``mapper`` drawn offscreen at the saved
+    camera and size with ``samples`` per pixel (0 or 1: one; None: the window's default),
+    one warm-up frame, then ``frames`` timed, each ``Render()`` and ``WaitForCompletion()``."""
+    import vtk
+
     actor = vtk.vtkActor()
     actor.SetMapper(mapper)
     renderer = vtk.vtkRenderer()
@@ -132,17 +168,39 @@ def run_vtk(data, frames: int, samples: int = 1, coverage: Path | None = None) -
         window.Render()
         window.WaitForCompletion()
         times.append((time.perf_counter() - start) * 1e3)
-    if coverage is not None:               # the background is black: covered where any channel is not
-        grab = vtk.vtkWindowToImageFilter()
-        grab.SetInput(window)
-        grab.Update()
-        image = grab.GetOutput()
-        rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3]
-        np.save(coverage, rgb.max(axis=2)[::-1] > 0)
     capabilities = window.ReportCapabilities()
     gl = next((ln.split(":", 1)[1].strip() for ln in capabilities.splitlines() if "renderer string" in ln), "?")
-    return {"median_ms": statistics.median(times), "renderer": gl, "version": vtk.vtkVersion.GetVTKVersion(),
-            "samples": max(1, window.GetMultiSamples())}
+    return window, {"median_ms": statistics.median(times), "renderer": gl, "version": vtk.vtkVersion.GetVTKVersion(),
+                    "samples": max(1, window.GetMultiSamples())}
+
+
+def run_vtk_molecule(data, frames: int) -> dict:
+    """VTK's molecule mapper (sphere and stick mappers) on the saved atoms and bonds, one
+    sample per pixel."""
+    import vtk
+    from vtk.util.numpy_support import numpy_to_vtk
+
+    molecule = vtk.vtkMolecule()
+    table = vtk.vtkPeriodicTable()
+    numbers = {e: max(1, table.GetAtomicNumber(e.capitalize())) for e in set(data["elements"].tolist())}
+    for p, e in zip(data["points"], data["elements"].tolist()):
+        molecule.AppendAtom(numbers[e], float(p[0]), float(p[1]), float(p[2]))
+    for a, b in data["bonds"]:
+        molecule.AppendBond(int(a), int(b), 1)
+    radii = numpy_to_vtk(np.ascontiguousarray(data["radii"], dtype=np.float32), deep=True)
+    radii.SetName("radius")
+    molecule.GetVertexData().AddArray(radii)
+    mapper = vtk.vtkMoleculeMapper()
+    mapper.SetInputData(molecule)
+    mapper.UseBallAndStickSettings()
+    mapper.SetAtomicRadiusTypeToCustomArrayRadius()
+    mapper.SetAtomicRadiusArrayName("radius")
+    mapper.SetAtomicRadiusScaleFactor(1.0)
+    mapper.SetBondRadius(float(data["bond_radius"]))
+    mapper.SetBondColorModeToDiscreteByAtom()
+    mapper.SetUseMultiCylindersForBonds(False)
+    mapper.SetRenderAtoms(bool(data["atoms"]))
+    return _vtk_frames(mapper, data, frames)[1]
 
 
 def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | None = None) -> dict:
@@ -300,22 +358,130 @@ def markdown(rows, frames, command="python -m gpuobjects.compare.peers") -> str:
     return "\n".join(lines) + "\n"
 
 
+# -- molecules and cylinders (--molecules) -------------------------------------------------
+
+
+def _cylinders(n=1_000_000, seed=1):
+    rng = np.random.default_rng(seed)
+    centers = rng.uniform(-1.0, 1.0, (n, 3))
+    size = 0.6 * n ** (-1.0 / 3.0)
+    d = rng.normal(size=(n, 3))
+    d *= 0.5 * size / np.linalg.norm(d, axis=1, keepdims=True)
+    return centers - d, centers + d, 0.15 * size
+
+
+def molecule_cases():
+    """(name, gpuobjects scene, the arrays VTK's molecule mapper draws) of each case."""
+    from ..camera import Camera
+    from ..primitives import CylinderSet
+    from ..resources import scene_dir
+    from ..scene import Scene, load_scene
+
+    sc = load_scene(scene_dir() / "molecule_ball_and_stick.toml")
+    (mol,) = sc.objects
+    yield ("ball-and-stick protein", sc,
+           dict(points=mol.positions, radii=mol.atoms.radii, elements=np.array(mol.elements), bonds=mol.bonds,
+                bond_radius=np.array(mol.bond_radius * mol.angstrom), atoms=np.array(1)))
+    starts, ends, radius = _cylinders()
+    camera = Camera([0.4, 0.3, 3.2], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], "perspective", 40.0, 2.0, 0.1, 10.0,
+                    (512, 512))
+    cylinders = CylinderSet(starts, ends, radius, False)
+    n = len(starts)
+    yield ("1e6 cylinders", Scene(camera, (cylinders,)),
+           dict(points=np.concatenate([starts, ends]), radii=np.full(2 * n, radius),
+                elements=np.full(2 * n, "C"), bonds=np.stack([np.arange(n), n + np.arange(n)], axis=1),
+                bond_radius=np.array(radius), atoms=np.array(0)))
+
+
+def measure_molecules(frames: int, progress=None) -> list[dict]:
+    """The rows of both cases: gpuobjects (the protein's atoms by each sphere path), then VTK."""
+    from ..gl.renderer import Renderer
+
+    base = Renderer()
+    rows = []
+    for name, sc, arrays in molecule_cases():
+        members = len(arrays["bonds"]) + (len(arrays["points"]) if int(arrays["atoms"]) else 0)
+        paths = ("quads", "points", "splat") if int(arrays["atoms"]) else ("auto",)
+        for path in paths:
+            r = Renderer(base.ctx, sphere_path=path) if path != "auto" else base
+            gpu = r.prepare(sc)
+            try:
+                target = r.target(sc.camera.width, sc.camera.height)
+                ms = statistics.median(r.time_frames(gpu, sc.camera, target, frames, 1))
+            finally:
+                gpu.release()
+            label = "gpuobjects" + (f" (atoms: {path})" if path != "auto" else " (cylinder set)")
+            rows.append({"case": name, "members": members, "peer": label, "median_ms": ms,
+                         "renderer": base.gl_renderer, "size": list(sc.camera.resolution)})
+            if progress:
+                progress(rows[-1])
+        with tempfile.TemporaryDirectory() as tmp:
+            npz = Path(tmp) / "set.npz"
+            np.savez(npz, **arrays, **_camera_arrays(sc.camera))
+            result = _peer("vtk-molecule", npz, frames)
+        rows.append({"case": name, "members": members, "peer": "VTK vtkOpenGLMoleculeMapper (sphere + stick mappers)",
+                     **result})
+        if progress:
+            progress(rows[-1])
+    best = {}
+    for r in rows:
+        if r["peer"].startswith("gpuobjects"):
+            best[r["case"]] = min(best.get(r["case"], np.inf), r["median_ms"])
+    for r in rows:
+        if "median_ms" in r:
+            r["times_ours"] = r["median_ms"] / best[r["case"]]
+    return rows
+
+
+def molecules_markdown(rows, frames, command) -> str:
+    """molecules.md: headed by the command that wrote it, GL_RENDERER, size, frames and date."""
+    renderer = next(r["renderer"] for r in rows if r.get("renderer"))
+    lines = [f"GL_RENDERER: {renderer}; 512 x 512, one sample per pixel, median of {frames} frames; "
+             f"{date.today()}; `{command}`. Each row counted against gpuobjects' best of its case (`x our best`).",
+             "", "| case | members | renderer | median ms | x our best |", "|---|---|---|---|---|"]
+    for r in rows:
+        if "median_ms" in r:
+            lines.append(f"| {r['case']} | {r['members']:,} | {r['peer']} | {r['median_ms']:.1f} | "
+                         f"{r['times_ours']:.1f} |")
+        else:
+            lines.append(f"| {r['case']} | {r['members']:,} | {r['peer']} | – | {r['error']} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m gpuobjects.compare.peers", description=__doc__.split("\n\n")[0])
     p.add_argument("scenes", nargs="*", type=Path)
-    p.add_argument("--frames", type=int, default=20)
+    p.add_argument("--frames", type=int, default=None, help="timed frames per row (20; with --molecules 10)")
     p.add_argument("-o", "--output", type=Path)
-    p.add_argument("--peer", choices=PEERS, help=argparse.SUPPRESS)
+    p.add_argument("--molecules", action="store_true",
+                   help="the ball-and-stick protein and 1e6 cylinders against VTK's molecule mapper "
+                        "(molecules.md, molecules.json)")
+    p.add_argument("--peer", choices=CHILDREN, help=argparse.SUPPRESS)
     p.add_argument("--coverage", type=Path, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
+    if a.frames is None:
+        a.frames = 10 if a.molecules else 20
     if a.peer:                           # the child process: one peer on one saved set
         data = dict(np.load(a.scenes[0]))
         samples = None if a.peer.endswith("-default") else 1
-        if a.peer.startswith("pyrender"):
+        if a.peer == "vtk-molecule":
+            result = run_vtk_molecule(data, a.frames)
+        elif a.peer.startswith("pyrender"):
             result = run_pyrender(data, a.frames, samples=samples, coverage=a.coverage)
         else:
             result = run_vtk(data, a.frames, samples=samples, coverage=a.coverage)
         print(json.dumps(result))
+        return 0
+    command = shlex.join(["python", "-m", "gpuobjects.compare.peers", *(sys.argv[1:] if argv is None else argv)])
+    if a.molecules:
+        if a.scenes:
+            print("gpuobjects.compare.peers: error: --molecules takes no scenes", file=sys.stderr)
+            return 2
+        rows = measure_molecules(a.frames, progress=lambda r: print(
+            f"{r['case']}: {r['peer']}: " + (f"{r['median_ms']:.1f} ms" if "median_ms" in r else r["error"]),
+            file=sys.stderr))
+        text = molecules_markdown(rows, a.frames, command)
+        _write(a.output, "molecules", text, rows)
         return 0
     from ..errors import InputError
     from ..resources import scene_dir
@@ -332,14 +498,16 @@ def main(argv=None) -> int:
         rows += measure(path, a.frames, progress=lambda r: print(
             f"{r['scene']}: {r['peer']}: " + (f"{r['median_ms']:.1f} ms" if "median_ms" in r else r["error"]),
             file=sys.stderr))
-    text = markdown(rows, a.frames, shlex.join(["python", "-m", "gpuobjects.compare.peers",
-                                                *(sys.argv[1:] if argv is None else argv)]))
-    print(text)
-    if a.output:
-        a.output.mkdir(parents=True, exist_ok=True)
-        atomic_write(a.output / "peers.md", text.encode())
-        atomic_write(a.output / "peers.json", json.dumps(rows, indent=1).encode())
+    _write(a.output, "peers", markdown(rows, a.frames, command), rows)
     return 0
+
+
+def _write(output, stem, text, rows) -> None:
+    print(text)
+    if output:
+        output.mkdir(parents=True, exist_ok=True)
+        atomic_write(output / f"{stem}.md", text.encode())
+        atomic_write(output / f"{stem}.json", json.dumps(rows, indent=1).encode())
 
 
 if __name__ == "__main__":

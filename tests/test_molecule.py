@@ -145,11 +145,11 @@ def test_a_damaged_pdb_is_named(tmp_path):
 
 
 def test_the_vtk_peer_gets_our_atoms_radii_and_bonds():
-    """compare/molecule_peers.py hands VTK the very atoms, radii, elements and bonds we draw, and
-    its table counts each row against our best of its case."""
-    from gpuobjects.compare import molecule_peers
+    """compare/peers.py --molecules hands VTK the very atoms, radii, elements and bonds we draw,
+    and its table counts each row against our best of its case."""
+    from gpuobjects.compare import peers
 
-    name, sc, arrays = next(molecule_peers.cases())
+    name, sc, arrays = next(peers.molecule_cases())
     (mol,) = sc.objects
     np.testing.assert_array_equal(arrays["points"], mol.positions)
     np.testing.assert_array_equal(arrays["radii"], mol.atoms.radii)
@@ -159,5 +159,5 @@ def test_the_vtk_peer_gets_our_atoms_radii_and_bonds():
              "times_ours": 1.0},
             {"case": name, "members": 9, "peer": "VTK", "median_ms": 25.0, "times_ours": 2.5},
             {"case": name, "members": 9, "peer": "VTK", "error": "No module named 'vtk'"}]
-    text = molecule_peers.markdown(rows, 5, "python -m gpuobjects.compare.molecule_peers")
+    text = peers.molecules_markdown(rows, 5, "python -m gpuobjects.compare.peers --molecules")
     assert "| 25.0 | 2.5 |" in text and "No module named 'vtk'" in text and "GL_RENDERER: gl" in text
