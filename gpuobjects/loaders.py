@@ -102,7 +102,7 @@ def pdb_element(line: str) -> str:
     if element:
         return element
     name = line[12:16].strip().upper().lstrip("0123456789")
-    residue = line[17:20].strip().upper()
+    residue = line[17:20].strip().upper().rstrip("+-")      # "NA+", "CL-": the ion by its charge
     aliases = {"SOD": "NA", "CLA": "CL", "POT": "K"}
     if residue in _IONS and name[:2] in (residue[:2], aliases.get(residue, "")):
         return aliases.get(residue, name[:2])

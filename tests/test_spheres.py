@@ -590,6 +590,9 @@ def test_pdb_reader_first_model_and_van_der_waals_radii(tmp_path):
         np.testing.assert_array_equal(c[0], [11.104, 6.134, -6.504])
         np.testing.assert_array_equal(r, [1.55, 1.70, 2.27, 1.75, 1.52, 1.20])
     assert [pdb_element(line) for line in PDB.splitlines()[1:7]] == ["N", "C", "NA", "CL", "O", "H"]
+    # an ion named by its charge (the shipped adk_oplsaa.pdb.gz's sodium) is the ion, not nitrogen
+    assert pdb_element("ATOM  47678  NA  NA+  1299      81.260  64.982  10.926  1.00  0.00") == "NA"
+    assert pdb_element("ATOM  47679  CL  CL-  1300       1.000   2.000   3.000  1.00  0.00") == "CL"
     (tmp_path / "bad.pdb").write_text("ATOM      1  N   MET A   1      11.1x4   6.134  -6.504\n")
     with pytest.raises(InputError, match="line 1: atom coordinates"):
         load_points(tmp_path / "bad.pdb")
