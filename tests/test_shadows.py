@@ -4,6 +4,7 @@ shadow, and GL's maps and exact shadow rays against the twin per pixel."""
 from __future__ import annotations
 
 import zlib
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -260,6 +261,45 @@ def test_point_light_cube(renderer):
         sc = grounded(shadow)
         sc = Scene(sc.camera, sc.objects, lights)
         compare_shadowed(renderer, sc, band_px=1.0 if shadow == "exact" else 4.0)
+
+
+@pytest.mark.parametrize("light", ["directional", "point"])
+def test_a_still_lights_maps_are_drawn_once_and_kept(renderer, light):
+    """A map depends on the light and the scene, not the camera: frames of one uploaded scene
+    from three cameras draw it once (a cube's six faces together), and each frame is bit for
+    bit the frame of a renderer that draws its maps afresh; another scene's map is drawn again."""
+    lights = (Light("ambient", intensity=AMBIENT),
+              Light("directional", vector=(0.3, -1.0, 0.2), shadow="map", shadow_resolution=256)
+              if light == "directional" else Light("point", vector=(0.4, 2.5, 0.3), shadow="map",
+                                                   shadow_resolution=128))
+    sc = Scene(CAMERA, (plane_mesh(2.0), sphere([0.0, HEIGHT, 0.0], RADIUS)), lights)
+    cams = [Camera(eye=e, target=[0.0, 0.3, 0.0], fov_y=40.0, resolution=(80, 64))
+            for e in ([0.0, 3.0, 4.0], [2.5, 2.0, 3.0], [-3.0, 1.5, 2.0])]
+    kept = Renderer(renderer.ctx)
+    gpu = kept.prepare(sc)
+    try:
+        before = kept.shadows.maps_drawn
+        for cam in cams:
+            target = kept.target(cam.width, cam.height)
+            kept.draw(gpu, cam, target)
+            frame = target.read(cam)
+            fresh = Renderer(renderer.ctx)
+            again = fresh.render(sc.with_camera(cam))
+            assert fresh.shadows.maps_drawn == 1
+            fresh.release()
+            assert np.array_equal(frame.color, again.color) and np.array_equal(frame.depth, again.depth)
+            unshadowed = (lights[0], replace(lights[1], shadow="none"))
+            assert (frame.color != kept.render(Scene(cam, sc.objects, unshadowed)).color).any()   # the map is read
+        assert kept.shadows.maps_drawn - before == 1
+        other = kept.prepare(Scene(CAMERA, (plane_mesh(2.0), sphere([0.3, HEIGHT, 0.0], RADIUS)), lights))
+        try:
+            kept.draw(other, cams[0], kept.target(cams[0].width, cams[0].height))
+            assert kept.shadows.maps_drawn - before == 2
+        finally:
+            other.release()
+    finally:
+        gpu.release()
+        kept.release()
 
 
 def test_exact_shadow_edge_at_a_thousandfold_zoom(renderer):

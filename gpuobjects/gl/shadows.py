@@ -20,6 +20,8 @@ A frame without a shadowed light makes none of this: no define, no uniform, no t
 
 from __future__ import annotations
 
+import weakref
+
 import moderngl
 import numpy as np
 
@@ -127,11 +129,28 @@ class FrameShadows:
 
 
 class Shadows:
-    """A renderer's shadow maps: rendered each frame before the frame itself."""
+    """A renderer's shadow maps, rendered before the frame that reads them. A map depends on
+    its light, its resolution, the box it covers and the passes drawn into it, never on the
+    camera (the box is the scene's; only an unbounded object's reach follows the camera), so
+    a map whose inputs are those it was last drawn with is kept, not drawn again: a still
+    light over a still scene costs its maps once, however the camera moves."""
 
     def __init__(self, renderer):
         self.renderer = renderer
         self._maps: dict[tuple, ShadowMap] = {}
+        self._drawn: dict[tuple, tuple] = {}     # map key -> (the scene drawn, what was drawn)
+        self.maps_drawn = 0
+        """How many maps (a cube's six faces count one) were drawn, not kept: tests and the benchmark."""
+
+    def _kept(self, key, gpu_scene, content) -> bool:
+        """Whether the map ``key`` holds ``content`` of ``gpu_scene`` already; else marks it as
+        about to."""
+        held = self._drawn.get(key)
+        if held is not None and held[0]() is gpu_scene and held[1] == content:
+            return True
+        self._drawn[key] = (weakref.ref(gpu_scene), content)
+        self.maps_drawn += 1
+        return False
 
     def _map(self, k: int, size) -> ShadowMap:
         key = (k, size)
@@ -178,18 +197,21 @@ class Shadows:
                 continue
             out.defines[f"SHADOW_MAP_{k}"] = None
             R = light.shadow_resolution
+            content = (light, lo.tobytes(), hi.tobytes(), tuple(id(p) for p in casters))
             if light.type == "directional":
                 cam = directional_camera(light, lo, hi, R)
                 m = self._map(k, (R, R))
-                self._render(gpu_scene, casters, cam, m, (0, 0))
+                if not self._kept((k, m.size), gpu_scene, content):
+                    self._render(gpu_scene, casters, cam, m, (0, 0))
                 hx, hy = cam.half_extent
                 out.uniforms[f"u_shadow_from_view_{k}"] = gl_matrix(cam.view_from_world() @ world_from_view)
                 out.uniforms[f"u_shadow_proj_{k}"] = (float(hx), float(hy), float(cam.near), float(cam.far))
             else:
                 cams = cube_cameras(light, lo, hi, R)
                 m = self._map(k, (3 * R, 2 * R))
-                for f, cam in enumerate(cams):
-                    self._render(gpu_scene, casters, cam, m, ((f % 3) * R, (f // 3) * R))
+                if not self._kept((k, m.size), gpu_scene, content):
+                    for f, cam in enumerate(cams):
+                        self._render(gpu_scene, casters, cam, m, ((f % 3) * R, (f // 3) * R))
                 out.defines[f"SHADOW_CUBE_{k}"] = None
                 out.defines["SHADOW_CUBES"] = None
                 from_light = np.eye(4)
@@ -244,3 +266,4 @@ class Shadows:
         for m in self._maps.values():
             m.release()
         self._maps.clear()
+        self._drawn.clear()
