@@ -26,7 +26,6 @@ from __future__ import annotations
 import io
 import statistics
 import sys
-import time
 
 import numpy as np
 
@@ -54,15 +53,9 @@ def scene_of(count: int, radius_px: float):
                        .replace("radius = 0.02", f"radius = {radius:.6g}"))
 
 
-def timed(renderer, gpu, camera, frames):
-    target = renderer.target(camera.width, camera.height)
-    out = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        renderer.draw(gpu, camera, target)
-        renderer.ctx.finish()
-        out.append((time.perf_counter() - start) * 1e3)
-    return out
+def timed(renderer, gpu, camera, frames: int) -> list[float]:
+    """Milliseconds of ``frames`` draws, each draw + glFinish (Renderer.time_frames)."""
+    return renderer.time_frames(gpu, camera, renderer.target(camera.width, camera.height), frames)
 
 
 def point(base, count, radius_px):

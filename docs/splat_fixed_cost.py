@@ -18,7 +18,6 @@ from __future__ import annotations
 import io
 import statistics
 import sys
-import time
 
 import numpy as np
 
@@ -62,14 +61,8 @@ def frame_of(renderer, gpu, camera):
 
 
 def timed(renderer, gpu, camera, frames: int) -> list[float]:
-    target = renderer.target(camera.width, camera.height)
-    out = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        renderer.draw(gpu, camera, target)
-        renderer.ctx.finish()
-        out.append((time.perf_counter() - start) * 1e3)
-    return out
+    """Milliseconds of ``frames`` draws, each draw + glFinish (Renderer.time_frames)."""
+    return renderer.time_frames(gpu, camera, renderer.target(camera.width, camera.height), frames)
 
 
 def measure(label, make, frames, base_renderer):
