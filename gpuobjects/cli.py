@@ -15,7 +15,9 @@ import time
 from pathlib import Path
 
 from .errors import GpuObjectsError, InputError
+from .gl.instance_pass import InstancePass
 from .gl.renderer import Renderer
+from .gl.sphere_pass import SpherePass
 from .outputs import staged_folder
 from .resources import default_scene_path
 
@@ -61,10 +63,11 @@ def _camera(args, scene):
 
 def _renderer(args):
     path = getattr(args, "sphere_path", "auto")
+    set_path = getattr(args, "set_path", "auto")
     try:
-        return Renderer(sphere_path=path)
-    except RuntimeError as exc:         # --sphere-path splat without GL 4.3
-        raise InputError(str(exc), key="--sphere-path") from None
+        return Renderer(sphere_path=path, set_path=set_path)
+    except RuntimeError as exc:         # --sphere-path or --set-path splat without GL 4.3
+        raise InputError(str(exc), key="--sphere-path" if path == "splat" else "--set-path") from None
 
 
 def cmd_render(args) -> int:
@@ -134,8 +137,12 @@ def cmd_bench(args) -> int:
         "frame_bytes": renderer.frame_bytes(camera),
         "upload_bytes": gpu_scene.upload_bytes(),
         "depth_mode": renderer.depth_mode,
-        "sphere_paths": sorted({p.path for p in gpu_scene.passes if hasattr(p, "path")}),
-        "frame_sphere_paths": sorted({p.frame_path for p in gpu_scene.passes if getattr(p, "frame_path", None)}),
+        "sphere_paths": sorted({p.path for p in gpu_scene.passes if isinstance(p, SpherePass)}),
+        "frame_sphere_paths": sorted({p.frame_path for p in gpu_scene.passes
+                                      if isinstance(p, SpherePass) and p.frame_path}),
+        "set_paths": sorted({p.path for p in gpu_scene.passes if isinstance(p, InstancePass)}),
+        "frame_set_paths": sorted({p.frame_path for p in gpu_scene.passes
+                                   if isinstance(p, InstancePass) and p.frame_path}),
         "precisions": [{"object": p.object_id - 1, "type": p.obj.TYPE, "precision": p.precision}
                        for p in gpu_scene.passes if hasattr(p, "precision")],
         "renderer": renderer.gl_renderer,
@@ -430,6 +437,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "GL would not draw the point whole), the compute splat path (GL 4.3), or auto "
                             "(splat from 4,096 spheres where available, a frame of tiny or wide spheres by points; "
                             "points from 256, else quads)")
+        p.add_argument("--set-path", choices=Renderer.SET_PATHS, default="auto",
+                       help="how cylinder and ellipsoid sets are drawn: instanced bounds (quads), the compute "
+                            "splat path (GL 4.3), or auto (splat for a frame of a set of 16,384 members or more "
+                            "whose estimated overdraw is 8 or more, else quads)")
 
     render = sub.add_parser("render", help="render one frame headless to PNG (sRGB) or EXR (RGBA + Z)")
     scene_args(render)

@@ -18,6 +18,8 @@ from .context import RawGL
 from .shaders import ProgramCache
 
 SPHERE_PATHS = ("auto", "quads", "points", "splat")
+SET_PATHS = ("auto", "quads", "splat")
+"""How cylinder and ellipsoid sets are drawn (:class:`PassOptions`, ``set_path``)."""
 PRECISIONS = ("auto", "float32", "double")
 SAMPLE_MODES = ("auto", "shade", "mask")
 
@@ -180,6 +182,20 @@ class PassOptions:
     of a sphere ``max_side`` across is drawn by points: the splat path would send most of them
     to its quads, which the points path beats (4,096 spheres of 30 pixels in radius: points
     0.8 times the splat path's time)."""
+    set_path: str = "auto"
+    """How cylinder and ellipsoid sets are drawn (:class:`~gpuobjects.gl.instance_pass.InstancePass`):
+    ``quads``, each member's instanced bound ray cast per fragment; ``splat``, the compute
+    path (:mod:`gpuobjects.gl.set_splat`; GL 4.3); ``auto``, per frame the splat path for a set
+    of at least ``set_splat_min`` members whose estimated overdraw
+    (:meth:`~gpuobjects.gl.sphere_cells.SetCells.overdraw` of the members' bounding spheres)
+    reaches ``set_splat_overdraw``, else the quads."""
+    set_splat_min: int = 16384
+    """See ``set_path``: below this many members ``auto`` keeps the quads (docs/performance.md,
+    "Instanced sets: the splat path")."""
+    set_splat_overdraw: float = 8.0
+    """See ``set_path``: the estimated overdraw from which ``auto`` takes the splat path."""
+    set_max_side: float = 32.0
+    """Members whose box of pixels is wider than this go from the splat path to the quads."""
     conservative_depth: bool = True
     """The sphere quads declare ``depth_less`` (GLSL 4.20, reversed Z) so the GPU keeps early depth tests."""
     precision: str = "auto"
@@ -196,6 +212,8 @@ class PassOptions:
             raise ValueError(f"sample_mode must be one of {SAMPLE_MODES}, got {self.sample_mode!r}")
         if self.sphere_path not in SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {SPHERE_PATHS}, got {self.sphere_path!r}")
+        if self.set_path not in SET_PATHS:
+            raise ValueError(f"set_path must be one of {SET_PATHS}, got {self.set_path!r}")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
 
@@ -269,5 +287,5 @@ class VertexArrays:
         self._vaos.clear()
 
 
-__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SAMPLE_MODES", "SPHERE_PATHS", "SplatOptions",
+__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SAMPLE_MODES", "SET_PATHS", "SPHERE_PATHS", "SplatOptions",
            "VertexArrays"]

@@ -9,6 +9,13 @@ stage), ``ATTRIBUTES`` (the moderngl format and names of its per-instance rows),
 (the rows ``keep`` selects in any float type), ``instance_defines()`` and
 ``instance_uniforms()``, and its colours (``pack_colors()``, ``per_half``).
 
+Drawn by one of two paths (:meth:`InstancePass.path_for`, ``PassOptions.set_path``): the
+instanced bounds (``quads``), or the compute splat path (``splat``,
+:class:`~gpuobjects.gl.set_splat.SetSplat`: the kind's ``SPLAT_CHUNK``), which casts each
+member's box of pixels once for depth and shades each pixel once; ``auto`` picks per frame
+from the frame's estimated overdraw (:meth:`InstancePass.frame_path_for`). Both give the
+same frame within 1/255 in colour and the twin's tolerance in depth (tests/test_set_splat.py).
+
 A view that needs more than float32 (:mod:`gpuobjects.precision`) is cast in double
 (``PRECISE``): the members whose bounding spheres reach the set's screen rectangle, found in
 float64 on the CPU and uploaded in float64 that frame, each drawn as the viewport scissored
@@ -23,7 +30,9 @@ import numpy as np
 
 from ..precision import DOUBLE, FLOAT32, TWIN
 from .device import Device
+from .set_splat import SetSplat, splat_memory
 from .shaders import PRECISE_VERSION, gl_matrix, gl_matrix64
+from .sphere_cells import SetCells
 from .twin_pass import visible_instances
 from .view import Pass, View, material_setup, translate
 
@@ -42,20 +51,66 @@ class InstancePass(Pass):
         colors = obj.pack_colors()
         self.colors = None if colors is None else self.buffer(colors)
         self.precision = FLOAT32
+        self.path = self.path_for(device, obj)
+        self.splat = SetSplat(device, self.buffers, obj, self.instances, self.colors, self.world_from_object,
+                              object_id, self._material) if self.path != "quads" else None
+        self.cells = SetCells.of_spheres(*obj.instance_spheres(), *obj.bounds(), device.options.splat.cell_spheres) \
+            if self.path == "auto" else None
+        """``auto``: the members' bounding spheres in cells, for each frame's overdraw estimate."""
+        self.frame_path = None
+        """The path the last frame was drawn by: quads, splat, or twin (a view beyond double)."""
+        self.last_overdraw = None
+        """``auto``: the last frame's estimated overdraw, what its choice went by."""
+
+    @staticmethod
+    def path_for(device: Device, obj) -> str:
+        """The set's path: ``quads``, ``splat``, or ``auto`` (chosen per frame:
+        :meth:`frame_path_for`), from ``PassOptions.set_path``; ``auto`` keeps a set of fewer
+        than ``set_splat_min`` members, or a context without compute, on the quads."""
+        options, limits = device.options, device.limits
+        if options.set_path == "quads" or not limits.has_compute:
+            return "quads"
+        if options.set_path == "auto" and len(obj) < options.set_splat_min:
+            return "quads"
+        return options.set_path
 
     @classmethod
     def memory_need(cls, device: Device, obj, camera, where) -> int:
-        return len(obj) * obj.bytes_per_instance()
+        need = len(obj) * obj.bytes_per_instance()
+        if cls.path_for(device, obj) != "quads":
+            need += splat_memory(len(obj), camera.width, camera.height)
+        return need
+
+    def frame_path_for(self, view: View, extra_defines: dict) -> str:
+        """This frame's path: the quads for shadow maps and measurements (``extra_defines``),
+        refractive materials (the resolve shades no refraction) and rows beyond one storage
+        block; for ``auto``, the splat path where the members' bounding spheres' projected area
+        over the set's screen rectangle (:meth:`SetCells.overdraw`) reaches
+        ``set_splat_overdraw``."""
+        if self.splat is None or extra_defines or self.obj.material.uses_refraction or \
+                16 * self.obj.ROWS * len(self.obj) > self.device.limits.storage_block:
+            return "quads"
+        if self.path == "splat":
+            return "splat"
+        cam = view.camera
+        self.last_overdraw = self.cells.overdraw(cam, view.screen_rect(*self.obj.bounds()))
+        return "splat" if self.last_overdraw >= self.device.options.set_splat_overdraw else "quads"
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.obj.bounds()
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
             view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
         if self.precision == TWIN:
+            self.frame_path = "twin"
             self.twin_cast(view, lo, hi)
             return
         if self.precision == DOUBLE:
+            self.frame_path = "quads"
             self.draw_precise(view, lo, hi, **extra_defines)
+            return
+        self.frame_path = self.frame_path_for(view, extra_defines)
+        if self.frame_path == "splat":
+            self.splat.draw(view)
             return
         defines, uniforms = self._material(view)
         program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines})
@@ -65,6 +120,17 @@ class InstancePass(Pass):
             self._color_attribute(self.colors, program)
         self.vertex_array(program, attributes).render(moderngl.TRIANGLES, vertices=self.obj.BOUND_VERTICES,
                                                       instances=self.count)
+
+    @property
+    def masks_samples(self) -> bool:
+        """A set that may take the splat path casts a multisampled frame's samples one draw
+        each (its depth is cast per pixel by compute)."""
+        return self.splat is not None
+
+    def release(self):
+        if self.splat is not None:
+            self.splat.release()
+        super().release()
 
     def _material(self, view: View) -> tuple[dict, dict]:
         defines, uniforms = material_setup(view, self.obj.material)

@@ -12,7 +12,7 @@ from .. import precision
 from ..camera import Camera
 from ..errors import InputError
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
-from .device import SPHERE_PATHS, Device, Limits, PassOptions, PointsOptions, SplatOptions, VertexArrays
+from .device import SET_PATHS, SPHERE_PATHS, Device, Limits, PassOptions, PointsOptions, SplatOptions, VertexArrays
 from .frame import Frame, RenderTarget
 from .passes import PASSES, EnvironmentPass, View
 from .samples import MASK, SHADE, MultisampleTarget, Sampling, check_samples
@@ -77,6 +77,10 @@ class Renderer:
         Folder of GLSL chunks (defaults to the shipped ``shaders/``).
     sphere_path : {"auto", "quads", "points", "splat"}
         How sphere sets are drawn (:meth:`SpherePass.path_for`, :class:`PassOptions`).
+    set_path : {"auto", "quads", "splat"}
+        How cylinder and ellipsoid sets are drawn (:meth:`InstancePass.path_for`,
+        :class:`PassOptions`; ``auto``: the compute splat path for a frame whose estimated
+        overdraw calls for it, docs/performance.md).
     splat, points : SplatOptions, PointsOptions
         The sphere paths' choices (tests vary them; the defaults are the measured fastest).
     precision : {"auto", "float32", "double"}
@@ -90,13 +94,16 @@ class Renderer:
     """
 
     SPHERE_PATHS = SPHERE_PATHS
+    SET_PATHS = SET_PATHS
 
     def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
                  sphere_path: str = "auto", splat: SplatOptions = SplatOptions(),
                  points: PointsOptions = PointsOptions(), limits: Limits | None = None, precision: str = "auto",
-                 sample_mode: str = "auto"):
+                 sample_mode: str = "auto", set_path: str = "auto"):
         if sphere_path not in self.SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {self.SPHERE_PATHS}, got {sphere_path!r}")
+        if set_path not in self.SET_PATHS:
+            raise ValueError(f"set_path must be one of {self.SET_PATHS}, got {set_path!r}")
         if depth_mode not in DEPTH_MODES:
             raise ValueError(f"depth_mode must be one of {DEPTH_MODES}, got {depth_mode!r}")
         self.ctx = ctx or get_context()
@@ -107,14 +114,14 @@ class Renderer:
         if depth_mode == "clip_control" and not limits.clip_control:
             raise RuntimeError("this GL context has no glClipControl (GL 4.5 or ARB_clip_control)")
         self.depth_mode = depth_mode
-        if sphere_path == "splat" and not limits.has_compute:
+        if "splat" in (sphere_path, set_path) and not limits.has_compute:
             raise RuntimeError(f"the splat path needs GL 4.3; this context is {limits.version}")
         self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
         if sample_mode == SHADE and not limits.sample_shading:
             raise RuntimeError("sample_mode='shade' needs GL 4.0 or ARB_sample_shading")
         self.device = Device(self.ctx, self.raw, self.programs, limits,
                              PassOptions(sphere_path=sphere_path, splat=splat, points=points, precision=precision,
-                                         sample_mode=sample_mode))
+                                         sample_mode=sample_mode, set_path=set_path))
         self._targets: dict[tuple, RenderTarget] = {}
         self._multisample: dict[tuple, MultisampleTarget] = {}
         self._resolve_vaos = VertexArrays(self.ctx)
@@ -139,7 +146,7 @@ class Renderer:
         return Renderer(self.ctx, depth_mode=self.depth_mode, shader_root=self.programs.library.root,
                         sphere_path=options.sphere_path, splat=options.splat, points=options.points,
                         limits=replace(self.limits, **changes), precision=options.precision,
-                        sample_mode=options.sample_mode)
+                        sample_mode=options.sample_mode, set_path=options.set_path)
 
     def sphere_path_for(self, obj) -> str:
         """The path a sphere set is drawn by (see ``sphere_path``)."""

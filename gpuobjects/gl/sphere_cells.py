@@ -39,11 +39,16 @@ class SetCells:
     @classmethod
     def of(cls, obj: SphereSet, cell_spheres: int) -> "SetCells":
         """About ``cell_spheres`` spheres per cell, at most 32 cells an axis."""
-        n = len(obj)
+        return cls.of_spheres(obj.centers, obj.radii, *obj.bounds(), cell_spheres)
+
+    @classmethod
+    def of_spheres(cls, centers: np.ndarray, radii: np.ndarray, lo, hi, cell_spheres: int) -> "SetCells":
+        """The cells of any spheres within the box ``lo``, ``hi``: a sphere set's, or the
+        bounding spheres of an instanced set's members (:mod:`gpuobjects.gl.set_splat`)."""
+        n = len(centers)
         dim = int(np.clip(round((n / cell_spheres) ** (1.0 / 3.0)), 1, 32))
-        lo, hi = obj.bounds()
         size = np.maximum(hi - lo, 1e-300)
-        ijk = np.clip(((obj.centers - lo) / size * dim).astype(np.int64), 0, dim - 1)
+        ijk = np.clip(((centers - lo) / size * dim).astype(np.int64), 0, dim - 1)
         cell = (ijk[:, 2] * dim + ijk[:, 1]) * dim + ijk[:, 0]
         order = np.argsort(cell, kind="stable")
         counts = np.bincount(cell, minlength=dim ** 3)
@@ -58,7 +63,7 @@ class SetCells:
         flat = np.concatenate(groups)
         flat[:, 1] |= np.arange(len(flat), dtype=np.uint32) << 8
         cell_of = np.repeat(np.arange(len(groups)), [int(g[:, 1].sum()) for g in groups])
-        r2 = np.bincount(cell_of, weights=obj.radii[order] ** 2, minlength=len(groups))
+        r2 = np.bincount(cell_of, weights=radii[order] ** 2, minlength=len(groups))
         group_cells = np.repeat(np.arange(len(groups)), [len(g) for g in groups])
         return cls(order, centers, groups, flat, group_cells, r2)
 

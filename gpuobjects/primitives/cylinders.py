@@ -49,6 +49,10 @@ class CylinderSet(GpuObject):
     PROGRAM = ("passes/cylinders.vert", "passes/cylinders.frag")
     ATTRIBUTES = ("4f 4f", "a_mid", "a_half_axis")
     BOUND_VERTICES = 6
+    ROWS = 2
+    """vec4 rows a member (:meth:`pack`)."""
+    SPLAT_CHUNK = "primitives/cylinders_splat.glsl"
+    """The member, its box of pixels, cast and colour for the splat path (gpuobjects/gl/set_splat.py)."""
     MESH_LEVELS = False
     EXAMPLES = ("", "open")
     FLOAT32_LIMITED = {"grazing": None, "on surface": None}

@@ -53,6 +53,10 @@ class EllipsoidSet(GpuObject):
     PROGRAM = ("passes/ellipsoids.vert", "passes/ellipsoids.frag")
     ATTRIBUTES = ("4f 4f 4f", "a_m0", "a_m1", "a_m2")
     BOUND_VERTICES = 18
+    ROWS = 3
+    """vec4 rows a member (:meth:`pack`)."""
+    SPLAT_CHUNK = "primitives/ellipsoids_splat.glsl"
+    """The member, its box of pixels, cast and colour for the splat path (gpuobjects/gl/set_splat.py)."""
     MESH_LEVELS = False
     closed = True
     FLOAT32_LIMITED = {"inside": "the eye inside one ellipsoid of an overlapping set, its neighbours cutting the "

@@ -4,11 +4,23 @@
 // fragment by passes/ellipsoids.frag.
 //   PRECISE: the ellipsoids the pass culled on the CPU, in float64, each drawn
 //     as the viewport (one triangle), scissored to the set's rectangle.
+//   SET_PULLED: the splat path's wide ellipsoids (gpuobjects/gl/set_splat.py).
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <common/bounds.glsl>
 #include <primitives/ellipsoids.glsl>
 
+#ifdef SET_PULLED
+// The splat path's wide ellipsoids (passes/sets_splat.comp): an indirect draw whose
+// instances index its list, the rows pulled from the set's buffer.
+layout(std430, binding = 0) readonly buffer SetRows { vec4 set_rows[]; };
+layout(std430, binding = 3) readonly buffer Big { uint big_header[4]; uint big[]; };
+#define a_m0 set_rows[3u * big[gl_InstanceID]]
+#define a_m1 set_rows[3u * big[gl_InstanceID] + 1u]
+#define a_m2 set_rows[3u * big[gl_InstanceID] + 2u]
+uniform mat4 u_view_from_object;
+#define VIEW_FROM_OBJECT u_view_from_object
+#else
 #ifdef PRECISE
 layout(location = 0) in dvec4 a_m0;            // (a dvec4 takes two locations)
 layout(location = 2) in dvec4 a_m1;
@@ -22,13 +34,19 @@ layout(location = 2) in vec4 a_m2;
 uniform mat4 u_view_from_object;                // camera-relative, includes the anchor
 #define VIEW_FROM_OBJECT u_view_from_object
 #endif
+#endif
 
 flat out real4 v_m0;                            // view space: the columns of M, the centre in w
 flat out real4 v_m1;
 flat out real4 v_m2;
 #ifdef SET_COLORS
 #include <common/set_color.glsl>
+#ifdef SET_PULLED
+layout(std430, binding = 16) readonly buffer SetColors { uint set_colors[]; };
+#define a_color set_colors[big[gl_InstanceID]]
+#else
 layout(location = 6) in uint a_color;
+#endif
 flat out vec3 v_color;
 #endif
 
