@@ -440,7 +440,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--set-path", choices=Renderer.SET_PATHS, default="auto",
                        help="how cylinder and ellipsoid sets are drawn: instanced bounds (quads), the compute "
                             "splat path (GL 4.3), or auto (splat for a frame of a set of 16,384 members or more "
-                            "whose estimated overdraw is 8 or more, else quads)")
+                            "that is dense on screen by the frame's estimated overdraw, else quads)")
 
     render = sub.add_parser("render", help="render one frame headless to PNG (sRGB) or EXR (RGBA + Z)")
     scene_args(render)

@@ -60,7 +60,9 @@ class InstancePass(Pass):
         self.frame_path = None
         """The path the last frame was drawn by: quads, splat, or twin (a view beyond double)."""
         self.last_overdraw = None
-        """``auto``: the last frame's estimated overdraw, what its choice went by."""
+        """``auto``: the last frame's estimated overdraw, what its choice went by (with
+        ``last_members_per_pixel``)."""
+        self.last_members_per_pixel = None
 
     @staticmethod
     def path_for(device: Device, obj) -> str:
@@ -84,17 +86,24 @@ class InstancePass(Pass):
     def frame_path_for(self, view: View, extra_defines: dict) -> str:
         """This frame's path: the quads for shadow maps and measurements (``extra_defines``),
         refractive materials (the resolve shades no refraction) and rows beyond one storage
-        block; for ``auto``, the splat path where the members' bounding spheres' projected area
-        over the set's screen rectangle (:meth:`SetCells.overdraw`) reaches
-        ``set_splat_overdraw``."""
+        block; for ``auto``, the splat path where the set is dense on screen: its estimated
+        overdraw (the members' bounding spheres' projected area over the set's screen rectangle,
+        :meth:`SetCells.overdraw`) reaches ``set_splat_overdraw``, or its members per pixel of
+        that rectangle reach ``set_splat_members_per_pixel``. Decided from the estimate alone
+        (``last_overdraw``, ``last_members_per_pixel``), never from timing."""
         if self.splat is None or extra_defines or self.obj.material.uses_refraction or \
                 16 * self.obj.ROWS * len(self.obj) > self.device.limits.storage_block:
             return "quads"
         if self.path == "splat":
             return "splat"
-        cam = view.camera
-        self.last_overdraw = self.cells.overdraw(cam, view.screen_rect(*self.obj.bounds()))
-        return "splat" if self.last_overdraw >= self.device.options.set_splat_overdraw else "quads"
+        cam, options = view.camera, self.device.options
+        rect = view.screen_rect(*self.obj.bounds())
+        area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
+        self.last_overdraw = self.cells.overdraw(cam, rect)
+        self.last_members_per_pixel = len(self.obj) / max(area, 1.0)
+        dense = self.last_overdraw >= options.set_splat_overdraw or \
+            self.last_members_per_pixel >= options.set_splat_members_per_pixel
+        return "splat" if dense else "quads"
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.obj.bounds()

@@ -8,7 +8,8 @@ so each kind contributes its member, box of pixels, cast and colour, and nothing
 
 A frame, in order (:meth:`SetSplat.draw`):
 
-1. the frame size's per-pixel words (depth bits, member index) cleared;
+1. the frame size's per-pixel words (depth bits, member index), clear: the last frame's
+   resolve left them so;
 2. the depth pass: one invocation per member casts its box of pixels, keeping the
    nearest window depth per pixel by an atomic; members wider than ``set_max_side``
    pixels or not wholly beyond near are listed for the quads;
@@ -19,6 +20,13 @@ A frame, in order (:meth:`SetSplat.draw`):
    pixel shaded once, its depth the splat's, depth-tested with everything else;
 5. the listed members by the kind's instanced quads, indirectly (``SET_PULLED``:
    their rows pulled from the set's buffer), their count left on the GPU.
+
+Nothing is cleared between frames: the index pass clears each flag it reads and the
+resolve each pixel's words it shades (every pixel a member hit has its index). A
+glClearBufferData between the draws of a multisampled frame's samples lost the samples
+drawn before it on llvmpipe (the frames of tests/test_set_splat.py's multisampled test
+kept only the last sample's colour), where the sphere sets' path, whose clears come
+after buffer writes and dispatches, did not.
 
 Unlike the sphere sets' path it has no cells, phases, tile cull or repair: two casts
 of each member that ever led a pixel buy a frame that no race can leave wrong
@@ -69,22 +77,21 @@ class SetSplat:
         self.material = material
         self.chunks = (obj.SPLAT_CHUNK,)
         self.vaos = VertexArrays(device.ctx)
-        self._pixels: dict[tuple[int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
+        self._pixels: dict[tuple[int, int, int], tuple[moderngl.Buffer, moderngl.Buffer]] = {}
+        """Per frame size and depth clear value, the pixels' depth bits and member index + 1."""
         self._big = buffers.reserve(16 + 4 * self.count)
-        self._won = buffers.reserve(4 * -(-self.count // 32))
+        self._won = buffers.upload(np.zeros(-(-self.count // 32), dtype=np.uint32))
 
     def draw(self, view: View) -> None:
         cam = view.camera
-        size = (cam.width, cam.height)
-        if size not in self._pixels:
-            self._pixels[size] = (self.buffers.reserve(4 * cam.width * cam.height),
-                                  self.buffers.reserve(4 * cam.width * cam.height))
-        depth, index = self._pixels[size]
-        raw = self.device.raw
-        # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
-        raw.fill_buffer(depth, int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32)))
-        raw.fill_buffer(index, 0)
-        raw.fill_buffer(self._won, 0)
+        # clear: nothing drawn (orthographic depth runs the other way, camera.py)
+        clear = int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32))
+        key = (cam.width, cam.height, clear)
+        if key not in self._pixels:
+            pixels = cam.width * cam.height
+            self._pixels[key] = (self.buffers.upload(np.full(pixels, clear, dtype=np.uint32)),
+                                 self.buffers.upload(np.zeros(pixels, dtype=np.uint32)))
+        depth, index = self._pixels[key]
         self._big.write(np.array([self.obj.BOUND_VERTICES, 0, 0, 0], dtype=np.uint32).tobytes())
         self.rows.bind_to_storage_buffer(0)
         for binding, buf in ((1, depth), (2, index), (3, self._big), (4, self._won)):
@@ -106,12 +113,14 @@ class SetSplat:
             self.ctx.memory_barrier()
         resolve = self.programs.get(FULL_SCREEN, RESOLVE, {**view.defines, **defines}, chunks=self.chunks,
                                     version=COMPUTE_VERSION)
-        resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object)
+        resolve.set(**view.uniforms, **uniforms, u_object_id=self.object_id, u_view_from_object=view_from_object,
+                    u_depth_clear=clear)
         self.ctx.scissor = view.screen_rect(*self.obj.bounds())
         try:
             self.vaos.get(resolve, []).render(moderngl.TRIANGLES, vertices=3)
         finally:
             self.ctx.scissor = None
+        self.ctx.memory_barrier()           # the resolve's clears, before the next frame's passes
         # the wide members, by the kind's quads
         quads = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, "SET_PULLED": None},
                                   version=COMPUTE_VERSION)
@@ -121,11 +130,6 @@ class SetSplat:
     def wide_members(self) -> int:
         """How many members the last frame sent to the quads (reads the GPU's counter)."""
         return int(np.frombuffer(self._big.read(4, offset=4), dtype=np.uint32)[0])
-
-    def pixel_index(self, size: tuple[int, int]) -> np.ndarray:
-        """The last frame of ``size``'s per-pixel member index + 1 (0: none), row-major from
-        the bottom row (what the tests read of a frame's decisions)."""
-        return np.frombuffer(self._pixels[size][1].read(), dtype=np.uint32)
 
     def release(self) -> None:
         self.vaos.release()

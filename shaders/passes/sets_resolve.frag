@@ -3,15 +3,16 @@
 // leads (common/set_splat.glsl). One full-screen triangle (passes/background.vert)
 // with the depth test on, so meshes and other GPU Objects occlude it and it them.
 // The hit is cast again for its normal and colour; the depth written is the
-// splat's own, bit for bit.
+// splat's own, bit for bit. Each pixel's words are left cleared behind it.
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <lighting/shade_hit.glsl>
 
-layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
-layout(std430, binding = 2) readonly buffer Index { uint member_index[]; };
+layout(std430, binding = 1) buffer Depth { uint depth_bits[]; };
+layout(std430, binding = 2) buffer Index { uint member_index[]; };
 
 uniform mat4 u_view_from_object;
+uniform uint u_depth_clear;         // the bits of the camera's depth clear value
 
 void main() {
     Camera cam = scene_camera();
@@ -21,6 +22,9 @@ void main() {
     if (id == 0u) discard;
     SetMember m = set_member(u_view_from_object, id - 1u);
     float z = uintBitsToFloat(depth_bits[p]);
+    // cleared for the next draw (a pixel some member hit always has its index)
+    member_index[p] = 0u;
+    depth_bits[p] = u_depth_clear;
     Ray ray;
     Hit hit;
     if (!set_member_hit(cam, m, fragment_position(), ray, hit)) {

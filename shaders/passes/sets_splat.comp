@@ -14,7 +14,10 @@
 //   u_pass 1: the flagged members again: where a member's depth is the pixel's
 //             final depth, atomicMax of its index + 1 (ties go to the larger
 //             index: the frame never depends on timing).
-// passes/sets_resolve.frag then shades each pixel once.
+// passes/sets_resolve.frag then shades each pixel once. Every buffer is left as
+// it was found, cleared (the won bits here, the pixels' words by the resolve): no
+// clear between the draws of a multisampled frame's samples (gpuobjects/gl/set_splat.py
+// says why).
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 
@@ -47,7 +50,11 @@ uniform float u_max_side;
 void main() {
     uint i = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u + gl_LocalInvocationID.x;
     if (i >= u_count) return;
-    if (u_pass == 1u && (won[i >> 5] & (1u << (i & 31u))) == 0u) return;
+    if (u_pass == 1u) {
+        uint bit = 1u << (i & 31u);
+        if ((won[i >> 5] & bit) == 0u) return;
+        atomicAnd(won[i >> 5], ~bit);                 // left clear for the next frame
+    }
     Camera cam = scene_camera();
     SetMember m = set_member(u_view_from_object, i);
     vec2 lo, hi;

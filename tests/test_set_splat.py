@@ -1,0 +1,185 @@
+"""The instanced sets' compute splat path (gpuobjects/gl/set_splat.py, docs/sphere-sets.md's
+"Cylinder and ellipsoid sets"): cylinder and ellipsoid sets against the float64 twin and the
+quads path per pixel, perspective and orthographic, a mesh through them, per-half colours,
+the wide members' hand-over to the quads, the double-precision hand-over, multisampled
+frames, and ``set_path = "auto"``'s choice from the frame's estimate."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import test_cylinders
+from support.frames import check_against_twin, interior
+from support.scenes import Camera, plane_mesh, scene
+from gpuobjects import CylinderSet, EllipsoidSet, render_reference
+from gpuobjects.compare.stress_checks import surface_ids
+from gpuobjects.lighting import Material
+from gpuobjects.reference import unstable_pixels
+
+MATTE = Material("matte", (0.8, 0.8, 0.8), 0.0, 1.0)
+SHINY = Material("shiny", (0.8, 0.8, 0.8), 0.5, 32.0)
+
+
+@pytest.fixture(scope="module")
+def splat(renderer):
+    from gpuobjects import Renderer
+
+    if not renderer.has_compute:
+        pytest.skip("the splat path needs GL 4.3")
+    return Renderer(renderer.ctx, set_path="splat")
+
+
+@pytest.fixture(scope="module")
+def quads(renderer):
+    from gpuobjects import Renderer
+
+    return Renderer(renderer.ctx, set_path="quads")
+
+
+def sticks(n=150, seed=4, capped=True):
+    rng = np.random.default_rng(seed)
+    starts = rng.uniform(-0.8, 0.8, (n, 3))
+    d = rng.normal(size=(n, 3))
+    ends = starts + 0.45 * d / np.linalg.norm(d, axis=1, keepdims=True)
+    return CylinderSet(starts, ends, rng.uniform(0.03, 0.08, n), capped, SHINY, "sticks",
+                       rng.uniform(0.05, 1.0, (n, 2, 3)))
+
+
+def glyphs(n=120, seed=6):
+    rng = np.random.default_rng(seed)
+    return EllipsoidSet(rng.uniform(-0.8, 0.8, (n, 3)), rng.uniform(0.04, 0.25, (n, 3)), rng.normal(size=(n, 4)),
+                        SHINY, "glyphs", rng.uniform(0.05, 1.0, (n, 3)))
+
+
+SETS = {"cylinders": sticks, "open cylinders": lambda: sticks(capped=False), "ellipsoids": glyphs}
+
+
+def camera(projection, resolution=(80, 64), **extra):
+    return Camera(eye=[0.4, 0.3, 3.2], target=[0, 0, 0], projection=projection, view_height=2.2, fov_y=40,
+                  near=0.1, far=10, resolution=resolution, **extra)
+
+
+def drawn(r, sc):
+    """The frame, and the set's pass after it (its path, its splat's buffers)."""
+    gpu = r.prepare(sc)
+    try:
+        target = r.target(sc.camera.width, sc.camera.height)
+        r.draw(gpu, sc.camera, target)
+        frame = target.read(sc.camera)
+        p = gpu.passes[0]
+        info = dict(path=p.frame_path, wide=p.splat.wide_members() if p.splat is not None else None,
+                    overdraw=p.last_overdraw, members_per_pixel=p.last_members_per_pixel)
+    finally:
+        gpu.release()
+    return frame, info
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("kind", list(SETS))
+def test_the_splat_path_matches_the_twin_and_the_quads_with_a_mesh_through_the_set(splat, quads, kind, projection):
+    sc = scene(camera(projection), SETS[kind](), plane_mesh(1.2, 0.02))
+    frame, info = drawn(splat, sc)
+    assert info["path"] == "splat" and info["wide"] == 0
+    ref = render_reference(sc)
+    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
+    assert ((frame.object_id != ref.object_id) & ~band).sum() == 0
+    assert (ref.object_id == 2).sum() > 100         # the plane shows, in front of some members
+    keep = interior(surface_ids(sc, ref), 1) & (ref.object_id == 1)
+    assert keep.sum() > 200
+    rel = np.abs(frame.depth[keep] - ref.depth[keep]) / ref.depth[keep]
+    assert rel.max() <= 1e-5, rel.max()
+    # against the quads path: the same pixels, colour within 1/255 and depth within the twin's tolerance
+    other = quads.render(sc, normals=True)
+    assert ((frame.object_id != other.object_id) & ~band).sum() == 0
+    same = (frame.object_id == 1) & (other.object_id == 1)
+    assert np.abs(frame.color[same, :3] - other.color[same, :3]).max() <= 1.0 / 255
+    assert (np.abs(frame.depth[same] - other.depth[same]) / other.depth[same]).max() <= 1e-5
+
+
+@pytest.mark.parametrize("projection", ["orthographic", "perspective"])
+def test_per_half_colours_switch_at_the_bonds_middle_on_the_splat_path(splat, projection):
+    test_cylinders.test_per_half_colours_switch_at_the_bonds_middle(splat, projection)
+
+
+@pytest.mark.parametrize("kind", ["cylinders", "ellipsoids"])
+def test_wide_members_and_those_across_near_go_to_the_quads(splat, kind):
+    """With the splat path's widest box at 6 pixels most members are drawn by the indirect
+    quads (their rows pulled from the set's buffer), the rest by the splat: the frame still
+    matches the twin; and the eye inside the set (members across near) as well."""
+    from gpuobjects import Renderer
+
+    narrow = Renderer(splat.ctx, set_path="splat")
+    narrow.device.options = replace(narrow.device.options, set_max_side=6.0)
+    sc = scene(camera("perspective"), SETS[kind](), plane_mesh(1.2, 0.02))
+    _, info = drawn(narrow, sc)
+    assert info["path"] == "splat" and 0 < info["wide"] < len(sc.objects[0])
+    check_against_twin(narrow, sc)
+    # the near plane through the members nearest the eye
+    close = Camera(eye=[0.1, 0.05, 1.3], target=[0, 0, 0], fov_y=70, near=0.35, far=10, resolution=(80, 64))
+    sc = scene(close, SETS[kind]())
+    lo, hi = sc.objects[0].bounds()
+    assert lo[2] < 1.3 - 0.35 < hi[2] < 1.3
+    _, info = drawn(splat, sc)
+    assert info["path"] == "splat" and info["wide"] > 0
+    check_against_twin(splat, sc)
+
+
+def test_a_view_that_needs_double_is_drawn_by_the_quads_in_double(renderer):
+    from gpuobjects import Renderer
+
+    precise = Renderer(renderer.ctx, set_path="splat", precision="double")
+    for make in (sticks, glyphs):
+        sc = scene(camera("perspective"), make())
+        _, info = drawn(precise, sc)
+        assert info["path"] == "quads"
+        check_against_twin(precise, sc)
+
+
+def test_multisampled_frames_agree_with_the_quads(splat, quads):
+    """Each sample cast by the splat path under the sample mask: the resolved frame (its
+    alpha the samples' coverage) equals the quads path's within 1/255, and a frame after it
+    the same (the resolve leaves the pixels' words cleared)."""
+    for make in (sticks, glyphs):
+        sc = scene(camera("perspective", samples=4), make(), plane_mesh(1.2, 0.02))
+        a, b = splat.render(sc), quads.render(sc)
+        edge = (a.color[..., 3] > 0.0) & (a.color[..., 3] < 1.0)
+        assert edge.sum() > 50 and (a.color[..., 3] == 1.0).sum() > 500
+        assert np.abs(a.color - b.color).max() <= 1.0 / 255
+        assert np.array_equal(splat.render(sc).color, a.color)
+
+
+def spread(n, size, seed=2):
+    """``n`` cylinders of length ``size`` at random in [-1, 1]^3."""
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(-1.0, 1.0, (n, 3))
+    d = rng.normal(size=(n, 3))
+    d *= 0.5 * size / np.linalg.norm(d, axis=1, keepdims=True)
+    return CylinderSet(c - d, c + d, 0.15 * size, True, MATTE)
+
+
+def test_auto_takes_the_splat_path_for_a_dense_frame_and_the_quads_for_a_sparse_one(renderer):
+    """``auto`` decides from the frame's estimate: 20,000 members filling a 96 x 96 frame are
+    dense (members per pixel of the set's rectangle over set_splat_members_per_pixel), the
+    same members seen at 1,024 x 1,024 are sparse (few members a pixel, tiny estimated
+    overdraw); a set of fewer members than set_splat_min stays on the quads."""
+    from gpuobjects import Renderer
+
+    if not renderer.has_compute:
+        pytest.skip("the splat path needs GL 4.3")
+    auto = Renderer(renderer.ctx, set_path="auto")
+    opt = auto.device.options
+    obj = spread(20_000, 0.003)
+    cam = Camera(eye=[0.4, 0.3, 3.2], target=[0, 0, 0], fov_y=40, near=0.1, far=10, resolution=(96, 96))
+    _, dense = drawn(auto, scene(cam, obj))
+    assert dense["path"] == "splat" and dense["members_per_pixel"] >= opt.set_splat_members_per_pixel
+    _, sparse = drawn(auto, scene(replace(cam, resolution=(1024, 1024)), obj))
+    assert sparse["path"] == "quads"
+    assert sparse["members_per_pixel"] < opt.set_splat_members_per_pixel and sparse["overdraw"] < opt.set_splat_overdraw
+    # the estimated overdraw alone: members ten times longer over the large frame
+    _, thick = drawn(auto, scene(replace(cam, resolution=(1024, 1024)), spread(20_000, 0.03)))
+    assert thick["path"] == "splat" and thick["overdraw"] >= opt.set_splat_overdraw > thick["members_per_pixel"]
+    _, few = drawn(auto, scene(cam, spread(opt.set_splat_min - 1, 0.05)))
+    assert few["path"] == "quads" and few["overdraw"] is None
