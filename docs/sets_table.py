@@ -11,9 +11,12 @@ is what the set uploads per member (its rows and, coloured, its colour words); "
 buffers" all the pass allocated (the splat path's per-pixel and per-group buffers
 included). "fragments / covered px" is the bounds' overdraw: the fragments the
 instanced bounds rasterise (``Renderer.bound_fragments``) over the pixels the set covers
-(cylinders and ellipsoids; spheres on the splat path cast no bounds). Frame times are the
-median of the timed frames after one warm-up frame, each the wall clock of draw +
-glFinish. Compare numbers within one run only: a shared machine's speed drifts.
+(cylinders and ellipsoids; spheres on the splat path cast no bounds). Cylinder and
+ellipsoid sets are timed on both their paths ("path": ``set_path = "quads"``, the
+instanced bounds, and ``"splat"``, the compute path of gpuobjects/gl/set_splat.py);
+"quads / splat" is the quads' median over the splat path's for the same set. Frame
+times are the median of the timed frames after one warm-up frame, each the wall clock
+of draw + glFinish. Compare numbers within one run only: a shared machine's speed drifts.
 """
 
 from __future__ import annotations
@@ -58,33 +61,45 @@ def measure(renderer: Renderer, obj, frames: int) -> dict:
         ms = renderer.time_frames(gpu, CAMERA, target, frames, warmup=1)
         buffers = gpu.memory_bytes()
         covered = int(target.read(CAMERA).coverage.sum())
+        drawn_by = gpu.passes[0].frame_path         # the path the last frame took
     finally:
         gpu.release()
-    out = dict(bytes=rows / len(obj), buffers=buffers, median_ms=float(np.median(ms)), covered=covered)
+    out = dict(bytes=rows / len(obj), buffers=buffers, median_ms=float(np.median(ms)), covered=covered, path=drawn_by)
     if obj.DRAWN_BY == "instances":
         out["overdraw"] = renderer.bound_fragments(sc)[1] / max(covered, 1)
     return out
 
 
 def main() -> None:
-    renderer = Renderer()
+    quads = Renderer(set_path="quads")
+    splat = Renderer(quads.ctx, set_path="splat")
     results = []
     for n, frames in SIZES:
         for kind in KINDS:
             for colored in (False, True):
-                r = measure(renderer, make(kind, n, colored), frames)
-                results.append((kind, n, colored, frames, r))
-                print(f"{kind} {n:,} {'coloured' if colored else 'plain'}: {r['median_ms']:.1f} ms", file=sys.stderr)
+                obj = make(kind, n, colored)
+                paths = ((None, quads),) if kind == "spheres" else (("quads", quads), ("splat", splat))
+                for path, renderer in paths:
+                    r = measure(renderer, obj, frames)
+                    if kind == "spheres":
+                        path = r["path"]            # the sphere sets' auto path
+                    assert r["path"] == path, (kind, n, path, r["path"])
+                    results.append((kind, n, colored, path, frames, r))
+                    print(f"{kind} {n:,} {'coloured' if colored else 'plain'} {path}: {r['median_ms']:.1f} ms",
+                          file=sys.stderr)
     out = io.StringIO()
     out.write(" ".join(__doc__.split("\n\n", 2)[2].split()) + "\n\n")
-    out.write("| set | members | colours | bytes / instance | GPU buffers | frames | median ms | "
-              "covered px | fragments / covered px |\n|---|---|---|---|---|---|---|---|---|\n")
-    for kind, n, colored, frames, r in results:
+    out.write("| set | members | colours | path | bytes / instance | GPU buffers | frames | median ms | quads / splat | "
+              "covered px | fragments / covered px |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
+    quads_ms = {(kind, n, colored): r["median_ms"] for kind, n, colored, path, _, r in results if path == "quads"}
+    for kind, n, colored, path, frames, r in results:
         overdraw = f"{r['overdraw']:.1f}" if "overdraw" in r else "–"
-        out.write(f"| {kind} | {n:,} | {'yes' if colored else 'no'} | {r['bytes']:.0f} | "
-                  f"{r['buffers'] / 2**20:.1f} MiB | {frames} | {r['median_ms']:.1f} | {r['covered']:,} | "
+        ratio = quads_ms.get((kind, n, colored))
+        ratio = f"{ratio / r['median_ms']:.1f}" if ratio is not None and path == "splat" else "–"
+        out.write(f"| {kind} | {n:,} | {'yes' if colored else 'no'} | {path} | {r['bytes']:.0f} | "
+                  f"{r['buffers'] / 2**20:.1f} MiB | {frames} | {r['median_ms']:.1f} | {ratio} | {r['covered']:,} | "
                   f"{overdraw} |\n")
-    measured.write("sets", "Instanced sets: bytes per instance and frame times", renderer.gl_renderer,
+    measured.write("sets", "Instanced sets: bytes per instance and frame times", quads.gl_renderer,
                    out.getvalue(), timed=True)
 
 

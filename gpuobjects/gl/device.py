@@ -190,7 +190,7 @@ class PassOptions:
     (:meth:`~gpuobjects.gl.instance_pass.InstancePass.frame_path_for`), else the quads."""
     set_splat_min: int = 16384
     """See ``set_path``: below this many members ``auto`` keeps the quads: the splat path's
-    clears, two dispatches and resolve cost 30 to 90 ms a 512 x 512 frame on llvmpipe, and
+    two dispatches and resolve cost tens of milliseconds a 512 x 512 frame on llvmpipe, and
     1,000 to 4,000 cylinders took the quads 0.2 to 0.4 times its time (docs/performance.md)."""
     set_splat_overdraw: float = 1.0
     """See ``set_path``: a frame whose estimated overdraw (the members' bounding spheres'
@@ -199,9 +199,9 @@ class PassOptions:
     set_splat_members_per_pixel: float = 1.0 / 16.0
     """See ``set_path``: so is a frame of at least this many members per pixel of the set's
     rectangle, however small they are: the quads' per-member vertex work then outweighs the
-    splat path's per-pixel clears and resolve. Below both, sparse: the quads (20,000 members
-    of under a pixel took the splat path 0.3 to 0.75 times the quads' time at 512 x 512, 0.03 to 0.3
-    members a pixel; 3.6 to 9 times at 2048 x 2048, 0.007 a pixel: docs/performance.md)."""
+    splat path's per-pixel resolve. Below both, sparse: the quads (20,000 members of 0.03 to
+    1 pixel took the splat path 0.23 to 0.87 times the quads' time at 512 x 512, 0.11 members
+    a pixel; 3.2 to 9 times at 2048 x 2048, 0.007 a pixel: docs/performance.md)."""
     set_max_side: float = 32.0
     """Members whose box of pixels is wider than this go from the splat path to the quads."""
     conservative_depth: bool = True
