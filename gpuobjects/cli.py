@@ -116,6 +116,7 @@ def cmd_bench(args) -> int:
     floor_ms = probe.measure(target, camera, uses_atomics(gpu_scene), args.frames, args.warmup)
     probe.release()
     times = renderer.time_frames(gpu_scene, camera, target, args.frames, args.warmup, cameras=cameras)
+    passes = [q for p in gpu_scene.passes for q in getattr(p, "parts", [p])]     # a molecule's atoms and bonds
     result = {
         "scene": str(scene.path),
         "width": camera.width,
@@ -137,12 +138,10 @@ def cmd_bench(args) -> int:
         "frame_bytes": renderer.frame_bytes(camera),
         "upload_bytes": gpu_scene.upload_bytes(),
         "depth_mode": renderer.depth_mode,
-        "sphere_paths": sorted({p.path for p in gpu_scene.passes if isinstance(p, SpherePass)}),
-        "frame_sphere_paths": sorted({p.frame_path for p in gpu_scene.passes
-                                      if isinstance(p, SpherePass) and p.frame_path}),
-        "set_paths": sorted({p.path for p in gpu_scene.passes if isinstance(p, InstancePass)}),
-        "frame_set_paths": sorted({p.frame_path for p in gpu_scene.passes
-                                   if isinstance(p, InstancePass) and p.frame_path}),
+        "sphere_paths": sorted({p.path for p in passes if isinstance(p, SpherePass)}),
+        "frame_sphere_paths": sorted({p.frame_path for p in passes if isinstance(p, SpherePass) and p.frame_path}),
+        "set_paths": sorted({p.path for p in passes if isinstance(p, InstancePass)}),
+        "frame_set_paths": sorted({p.frame_path for p in passes if isinstance(p, InstancePass) and p.frame_path}),
         "precisions": [{"object": p.object_id - 1, "type": p.obj.TYPE, "precision": p.precision}
                        for p in gpu_scene.passes if hasattr(p, "precision")],
         "renderer": renderer.gl_renderer,

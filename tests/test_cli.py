@@ -157,3 +157,21 @@ def test_bench_reports_the_sphere_path_it_was_told(tmp_path, renderer):
         assert result["floor_atomics"] == (path == "splat") and result["floor_ms"] > 0.0
     r = run("bench", scene, "--sphere-path", "sprites", cwd=tmp_path)
     assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+def test_bench_reports_the_set_path_it_was_told(tmp_path, renderer):
+    """The molecule's bonds (a cylinder set under ``set_splat_min``): ``auto`` keeps them on the
+    quads, ``--set-path splat`` draws them by the compute path."""
+    from gpuobjects.resources import scene_dir
+
+    scene = scene_dir() / "molecule_ball_and_stick.toml"
+    for path, frame_path in (("auto", "quads"), ("quads", "quads")) + ((("splat", "splat"),) if renderer.has_compute
+                                                                      else ()):
+        r = run("bench", scene, "--frames", 1, "--warmup", 0, "--json", "--width", 48, "--set-path", path,
+                cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        result = json.loads(r.stdout)
+        assert result["set_paths"] == [path if path != "auto" else "quads"]
+        assert result["frame_set_paths"] == [frame_path]
+    r = run("bench", scene, "--set-path", "sprites", cwd=tmp_path)
+    assert r.returncode == 2 and "invalid choice" in r.stderr

@@ -15,7 +15,7 @@ from gpuobjects.compare.metrics import silhouette_error
 from gpuobjects.compare.sweep import silhouette_point, zoomed
 from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32, TWIN
 from gpuobjects.primitives import KINDS
-from support.frames import interior
+from support.frames import drawn_with_pass, interior
 from support.scenes import scene
 
 pytestmark = pytest.mark.gl
@@ -35,14 +35,7 @@ def framed(obj, projection, resolution=(64, 64)):
 
 def errors(renderer, sc):
     """(silhouette error px, max relative depth error one pixel from edges, the pass's precision)."""
-    gpu = renderer.prepare(sc)
-    try:
-        target = renderer.target(sc.camera.width, sc.camera.height)
-        renderer.draw(gpu, sc.camera, target)
-        frame = target.read(sc.camera)
-        chosen = gpu.passes[0].precision
-    finally:
-        gpu.release()
+    frame, chosen = drawn_with_pass(renderer, sc, lambda p: p.precision)
     ref = render_reference(sc)
     sil, _ = silhouette_error(frame.object_id > 0, ref.object_id > 0, sc, sc.camera)
     same = interior(ref.object_id, 1) & (frame.object_id > 0) & (ref.object_id > 0)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import test_cylinders
-from support.frames import check_against_twin, interior
+from support.frames import check_against_twin, drawn_with_pass, interior
 from support.scenes import Camera, plane_mesh, scene
 from gpuobjects import CylinderSet, EllipsoidSet, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
@@ -63,18 +63,10 @@ def camera(projection, resolution=(80, 64), **extra):
 
 
 def drawn(r, sc):
-    """The frame, and the set's pass after it (its path, its splat's buffers)."""
-    gpu = r.prepare(sc)
-    try:
-        target = r.target(sc.camera.width, sc.camera.height)
-        r.draw(gpu, sc.camera, target)
-        frame = target.read(sc.camera)
-        p = gpu.passes[0]
-        info = dict(path=p.frame_path, wide=p.splat.wide_members() if p.splat is not None else None,
-                    overdraw=p.last_overdraw, members_per_pixel=p.last_members_per_pixel)
-    finally:
-        gpu.release()
-    return frame, info
+    """The frame, and what the set's pass did (its path, its wide members, auto's estimate)."""
+    return drawn_with_pass(r, sc, lambda p: dict(
+        path=p.frame_path, wide=p.splat.wide_members() if p.splat is not None else None,
+        overdraw=p.last_overdraw, members_per_pixel=p.last_members_per_pixel))
 
 
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])

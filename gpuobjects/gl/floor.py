@@ -119,9 +119,9 @@ class FloorProbe:
 
 
 def uses_atomics(gpu_scene) -> bool:
-    """Whether a scene draws a sphere set by the splat path (its floor has the atomics): by the
-    path its last frame took where it drew one (``auto`` may draw a splat set's frame by
-    points), else by the set's."""
+    """Whether a scene draws a sphere, cylinder or ellipsoid set by a splat path (its floor has
+    the atomics): by the path its last frame took where it drew one (``auto`` may draw a splat
+    set's frame by points or quads), else by the set's."""
     return any((getattr(p, "frame_path", None) or getattr(p, "path", None)) == "splat" for p in gpu_scene.passes)
 
 

@@ -47,6 +47,18 @@ def raster_band(renderer) -> float:
     return 2.0 ** -int(renderer.ctx.info.get("GL_SUBPIXEL_BITS", 4))
 
 
+def drawn_with_pass(renderer, sc, of_pass):
+    """Draw ``sc`` once; the frame and ``of_pass(p)`` of its first object's pass ``p``, read
+    before the scene's buffers are released (the path or precision it chose, its counters)."""
+    gpu = renderer.prepare(sc)
+    try:
+        target = renderer.target(sc.camera.width, sc.camera.height)
+        renderer.draw(gpu, sc.camera, target)
+        return target.read(sc.camera), of_pass(gpu.passes[0])
+    finally:
+        gpu.release()
+
+
 def check_against_twin(renderer, sc, *, depth_rtol=DEPTH_RTOL, min_pixels=MIN_COMPARED_PX, color_tol=COLOR_TOL,
                        normal_deg=NORMAL_DEG, margin_px=1):
     """Render ``sc`` on GL and in float64; assert the frame contract per pixel.
