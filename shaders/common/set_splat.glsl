@@ -21,8 +21,10 @@
 #include <common/hit.glsl>
 #include <primitives/sphere.glsl>
 #include <primitives/sphere_splat.glsl>
+// splat_pixels and NEARER, the sphere sets' own:
+#include <primitives/sphere_cull.glsl>
 
-// The set's rows (the kind's pack(): SET_ROWS vec4 a member), in upload order.
+// The set's rows (the kind's pack(): its ROWS vec4 a member), in upload order.
 layout(std430, binding = 0) readonly buffer SetRows { vec4 set_rows[]; };
 
 #ifdef SET_COLORS
@@ -30,14 +32,6 @@ layout(std430, binding = 0) readonly buffer SetRows { vec4 set_rows[]; };
 // One word a member (SET_COLOR_HALVES: two, the start's half first), as the quads' attribute.
 layout(std430, binding = 16) readonly buffer SetColors { uint set_colors[]; };
 #endif
-
-// The pixels whose centres (or, under SAMPLE_PASS, drawn samples) lie in [lo, hi],
-// within the viewport; false: none.
-bool set_pixels(Camera cam, vec2 lo, vec2 hi, out ivec2 first, out ivec2 last) {
-    first = max(ivec2(ceil(lo - SPLAT_SAMPLE)), ivec2(0));
-    last = min(ivec2(floor(hi - SPLAT_SAMPLE)), ivec2(cam.resolution) - 1);
-    return all(greaterThanEqual(last, first));
-}
 
 // View-space slopes (perspective) or lengths (orthographic) to pixels, per axis.
 vec2 set_to_pixels(Camera cam, vec2 v) {

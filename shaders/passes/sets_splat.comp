@@ -41,10 +41,8 @@ uniform float u_max_side;
 
 #ifdef DEPTH_FORWARD
 #define KEEP_NEAREST atomicMin
-#define NEARER(a, b) ((a) < (b))
 #else
 #define KEEP_NEAREST atomicMax
-#define NEARER(a, b) ((a) > (b))
 #endif
 
 void main() {
@@ -61,7 +59,7 @@ void main() {
     int bound = set_member_box(cam, m, lo, hi);
     if (bound == SPHERE_CULLED) return;
     ivec2 first, last;
-    if (!set_pixels(cam, lo, hi, first, last)) return;
+    if (!splat_pixels(cam, lo, hi, first, last)) return;
     if (bound == SPHERE_VIEWPORT || float(max(last.x - first.x, last.y - first.y) + 1) > u_max_side) {
         if (u_pass == 0u) big[atomicAdd(big_instances, 1u)] = i;     // the list holds every member
         return;
