@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import test_cylinders
+import test_precision
 from support.frames import check_against_twin, drawn_with_pass, interior
 from support.scenes import Camera, plane_mesh, scene
 from gpuobjects import CylinderSet, EllipsoidSet, render_reference
@@ -119,15 +120,24 @@ def test_wide_members_and_those_across_near_go_to_the_quads(splat, kind):
     check_against_twin(splat, sc)
 
 
-def test_a_view_that_needs_double_is_drawn_by_the_quads_in_double(renderer):
-    from gpuobjects import Renderer
+def test_a_view_that_needs_double_is_drawn_by_the_quads_in_double(splat):
+    """A set zoomed 1e6 times into a silhouette (test_precision's zoom) needs double: the
+    splat path hands the frame to the quads in double, which hold the twin's budgets; the
+    same set unzoomed is the splat path's, in float32."""
+    from gpuobjects.compare.sweep import zoomed
+    from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32
 
-    precise = Renderer(renderer.ctx, set_path="splat", precision="double")
     for make in (sticks, glyphs):
-        sc = scene(camera("perspective"), make())
-        _, info = drawn(precise, sc)
-        assert info["path"] == "quads"
-        check_against_twin(precise, sc)
+        obj = make()
+        cam, point = test_precision.framed(obj, "perspective")
+        _, info = drawn_with_pass(splat, scene(cam, obj), lambda p: (p.frame_path, p.precision))
+        assert info == ("splat", FLOAT32)
+        sc = scene(zoomed(cam, point, 1e6), obj)
+        _, info = drawn_with_pass(splat, sc, lambda p: (p.frame_path, p.precision))
+        assert info == ("quads", DOUBLE)
+        sil, depth, chosen, compared = test_precision.errors(splat, sc)
+        assert chosen == DOUBLE and compared > 500 and sil <= BUDGET_PX and depth <= BUDGET_DEPTH, \
+            (obj.TYPE, sil, depth, compared)
 
 
 def test_multisampled_frames_agree_with_the_quads(splat, quads):
