@@ -18,6 +18,8 @@ from .context import RawGL
 from .shaders import ProgramCache
 
 SPHERE_PATHS = ("auto", "quads", "points", "splat")
+SET_PATHS = ("auto", "quads", "splat")
+"""How cylinder and ellipsoid sets are drawn (:class:`PassOptions`, ``set_path``)."""
 PRECISIONS = ("auto", "float32", "double")
 SAMPLE_MODES = ("auto", "shade", "mask")
 
@@ -180,6 +182,28 @@ class PassOptions:
     of a sphere ``max_side`` across is drawn by points: the splat path would send most of them
     to its quads, which the points path beats (4,096 spheres of 30 pixels in radius: points
     0.8 times the splat path's time)."""
+    set_path: str = "auto"
+    """How cylinder and ellipsoid sets are drawn (:class:`~gpuobjects.gl.instance_pass.InstancePass`):
+    ``quads``, each member's instanced bound ray cast per fragment; ``splat``, the compute
+    path (:mod:`gpuobjects.gl.set_splat`; GL 4.3); ``auto``, per frame the splat path for a set
+    of at least ``set_splat_min`` members that is dense on screen by the frame's estimate
+    (:meth:`~gpuobjects.gl.instance_pass.InstancePass.frame_path_for`), else the quads."""
+    set_splat_min: int = 16384
+    """See ``set_path``: below this many members ``auto`` keeps the quads: the splat path's
+    two dispatches and resolve cost tens of milliseconds a 512 x 512 frame on llvmpipe, and
+    1,000 to 4,000 cylinders took the quads 0.2 to 0.4 times its time (docs/performance.md)."""
+    set_splat_overdraw: float = 1.0
+    """See ``set_path``: a frame whose estimated overdraw (the members' bounding spheres'
+    projected area over the set's screen rectangle, :meth:`~gpuobjects.gl.sphere_cells.SetCells.overdraw`)
+    reaches this is dense: the splat path."""
+    set_splat_members_per_pixel: float = 1.0 / 16.0
+    """See ``set_path``: so is a frame of at least this many members per pixel of the set's
+    rectangle, however small they are: the quads' per-member vertex work then outweighs the
+    splat path's per-pixel resolve. Below both, sparse: the quads (20,000 members of 0.03 to
+    1 pixel took the splat path 0.23 to 0.87 times the quads' time at 512 x 512, 0.11 members
+    a pixel; 3.2 to 9 times at 2048 x 2048, 0.007 a pixel: docs/performance.md)."""
+    set_max_side: float = 32.0
+    """Members whose box of pixels is wider than this go from the splat path to the quads."""
     conservative_depth: bool = True
     """The sphere quads declare ``depth_less`` (GLSL 4.20, reversed Z) so the GPU keeps early depth tests."""
     precision: str = "auto"
@@ -196,6 +220,8 @@ class PassOptions:
             raise ValueError(f"sample_mode must be one of {SAMPLE_MODES}, got {self.sample_mode!r}")
         if self.sphere_path not in SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {SPHERE_PATHS}, got {self.sphere_path!r}")
+        if self.set_path not in SET_PATHS:
+            raise ValueError(f"set_path must be one of {SET_PATHS}, got {self.set_path!r}")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
 
@@ -269,5 +295,5 @@ class VertexArrays:
         self._vaos.clear()
 
 
-__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SAMPLE_MODES", "SPHERE_PATHS", "SplatOptions",
+__all__ = ["Buffers", "Device", "Limits", "PRECISIONS", "PassOptions", "PointsOptions", "SAMPLE_MODES", "SET_PATHS", "SPHERE_PATHS", "SplatOptions",
            "VertexArrays"]
