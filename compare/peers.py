@@ -41,8 +41,9 @@ resolution and one sample per pixel, written to ``molecules.md`` and
   halves, as ours are (``BondColorModeToDiscreteByAtom``; the atoms' radii
   given as an array, so both draw the same spheres);
 * 1e6 cylinders alone (random in a cube, as ``docs/sets_table.py`` makes
-  them): the cylinder set against the same mapper's stick mapper drawing them
-  as bonds between 2e6 atoms it does not draw.
+  them): the cylinder set by its instanced quads and by its compute (splat)
+  path, against the same mapper's stick mapper drawing them as bonds between
+  2e6 atoms it does not draw.
 """
 
 from __future__ import annotations
@@ -401,16 +402,16 @@ def measure_molecules(frames: int, progress=None) -> list[dict]:
     rows = []
     for name, sc, arrays in molecule_cases():
         members = len(arrays["bonds"]) + (len(arrays["points"]) if int(arrays["atoms"]) else 0)
-        paths = ("quads", "points", "splat") if int(arrays["atoms"]) else ("auto",)
-        for path in paths:
-            r = Renderer(base.ctx, sphere_path=path) if path != "auto" else base
+        atoms = bool(int(arrays["atoms"]))
+        for path in ("quads", "points", "splat") if atoms else ("quads", "splat"):
+            r = Renderer(base.ctx, sphere_path=path) if atoms else Renderer(base.ctx, set_path=path)
             gpu = r.prepare(sc)
             try:
                 target = r.target(sc.camera.width, sc.camera.height)
                 ms = statistics.median(r.time_frames(gpu, sc.camera, target, frames, 1))
             finally:
                 gpu.release()
-            label = "gpuobjects" + (f" (atoms: {path})" if path != "auto" else " (cylinder set)")
+            label = f"gpuobjects (atoms: {path})" if atoms else f"gpuobjects (cylinders: {path})"
             rows.append({"case": name, "members": members, "peer": label, "median_ms": ms,
                          "renderer": base.gl_renderer, "size": list(sc.camera.resolution)})
             if progress:
