@@ -32,6 +32,7 @@ KIND_TABLE = {
     "capsule": ("primitive", True),
     "torus": ("primitive", True),
     "implicit": ("primitive", True),
+    "superquadric": ("primitive", True),
     "spheres": ("spheres", False),
     "cylinders": ("instances", False),
     "ellipsoids": ("instances", False),

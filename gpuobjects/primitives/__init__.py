@@ -31,6 +31,7 @@ from .parallelogram import Parallelogram
 from .quadric import Quadric
 from .sphere import Sphere
 from .spheres import SphereSet
+from .superquadric import Superquadric
 from .tetrahedron import Tetrahedron
 from .torus import Torus
 from .triangle import Triangle
@@ -53,4 +54,4 @@ def catalogue() -> list[tuple[str, type, str]]:
 
 __all__ = ["Box", "CSG_KINDS", "Capsule", "Circle", "Cone", "Conic", "Csg", "Cylinder", "CylinderSet", "EllipsoidSet", "GpuObject", "Implicit",
            "KINDS", "Mesh", "Molecule", "OBJECT_TYPES", "PRIMITIVES", "PRIM_VEC4S", "Parallelepiped", "Parallelogram", "Primitive", "Quadric",
-           "Sphere", "SphereSet", "Tetrahedron", "Torus", "Triangle", "catalogue"]
+           "Sphere", "SphereSet", "Superquadric", "Tetrahedron", "Torus", "Triangle", "catalogue"]

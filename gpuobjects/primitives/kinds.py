@@ -20,13 +20,14 @@ from .parallelepiped import Parallelepiped
 from .parallelogram import Parallelogram
 from .quadric import Quadric
 from .sphere import Sphere
+from .superquadric import Superquadric
 from .tetrahedron import Tetrahedron
 from .torus import Torus
 from .implicit import Implicit
 from .triangle import Triangle
 
 PRIMITIVES = (Sphere, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron, Circle, Conic, Triangle,
-              Parallelogram, Capsule, Torus, Implicit)
+              Parallelogram, Capsule, Torus, Implicit, Superquadric)
 """Every analytic kind, in CSG order."""
 
 CSG_KINDS = tuple(kind for kind in PRIMITIVES if kind.CSG_LEAF)
