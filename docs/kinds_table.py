@@ -1,6 +1,6 @@
-"""The torus and implicit surfaces measured (docs/implicit.md): frame time of each new kind
+"""The torus, superquadric and implicit surfaces measured (docs/implicit.md): frame time of each new kind
 against the built-in quadric, side by side in one process; the GL frame's agreement with the
-float64 twin; and the mesh levels of the torus and the genus-2 surface.
+float64 twin; and the mesh levels of the torus, the superquadric and the genus-2 surface.
 
     python docs/kinds_table.py          # writes docs/tables/kinds.md
 
@@ -24,7 +24,7 @@ import measured
 from gpuobjects import Camera, Scene, render_reference
 from gpuobjects.gl.renderer import Renderer
 from gpuobjects.lighting import Light, Material
-from gpuobjects.primitives import Implicit, Quadric, Torus
+from gpuobjects.primitives import Implicit, Quadric, Superquadric, Torus
 from gpuobjects.primitives.meshing import geometric_error
 from gpuobjects.reference import unstable_pixels
 
@@ -36,6 +36,8 @@ METABALLS = ("0.35 - exp(-9 * ((x - 0.42)^2 + y^2 + z^2)) - exp(-9 * ((x + 0.42)
 def shapes():
     return [("quadric (ellipsoid, built in)", Quadric.example("ellipsoid", material=RED)),
             ("torus", Torus.example(material=RED)),
+            ("superquadric (e1 0.5, e2 1.3)", Superquadric.example(material=RED)),
+            ("superquadric (near a box, e 0.1)", Superquadric.make([0, 0, 0], [0.8, 0.6, 0.5], None, 0.1, 0.1, RED)),
             ("implicit: sphere", Implicit.example("sphere", material=RED)),
             ("implicit: genus 2", Implicit.example("genus 2", material=RED)),
             ("implicit: four metaballs (exp)", Implicit.make(METABALLS, [[-1.2, -1.0, -1.0], [1.2, 1.3, 1.3]],
@@ -78,7 +80,8 @@ def main() -> None:
                   f"{rel.max():.1e} | {wrong} |\n")
     out.write("\nMesh levels (the kinds' `mesh_levels()`, what `compare` sweeps):\n\n"
               "| shape | level | triangles | max error / size | mean error / size |\n|---|---|---|---|---|\n")
-    for name, obj in (("torus", Torus.example()), ("genus 2", Implicit.example("genus 2"))):
+    for name, obj in (("torus", Torus.example()), ("superquadric", Superquadric.example()),
+                      ("genus 2", Implicit.example("genus 2"))):
         lo, hi = obj.bounds()
         size = float(np.linalg.norm(hi - lo))
         for label, mesh in obj.mesh_levels():
@@ -87,7 +90,7 @@ def main() -> None:
             mx, mean = geometric_error(obj, mesh)
             out.write(f"| {name} | {label} | {len(mesh.faces):,} | {mx / size:.1e} | {mean / size:.1e} |\n")
             print(name, label, len(mesh.faces), file=sys.stderr)
-    measured.write("kinds", "The torus and implicit surfaces: frame time, agreement, mesh levels",
+    measured.write("kinds", "The torus, superquadric and implicit surfaces: frame time, agreement, mesh levels",
                    r.gl_renderer, out.getvalue(), timed=True)
 
 
