@@ -181,7 +181,7 @@ HEAD = '[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[[object]]\ntype = "super
     ('axes = [1, -0.5, 1]\ne1 = 1\ne2 = 1\n', "axes", "> 0"),
     ('axes = [1, 1, 1]\ne2 = 1\n', "e1", "missing"),
     ('axes = [1, 1, 1]\ne1 = 2.5\ne2 = 1\n', "e1", "not convex"),
-    ('axes = [1, 1, 1]\ne1 = 1\ne2 = 1e-4\n', "e2", "float32"),
+    ('axes = [1, 1, 1]\ne1 = 1\ne2 = 1e-4\n', "e2", "box"),
     ('axes = [1, 1, 1]\ne1 = 1\ne2 = 0\n', "e2", "[0.001, 2]"),
     ('axes = [1, 1]\ne1 = 1\ne2 = 1\n', "axes", ""),
     ('axes = [1, 1, 1]\ne1 = 1\ne2 = 1\nrotation = [0, 0, 0, 30]\n', "rotation", "zero"),

@@ -46,12 +46,12 @@ from .layout import Layout, Slot
 from .meshing import ICO_LEVELS
 
 E_MIN = 1e-3
-"""The least exponent taken. Below it the edges' rounding (about e ln 2 / 2 of a semi-axis
-wide) is under float32's resolution of a view a few sizes across (a pixel of a 1024-pixel
-frame is 2e-3 of the size, float32 holds 6e-8 of the distance): the surface would be a box
-to GL whose normals the twin still turns across the rounding, so no frame could be checked
-against it. The powers themselves lose nothing at any exponent (the hypot form: a relative
-error d of log2 in the exponent's product makes at most d ln 2 of h)."""
+"""The least exponent taken, a chosen floor rather than a failure point. The powers lose
+nothing at any exponent (the hypot form: a relative error d of log2 in the exponent's product
+makes at most d ln 2 of h), but at 1e-3 the edges are rounded over e ln 2 / 2 = 3.5e-4 of a
+semi-axis, under a pixel of a framed 1024-pixel view: a smaller exponent draws the same box
+with a sharper edge no framed frame shows, and is not tested (the stress matrix's degenerate
+cell checks 1e-3 against the twin and mpmath). Below it: use ``type = "box"``."""
 E_MAX = 2.0
 """The largest exponent taken: above 2 the p-norms have p < 1, h is no norm and the solid is
 not convex (a line can cross it four times), which the convex Newton of the module relies on."""
@@ -203,8 +203,8 @@ class Superquadric(Primitive):
             e = float(getattr(self, key))
             if not (np.isfinite(e) and E_MIN <= e <= E_MAX):
                 raise InputError(f"must be in [{E_MIN:g}, {E_MAX:g}], got {e:g}: above 2 the solid is not convex "
-                                 f"(the caster relies on it), below {E_MIN:g} its edges' rounding is under float32's "
-                                 "resolution (docs/implicit.md, Superquadrics)", key=key)
+                                 f"(the caster relies on it); below {E_MIN:g} it is a box to any framed view (use type = "
+                                 "\"box\"; docs/implicit.md, Superquadrics)", key=key)
             object.__setattr__(self, key, e)
 
     @classmethod
