@@ -199,3 +199,24 @@ def test_a_bad_superquadric_exits_2_on_the_command_line(tmp_path):
     assert r.returncode == 2, r.stderr
     assert "bad.toml: object[0] (superquadric): key 'e1'" in r.stderr and "not convex" in r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "x.png").exists()
+
+
+def test_usd_export_writes_its_mesh_level_on_the_surface(tmp_path):
+    """USD has no superquadric prim: the export writes its cheapest mesh level within the target
+    error, whose vertices (Barr's parametric form) lie on the surface; read back, it is a mesh."""
+    pytest.importorskip("pxr")
+    from gpuobjects import load_scene
+
+    (tmp_path / "sq.toml").write_text('[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[[object]]\n'
+                                      'type = "superquadric"\ncenter = [0.2, 0, 0]\naxes = [1, 0.7, 0.5]\n'
+                                      'rotation = [0, 1, 0, 20]\ne1 = 0.4\ne2 = 1.6\n')
+    r = run("export", "sq.toml", "-o", "sq.usda", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "superquadric, icosphere" in (tmp_path / "sq.usda").read_text()
+    back = load_scene(tmp_path / "sq.usda")
+    (mesh,) = back.objects
+    assert mesh.TYPE == "mesh"
+    sq = Superquadric.make([0.2, 0.0, 0.0], [1.0, 0.7, 0.5], [0.0, 1.0, 0.0, 20.0], 0.4, 1.6)
+    m = mesh.world_from_object
+    world = mesh.vertices @ m[:3, :3].T + m[:3, 3]
+    assert len(world) > 100 and np.all(np.abs(sq.gauge(world)[0] - 1.0) <= 1e-6)
