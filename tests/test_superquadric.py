@@ -173,6 +173,20 @@ def test_superquadric_cut_by_a_mesh(renderer):
     assert seen == {1, 2}, seen                 # both the superquadric and the plane in front of it
 
 
+@pytest.mark.gl
+def test_every_superquadric_shares_one_program(renderer):
+    """The exponents are parameters, not literals: a second superquadric of other exponents,
+    drawn in the same frame or the next, compiles nothing new, and both match the twin."""
+    a, b = _sq(0.2, 1.7, center=(-0.9, 0.0, 0.0)), _sq(1.6, 0.4, center=(0.9, 0.0, 0.0))
+    assert a.shader_chunk == b.shader_chunk and a.shader_defines() == b.shader_defines()
+    cam = Camera(eye=[0.5, 1.5, 4.5], target=[0.0, 0.0, 0.0], fov_y=45.0, resolution=(96, 64))
+    renderer.render(scene(cam, a), normals=True)
+    before = len(renderer.programs)
+    check_against_twin(renderer, scene(cam, a, b), min_pixels=600)        # (normals=True too)
+    renderer.render(scene(cam, b), normals=True)
+    assert len(renderer.programs) == before
+
+
 # -- bad input ----------------------------------------------------------------------------
 HEAD = '[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[[object]]\ntype = "superquadric"\ncenter = [0, 0, 0]\n'
 
