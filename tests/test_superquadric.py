@@ -76,6 +76,29 @@ def test_twin_hit_lies_on_the_surface_and_is_the_first_crossing(e1, e2, seed, lo
     assert np.all((last[hit] <= t[hit, 1] + 1e-12 * s) & (last[hit] >= t[hit, 1] - step))
 
 
+@settings(max_examples=12, deadline=None)
+@given(e1=exponents, e2=exponents, seed=st.integers(0, 2 ** 31))
+def test_twin_agrees_with_mpmath_over_the_exponents(e1, e2, seed):
+    """The twin's entry and exit against the textbook F (unnormalised powers, golden section and
+    bisection) in mpmath at 40 digits, at exponents drawn over the whole range."""
+    from gpuobjects.compare import textbook
+
+    rng = np.random.default_rng(seed)
+    sq = Superquadric.make([0.3, -0.2, 0.1], [0.9, 0.6, 0.45], DEFAULT_ROTATION, e1, e2)
+    o = sq.center + 3.0 * _unit_sphere(rng, 12)
+    d = sq.center + rng.uniform(-0.2, 0.2, (12, 3)) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    t, _ = sq.hits(o, d)
+    A = textbook.exact()
+    oo = tuple(A.array(o[:, i]) for i in range(3))
+    dd = tuple(A.array(d[:, i]) for i in range(3))
+    with np.errstate(all="ignore"):
+        exact = np.stack([A.to_float(x) for x in sq.textbook_crossings(oo, dd, A)], axis=1)
+    assert np.array_equal(np.isfinite(exact), np.isfinite(t))
+    hit = np.isfinite(exact)
+    assert hit.any() and np.all(np.abs(t[hit] - exact[hit]) <= 1e-12 * np.abs(exact[hit]))
+
+
 def test_e1_e2_one_is_the_ellipsoid_in_the_twin():
     rng = np.random.default_rng(2)
     axes = np.array([0.9, 0.6, 0.4])
