@@ -195,7 +195,7 @@ def test_colours_follow_the_set_through_windows_wide_spheres_samples_and_double(
     assert hit.sum() > 100 and np.abs(fz.color[hit, :3] - rz.color[hit, :3]).max() <= 2.0 / 255
 
 
-def test_a_pdb_set_colours_by_element_or_chain_when_asked(tmp_path):
+def test_a_pdb_set_colours_by_element_unless_told_otherwise(tmp_path):
     from gpuobjects import load_scene
 
     lines = "".join(f"ATOM  {i + 1:5d}  {e:<3s} ALA {c}   1    {i:8.3f}{0.0:8.3f}{0.0:8.3f}  1.00  0.00          {e:>2s}\n"
@@ -203,9 +203,12 @@ def test_a_pdb_set_colours_by_element_or_chain_when_asked(tmp_path):
     (tmp_path / "m.pdb").write_text(lines)
     path = tmp_path / "s.toml"
     path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\n')
-    assert load_scene(path).objects[0].colors is None                 # not asked: the material's colour
-    path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\ncolor_by = "element"\n')
     np.testing.assert_allclose(load_scene(path).objects[0].colors, set_colors.element_colors(["C", "O", "N", "S"]))
+    path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\ncolor_by = "none"\n')
+    assert load_scene(path).objects[0].colors is None                 # the material's colour, 16 bytes a sphere
+    path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\ncolors = [[1, 0, 0], [0, 1, 0], '
+                    '[0, 0, 1], [1, 1, 0]]\n')
+    np.testing.assert_allclose(load_scene(path).objects[0].colors, [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0]])
     path.write_text(CAMERA + '[[object]]\ntype = "spheres"\nfile = "m.pdb"\ncolor_by = "chain"\n')
     got = load_scene(path).objects[0].colors
     assert np.all(got[0] == got[1]) and np.all(got[2] == got[3]) and np.any(got[0] != got[2])

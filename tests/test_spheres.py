@@ -630,5 +630,7 @@ def test_shipped_sets_load_with_their_sizes():
     bunny = load_scene(scene_dir() / "bunny_spheres.toml").objects[0]
     assert len(bunny) == 37706 and bunny.pack().nbytes == 16 * 37706
     molecule = load_scene(scene_dir() / "molecule.toml").objects[0]
-    assert len(molecule) == 47681 and set(np.unique(molecule.radii)) <= {1.2, 1.52, 1.55, 1.7, 1.8}
+    # H, O, N, C, S and the four sodium ions (residue NA+), coloured by element (the .pdb default)
+    assert len(molecule) == 47681 and set(np.unique(molecule.radii)) == {1.2, 1.52, 1.55, 1.7, 1.8, 2.27}
+    assert molecule.colors is not None and molecule.pack_colors().nbytes == 4 * 47681
     assert len(load_scene(scene_dir() / "ribosome_size.toml").objects[0]) == 99130

@@ -306,13 +306,16 @@ class SphereSet(GpuObject):
             raise f.error("radius", "is required (the point file has no per-sphere radii)")
         name = f.string("name", "")
         colors = set_colors.read_colors(f, len(centers))
+        pdb = f.has("file") and loaders.is_pdb(f.path("file"))
         if f.has("color_by"):
-            if not (f.has("file") and loaders.is_pdb(f.path("file"))):
+            if not pdb:
                 raise f.error("color_by", "applies to a .pdb file's atoms ('file')")
             if colors is not None:
                 raise f.error("color_by", "give one of 'color_by', 'colors' or 'values'")
-            colors = loaders.atom_colors(loaders.read_pdb_atoms(f.path("file")),
-                                         f.string("color_by", choices=loaders.COLOR_BY))
+        if pdb and colors is None:          # a structure's atoms by element unless told otherwise
+            by = f.string("color_by", "element", choices=(*loaders.COLOR_BY, "none"))
+            if by != "none":
+                colors = loaders.atom_colors(loaders.read_pdb_atoms(f.path("file")), by)
         f.finish()
         try:
             return cls(centers, radii, material, name, colors)
