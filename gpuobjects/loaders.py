@@ -109,6 +109,16 @@ def pdb_element(line: str) -> str:
     return name[:1]
 
 
+VIRTUAL_SITES = ("MW", "EP", "LP")
+"""Atom names (their start) of a water model's massless sites with no element column: TIP4P's
+charge site (MW) and TIP5P's lone pairs (EP, LP). They are no atoms, so no spheres."""
+
+
+def is_virtual_site(line: str) -> bool:
+    """Whether an ATOM/HETATM record is a water model's virtual site (:data:`VIRTUAL_SITES`)."""
+    return not line[76:78].strip() and line[12:16].strip().upper().lstrip("0123456789").startswith(VIRTUAL_SITES)
+
+
 def _read_pdb(path):
     import gzip
 
@@ -119,7 +129,7 @@ def _read_pdb(path):
             record = line[:6]
             if record.startswith("ENDMDL"):
                 break                      # the first model only
-            if record not in ("ATOM  ", "HETATM"):
+            if record not in ("ATOM  ", "HETATM") or is_virtual_site(line):
                 continue
             try:
                 x, y, z = float(line[30:38]), float(line[38:46]), float(line[46:54])
@@ -168,7 +178,8 @@ def is_pdb(path) -> bool:
 def read_pdb_atoms(path) -> dict:
     """The atoms of a PDB file's first model, and its CONECT records.
 
-    Returns a dict of arrays, one row per ATOM/HETATM record in file order:
+    Returns a dict of arrays, one row per ATOM/HETATM record in file order (a water model's
+    virtual sites skipped, :func:`is_virtual_site`):
     ``positions`` (N, 3) float64, ``elements``, ``names``, ``residues``
     (residue names), ``chains`` (str), ``residue_numbers`` (int), ``bfactors``
     (float64, 0 where the column is blank), ``serials`` (int, -1 where blank),
@@ -200,7 +211,7 @@ def read_pdb_atoms(path) -> dict:
                                          f"{line[6:31].rstrip()!r}", file=path) from None
                     conect += [(ids[0], other) for other in ids[1:]]
                     continue
-                if record not in ("ATOM  ", "HETATM") or not in_model:
+                if record not in ("ATOM  ", "HETATM") or not in_model or is_virtual_site(line):
                     continue
                 try:
                     rows.append((float(line[30:38]), float(line[38:46]), float(line[46:54])))

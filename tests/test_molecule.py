@@ -113,7 +113,8 @@ def test_the_shipped_ball_and_stick_scene():
     assert mol.TYPE == "molecule" and mol.style == "ball_and_stick"
     atoms = read_pdb_atoms(scene_dir() / "data/adk_oplsaa.pdb.gz")
     water = atoms["residues"] == "SOL"
-    assert water.sum() == 44336 and len(mol.positions) == len(water) - water.sum() == 3345   # 3,341 + 4 ions
+    # 11,084 TIP4P waters of three atoms each (their massless sites are no atoms); 3,341 + 4 ions
+    assert water.sum() == 33252 and len(mol.positions) == len(water) - water.sum() == 3345
     length = np.linalg.norm(mol.positions[mol.bonds[:, 0]] - mol.positions[mol.bonds[:, 1]], axis=1)
     assert 3300 < len(mol.bonds) < 3500 and length.max() < 2.2 and length.min() > 0.9
 

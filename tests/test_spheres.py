@@ -24,7 +24,7 @@ from gpuobjects.gl.device import PointsOptions, SplatOptions
 from gpuobjects.gl.passes import SpherePass
 from gpuobjects.gl.sphere_cells import SetCells, group_bounds, point_groups
 from gpuobjects.gl.sphere_splat import SplatPath
-from gpuobjects.loaders import generate_points, load_points, pdb_element
+from gpuobjects.loaders import generate_points, load_points, pdb_element, read_pdb_atoms
 from gpuobjects.reference import unstable_pixels
 from gpuobjects.resources import scene_dir
 from gpuobjects.viewer import orbit
@@ -593,6 +593,14 @@ def test_pdb_reader_first_model_and_van_der_waals_radii(tmp_path):
     # an ion named by its charge (the shipped adk_oplsaa.pdb.gz's sodium) is the ion, not nitrogen
     assert pdb_element("ATOM  47678  NA  NA+  1299      81.260  64.982  10.926  1.00  0.00") == "NA"
     assert pdb_element("ATOM  47679  CL  CL-  1300       1.000   2.000   3.000  1.00  0.00") == "CL"
+    # a TIP4P water's massless charge site (MW, no element column) is no atom: both readers skip it
+    water = ("ATOM      1  OW  SOL   215      21.437  26.966   3.499  1.00  0.00\n"
+             "ATOM      2  HW1 SOL   215      21.812  26.161   3.142  1.00  0.00\n"
+             "ATOM      3  MW  SOL   215      21.500  26.900   3.400  1.00  0.00\n")
+    (tmp_path / "w.pdb").write_text(water)
+    c, r = load_points(tmp_path / "w.pdb")
+    np.testing.assert_array_equal(r, [1.52, 1.20])
+    assert list(read_pdb_atoms(tmp_path / "w.pdb")["elements"]) == ["O", "H"]
     (tmp_path / "bad.pdb").write_text("ATOM      1  N   MET A   1      11.1x4   6.134  -6.504\n")
     with pytest.raises(InputError, match="line 1: atom coordinates"):
         load_points(tmp_path / "bad.pdb")
@@ -630,7 +638,8 @@ def test_shipped_sets_load_with_their_sizes():
     bunny = load_scene(scene_dir() / "bunny_spheres.toml").objects[0]
     assert len(bunny) == 37706 and bunny.pack().nbytes == 16 * 37706
     molecule = load_scene(scene_dir() / "molecule.toml").objects[0]
-    # H, O, N, C, S and the four sodium ions (residue NA+), coloured by element (the .pdb default)
-    assert len(molecule) == 47681 and set(np.unique(molecule.radii)) == {1.2, 1.52, 1.55, 1.7, 1.8, 2.27}
-    assert molecule.colors is not None and molecule.pack_colors().nbytes == 4 * 47681
+    # H, O, N, C, S and the four sodium ions (residue NA+), coloured by element (the .pdb default);
+    # the TIP4P water's 11,084 massless sites (MW) are no atoms
+    assert len(molecule) == 36597 and set(np.unique(molecule.radii)) == {1.2, 1.52, 1.55, 1.7, 1.8, 2.27}
+    assert molecule.colors is not None and molecule.pack_colors().nbytes == 4 * 36597
     assert len(load_scene(scene_dir() / "ribosome_size.toml").objects[0]) == 99130

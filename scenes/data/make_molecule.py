@@ -1,4 +1,5 @@
-"""Write scenes/data/adk_oplsaa.pdb.gz: a real molecule, 47,681 atoms.
+"""Write scenes/data/adk_oplsaa.pdb.gz: a real molecule, 47,681 records (36,597 atoms and the
+TIP4P water's 11,084 massless sites).
 
     python scenes/data/make_molecule.py [path/to/mdanalysistests-*.tar.gz]
 
