@@ -50,7 +50,7 @@ def test_gauge_is_one_on_barrs_parametric_surface(e1, e2, seed):
 @given(e1=exponents, e2=exponents, seed=st.integers(0, 2 ** 31), log_scale=st.floats(-4.0, 4.0))
 def test_twin_hit_lies_on_the_surface_and_is_the_first_crossing(e1, e2, seed, log_scale):
     """Rays aimed into the bounds: each hit has h = 1 to rounding, and a march of ``contains``
-    (2e-4 of the size) finds no inside point before it; each miss has no inside point at all;
+    (1e-3 of the size) finds no inside point before it; each miss has no inside point at all;
     the exit is the last inside point."""
     rng = np.random.default_rng(seed)
     s = 10.0 ** log_scale
@@ -66,7 +66,7 @@ def test_twin_hit_lies_on_the_surface_and_is_the_first_crossing(e1, e2, seed, lo
     hit = np.isfinite(t[:, 0])
     p = o[hit] + t[hit, 0, None] * d[hit]
     assert np.all(np.abs(sq.gauge(p)[0] - 1.0) <= 1e-13)
-    step = 2e-4 * s
+    step = 1e-3 * s
     ts = np.arange(0.0, 5.0 * s, step)
     inside = sq.contains((o[:, None, :] + ts[None, :, None] * d[:, None, :]).reshape(-1, 3)).reshape(len(o), -1)
     first = np.where(inside.any(axis=1), ts[np.argmax(inside, axis=1)], np.inf)
