@@ -113,13 +113,7 @@ def _read_color_file(path: Path, count: int, per_half: bool):
 def _read_values(f, count: int) -> np.ndarray:
     value = f.table["values"]
     if isinstance(value, str):
-        path = f.path("values")
-        if path.suffix.lower() != ".npy":
-            raise f.error("values", f"a values file must be .npy, got '{path.suffix}'")
-        try:
-            data = np.load(path, allow_pickle=False)
-        except Exception as exc:
-            raise f.error("values", f"cannot read {path} ({type(exc).__name__}): {exc}") from None
+        path, data = f.npy("values", "a values file must be .npy")
         if not np.issubdtype(data.dtype, np.number):
             raise f.error("values", f"{path}: must be numeric, got dtype {data.dtype}")
         data = np.asarray(data, dtype=np.float64).reshape(-1) if data.ndim <= 1 or data.shape[1:] == (1,) else data

@@ -209,6 +209,18 @@ class Fields:
             files.read[value] = path
         return path
 
+    def npy(self, key, must: str) -> tuple[Path, np.ndarray]:
+        """``key``'s file (:meth:`path`) read as a NumPy ``.npy`` array, pickles refused:
+        (its path, the array as stored). ``must`` says what the file must be, for the error
+        when it is not a ``.npy`` ("a cylinder file must be .npy (N, 6) or (N, 7)")."""
+        path = self.path(key)
+        if path.suffix.lower() != ".npy":
+            raise self.error(key, f"{must}, got '{path.suffix}'")
+        try:
+            return path, np.load(path, allow_pickle=False)
+        except Exception as exc:
+            raise self.error(key, f"cannot read {path} ({type(exc).__name__}): {exc}") from None
+
     # -- end ------------------------------------------------------------------
     def finish(self) -> None:
         """Reject keys that no getter asked for."""

@@ -319,13 +319,7 @@ class CylinderSet(GpuObject):
 
 def read_cylinder_file(f: Fields):
     """``file``: a ``.npy`` of (N, 6) start and end, or (N, 7) with a radius each."""
-    path = f.path("file")
-    if path.suffix.lower() != ".npy":
-        raise f.error("file", f"a cylinder file must be .npy (N, 6) or (N, 7), got '{path.suffix}'")
-    try:
-        data = np.load(path, allow_pickle=False)
-    except Exception as exc:
-        raise f.error("file", f"cannot read {path} ({type(exc).__name__}): {exc}") from None
+    path, data = f.npy("file", "a cylinder file must be .npy (N, 6) or (N, 7)")
     if not np.issubdtype(data.dtype, np.number) or data.ndim != 2 or data.shape[1] not in (6, 7) or not len(data):
         raise f.error("file", f"{path}: must be numeric of shape (N, 6) or (N, 7), got {data.dtype} {data.shape}")
     data = data.astype(np.float64)

@@ -321,13 +321,7 @@ def _matrix_quaternions(r) -> np.ndarray:
 
 def read_ellipsoid_file(f: Fields):
     """``file``: a ``.npy`` (N, 10): centre, semi-axes, quaternion [x, y, z, w]."""
-    path = f.path("file")
-    if path.suffix.lower() != ".npy":
-        raise f.error("file", f"an ellipsoid file must be .npy (N, 10), got '{path.suffix}'")
-    try:
-        data = np.load(path, allow_pickle=False)
-    except Exception as exc:
-        raise f.error("file", f"cannot read {path} ({type(exc).__name__}): {exc}") from None
+    path, data = f.npy("file", "an ellipsoid file must be .npy (N, 10)")
     if not np.issubdtype(data.dtype, np.number) or data.ndim != 2 or data.shape[1] != 10 or not len(data):
         raise f.error("file", f"{path}: must be numeric of shape (N, 10) (centre, semi-axes, quaternion "
                               f"[x, y, z, w]), got {data.dtype} {data.shape}")
