@@ -24,12 +24,16 @@ from .errors import InputError
 
 FLOAT32 = "float32"
 DOUBLE = "double"
+TWO_FLOAT = "two-float"
+"""The double variant rewritten onto pairs of floats (gpuobjects/gl/two_float.py): a view that
+needs more than float32 on a context without doubles."""
 TWIN = "twin"
 """Cast on the CPU by the float64 twin: a view that needs double on a context without it
 (gpuobjects/gl/twin_pass.py)."""
 
-EPS = {FLOAT32: 2.0 ** -24, DOUBLE: 2.0 ** -53}
-"""The relative rounding of one cast to each precision."""
+EPS = {FLOAT32: 2.0 ** -24, DOUBLE: 2.0 ** -53, TWO_FLOAT: 2.0 ** -46}
+"""The relative rounding of one cast to each precision (two-float: 48 bits of significand, its
+division and square root within a few of their last bits, shaders/common/two_float.glsl)."""
 
 BUDGET_PX = 0.01
 """The silhouette error a precision must hold, in pixels (the zoom demo's promise)."""
@@ -82,13 +86,20 @@ def rounding_depth(camera, view_from_world, lo, hi, curvature: float | None, pre
     return moved / (depth * cos)
 
 
+def holds(camera, view_from_world, lo, hi, curvature, precision: str) -> bool:
+    """Whether ``precision``'s rounding holds the silhouette to :data:`BUDGET_PX` and the depth to
+    :data:`BUDGET_DEPTH`."""
+    return (rounding_px(camera, view_from_world, lo, hi, precision) <= BUDGET_PX
+            and rounding_depth(camera, view_from_world, lo, hi, curvature, precision) <= BUDGET_DEPTH)
+
+
 def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, double_available: bool = True,
-           where: str | None = None) -> str:
+           two_float_available: bool = False, where: str | None = None) -> str:
     """:data:`FLOAT32` where its rounding holds the silhouette to :data:`BUDGET_PX` and the depth
-    to :data:`BUDGET_DEPTH`, else :data:`DOUBLE` (or, where the context has no double,
-    :data:`TWIN`); an :class:`InputError` naming the limit where float64 cannot either."""
-    if (rounding_px(camera, view_from_world, lo, hi, FLOAT32) <= BUDGET_PX
-            and rounding_depth(camera, view_from_world, lo, hi, curvature, FLOAT32) <= BUDGET_DEPTH):
+    to :data:`BUDGET_DEPTH`, else :data:`DOUBLE`; where the context has no double,
+    :data:`TWO_FLOAT` where the pass has that variant and it holds, else :data:`TWIN`; an
+    :class:`InputError` naming the limit where float64 cannot hold it either."""
+    if holds(camera, view_from_world, lo, hi, curvature, FLOAT32):
         return FLOAT32
     need = rounding_px(camera, view_from_world, lo, hi, DOUBLE)
     if need > BUDGET_PX:
@@ -99,9 +110,12 @@ def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, d
         raise InputError(f"the view is narrowed beyond what float64 holds to {BUDGET_PX:g} px: its rounding "
                          f"would move the silhouette by {need:.3g} px (the limit here is about {what})",
                          where=where, key="fov_y" if not camera.orthographic else "height")
-    if not double_available:
-        return TWIN
-    return DOUBLE
+    if double_available:
+        return DOUBLE
+    if two_float_available and holds(camera, view_from_world, lo, hi, curvature, TWO_FLOAT):
+        return TWO_FLOAT
+    return TWIN
 
 
-__all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "TWIN", "choose", "pixel_size", "rounding_px"]
+__all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "TWIN", "TWO_FLOAT", "choose", "holds",
+           "pixel_size", "rounding_px"]

@@ -13,7 +13,7 @@ import pytest
 from gpuobjects import Camera, render_reference
 from gpuobjects.compare.metrics import silhouette_error
 from gpuobjects.compare.sweep import silhouette_point, zoomed
-from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32, TWIN
+from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32, TWIN, TWO_FLOAT
 from gpuobjects.primitives import KINDS
 from support.frames import drawn_with_pass, interior
 from support.scenes import scene
@@ -106,10 +106,11 @@ def test_a_zoom_beyond_float64_is_refused_with_the_limit(tmp_path, capsys):
 
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
 @pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.TYPE)
-def test_without_doubles_the_twin_casts_what_float32_cannot(renderer, kind, projection):
-    """A context without GL_ARB_gpu_shader_fp64 (a stand-in for this one's limits) casts a
-    zoomed object through its float64 twin on the CPU (gpuobjects/gl/twin_pass.py): the same
-    targets, 0.01 px and 1e-6, and the unzoomed frame still in float32 on the GPU."""
+def test_without_doubles_the_two_float_variant_casts_what_float32_cannot(renderer, kind, projection):
+    """A context without GL_ARB_gpu_shader_fp64 (a stand-in for this one's limits: the GL 3.3
+    floor) casts a zoomed object by the two-float variant, the double one rewritten onto pairs
+    of floats (gpuobjects/gl/two_float.py): the same targets, 0.01 px and 1e-6, from a GLSL 3.30
+    program with no double in it; the unzoomed frame still in float32."""
     r = renderer.with_limits(fp64=False)
     obj = kind.example(kind.EXAMPLES[0])
     cam, point = framed(obj, projection)
@@ -117,14 +118,36 @@ def test_without_doubles_the_twin_casts_what_float32_cannot(renderer, kind, proj
     assert chosen == FLOAT32
     for zoom in (1e5, 1e7):
         sil, depth, chosen, compared = errors(r, scene(zoomed(cam, point, zoom), obj))
+        assert chosen == TWO_FLOAT, (zoom, chosen)
+        assert compared > 500, (zoom, compared)
+        assert sil <= BUDGET_PX and depth <= BUDGET_DEPTH, (kind.TYPE, projection, zoom, sil, depth)
+    two = [re.sub(r"//[^\n]*", "", p.source) for p in r.programs if "TWO_FLOAT" in p.defines]
+    assert two and all(s.startswith("#version 330") for s in two)
+    assert not any(re.search(r"\bdouble\b|\bdvec\d|\bdmat\d|fp64", s) for s in two)
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.TYPE)
+def test_without_doubles_or_two_float_the_twin_casts_what_float32_cannot(renderer, kind, projection):
+    """The last fallback (a view beyond two-float's 48 bits but within float64's, or a stand-in
+    without the two-float variant): the object's float64 twin on the CPU
+    (gpuobjects/gl/twin_pass.py), to the same targets."""
+    r = renderer.with_limits(fp64=False, two_float=False)
+    obj = kind.example(kind.EXAMPLES[0])
+    cam, point = framed(obj, projection)
+    for zoom in (1e5, 1e7):
+        sil, depth, chosen, compared = errors(r, scene(zoomed(cam, point, zoom), obj))
         assert chosen == TWIN, (zoom, chosen)
         assert compared > 500, (zoom, compared)
         assert sil <= BUDGET_PX and depth <= BUDGET_DEPTH, (kind.TYPE, projection, zoom, sil, depth)
 
 
-def test_the_twins_frame_mixes_with_meshes_and_samples(renderer):
-    """Cast by the twin, an object is depth tested against a mesh through it, keeps its id and
-    normals, and at 4 samples casts each sample: the frame equals the one cast in double."""
+@pytest.mark.parametrize("limits, want", [({"fp64": False}, TWO_FLOAT), ({"fp64": False, "two_float": False}, TWIN)],
+                         ids=["two-float", "twin"])
+def test_without_doubles_the_frame_mixes_with_meshes_and_samples(renderer, limits, want):
+    """Cast by the two-float variant or the twin, an object is depth tested against a mesh
+    through it, keeps its id and normals, and at 4 samples casts each sample: the frame equals
+    the one cast in double."""
     from support.scenes import plane_mesh
 
     sphere = KINDS[0].example()
@@ -136,10 +159,32 @@ def test_the_twins_frame_mixes_with_meshes_and_samples(renderer):
     for samples in (1, 4):
         sc = scene(cz.with_samples(samples), sphere, floor)
         double = renderer.render(sc, normals=True)
-        twin = renderer.with_limits(fp64=False).render(sc, normals=True)
+        other = renderer.with_limits(**limits)
+        frame, chosen = drawn_with_pass(other, sc, lambda p: p.precision)
+        assert chosen == want
+        twin = other.render(sc, normals=True)
         assert np.array_equal(double.object_id, twin.object_id)
         both = double.object_id == 1
         assert both.sum() > 500 and (double.object_id == 2).sum() > 500
         assert np.abs(double.depth[both] - twin.depth[both]).max() / double.depth[both].min() <= 1e-6
         assert np.abs(double.normal[both] - twin.normal[both]).max() <= 1e-5
         assert np.abs(double.color - twin.color).max() <= 2.0 / 255.0
+
+
+def test_the_choice_without_doubles_is_two_float_then_the_twin():
+    """Without doubles the two-float variant takes what float32 cannot hold, and the twin what
+    two-float cannot (its 48 bits: a zoom of about 1e9 into a unit sphere here), before the
+    refusal beyond float64."""
+    from gpuobjects.precision import choose
+
+    sphere = KINDS[0].example()
+    cam, point = framed(sphere, "perspective", resolution=(512, 512))
+    lo, hi = sphere.bounds()
+    got = {}
+    for zoom in (1.0, 1e5, 1e7, 1e9):
+        cz = zoomed(cam, point, zoom)
+        got[zoom] = choose(cz, cz.view_from_world(), lo, hi, curvature=sphere.curvature_radius(),
+                           double_available=False, two_float_available=True)
+        assert choose(cz, cz.view_from_world(), lo, hi, curvature=sphere.curvature_radius(),
+                      double_available=True) == (FLOAT32 if zoom == 1.0 else DOUBLE)
+    assert got == {1.0: FLOAT32, 1e5: TWO_FLOAT, 1e7: TWO_FLOAT, 1e9: TWIN}, got

@@ -40,6 +40,9 @@ class Limits:
     clip_control : glClipControl (GL 4.5 or ARB_clip_control)
     fp64 : double precision in shaders, with double vertex attributes (GL 4.1, or GL 4.0 with
         ARB_vertex_attrib_64bit): the precise variant (gpuobjects/precision.py)
+    two_float : without fp64, the two-float variant (the double one rewritten onto floats,
+        gpuobjects/gl/two_float.py: any GL 3.3 context); False (a stand-in) leaves such views to
+        the float64 twin on the CPU (gpuobjects/gl/twin_pass.py)
     renderer : GL_RENDERER
     memory : a stand-in for the memory available to GL buffers, (bytes, source), or None to
         ask the driver each time (:meth:`Device.available_memory`)
@@ -54,6 +57,7 @@ class Limits:
     clip_control: bool
     renderer: str
     fp64: bool = False
+    two_float: bool = True
     memory: tuple[int, str] | None = None
     sample_counts: tuple[int, ...] = ()
     sample_shading: bool = False

@@ -28,10 +28,11 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..precision import DOUBLE, FLOAT32, TWIN
+from ..precision import DOUBLE, FLOAT32, TWIN, TWO_FLOAT
+from . import two_float
 from .device import Device
 from .set_splat import SetSplat, splat_memory
-from .shaders import PRECISE_VERSION, gl_matrix, gl_matrix64
+from .shaders import GLSL_VERSION, PRECISE_VERSION, gl_matrix, gl_matrix64
 from .sphere_cells import SetCells
 from .twin_pass import visible_instances
 from .view import Pass, View, material_setup, translate
@@ -109,12 +110,13 @@ class InstancePass(Pass):
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.obj.bounds()
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
+                           two_float=True)
         if self.precision == TWIN:
             self.frame_path = "twin"
             self.twin_cast(view, lo, hi)
             return
-        if self.precision == DOUBLE:
+        if self.precision in (DOUBLE, TWO_FLOAT):
             self.frame_path = "quads"
             self.draw_precise(view, lo, hi, **extra_defines)
             return
@@ -163,17 +165,22 @@ class InstancePass(Pass):
         keep = np.flatnonzero(visible_instances(*self.obj.instance_spheres(), cam, rect))
         if len(keep) == 0:
             return
-        buffers = [self.ctx.buffer(np.ascontiguousarray(self.obj.pack_rows(keep, np.float64)).tobytes())]
+        two = self.precision == TWO_FLOAT
+        rows = self.obj.pack_rows(keep, np.float64)
+        layout, names = self.obj.ATTRIBUTES[0].replace("f", "f8"), self.obj.ATTRIBUTES[1:]
+        if two:                 # the two-float variant's attributes: heads and tails (gpuobjects/gl/two_float.py)
+            rows, layout, names = two_float.split_attributes(rows, self.obj.ATTRIBUTES[0], names)
+        buffers = [self.ctx.buffer(np.ascontiguousarray(rows).tobytes())]
         colors = self.obj.pack_colors()
         if colors is not None:
             buffers.append(self.ctx.buffer(np.ascontiguousarray(colors[keep]).tobytes()))
         defines, uniforms = self._material(view)
-        program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines, "PRECISE": None},
-                                    version=PRECISE_VERSION)
+        variant = {"PRECISE": None, "TWO_FLOAT": None} if two else {"PRECISE": None}
+        program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines, **variant},
+                                    version=GLSL_VERSION if two else PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
-        rows = self.obj.ATTRIBUTES[0].replace("f", "f8")
-        attributes = [(buffers[0], rows + "/i", *self.obj.ATTRIBUTES[1:])] + \
+        attributes = [(buffers[0], layout + "/i", *names)] + \
             self._color_attribute(buffers[1] if colors is not None else None, program)
         vao = self.ctx.vertex_array(program.prog, attributes)
         self.ctx.scissor = rect

@@ -14,12 +14,13 @@ import moderngl
 import numpy as np
 
 from ..lighting import Material
-from ..precision import DOUBLE, FLOAT32, TWIN
+from ..precision import DOUBLE, FLOAT32, TWIN, TWO_FLOAT
 from ..primitives import Csg, Mesh, Primitive
 from ..primitives.base import ViewTransform
 from ..primitives.layout import PRIM_VEC4S
+from . import two_float
 from .device import Device, VertexArrays
-from .shaders import PRECISE_VERSION, gl_matrix
+from .shaders import GLSL_VERSION, PRECISE_VERSION, gl_matrix
 from .instance_pass import InstancePass
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
@@ -83,6 +84,15 @@ def cast_uniforms(transform: ViewTransform, precise: bool = False) -> dict:
 
 PRECISE = {"PRECISE": None}
 """The fragment stage's define of the double variant (common/real.glsl)."""
+TWO_FLOAT_DEFINES = {"PRECISE": None, "TWO_FLOAT": None}
+"""The two-float variant's: the double variant rewritten onto floats (gpuobjects/gl/two_float.py)."""
+
+
+def precise_variant(precision: str) -> tuple[str, dict]:
+    """The GLSL version and fragment defines of the double or the two-float variant."""
+    if precision == TWO_FLOAT:
+        return GLSL_VERSION, TWO_FLOAT_DEFINES
+    return PRECISE_VERSION, PRECISE
 BOUND_VIEWPORT = {"BOUND_VIEWPORT": None}
 """Its vertex stage's: the viewport, scissored to the object's float64 rectangle."""
 
@@ -125,14 +135,16 @@ class PrimitivePass(Pass):
         transform = view.transform.for_object(lo, hi)
         params = self.obj.gpu_params(transform)
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
+                           two_float=True)
         if self.precision == TWIN:
             self.twin_cast(view, lo, hi)
             return
-        if self.precision == DOUBLE:
+        if self.precision in (DOUBLE, TWO_FLOAT):
+            version, fragment_defines = precise_variant(self.precision)
             program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **defines,
                                                                      **extra_defines, **BOUND_VIEWPORT},
-                                        self.chunks, version=PRECISE_VERSION, fragment_defines=PRECISE)
+                                        self.chunks, version=version, fragment_defines=fragment_defines)
             program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                         u_prim_d=params, **cast_uniforms(transform, precise=True))
             vao = self.vertex_array(program, [])
@@ -181,18 +193,23 @@ class CsgPass(Pass):
         lo, hi = self.obj.box
         transform = view.transform.for_object(lo, hi)
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] (csg)")
+            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] (csg)",
+                           two_float=True)
         if self.precision == TWIN:
             self.twin_cast(view, lo, hi)
             return
-        precise = self.precision == DOUBLE
+        precise = self.precision in (DOUBLE, TWO_FLOAT)
         self.data.write(self.obj.gpu_rows(transform).tobytes())
         self.data.bind_to_uniform_block(self.BINDING)
         if precise:
+            version, fragment_defines = precise_variant(self.precision)
             program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.defines, **defines,
                                                                      **extra_defines, **BOUND_VIEWPORT},
-                                        self.chunks, version=PRECISE_VERSION, fragment_defines=PRECISE)
+                                        self.chunks, version=version, fragment_defines=fragment_defines)
             rows = self.obj.leaf_rows(transform)
+            if self.precision == TWO_FLOAT:
+                # the block's double rows as float heads, then float tails (two_float.py splits the array)
+                rows = np.concatenate(two_float.split(rows)).astype(np.float32)
             if self.data_double is None:
                 self.data_double = self.buffers.reserve(rows.nbytes)
             self.data_double.write(rows.tobytes())

@@ -28,11 +28,12 @@ class GpuScene:
     """A scene's objects uploaded to the GPU: one pass per object, file order."""
 
     def __init__(self, scene, passes, environment: EnvironmentPass | None = None, fp64: bool = False,
-                 precision: str = "auto"):
+                 precision: str = "auto", two_float: bool = True):
         self.scene = scene
         self.passes = passes
         self.environment = environment
         self.fp64 = fp64
+        self.two_float = two_float
         self.precision = precision
 
     def _all(self):
@@ -52,7 +53,7 @@ class GpuScene:
         return View(camera, self.scene.lights if lights is None else lights, normals=normals,
                     mesh_writes_depth=mesh_writes_depth, background=self.scene.background,
                     environment=self.environment, output_gamma=output_gamma, fp64=self.fp64,
-                    precision=self.precision, sampling=sampling, scene=self.scene, shadows=shadows,
+                    two_float=self.two_float, precision=self.precision, sampling=sampling, scene=self.scene, shadows=shadows,
                     depth_only=depth_only)
 
     def release(self) -> None:
@@ -211,7 +212,8 @@ class Renderer:
                                  f"of {limit} ({self.gl_renderer})", file=scene.environment.path, key="file")
             environment = EnvironmentPass(self.device, scene.environment)
         passes = [PASSES[obj.DRAWN_BY](self.device, obj, i + 1) for i, obj in enumerate(scene.objects)]
-        return GpuScene(scene, passes, environment, fp64=self.limits.fp64, precision=self.device.options.precision)
+        return GpuScene(scene, passes, environment, fp64=self.limits.fp64, precision=self.device.options.precision,
+                        two_float=self.limits.two_float)
 
     def max_resolution(self) -> int:
         """The largest frame side this context can render (texture and viewport limits)."""

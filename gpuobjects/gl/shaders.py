@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import ShaderError
 from ..primitives import generated
+from . import two_float
 from ..resources import shader_dir
 
 GLSL_VERSION = "#version 330 core"
@@ -228,7 +229,13 @@ class ProgramCache:
         stays float)."""
         defines = dict(defines or {})
         extra = dict(fragment_defines or {})
-        version = version_for(version, {**defines, **extra})
+        if "TWO_FLOAT" in defines or "TWO_FLOAT" in extra:
+            # the double variant rewritten onto floats: both stages (in defines), or the fragment's
+            (defines if "TWO_FLOAT" in defines else extra)["PRECISE"] = None
+            version = version_for(version, {k: v for k, v in {**defines, **extra}.items()
+                                            if k not in ("PRECISE", "TWO_FLOAT")})
+        else:
+            version = version_for(version, {**defines, **extra})
         key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), version,
                tuple(sorted((k, str(v)) for k, v in extra.items())))
         program = self._programs.get(key)
@@ -253,6 +260,12 @@ class ProgramCache:
     def _build(self, vertex, fragment, defines, chunks=(), version=GLSL_VERSION, fragment_defines=None) -> "Program":
         vs = self.library.assemble(vertex, defines, chunks, version)
         fs = self.library.assemble(fragment, {**defines, **(fragment_defines or {})}, chunks, version)
+        # A stage of the two-float variant is the double variant's, translated
+        # (gpuobjects/gl/two_float.py); its compile errors name the translated lines.
+        if "TWO_FLOAT" in defines:
+            vs = self._two_float(vs, version)
+        if "TWO_FLOAT" in defines or "TWO_FLOAT" in (fragment_defines or {}):
+            fs = self._two_float(fs, version)
         try:
             prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text)
         except moderngl.Error as exc:
@@ -260,6 +273,10 @@ class ProgramCache:
             stage, source = (vertex, vs) if "vertex_shader" in log.split("=====")[0] else (fragment, fs)
             raise ShaderError(f"shader {stage} failed to compile:\n{source.explain(log)}") from None
         return Program(prog, vs.text + fs.text, key_defines={**defines, **(fragment_defines or {})})
+
+    def _two_float(self, source: Source, version: str) -> Source:
+        text = two_float.translate(source.text, self.library.text("common/two_float.glsl"), version)
+        return Source(text, tuple(("<two-float>", i + 1) for i in range(text.count("\n"))))
 
     def release(self):
         for program in self._programs.values():
@@ -291,6 +308,11 @@ class Program:
         """
         for name, value in values.items():
             uniform = self.members.get(name)
+            if uniform is None and (f"{name}_hi" in self.members or f"{name}_hi" in self.declared):
+                # a double uniform of the two-float variant: its float64 value as float heads and tails
+                hi, lo = two_float.split(value)
+                self.set(**{f"{name}_hi": hi, f"{name}_lo": lo})
+                continue
             if uniform is not None:
                 if getattr(uniform, "fmt", "").endswith("d"):      # a double uniform: float64 as given
                     value = np.asarray(value, dtype=np.float64)

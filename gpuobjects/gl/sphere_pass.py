@@ -7,7 +7,8 @@ import moderngl
 import numpy as np
 
 from ..errors import InputError
-from ..precision import DOUBLE, FLOAT32, TWIN
+from ..precision import DOUBLE, FLOAT32, TWIN, TWO_FLOAT
+from . import two_float
 from .device import Device, PassOptions
 from .shaders import COMPUTE_VERSION, GLSL_VERSION, PRECISE_VERSION, gl_matrix, gl_matrix64
 from .sphere_cells import SetCells, group_bounds, point_groups
@@ -119,12 +120,13 @@ class SpherePass(Pass):
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.spheres.bounds()
         self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})")
+            view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
+                           two_float=True)
         if self.precision == TWIN:
             self.frame_path = "twin"
             self.twin_cast(view, lo, hi)
             return
-        if self.precision == DOUBLE:
+        if self.precision in (DOUBLE, TWO_FLOAT):
             self.frame_path = "quads"
             self.draw_precise(view, **extra_defines)
             return
@@ -217,18 +219,24 @@ class SpherePass(Pass):
             vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=count)
 
     def draw_precise(self, view: View, **extra_defines) -> None:
-        """The set by instanced quads cast in double (``PRECISE`` in both stages)."""
-        if self.instances_double is None:
+        """The set by instanced quads cast in double (``PRECISE`` in both stages), or in two-float
+        (the same rewritten onto floats, gpuobjects/gl/two_float.py) on a context without doubles."""
+        two = self.precision == TWO_FLOAT
+        if self.instances_double is None:      # (a renderer's context has doubles or not: one of the two)
             packed = np.empty((self.count, 4), dtype=np.float64)
             packed[:, :3] = self.spheres.centers - self.spheres.anchor
             packed[:, 3] = self.spheres.radii
-            self.instances_double = self.buffer(packed[self.order])
+            data, layout, names = two_float.split_attributes(packed[self.order], "4f", ("a_sphere",)) if two \
+                else (packed[self.order], "4f8", ("a_sphere",))
+            self.instances_double = (self.buffer(data), layout, names)
+        buffer, layout, names = self.instances_double
         defines, uniforms = self._material(view)
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines,
-                                                                 "PRECISE": None}, version=PRECISE_VERSION)
+        variant = {"PRECISE": None, "TWO_FLOAT": None} if two else {"PRECISE": None}
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines, **variant},
+                                    version=GLSL_VERSION if two else PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object_d=gl_matrix64(view.view_from(self.world_from_object)))
-        attributes = [(self.instances_double, "4f8/i", "a_sphere")] + self._attributes("/i", program)[1:]
+        attributes = [(buffer, layout + "/i", *names)] + self._attributes("/i", program)[1:]
         vao = self.vertex_array(program, attributes)
         vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 

@@ -35,7 +35,7 @@ class View:
     def __init__(self, camera, lights, *, normals: bool, mesh_writes_depth: bool,
                  background=(0.0, 0.0, 0.0), environment=None,
                  output_gamma: float | None = None, fp64: bool = False, precision: str = "auto",
-                 sampling=None, scene=None, shadows=None, depth_only: bool = False):
+                 sampling=None, scene=None, shadows=None, depth_only: bool = False, two_float: bool = True):
         self.camera = camera
         self.scene = scene
         """The scene drawn (the twin's fallback casts from it: gpuobjects/gl/twin_pass.py)."""
@@ -47,6 +47,8 @@ class View:
         """The one sample the draw covers (:meth:`for_sample`), or None."""
         self.mesh_writes_depth = mesh_writes_depth
         self.fp64 = fp64
+        self.two_float = two_float
+        """Without fp64, whether the two-float variant is taken (Limits.two_float)."""
         self.precision_policy = precision
         self.view_from_world = camera.view_from_world()
         self.world_from_view = camera.world_from_view()
@@ -141,15 +143,17 @@ class View:
         x1, y1 = np.minimum(np.ceil(px.max(axis=0)) + 1, [cam.width, cam.height]).astype(int)
         return (int(x0), int(y0), max(int(x1 - x0), 0), max(int(y1 - y0), 0))
 
-    def precision(self, lo, hi, curvature=None, where=None) -> str:
+    def precision(self, lo, hi, curvature=None, where=None, two_float: bool = False) -> str:
         """The precision an object of world bounds [lo, hi] is cast in this frame
-        (:func:`gpuobjects.precision.choose`, or the renderer's fixed one)."""
+        (:func:`gpuobjects.precision.choose`, or the renderer's fixed one); ``two_float``: the
+        pass has a two-float variant for a context without doubles."""
+        two_float = two_float and self.two_float
         if self.precision_policy == precision.FLOAT32:
             return precision.FLOAT32
         if self.precision_policy == precision.DOUBLE:
-            return precision.DOUBLE if self.fp64 else precision.TWIN
+            return precision.DOUBLE if self.fp64 else precision.TWO_FLOAT if two_float else precision.TWIN
         return precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
-                                double_available=self.fp64, where=where)
+                                double_available=self.fp64, two_float_available=two_float, where=where)
 
     @property
     def precise_uniforms(self) -> dict:

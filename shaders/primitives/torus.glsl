@@ -89,7 +89,8 @@ real torus_hprime(TorusLine l, real t) {
 real torus_cbrt(real x) {
     if (x <= 0.0) return real(0.0);
     real scale = 1.0;
-#ifdef PRECISE
+#if defined(PRECISE) && !defined(TWO_FLOAT)
+    // (two-float has float's range: no room to scale into)
     if (x < 1e-30) {
         x *= 1e60lf;
         scale = 1e-20lf;
