@@ -1,17 +1,19 @@
-"""Silhouette and depth error against zoom, float32 against double, every kind, and what
-each costs: the measured side of gpuobjects/precision.py.
+"""Silhouette and depth error against zoom, float32 against double and two-float, every kind,
+and what each costs: the measured side of gpuobjects/precision.py.
 
     python docs/precision_zoom.py [--size 512] [--frames 5] [-o docs/precision_zoom]
 
 Each kind's catalogue example is seen whole from 3.2 of its sizes away (fov 40 degrees), then
 zoomed 1x to 1e7x into a silhouette point (37 degrees about its projected centre). At every
-zoom the frame is drawn with every object cast in float32, and in double, and against the
-float64 twin: the silhouette error (over the pixels whose coverage differs from the twin's,
+zoom the frame is drawn with every object cast in float32, in double, and in two-float (the
+double variant rewritten onto pairs of floats, as a context without doubles runs it:
+gpuobjects/gl/two_float.py), and against the float64 twin: the silhouette error (over the pixels whose coverage differs from the twin's,
 the distance from the pixel centre to the true silhouette, bisected on the twin to 1e-4 px,
 at most 400 such pixels sampled), the largest relative depth error a pixel away from edges,
 and the median frame time. ``auto`` is the precision the renderer chooses there. Writes
 ``precision_zoom.md`` (the table), ``precision_zoom.csv`` and ``precision_zoom.png`` (error
-against zoom, float32 dashed, double solid) into the output folder, each atomically.
+against zoom, float32 dashed, double solid, two-float dotted) into the output folder, each
+atomically.
 """
 
 from __future__ import annotations
@@ -73,7 +75,7 @@ def rows_of(kind, renderers, size, frames):
         sc = base.with_camera(cz)
         ref = render_reference(sc, cz)
         row = {"kind": kind.TYPE, "zoom": zoom}
-        for name in ("float32", "double", "auto"):
+        for name in ("float32", "double", "two-float", "auto"):
             frame, ms, chosen = measure(renderers[name], sc, frames)
             if name == "auto":
                 row["auto"] = chosen
@@ -92,12 +94,15 @@ def _fmt(v, spec=".2g"):
 
 
 def table(rows, header) -> str:
-    lines = [header, "", "| kind | zoom | silhouette px: float32 / double | depth rel.: float32 / double | "
-                         "frame ms: float32 / double | auto |", "|---|---|---|---|---|---|"]
+    names = ("float32", "double", "two-float")
+    lines = [header, "", "| kind | zoom | silhouette px: float32 / double / two-float | "
+                         "depth rel.: float32 / double / two-float | frame ms: float32 / double / two-float | auto |",
+             "|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['kind']} | {r['zoom']:g} | {_fmt(r['float32_silhouette_px'])} / "
-                     f"{_fmt(r['double_silhouette_px'])} | {_fmt(r['float32_depth_rel'])} / {_fmt(r['double_depth_rel'])} | "
-                     f"{r['float32_ms']:.2f} / {r['double_ms']:.2f} | {r['auto']} |")
+        sil = " / ".join(_fmt(r[f"{n}_silhouette_px"]) for n in names)
+        depth = " / ".join(_fmt(r[f"{n}_depth_rel"]) for n in names)
+        ms = " / ".join(f"{r[f'{n}_ms']:.2f}" for n in names)
+        lines.append(f"| {r['kind']} | {r['zoom']:g} | {sil} | {depth} | {ms} | {r['auto']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -116,6 +121,7 @@ def plot(rows, path):
         for ax, key, floor in ((axes[0], "silhouette_px", 1e-4), (axes[1], "depth_rel", 1e-9)):
             ax.plot(z, [max(r[f"float32_{key}"], floor) for r in here], "--", color=color, lw=1)
             ax.plot(z, [max(r[f"double_{key}"], floor) for r in here], "-", color=color, lw=1.5, label=kind)
+            ax.plot(z, [max(r[f"two-float_{key}"], floor) for r in here], ":", color=color, lw=1.5)
     axes[0].axhline(0.01, color="k", lw=0.8, ls=":")
     axes[1].axhline(1e-6, color="k", lw=0.8, ls=":")
     for ax, label in ((axes[0], "silhouette error, px (0.0001 = none)"), (axes[1], "relative depth error")):
@@ -125,7 +131,8 @@ def plot(rows, path):
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
     axes[1].legend(fontsize=7, ncol=2)
-    fig.suptitle("float32 (dashed) against double (solid), every kind zoomed into a silhouette point", fontsize=10)
+    fig.suptitle("float32 (dashed) against double (solid) and two-float (dotted), every kind zoomed into a "
+                 "silhouette point", fontsize=10)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
@@ -141,8 +148,9 @@ def main(argv=None):
     p.add_argument("-o", "--output", default=str(Path(__file__).parent / "precision_zoom"))
     args = p.parse_args(argv)
     auto = Renderer()
-    renderers = {"auto": auto, "float32": Renderer(auto.ctx, precision="float32"),
-                 "double": Renderer(auto.ctx, precision="double")}
+    double = Renderer(auto.ctx, precision="double")
+    renderers = {"auto": auto, "float32": Renderer(auto.ctx, precision="float32"), "double": double,
+                 "two-float": double.with_limits(fp64=False)}
     wanted = args.kinds.split(",")
     rows = []
     for kind in (k for k in KINDS if k.TYPE in wanted):

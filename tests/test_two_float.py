@@ -28,10 +28,15 @@ double pick(int k, double a, double b) {{
     if (k == 3) return a / b;
     if (k == 4) return sqrt(abs(a));
     if (k == 5) return length(u_v * a) - abs(a) * length(u_v);
-    double x = a;
-    x *= b;
-    x += 0.25lf;
-    return max(x, -b) * 3;
+    if (k == 6) {{
+        double x = a;
+        x *= b;
+        x += 0.25lf;
+        return max(x, -b) * 3;
+    }}
+    int e;
+    double m = frexp(a, e);
+    return ldexp(m, e - 3) * 8.0lf - a;
 }}
 
 void main() {{
@@ -41,21 +46,25 @@ void main() {{
     f_out = vec4(float(r), float(r - double(float(r))), 0.0, 1.0);
 }}
 """
-OPS = 7
+OPS = 8
 
 
 def expected(a, b, v):
     x = np.maximum(a * b + 0.25, -b) * 3
     return np.stack([a + b, a - b, a * b, a / b, np.sqrt(np.abs(a)),
-                     np.linalg.norm(v) * np.abs(a) - np.abs(a) * np.linalg.norm(v), x], axis=1)
+                     np.linalg.norm(v) * np.abs(a) - np.abs(a) * np.linalg.norm(v), x, 0.0 * a], axis=1)
 
 
 @pytest.mark.gl
-def test_a_double_shader_rewritten_onto_floats_computes_what_float64_does(renderer):
+@pytest.mark.parametrize("portable", [False, True], ids=["gpu_shader5", "glsl330"])
+def test_a_double_shader_rewritten_onto_floats_computes_what_float64_does(renderer, portable):
+    """With ARB_gpu_shader5's ``precise`` and frexp, and without (``DF_PORTABLE``: the bare
+    GLSL 3.30 path a GL 3.3 driver compiles)."""
     import moderngl
 
     ctx = renderer.ctx
-    source = two_float.translate(DOUBLE_SHADER, ShaderLibrary().text("common/two_float.glsl"))
+    library = ("#define DF_PORTABLE\n" if portable else "") + ShaderLibrary().text("common/two_float.glsl")
+    source = two_float.translate(DOUBLE_SHADER, library)
     code = re.sub(r"//[^\n]*", "", source)
     assert source.startswith("#version 330") and not re.search(r"\bdouble\b|\bdvec\d|\bdmat\d|fp64", code)
     vertex = ("#version 330 core\nvoid main() { gl_Position = vec4(float((gl_VertexID & 1) * 4 - 1), "
@@ -79,6 +88,7 @@ def test_a_double_shader_rewritten_onto_floats_computes_what_float64_does(render
     want = expected(a, b, v)
     scale = np.maximum(np.abs(want), np.abs(a)[:, None] * 1e-300)
     scale[:, 5] = np.abs(a) * np.linalg.norm(v)             # a difference of equal products: 0 to their size
+    scale[:, 7] = np.abs(a)                                  # frexp and ldexp back: a itself, exactly
     scale[:, 1] = np.maximum(np.abs(want[:, 1]), np.abs(a))   # a - b: its error is relative to a
     rel = np.abs(got - want) / scale
     assert rel.max() <= 2.0 ** -44, (np.unravel_index(rel.argmax(), rel.shape), rel.max())

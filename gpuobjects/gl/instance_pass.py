@@ -19,8 +19,9 @@ same frame within 1/255 in colour and the twin's tolerance in depth (tests/test_
 A view that needs more than float32 (:mod:`gpuobjects.precision`) is cast in double
 (``PRECISE``): the members whose bounding spheres reach the set's screen rectangle, found in
 float64 on the CPU and uploaded in float64 that frame, each drawn as the viewport scissored
-to that rectangle (a zoomed view holds few of them); on a context without doubles, by the
-float64 twin (:mod:`gpuobjects.gl.twin_pass`).
+to that rectangle (a zoomed view holds few of them); on a context without doubles, the same
+in two-float (:mod:`gpuobjects.gl.two_float`: the rows split into float heads and tails),
+and beyond that by the float64 twin (:mod:`gpuobjects.gl.twin_pass`).
 """
 
 from __future__ import annotations
@@ -109,12 +110,8 @@ class InstancePass(Pass):
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.obj.bounds()
-        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
-                           two_float=True)
-        if self.precision == TWIN:
+        if self.cast_precision(view, lo, hi, self.obj.curvature_radius(), extra_defines) == TWIN:
             self.frame_path = "twin"
-            self.twin_cast(view, lo, hi)
             return
         if self.precision in (DOUBLE, TWO_FLOAT):
             self.frame_path = "quads"

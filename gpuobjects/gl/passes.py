@@ -134,11 +134,7 @@ class PrimitivePass(Pass):
         lo, hi = self.obj.bounds()
         transform = view.transform.for_object(lo, hi)
         params = self.obj.gpu_params(transform)
-        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
-                           two_float=True)
-        if self.precision == TWIN:
-            self.twin_cast(view, lo, hi)
+        if self.cast_precision(view, lo, hi, self.obj.curvature_radius(), extra_defines) == TWIN:
             return
         if self.precision in (DOUBLE, TWO_FLOAT):
             version, fragment_defines = precise_variant(self.precision)
@@ -192,11 +188,7 @@ class CsgPass(Pass):
         defines, uniforms = material_setup(view, self.material_features)
         lo, hi = self.obj.box
         transform = view.transform.for_object(lo, hi)
-        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.obj.curvature_radius(), where=f"object[{self.object_id - 1}] (csg)",
-                           two_float=True)
-        if self.precision == TWIN:
-            self.twin_cast(view, lo, hi)
+        if self.cast_precision(view, lo, hi, self.obj.curvature_radius(), extra_defines) == TWIN:
             return
         precise = self.precision in (DOUBLE, TWO_FLOAT)
         self.data.write(self.obj.gpu_rows(transform).tobytes())

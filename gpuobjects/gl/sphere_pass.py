@@ -119,12 +119,8 @@ class SpherePass(Pass):
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.spheres.bounds()
-        self.precision = FLOAT32 if "BOUND_ONLY" in extra_defines else \
-            view.precision(lo, hi, self.spheres.curvature_radius(), where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
-                           two_float=True)
-        if self.precision == TWIN:
+        if self.cast_precision(view, lo, hi, self.spheres.curvature_radius(), extra_defines) == TWIN:
             self.frame_path = "twin"
-            self.twin_cast(view, lo, hi)
             return
         if self.precision in (DOUBLE, TWO_FLOAT):
             self.frame_path = "quads"

@@ -1,16 +1,17 @@
 """Objects a GL context cannot cast precisely enough, cast by the float64 twin.
 
-Where a view needs double precision (:mod:`gpuobjects.precision`) and the
-context has none (GL < 4.0, no ``ARB_gpu_shader_fp64``), the object's hits are
+Where a view needs double precision (:mod:`gpuobjects.precision`), the
+context has none (GL < 4.0, no ``ARB_gpu_shader_fp64``) and the two-float
+variant (:mod:`gpuobjects.gl.two_float`) cannot hold it either (its 48 bits),
+or ``Limits.two_float`` is off, the object's hits are
 cast on the CPU by its own float64 twin, the oracle every GL frame is tested
 against (each kind's ``first_hit``, its shading by :mod:`gpuobjects.shading`),
 for the pixels of its screen rectangle, and drawn into the frame by one
 full-screen triangle scissored to that rectangle (``passes/twin.frag``): its
 colour, object id, normal and window depth, depth-tested against everything
 else as every pass is. The precision is the twin's (float64), the cost the
-CPU's (``docs/precision.md``): a fallback, so that a zoom past float32 is
-drawn right on any context rather than refused. One implementation per kind
-serves it: no third copy of every kind's hit code in two-float arithmetic.
+CPU's (``docs/precision.md``): the last fallback, so that a zoom within
+float64 is drawn right on any context rather than refused.
 """
 
 from __future__ import annotations

@@ -235,6 +235,17 @@ class Pass:
         """The vertex array binding this pass's buffers to ``program``, made once per program."""
         return self.vaos.get(program, *args, **kwargs)
 
+    def cast_precision(self, view: "View", lo, hi, curvature, extra_defines) -> str:
+        """This frame's precision of an object of world bounds [lo, hi], kept in
+        ``self.precision`` (float32 for a bound-only draw); at :data:`~gpuobjects.precision.TWIN`
+        the twin has drawn the object already (every ray-cast pass has the two-float variant)."""
+        self.precision = precision.FLOAT32 if "BOUND_ONLY" in extra_defines else \
+            view.precision(lo, hi, curvature, where=f"object[{self.object_id - 1}] ({self.obj.TYPE})",
+                           two_float=True)
+        if self.precision == precision.TWIN:
+            self.twin_cast(view, lo, hi)
+        return self.precision
+
     def twin_cast(self, view: "View", lo, hi) -> None:
         """Draw the object through its float64 twin on the CPU: a view that needs double on a
         context without it (:mod:`gpuobjects.gl.twin_pass`)."""

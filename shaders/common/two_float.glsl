@@ -9,10 +9,17 @@
 // compiler from reassociating the transformations away. Products are split
 // (Dekker) rather than taken by fma: llvmpipe's fma is not always fused
 // (DF_FMA selects it where a driver's is).
-#ifdef GL_ARB_gpu_shader5
+// DF_PORTABLE (tests) compiles the GLSL 3.30 path where the extension exists.
+// Without it, DF_G(x) adds a uniform never set (GL starts it at 0): a compiler cannot fold
+// what it cannot see, so (a + b) - a stays a rounding error's carrier and is not simplified to b.
+#if defined(GL_ARB_gpu_shader5) && !defined(DF_PORTABLE)
 #define DF_EXACT precise
+#define DF_FREXP
+#define DF_G(x) (x)
 #else
 #define DF_EXACT
+uniform float u_df_zero;
+#define DF_G(x) ((x) + u_df_zero)
 #endif
 
 struct df_mat3 {
@@ -25,14 +32,14 @@ struct df_mat4 {
 
 vec2 df_two_sum(float a, float b) {
     DF_EXACT float s = a + b;
-    DF_EXACT float bb = s - a;
-    DF_EXACT float e = (a - (s - bb)) + (b - bb);
+    DF_EXACT float bb = DF_G(s) - a;
+    DF_EXACT float e = (a - (DF_G(s) - bb)) + (b - bb);
     return vec2(s, e);
 }
 
 vec2 df_quick_two_sum(float a, float b) {
     DF_EXACT float s = a + b;
-    DF_EXACT float e = b - (s - a);
+    DF_EXACT float e = b - (DF_G(s) - a);
     return vec2(s, e);
 }
 
@@ -43,12 +50,12 @@ vec2 df_two_prod(float a, float b) {
 #else
     const float split = 4097.0;     // 2^12 + 1: a float's 24 bits in two halves
     DF_EXACT float ta = split * a;
-    DF_EXACT float ah = ta - (ta - a);
-    DF_EXACT float al = a - ah;
+    DF_EXACT float ah = DF_G(ta) - (DF_G(ta) - a);
+    DF_EXACT float al = a - DF_G(ah);
     DF_EXACT float tb = split * b;
-    DF_EXACT float bh = tb - (tb - b);
-    DF_EXACT float bl = b - bh;
-    DF_EXACT float e = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+    DF_EXACT float bh = DF_G(tb) - (DF_G(tb) - b);
+    DF_EXACT float bl = b - DF_G(bh);
+    DF_EXACT float e = ((DF_G(ah * bh) - p) + ah * bl + al * bh) + al * bl;
 #endif
     return vec2(p, e);
 }
@@ -118,12 +125,37 @@ vec2 df_ceil(vec2 a) {
     return h == a.x ? df_quick_two_sum(h, ceil(a.y)) : vec2(h, 0.0);
 }
 
-vec2 df_frexp(vec2 a, out int e) {
-    float m = frexp(a.x, e);
-    return vec2(m, ldexp(a.y, -e));
+// frexp and ldexp are GLSL 4.00 (or ARB_gpu_shader5); before, by powers of two (exact
+// products) from exp2 and log2.
+float df_pow2(int e) {
+    return e > 127 ? exp2(127.0) * exp2(float(e - 127)) : e < -126 ? exp2(-126.0) * exp2(float(e + 126))
+                                                         : exp2(float(e));
 }
 
-vec2 df_ldexp(vec2 a, int e) { return vec2(ldexp(a.x, e), ldexp(a.y, e)); }
+vec2 df_frexp(vec2 a, out int e) {
+#ifdef DF_FREXP
+    float m = frexp(a.x, e);
+    return vec2(m, ldexp(a.y, -e));
+#else
+    if (a.x == 0.0 || isinf(a.x) || isnan(a.x)) {
+        e = 0;
+        return a;
+    }
+    e = int(floor(log2(abs(a.x)))) + 1;
+    float m = a.x * df_pow2(-e);
+    if (abs(m) >= 1.0) { m *= 0.5; e += 1; }       // log2's rounding at a power of two
+    if (abs(m) < 0.5) { m *= 2.0; e -= 1; }
+    return vec2(m, a.y * df_pow2(-e));
+#endif
+}
+
+vec2 df_ldexp(vec2 a, int e) {
+#ifdef DF_FREXP
+    return vec2(ldexp(a.x, e), ldexp(a.y, e));
+#else
+    return vec2(a.x * df_pow2(e), a.y * df_pow2(e));
+#endif
+}
 
 vec2 df_mix(vec2 a, vec2 b, vec2 t) { return df_add(a, df_mul(df_sub(b, a), t)); }
 
