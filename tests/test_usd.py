@@ -983,8 +983,11 @@ def test_export_writes_a_molecule_as_its_atoms_and_bonds(renderer, tmp_path):
     assert [o.TYPE for o in b.objects] == ["spheres", "cylinders"] and b.warnings == ()
     assert len(b.objects[0]) == len(mol.atoms) and len(b.objects[1]) == 2 * len(mol.sticks)
     fa, fb = renderer.render(sc), renderer.render(b)
-    unstable = unstable_pixels(sc, eps_px=1e-3)
-    assert not (((fa.object_id > 0) != (fb.object_id > 0)) & ~unstable).any()
+    differ = (fa.object_id > 0) != (fb.object_id > 0)
+    # the band is cast only where there is a difference for it to excuse: it takes nine casts of the
+    # twin through 6,691 members (about 80 s), and the two frames usually agree at every pixel
+    if differ.any():
+        assert not (differ & ~unstable_pixels(sc, eps_px=1e-3)).any()
     m = interior(fa.object_id > 0, 1) & (fb.object_id > 0)
     assert m.sum() > 500
     assert (np.abs(fa.depth[m] - fb.depth[m]) / fa.depth[m]).max() <= 1e-5
