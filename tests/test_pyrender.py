@@ -54,23 +54,26 @@ def sample_offsets(renderer):
     return renderer.multisample_target(8, 8, 4).sampling.offsets()
 
 
-def same_at_every_sample(scene, camera, ids, offsets):
-    """Pixels whose every sample sees the object ``ids`` (the centre's) shows."""
+def sample_references(scene, camera, offsets):
+    """The twin's frame through each sample of the pixel (``offsets``)."""
+    return [render_reference(scene, camera, offset=tuple(offset)) for offset in offsets]
+
+
+def same_at_every_sample(refs, ids):
+    """Pixels whose every sample (the twin's frames ``refs``, :func:`sample_references`) sees
+    the object ``ids`` (the centre's) shows."""
     same = np.ones(ids.shape, dtype=bool)
-    for offset in offsets:
-        same &= render_reference(scene, camera, offset=tuple(offset)).object_id == ids
+    for ref in refs:
+        same &= ref.object_id == ids
     return same
 
 
-def kept_sample_depth_error(depth, scene, camera, mask, offsets):
+def kept_sample_depth_error(depth, refs, mask):
     """The GPU Objects cast one ray per sample of pyrender's framebuffer, and pyrender's read
     back keeps one sample's depth per pixel: the largest relative error over ``mask`` against
-    the twin's ray through that sample, for the sample that fits (one for the whole frame)."""
-    errors = []
-    for offset in offsets:
-        ref = render_reference(scene, camera, offset=tuple(offset))
-        errors.append((np.abs(depth[mask] - ref.depth[mask]) / ref.depth[mask]).max())
-    return min(errors)
+    the twin's ray through that sample (``refs``, :func:`sample_references`), for the sample
+    that fits (one for the whole frame)."""
+    return min((np.abs(depth[mask] - ref.depth[mask]) / ref.depth[mask]).max() for ref in refs)
 
 
 @pytest.mark.parametrize("kind", CAMERAS)
@@ -89,7 +92,7 @@ def test_visible_surface_per_pixel_equals_the_twin(plugin, renderer, kind):
     assert np.array_equal(mine[band], theirs[band]), f"{np.sum(mine[band] != theirs[band])} pixels differ"
     # the sphere's depth is exact at the sample pyrender keeps (24-bit buffer: ~1e-6 relative here)
     inside = erode(theirs, 1)
-    assert kept_sample_depth_error(depth, ts, camera, inside, sample_offsets(renderer)) < 1e-5
+    assert kept_sample_depth_error(depth, sample_references(ts, camera, sample_offsets(renderer)), inside) < 1e-5
     # pyrender's meshes: its multisampled depth resolves to one sample, up to
     # 3/8 pixel off the centre the twin casts through
     meshes = interior(ref.object_id, 1) & ref.coverage & ~theirs
@@ -205,31 +208,39 @@ def test_lights_follow_pyrenders_scale():
     np.testing.assert_allclose(lights["point"].intensity, 9.0 / (np.pi * r2))
 
 
-@pytest.mark.parametrize("path", ["quads", "points", "splat"])
-def test_sphere_sets_by_each_path_equal_the_twin(renderer, path):
-    """A 2,000-sphere set in pyrender's framebuffer, by quads, by points (at
-    pyrender's depth mapping) and by the compute splat path (its depth atomics
-    run forward in pyrender's mapping)."""
+@pytest.fixture(scope="module")
+def sphere_set_twin(renderer):
+    """A 2,000-sphere set in the pyrender scene and the twin's view of it, which the three paths
+    share (five casts of the twin through the set, made once, not nine per path): (spheres, the
+    pyrender scene, the twin's camera, its frame at the pixel centres, its frames at each of
+    pyrender's samples)."""
     from gpuobjects import SphereSet
 
     rng = np.random.default_rng(5)
     centers = rng.uniform([-1.5, 0.0, -1.5], [1.5, 1.2, 1.5], size=(2000, 3))
     spheres = SphereSet(centers, np.full(2000, 0.06), material=SPHERE.material)
     scene = pyrender_scene(CAMERAS["perspective"]())
+    ts, camera = twin(scene, "perspective")
+    sc = Scene(camera, ts.objects[:2] + (spheres,))
+    return spheres, scene, camera, render_reference(sc, camera), sample_references(sc, camera, sample_offsets(renderer))
+
+
+@pytest.mark.parametrize("path", ["quads", "points", "splat"])
+def test_sphere_sets_by_each_path_equal_the_twin(sphere_set_twin, path):
+    """A 2,000-sphere set in pyrender's framebuffer, by quads, by points (at
+    pyrender's depth mapping) and by the compute splat path (its depth atomics
+    run forward in pyrender's mapping)."""
+    spheres, scene, camera, ref, refs = sphere_set_twin
     with gpr.OffscreenRenderer(W, H, sphere_path=path) as r:
         assert r.renderer.sphere_path_for(spheres) == path
         color, depth = r.render(scene, [spheres])
-    ts, camera = twin(scene, "perspective")
-    ref = render_reference(Scene(camera, ts.objects[:2] + (spheres,)), camera)
     # every sample of the pixel sees the same object (the spheres are a few pixels wide)
-    inside = interior(ref.object_id, 1) & same_at_every_sample(Scene(camera, ts.objects[:2] + (spheres,)), camera,
-                                                               ref.object_id, sample_offsets(renderer))
+    inside = interior(ref.object_id, 1) & same_at_every_sample(refs, ref.object_id)
     theirs = ref.object_id == 3
     assert theirs[inside].sum() > 300
     assert np.array_equal(is_red(color)[inside], theirs[inside])
     s = inside & theirs
-    assert kept_sample_depth_error(depth, Scene(camera, ts.objects[:2] + (spheres,)), camera, s,
-                                   sample_offsets(renderer)) < 1e-5
+    assert kept_sample_depth_error(depth, refs, s) < 1e-5
 
 
 def test_silhouettes_are_antialiased_by_pyrenders_samples(plugin, renderer):
