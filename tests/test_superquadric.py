@@ -50,7 +50,8 @@ def test_gauge_is_one_on_barrs_parametric_surface(e1, e2, seed):
 @given(e1=exponents, e2=exponents, seed=st.integers(0, 2 ** 31), log_scale=st.floats(-4.0, 4.0))
 def test_twin_hit_lies_on_the_surface_and_is_the_first_crossing(e1, e2, seed, log_scale):
     """Rays aimed into the bounds: each hit has h = 1 to rounding, and a march of ``contains``
-    (1e-3 of the size) finds no inside point before it; each miss has no inside point at all;
+    (1e-3 of the size, and through each hit's chord midpoint, so that a chord shorter than a
+    step is marched too) finds no inside point before it; each miss has no inside point at all;
     the exit is the last inside point."""
     rng = np.random.default_rng(seed)
     s = 10.0 ** log_scale
@@ -67,10 +68,16 @@ def test_twin_hit_lies_on_the_surface_and_is_the_first_crossing(e1, e2, seed, lo
     p = o[hit] + t[hit, 0, None] * d[hit]
     assert np.all(np.abs(sq.gauge(p)[0] - 1.0) <= 1e-13)
     step = 1e-3 * s
-    ts = np.arange(0.0, 5.0 * s, step)
-    inside = sq.contains((o[:, None, :] + ts[None, :, None] * d[:, None, :]).reshape(-1, 3)).reshape(len(o), -1)
-    first = np.where(inside.any(axis=1), ts[np.argmax(inside, axis=1)], np.inf)
-    last = np.where(inside.any(axis=1), ts[len(ts) - 1 - np.argmax(inside[:, ::-1], axis=1)], -np.inf)
+    # a grazing ray's chord may be shorter than a step and fall between two: each ray's march
+    # also goes through its hit's chord midpoint (a miss's, through 0 once more)
+    grid = np.arange(0.0, 5.0 * s, step)
+    with np.errstate(invalid="ignore"):
+        mid = np.where(hit, 0.5 * (t[:, 0] + t[:, 1]), 0.0)
+    ts = np.sort(np.concatenate([np.broadcast_to(grid, (len(o), len(grid))), mid[:, None]], axis=1), axis=1)
+    inside = sq.contains((o[:, None, :] + ts[:, :, None] * d[:, None, :]).reshape(-1, 3)).reshape(ts.shape)
+    rows = np.arange(len(o))
+    first = np.where(inside.any(axis=1), ts[rows, np.argmax(inside, axis=1)], np.inf)
+    last = np.where(inside.any(axis=1), ts[rows, ts.shape[1] - 1 - np.argmax(inside[:, ::-1], axis=1)], -np.inf)
     assert np.all(first[~hit] == np.inf)
     assert np.all((first[hit] >= t[hit, 0] - 1e-12 * s) & (first[hit] <= t[hit, 0] + step))
     assert np.all((last[hit] <= t[hit, 1] + 1e-12 * s) & (last[hit] >= t[hit, 1] - step))
