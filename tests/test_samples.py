@@ -29,20 +29,26 @@ def sampling(renderer):
     return renderer.multisample_target(8, 8, SAMPLES).sampling
 
 
-def twin_samples(sc, camera, sampling, renderer):
+def twin_samples(sc, camera, sampling, renderer, band=True):
     """The twin through each of the GPU's sample positions: (coverage fraction, mean colour,
-    pixels with a sample within the edge band)."""
+    pixels with a sample within the edge band; None with ``band=False``: :func:`sample_band`)."""
     alpha = np.zeros(camera.resolution[::-1])
     color = np.zeros((*camera.resolution[::-1], 3))
-    unstable = np.zeros(camera.resolution[::-1], dtype=bool)
     for offset in sampling.offsets():
         ref = render_reference(sc, camera, offset=tuple(offset))
         alpha += ref.object_id > 0
         color += ref.color[..., :3]
+    n = len(sampling.positions)
+    return alpha / n, color / n, (sample_band(sc, camera, sampling, renderer) if band else None)
+
+
+def sample_band(sc, camera, sampling, renderer):
+    """Pixels with a sample within the edge band (17 casts of the twin a sample)."""
+    unstable = np.zeros(camera.resolution[::-1], dtype=bool)
+    for offset in sampling.offsets():
         unstable |= unstable_pixels(sc, camera, eps_px=EDGE_BAND_PX, raster_eps_px=raster_band(renderer),
                                     offset=tuple(offset))
-    n = len(sampling.positions)
-    return alpha / n, color / n, unstable
+    return unstable
 
 
 @pytest.mark.parametrize("kind", LABELS)
@@ -154,9 +160,14 @@ def test_sphere_paths_agree_at_n_samples(renderer, sampling, count):
     blob = SphereSet(rng.uniform(-1.2, 1.2, (count, 3)), rng.uniform(0.03, 0.12, count))
     sc = scene(cam, blob, plane_mesh(height=-0.6))
     frames = {path: Renderer(renderer.ctx, sphere_path=path).render(sc) for path in ("quads", "points", "splat")}
-    alpha, _, unstable = twin_samples(sc, cam, sampling, renderer)
+    alpha, _, _ = twin_samples(sc, cam, sampling, renderer, band=False)
+    unstable = None              # the band (68 casts of the twin) only where a frame's alpha differs
     for path, frame in frames.items():
-        assert np.array_equal(frame.color[..., 3][~unstable], alpha[~unstable]), path
+        differ = frame.color[..., 3] != alpha
+        if differ.any():
+            unstable = sample_band(sc, cam, sampling, renderer) if unstable is None else unstable
+            differ &= ~unstable
+        assert not differ.any(), (path, int(differ.sum()))
         assert np.abs(frame.color - frames["quads"].color).max() <= 1.0 / 255.0, path
 
 
