@@ -130,15 +130,47 @@ def test_ray_spawned_on_the_outgoing_side_does_not_hit_the_same_surface(kind, lo
 
 
 # -- the matrix on GL ----------------------------------------------------------------------
-SLOW_KINDS = {"implicit", "molecule"}
-"""Kinds whose cells take seconds each (the implicit kind's interval isolation and its mpmath
-oracle; the molecule's two sets): the default run takes a few of their extremes, the rest are
-in the long run (``--run-slow``)."""
-SLOW_KINDS_DEFAULT = ("reference", "grazing", "inside", "zoom 1e7")
+DEFAULT_EXTREMES = {
+    "implicit": ("reference", "grazing", "inside", "zoom 1e7"),
+    "molecule": ("reference", "grazing", "inside", "zoom 1e7"),
+    "torus": ("reference", "grazing", "zoom 1e7", "degenerate"),
+    "superquadric": ("reference", "on surface", "near/far 1e7 far", "ortho zoom 1e7"),
+    "spheres": ("reference", "inside", "near plane", "size 1e-6"),
+    "cylinders": ("reference", "grazing", "offset 1e7", "zoom 1e5"),
+    "ellipsoids": ("reference", "on surface", "size 1e6", "distance 1e6", "zoom 1e6"),
+    "csg": ("reference", "inside", "near/far 1e7", "ortho huge", "ortho near/far 1e7"),
+}
+"""Kinds whose cells take a second or more each (the implicit kind's interval isolation and its
+mpmath oracle; the torus' quartic and the superquadric's iterations in mpmath; the sets' and the
+molecule's members; the CSG's leaves): the default run takes these of their extremes, the rest
+are in the long run (``--run-slow``). Each keeps its reference cell and at least one of its
+float32-limited cells (grazing, inside or on surface: the floor's branch), and together they
+take every extreme (:func:`test_the_default_cells_cover_every_kind_and_every_extreme`); the other
+kinds take every extreme."""
 CELLS = [(k, e) for k in cells.KINDS for e in cells.EXTREMES]
+
+
+def in_default_run(kind, extreme):
+    return kind not in DEFAULT_EXTREMES or extreme in DEFAULT_EXTREMES[kind]
+
+
 CELL_PARAMS = [pytest.param(k, e, id=f"{k}-{e}".replace(" ", "_"),
-                            marks=[pytest.mark.slow] if k in SLOW_KINDS and e not in SLOW_KINDS_DEFAULT else [])
+                            marks=[] if in_default_run(k, e) else [pytest.mark.slow])
                for k, e in CELLS]
+
+
+def test_the_default_cells_cover_every_kind_and_every_extreme():
+    """The default run's subset of the matrix is a covering one: every kind in at least one cell
+    that applies, every extreme in at least one cell of the slow kinds that applies (the other
+    kinds take them all), each slow kind's reference and a float32-limited cell among its own."""
+    assert set(DEFAULT_EXTREMES) <= set(cells.KINDS)
+    assert all(e in cells.EXTREMES for chosen in DEFAULT_EXTREMES.values() for e in chosen)
+    applies = {(k, e): cells.cell(k, e, 16).scene is not None for k in DEFAULT_EXTREMES for e in DEFAULT_EXTREMES[k]}
+    assert all(applies.values()), [c for c, ok in applies.items() if not ok]
+    assert {e for _, e in applies} == set(cells.EXTREMES)
+    for kind, chosen in DEFAULT_EXTREMES.items():
+        assert "reference" in chosen and any((kind, e) in checks.FLOAT32_LIMITED for e in chosen), kind
+    assert {k for k, e in CELLS if in_default_run(k, e)} == set(cells.KINDS)
 
 
 @pytest.mark.parametrize("kind,extreme", CELL_PARAMS)
