@@ -47,6 +47,25 @@ def raster_band(renderer) -> float:
     return 2.0 ** -int(renderer.ctx.info.get("GL_SUBPIXEL_BITS", 4))
 
 
+class EdgeBand:
+    """The twin's edge band of ``sc`` (:func:`gpuobjects.reference.unstable_pixels` with these
+    options), cast only when a difference first needs it: 9 to 17 casts of the twin, which
+    through a large set take seconds, for frames that mostly agree at every pixel."""
+
+    def __init__(self, sc, **options):
+        self.sc, self.options, self._mask = sc, options, None
+
+    @property
+    def mask(self) -> np.ndarray:
+        if self._mask is None:
+            self._mask = unstable_pixels(self.sc, **self.options)
+        return self._mask
+
+    def off(self, differ: np.ndarray) -> np.ndarray:
+        """``differ & ~mask``: the pixels of ``differ`` the band does not excuse."""
+        return differ & ~self.mask if differ.any() else differ
+
+
 def drawn_with_pass(renderer, sc, of_pass):
     """Draw ``sc`` once; the frame and ``of_pass(p)`` of its first object's pass ``p``, read
     before the scene's buffers are released (the path or precision it chose, its counters)."""
@@ -71,8 +90,8 @@ def check_against_twin(renderer, sc, *, depth_rtol=DEPTH_RTOL, min_pixels=MIN_CO
     """
     frame = renderer.render(sc, normals=True)
     ref = render_reference(sc)
-    unstable = unstable_pixels(sc, eps_px=EDGE_BAND_PX, raster_eps_px=raster_band(renderer))
-    mismatch = (frame.object_id != ref.object_id) & ~unstable
+    band = EdgeBand(sc, eps_px=EDGE_BAND_PX, raster_eps_px=raster_band(renderer))
+    mismatch = band.off(frame.object_id != ref.object_id)
     assert not mismatch.any(), (
         f"{mismatch.sum()} pixels show another object than the twin, e.g. at {np.argwhere(mismatch)[:5].tolist()}")
     mask = interior(ref.object_id, margin_px) & (ref.object_id > 0)
@@ -115,4 +134,5 @@ def compare_colour(renderer, sc, *, margin_px=2, min_fraction=0.9, tol=SHADING_T
     return frame, ref, compared
 
 
-__all__ = ["check_against_twin", "compare_colour", "twin_color_unstable", "erode", "interior", "normal_error_deg", "raster_band", "relative_depth_error"]
+__all__ = ["EdgeBand", "check_against_twin", "compare_colour", "twin_color_unstable", "erode", "interior",
+           "normal_error_deg", "raster_band", "relative_depth_error"]
