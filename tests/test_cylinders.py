@@ -8,12 +8,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from support.frames import check_against_twin, interior
+from support.frames import EdgeBand, check_against_twin, interior
 from support.scenes import CAMERA, Camera, error_of, plane_mesh, scene
 from gpuobjects import CylinderSet, load_scene, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.lighting import Light, Material
-from gpuobjects.reference import unstable_pixels
 
 MATTE = Material("matte", (0.8, 0.8, 0.8), 0.0, 1.0)
 
@@ -42,8 +41,8 @@ def test_cylinder_sets_match_the_twin_with_a_mesh_through_them(renderer, case, c
     sc = scene(CASES[case], sticks(capped=capped, colors=colors), plane_mesh(1.2, 0.02))
     frame = renderer.render(sc, normals=True)
     ref = render_reference(sc)
-    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
-    assert ((frame.object_id != ref.object_id) & ~band).sum() == 0
+    band = EdgeBand(sc, raster_eps_px=1.0 / 256)
+    assert band.off(frame.object_id != ref.object_id).sum() == 0
     # depth and colour off every edge between cylinders, and off the per-half colour switch
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id == 1)
     obj = sc.objects[0]

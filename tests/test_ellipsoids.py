@@ -7,13 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from support.frames import interior
+from support.frames import EdgeBand, interior
 from support.scenes import CAMERA, Camera, error_of, plane_mesh, scene
 from gpuobjects import EllipsoidSet, load_scene, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.lighting import Material
 from gpuobjects.primitives.ellipsoids import quaternion_matrices
-from gpuobjects.reference import unstable_pixels
 
 MATTE = Material("matte", (0.8, 0.8, 0.8), 0.0, 1.0)
 
@@ -55,8 +54,8 @@ def test_ellipsoid_sets_match_the_twin_with_a_mesh_through_them(renderer, projec
     sc = scene(cam, glyphs(), plane_mesh(1.2, 0.02))
     frame = renderer.render(sc)
     ref = render_reference(sc)
-    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
-    assert ((frame.object_id != ref.object_id) & ~band).sum() == 0
+    band = EdgeBand(sc, raster_eps_px=1.0 / 256)
+    assert band.off(frame.object_id != ref.object_id).sum() == 0
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id == 1)
     assert keep.sum() > 300
     rel = np.abs(frame.depth[keep] - ref.depth[keep]) / ref.depth[keep]

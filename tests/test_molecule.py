@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from support.frames import interior
+from support.frames import EdgeBand, interior
 from support.scenes import CAMERA, Camera, error_of, plane_mesh, scene
 from gpuobjects import colors as set_colors
 from gpuobjects import load_scene, render_reference
@@ -15,7 +15,6 @@ from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.loaders import VDW_RADII, read_pdb_atoms
 from gpuobjects.primitives import Molecule
 from gpuobjects.primitives.molecule import bonds_by_distance
-from gpuobjects.reference import unstable_pixels
 from gpuobjects.resources import scene_dir
 
 ETHANOL = {  # heavy atoms and hydrogens (A), with the bonds chemistry gives
@@ -96,8 +95,8 @@ def test_ball_and_stick_matches_the_twin(renderer, projection):
     sc = scene(cam, mol, plane_mesh(3.0, 0.1))
     frame = renderer.render(sc)
     ref = render_reference(sc)
-    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
-    assert ((frame.object_id != ref.object_id) & ~band).sum() == 0
+    band = EdgeBand(sc, raster_eps_px=1.0 / 256)
+    assert band.off(frame.object_id != ref.object_id).sum() == 0
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id == 1)
     assert keep.sum() > 300
     rel = np.abs(frame.depth[keep] - ref.depth[keep]) / ref.depth[keep]

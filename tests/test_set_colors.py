@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from support.frames import interior
+from support.frames import EdgeBand, interior
 from support.scenes import CAMERA, Camera, error_of, scene
 from gpuobjects import Renderer, SphereSet, render_reference
 from gpuobjects import colors as set_colors
@@ -14,7 +14,6 @@ from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.gl.device import SplatOptions
 from gpuobjects.lighting import Light, Material
 from gpuobjects.loaders import generate_points
-from gpuobjects.reference import unstable_pixels
 
 FLAT = (Light("ambient", intensity=1.0),)
 """Ambient light alone: a pixel's colour is its albedo times the light, so ratios are the albedo's."""
@@ -67,13 +66,13 @@ def test_every_path_shades_per_sphere_colours_as_the_twin(paths, projection):
                  near=0.1, far=10, resolution=(80, 64))
     sc = scene(cam, coloured_blob())
     ref = render_reference(sc)
-    band = unstable_pixels(sc)
+    band = EdgeBand(sc)
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id > 0)
     plain = Renderer(next(iter(paths.values())).ctx, sphere_path="quads").render(
         scene(cam, SphereSet(sc.objects[0].centers, sc.objects[0].radii, MATTE)))
     for name, r in paths.items():
         f = r.render(sc)
-        assert ((f.object_id != ref.object_id) & ~band).sum() == 0, name
+        assert band.off(f.object_id != ref.object_id).sum() == 0, name
         err = np.abs(f.color[keep, :3] - ref.color[keep, :3]).max()
         assert keep.sum() > 150 and err <= 2.0 / 255, (name, err * 255)
     # the colours are seen: the set without them differs widely

@@ -13,12 +13,11 @@ import pytest
 
 import test_cylinders
 import test_precision
-from support.frames import check_against_twin, drawn_with_pass, interior
+from support.frames import EdgeBand, check_against_twin, drawn_with_pass, interior
 from support.scenes import Camera, plane_mesh, scene
 from gpuobjects import CylinderSet, EllipsoidSet, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
 from gpuobjects.lighting import Material
-from gpuobjects.reference import unstable_pixels
 
 MATTE = Material("matte", (0.8, 0.8, 0.8), 0.0, 1.0)
 SHINY = Material("shiny", (0.8, 0.8, 0.8), 0.5, 32.0)
@@ -77,8 +76,8 @@ def test_the_splat_path_matches_the_twin_and_the_quads_with_a_mesh_through_the_s
     frame, info = drawn(splat, sc)
     assert info["path"] == "splat" and info["wide"] == 0
     ref = render_reference(sc)
-    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
-    assert ((frame.object_id != ref.object_id) & ~band).sum() == 0
+    band = EdgeBand(sc, raster_eps_px=1.0 / 256)
+    assert band.off(frame.object_id != ref.object_id).sum() == 0
     assert (ref.object_id == 2).sum() > 100         # the plane shows, in front of some members
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id == 1)
     assert keep.sum() > 200
@@ -86,7 +85,7 @@ def test_the_splat_path_matches_the_twin_and_the_quads_with_a_mesh_through_the_s
     assert rel.max() <= 1e-5, rel.max()
     # against the quads path: the same pixels, colour within 1/255 and depth within the twin's tolerance
     other = quads.render(sc, normals=True)
-    assert ((frame.object_id != other.object_id) & ~band).sum() == 0
+    assert band.off(frame.object_id != other.object_id).sum() == 0
     same = (frame.object_id == 1) & (other.object_id == 1)
     assert np.abs(frame.color[same, :3] - other.color[same, :3]).max() <= 1.0 / 255
     assert (np.abs(frame.depth[same] - other.depth[same]) / other.depth[same]).max() <= 1e-5

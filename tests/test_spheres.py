@@ -25,12 +25,11 @@ from gpuobjects.gl.passes import SpherePass
 from gpuobjects.gl.sphere_cells import SetCells, group_bounds, point_groups
 from gpuobjects.gl.sphere_splat import SplatPath
 from gpuobjects.loaders import generate_points, load_points, pdb_element, read_pdb_atoms
-from gpuobjects.reference import unstable_pixels
 from gpuobjects.resources import scene_dir
 from gpuobjects.viewer import orbit
 from support.scenes import CAMERA, error_of
 
-from support.frames import interior
+from support.frames import EdgeBand, interior
 
 
 @pytest.fixture(scope="module")
@@ -81,20 +80,22 @@ def _scene(case):
 def test_every_path_matches_the_twin(paths, case):
     sc = _scene(case)
     ref = render_reference(sc)
-    band = unstable_pixels(sc, raster_eps_px=1.0 / 256)
+    band = EdgeBand(sc, raster_eps_px=1.0 / 256)
     keep = interior(surface_ids(sc, ref), 1) & (ref.object_id > 0)
     frames = {}
     for name, r in paths.items():
         f = frames[name] = r.render(sc)
-        wrong = (f.object_id != ref.object_id) & ~band
+        wrong = band.off(f.object_id != ref.object_id)
         assert wrong.sum() == 0, (name, int(wrong.sum()))
         same = keep & (f.object_id == ref.object_id)
         rel = np.abs(f.depth[same] - ref.depth[same]) / ref.depth[same]
         assert same.sum() > 150 and rel.max() <= DEPTH_TOLERANCE.get(case, 1e-6), (name, rel.max())
         assert np.isfinite(f.color).all()
     for name in ("points", "splat"):
-        off = ~band & (frames["quads"].object_id == frames[name].object_id)
-        assert np.abs(frames["quads"].color[off] - frames[name].color[off]).max() <= 1.0 / 255, name
+        same = frames["quads"].object_id == frames[name].object_id
+        assert same.any(), name
+        over = same & (np.abs(frames["quads"].color - frames[name].color).max(axis=-1) > 1.0 / 255)
+        assert not band.off(over).any(), (name, np.abs(frames["quads"].color[same] - frames[name].color[same]).max())
 
 
 def splat(renderer, **options) -> Renderer:
