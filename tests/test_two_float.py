@@ -82,6 +82,12 @@ def test_a_double_shader_rewritten_onto_floats_computes_what_float64_does(render
         prog[f"{name}_lo"].write(lo.tobytes())
     fbo = ctx.simple_framebuffer((OPS, N), components=4, dtype="f4")
     fbo.use()
+    # the state this draw needs (a frame of the session's renderer leaves its own: clip distance 0 on)
+    from gpuobjects.gl.context import GL_CLIP_DISTANCE0
+
+    ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+    ctx.disable_direct(GL_CLIP_DISTANCE0)
+    ctx.scissor = None
     ctx.vertex_array(prog, []).render(moderngl.TRIANGLES, vertices=3)
     out = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32).reshape(N, OPS, 4)
     got = out[..., 0].astype(np.float64) + out[..., 1].astype(np.float64)
