@@ -6,6 +6,7 @@ frames, and ``set_path = "auto"``'s choice from the frame's estimate."""
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -184,3 +185,61 @@ def test_auto_takes_the_splat_path_for_a_dense_frame_and_the_quads_for_a_sparse_
     assert thick["path"] == "splat" and thick["overdraw"] >= opt.set_splat_overdraw > thick["members_per_pixel"]
     _, few = drawn(auto, scene(cam, spread(opt.set_splat_min - 1, 0.05)))
     assert few["path"] == "quads" and few["overdraw"] is None
+
+
+def _storage_blocks(stage_source):
+    """The distinct storage-buffer binding points a stage's assembled source declares."""
+    code = re.sub(r"//[^\n]*", "", stage_source)
+    return {int(b) for b in re.findall(r"binding\s*=\s*(\d+)\s*\)\s*(?:\w+\s+)*buffer\b", code)}
+
+
+def test_the_splat_paths_bind_no_more_storage_than_they_ask_the_context_for(splat):
+    """Every program the splat paths built (spheres, per-sphere colours, cylinders, ellipsoids,
+    a multisampled frame) binds storage blocks within SPLAT_STORAGE, the limits a context is
+    asked for before the paths are taken (gpuobjects/gl/device.py): binding points, and blocks
+    per vertex, fragment and compute stage."""
+    from gpuobjects import Renderer
+    from gpuobjects.gl.device import SPLAT_STORAGE
+    from gpuobjects.primitives import SphereSet
+
+    r = Renderer(splat.ctx, set_path="splat", sphere_path="splat")
+    rng = np.random.default_rng(3)
+    balls = SphereSet(rng.uniform(-0.8, 0.8, (300, 3)), rng.uniform(0.02, 0.1, 300), SHINY, "balls",
+                      rng.uniform(0.1, 1.0, (300, 3)))
+    for obj in (sticks(), glyphs(), balls):
+        for samples in (1, 4):
+            r.render(scene(camera("perspective").with_samples(samples), obj))
+    bindings, stages = set(), {"vertex": 0, "fragment": 0, "compute": 0}
+    for program in r.programs:
+        parts = program.source.split("#version")[1:]
+        kinds = ["compute"] if len(parts) == 1 else ["vertex", "fragment"]
+        for kind, part in zip(kinds, parts):
+            blocks = _storage_blocks(part)
+            bindings |= blocks
+            stages[kind] = max(stages[kind], len(blocks))
+    assert stages["compute"] > 0 and stages["fragment"] > 0          # the splat paths ran
+    assert max(bindings) < SPLAT_STORAGE[0], sorted(bindings)
+    assert all(have <= need for have, need in zip((stages["vertex"], stages["fragment"], stages["compute"]),
+                                                  SPLAT_STORAGE[1:])), stages
+
+
+def test_a_context_with_fewer_storage_buffers_takes_the_other_paths(splat):
+    """GL 4.3 promises 8 binding points and no storage block outside compute: there the splat
+    paths are not taken by auto (large sphere sets by points, dense cylinder sets by quads), and
+    asked for by name they are refused with the limit named."""
+    from gpuobjects import Renderer
+    from gpuobjects.gl.instance_pass import InstancePass
+    from gpuobjects.primitives import SphereSet
+
+    small = Renderer(splat.ctx).with_limits(storage=(8, 0, 0, 8))
+    auto = Renderer(splat.ctx, limits=small.limits)
+    rng = np.random.default_rng(5)
+    many = SphereSet(rng.uniform(-1, 1, (20000, 3)), np.full(20000, 0.01), SHINY, "many")
+    assert Renderer(splat.ctx).sphere_path_for(many) == "splat"
+    assert auto.sphere_path_for(many) == "points"
+    dense = sticks(n=20000)
+    assert InstancePass.path_for(Renderer(splat.ctx).device, dense) == "auto"
+    assert InstancePass.path_for(auto.device, dense) == "quads"
+    for path in ({"sphere_path": "splat"}, {"set_path": "splat"}):
+        with pytest.raises(RuntimeError, match="GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS >= 18; this context's is 8"):
+            Renderer(splat.ctx, limits=small.limits, **path)

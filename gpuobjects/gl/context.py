@@ -25,6 +25,10 @@ GL_FLOAT = 0x1406
 GL_COLOR = 0x1800
 GL_CLIP_DISTANCE0 = 0x3000
 GL_MAX_SHADER_STORAGE_BLOCK_SIZE = 0x90DE
+GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS = 0x90DD
+GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS = 0x90D6
+GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS = 0x90DA
+GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS = 0x90DB
 GL_GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX = 0x9049
 GL_VBO_FREE_MEMORY_ATI = 0x87FB
 GL_COPY_WRITE_BUFFER = 0x8F37
@@ -170,6 +174,15 @@ class RawGL:
         if self.ctx.version_code < 430:
             return 0
         return int(self.get_integer64(GL_MAX_SHADER_STORAGE_BLOCK_SIZE)[0])
+
+    def storage_buffer_limits(self) -> tuple[int, int, int, int]:
+        """(GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS, and the storage blocks a vertex, a fragment and
+        a compute shader may use): GL 4.3 promises only (8, 0, 0, 8); zeros before it."""
+        if self.ctx.version_code < 430:
+            return (0, 0, 0, 0)
+        return tuple(int(self.get_integer64(p)[0]) for p in (
+            GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS, GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS,
+            GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS, GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS))
 
     def available_memory(self) -> tuple[int, str] | None:
         """(bytes, where it was read) of memory free for GL buffers now, or None where unknown:

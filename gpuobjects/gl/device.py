@@ -24,6 +24,15 @@ PRECISIONS = ("auto", "float32", "double")
 SAMPLE_MODES = ("auto", "shade", "mask")
 
 
+SPLAT_STORAGE = (18, 3, 8, 12)
+"""What the splat paths' shaders bind at once (shaders/passes/spheres_*.comp, sets_splat.comp,
+spheres_resolve.frag, sets_resolve.frag, the pulled vertex stages): binding points up to 17, and
+at most 3 storage blocks in a vertex shader, 8 in a fragment shader, 12 in a compute shader
+(tests/test_shaders.py reads the shaders to hold this to them)."""
+STORAGE_LIMIT_NAMES = ("GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS", "GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS",
+                       "GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS", "GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS")
+
+
 @dataclass(frozen=True)
 class Limits:
     """What this GL context can hold, read from it once (:meth:`read`).
@@ -40,6 +49,8 @@ class Limits:
     clip_control : glClipControl (GL 4.5 or ARB_clip_control)
     fp64 : double precision in shaders, with double vertex attributes (GL 4.1, or GL 4.0 with
         ARB_vertex_attrib_64bit): the precise variant (gpuobjects/precision.py)
+    storage : (binding points, vertex, fragment and compute shader storage blocks): what the
+        splat paths ask for (:data:`SPLAT_STORAGE`), beyond GL 4.3's promise of (8, 0, 0, 8)
     two_float : without fp64, the two-float variant (the double one rewritten onto floats,
         gpuobjects/gl/two_float.py: any GL 3.3 context); False (a stand-in) leaves such views to
         the float64 twin on the CPU (gpuobjects/gl/twin_pass.py)
@@ -57,6 +68,7 @@ class Limits:
     clip_control: bool
     renderer: str
     fp64: bool = False
+    storage: tuple[int, int, int, int] = (0, 0, 0, 0)
     two_float: bool = True
     memory: tuple[int, str] | None = None
     sample_counts: tuple[int, ...] = ()
@@ -66,6 +78,7 @@ class Limits:
     def read(cls, ctx: moderngl.Context, raw: RawGL) -> "Limits":
         info = ctx.info
         return cls(version=ctx.version_code, storage_block=raw.storage_block_limit(),
+                   storage=raw.storage_buffer_limits(),
                    max_texture=int(info["GL_MAX_TEXTURE_SIZE"]),
                    max_viewport=tuple(int(v) for v in info["GL_MAX_VIEWPORT_DIMS"]),
                    max_point_size=float(info["GL_POINT_SIZE_RANGE"][1]), max_samples=int(info["GL_MAX_SAMPLES"]),
@@ -79,6 +92,21 @@ class Limits:
     def has_compute(self) -> bool:
         """Compute shaders and storage buffers (GL 4.3)."""
         return self.version >= 430
+
+    def splat_refusal(self) -> str | None:
+        """Why this context cannot run the splat paths (GL 4.3, and the storage buffers their
+        shaders bind at once: :data:`SPLAT_STORAGE`), or None where it can."""
+        if not self.has_compute:
+            return f"the splat path needs GL 4.3; this context is {self.version}"
+        for name, have, need in zip(STORAGE_LIMIT_NAMES, self.storage, SPLAT_STORAGE):
+            if have < need:
+                return f"the splat path needs {name} >= {need}; this context's is {have}"
+        return None
+
+    @property
+    def has_splat(self) -> bool:
+        """The splat paths run here (:meth:`splat_refusal`)."""
+        return self.splat_refusal() is None
 
     @property
     def max_resolution(self) -> int:

@@ -115,8 +115,8 @@ class Renderer:
         if depth_mode == "clip_control" and not limits.clip_control:
             raise RuntimeError("this GL context has no glClipControl (GL 4.5 or ARB_clip_control)")
         self.depth_mode = depth_mode
-        if "splat" in (sphere_path, set_path) and not limits.has_compute:
-            raise RuntimeError(f"the splat path needs GL 4.3; this context is {limits.version}")
+        if "splat" in (sphere_path, set_path) and not limits.has_splat:
+            raise RuntimeError(limits.splat_refusal())
         self.programs = ProgramCache(self.ctx, ShaderLibrary(shader_root))
         if sample_mode == SHADE and not limits.sample_shading:
             raise RuntimeError("sample_mode='shade' needs GL 4.0 or ARB_sample_shading")

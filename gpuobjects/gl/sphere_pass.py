@@ -97,7 +97,7 @@ class SpherePass(Pass):
         options, limits = device.options, device.limits
         if options.sphere_path != "auto":
             return options.sphere_path
-        if limits.has_compute and len(spheres) >= options.splat_min_spheres and \
+        if limits.has_splat and len(spheres) >= options.splat_min_spheres and \
                 limits.storage_block >= options.splat_min_block:
             return "splat"
         return "points" if len(spheres) >= options.points_min_spheres else "quads"
