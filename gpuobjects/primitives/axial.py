@@ -11,10 +11,12 @@ coefficients have the object's scale, not the distance's.
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from . import naive
-from .base import perturb, scad_matrix
+from .base import MeshLevels, perturb, scad_matrix
 from .geometry import clipped_region_hits, dot, normalized, quadratic_region, slab_interval
 
 
@@ -174,7 +176,7 @@ class AxialSolid:
         """``tessellate`` at 4 to 262,144 sections."""
         from .meshing import SECTIONS
 
-        return [(f"{n} sections", self.tessellate(n)) for n in SECTIONS]
+        return MeshLevels((f"{n} sections", partial(self.tessellate, n)) for n in SECTIONS)
 
     def openscad(self, segments):
         return axial_openscad(self.start, self.end, *self.radii, segments)

@@ -14,8 +14,9 @@ every caller (the renderer, the twin, ``compare``, the stress matrix, ``zoom``,
   ``bound_vertices``.
 * **Twin** (float64, vectorised over rays): ``first_hit``, ``bounds``; the
   analytic kinds ``hits`` and, when ``closed``, ``contains`` and ``spans``.
-* **Mesh path** (``compare``, ``zoom``, ``view``): ``mesh_levels()``,
-  ``mesh_families()``, ``distance(points)`` and, for CSG leaves,
+* **Mesh path** (``compare``, ``zoom``, ``view``): ``mesh_levels()`` and
+  ``mesh_families()`` (:class:`MeshLevels`, each level built when first
+  asked for), ``distance(points)`` and, for CSG leaves,
   ``tessellate(segments)`` and ``openscad(segments)`` (the CSG peers).
 * **Stress matrix**: ``example(...)``, the kind's shape of the shared catalogue
   (also the tests' shapes); ``perturbed(eye, rng, ulp)``, its float32 rounding;
@@ -31,6 +32,8 @@ spans CSG combines (:meth:`Primitive.spans`).
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -159,6 +162,107 @@ def distance_by_hits(obj, points) -> np.ndarray:
     return best
 
 
+class MeshLevel:
+    """One mesh level: its ``name`` and its trimesh, ``build()`` called the first time
+    :attr:`mesh` is read and kept by this level (so by the :class:`MeshLevels` holding it, not by
+    the object). ``faces``, where given, says its triangle count without building it (a
+    callable, which may build a cheaper level); the built mesh is checked against it."""
+
+    def __init__(self, name: str, build, faces=None):
+        self.name, self._build, self._faces = name, build, faces
+
+    @functools.cached_property
+    def mesh(self):
+        mesh = self._build()
+        if self._faces is not None and len(mesh.faces) != self._faces():
+            raise RuntimeError(f"mesh level {self.name!r} has {len(mesh.faces)} triangles, "
+                               f"not the {self._faces()} it declared")
+        return mesh
+
+    @property
+    def faces(self) -> int:
+        """Its triangle count: declared, or counted on the mesh (building it)."""
+        if self._faces is not None and "mesh" not in self.__dict__:
+            return self._faces()
+        return len(self.mesh.faces)
+
+    def __repr__(self):
+        return f"MeshLevel({self.name!r}, built={'mesh' in self.__dict__})"
+
+
+class MeshLevels(Sequence):
+    """A kind's mesh levels: a sequence of ``(name, trimesh.Trimesh)`` pairs, coarse to fine
+    (triangle counts non-decreasing), whose length is known at once and whose levels are each
+    built when first indexed (:class:`MeshLevel`), then kept as long as the sequence is:
+    ``mesh_levels()`` makes a new one a call, so a caller that asks for the 100-triangle level
+    builds that one alone, and nothing outlives the caller's hold on it.
+
+    ``MeshLevels(levels)`` is one family, in the order given (``(name, build)`` pairs or
+    :class:`MeshLevel`); :meth:`merged` interleaves several by triangle count. A slice is a list
+    of pairs. :meth:`until` and :meth:`up_to` take the coarse-to-fine order's leave to stop
+    early (``pick_levels``)."""
+
+    def __init__(self, levels=()):
+        self._families = [[lv if isinstance(lv, MeshLevel) else MeshLevel(*lv) for lv in levels]]
+        self._order: list[MeshLevel] = []
+
+    @classmethod
+    def merged(cls, *families) -> "MeshLevels":
+        """Several families, each coarse to fine, interleaved by triangle count, a tie going to
+        the family given first: what a stable sort of their concatenation by triangle count
+        gives, knowing each level's count only when the merge reaches it (declare ``faces``
+        where that is cheaper than building)."""
+        out = cls()
+        out._families = [[lv if isinstance(lv, MeshLevel) else MeshLevel(*lv) for lv in fam] for fam in families]
+        return out
+
+    def __len__(self) -> int:
+        return len(self._order) + sum(len(f) for f in self._families)
+
+    def _level(self, i: int) -> MeshLevel:
+        while len(self._order) <= i:
+            heads = [k for k, fam in enumerate(self._families) if fam]
+            k = heads[0] if len(heads) == 1 else min(heads, key=lambda k: (self._families[k][0].faces, k))
+            self._order.append(self._families[k].pop(0))
+        return self._order[i]
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        n = len(self)
+        i = index + n if index < 0 else index
+        if not 0 <= i < n:
+            raise IndexError(f"mesh level {index} of {n}")
+        level = self._level(i)
+        return level.name, level.mesh
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
+
+    def until(self, triangles: int) -> list:
+        """The levels, coarse to fine, through the first with at least ``triangles`` triangles (all
+        of them if none has): every level after it has as many or more, so this holds the level
+        nearest any count up to ``triangles``. The ones after it are not built. (A level that
+        comes out empty, as a needle's finest do, is never the nearest to a count.)"""
+        out = []
+        for i in range(len(self)):
+            out.append(self[i])
+            if self._level(i).faces >= triangles:
+                break
+        return out
+
+    def up_to(self, max_triangles: int | None) -> list:
+        """The levels of at most ``max_triangles`` triangles (all where None), building one more
+        at most: those past the first over it are taken to be over it too, unbuilt."""
+        if max_triangles is None:
+            return list(self)
+        return [(name, mesh) for name, mesh in self.until(max_triangles + 1) if len(mesh.faces) <= max_triangles]
+
+    def __repr__(self):
+        built = sum("mesh" in lv.__dict__ for lv in self._order + [lv for fam in self._families for lv in fam])
+        return f"MeshLevels({len(self)} levels, {built} built)"
+
+
 class GpuObject:
     """The protocol of a GPU Object kind (see the module). The defaults here are
     what a kind may leave out; a method that raises ``NotImplementedError``
@@ -229,12 +333,14 @@ class GpuObject:
         return hits
 
     # -- the mesh path -------------------------------------------------------------------
-    def mesh_levels(self) -> list:
-        """(name, trimesh.Trimesh) coarse to fine, outward normals: the subdivision family."""
+    def mesh_levels(self) -> MeshLevels:
+        """(name, trimesh.Trimesh) coarse to fine, outward normals: the subdivision family, a new
+        :class:`MeshLevels` each call, each level built when first indexed."""
         raise NotImplementedError(f"no mesh levels for {self.TYPE}")
 
     def mesh_families(self) -> dict:
-        """Further families of levels beside the subdivision one, by name (default none)."""
+        """Further families of levels beside the subdivision one, by name, each a
+        :class:`MeshLevels` (default none)."""
         return {}
 
     def distance(self, points) -> np.ndarray:
@@ -372,5 +478,5 @@ class Primitive(GpuObject):
         return distance_by_hits(self, points)
 
 
-__all__ = ["DEFAULT_ROTATION", "GpuObject", "Placement", "Primitive", "ViewTransform", "distance_by_hits",
-           "distance_to_triangles", "located", "perturb", "scad_matrix"]
+__all__ = ["DEFAULT_ROTATION", "GpuObject", "MeshLevel", "MeshLevels", "Placement", "Primitive", "ViewTransform",
+           "distance_by_hits", "distance_to_triangles", "located", "perturb", "scad_matrix"]

@@ -20,6 +20,7 @@ solids' quadrilateral around a cylinder reaching ``radius`` beyond both ends.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from ..errors import InputError
 from ..lighting import Material
 from . import naive
 from .axial import frame_along
-from .base import Placement, Primitive, ViewTransform, perturb, scad_matrix
+from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb, scad_matrix
 from .cone import check_axis
 from .geometry import dot, normalized, quadratic_region, vec3
 from .layout import Layout, Slot
@@ -153,7 +154,7 @@ class Capsule(Primitive):
     # -- the mesh path -------------------------------------------------------------------
     def mesh_levels(self):
         """trimesh's capsule at 4 to 512 facets around (and rings per cap): 32 to 524,288 triangles."""
-        return [(f"{n} sections", self.tessellate(n)) for n in CAPSULE_RINGS]
+        return MeshLevels((f"{n} sections", partial(self.tessellate, n)) for n in CAPSULE_RINGS)
 
     def distance(self, points):
         """Exact: the distance to the spine less the radius."""

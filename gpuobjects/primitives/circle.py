@@ -4,13 +4,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
 from ..errors import InputError
 from ..lighting import Material
 from . import naive
-from .base import Placement, Primitive, ViewTransform, perturb
+from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb
 from .geometry import dot, unit, vec3
 from .layout import Layout, Slot
 from .meshing import SECTIONS, disk
@@ -58,7 +59,7 @@ class Circle(Primitive):
 
     # -- the mesh path -------------------------------------------------------------------
     def mesh_levels(self):
-        return [(f"{n}-gon", disk(self.center, self.radius, self.normal, n)) for n in SECTIONS]
+        return MeshLevels((f"{n}-gon", partial(disk, self.center, self.radius, self.normal, n)) for n in SECTIONS)
 
     def distance(self, points):
         return plane_distance(points, self.center, self.normal)

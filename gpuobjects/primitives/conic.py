@@ -9,6 +9,7 @@ hyperbola's branches), widened outward by half a pixel.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 from typing import TYPE_CHECKING
 
@@ -17,7 +18,7 @@ import numpy as np
 from ..errors import InputError
 from ..lighting import Material
 from . import naive
-from .base import Placement, Primitive, ViewTransform, perturb
+from .base import MeshLevel, MeshLevels, Placement, Primitive, ViewTransform, perturb
 from .geometry import vec3
 from .layout import Layout, Slot
 from .planar import dual_basis, one_hit, plane_hit
@@ -296,10 +297,15 @@ class Conic(Primitive):
 
     def mesh_levels(self):
         """Marching squares on grids of 8 to 8,192 cells, and the 512 grid's contours refined
-        onto the curve 16 to 256 times, coarse to fine."""
-        levels = [(f"grid {n}", conic_mesh(self, n)) for n in (8, 32, 128, 512, 2048, 8192)] + \
-            [(f"grid 512 x {k} on the curve", conic_mesh(self, 512, k)) for k in (16, 64, 256)]
-        return sorted(levels, key=lambda level: len(level[1].faces))
+        onto the curve 16 to 256 times, the two families merged coarse to fine by triangle count
+        (:meth:`MeshLevels.merged`; the grids first on a tie). A refined level's count is
+        ``k`` times the 512 grid's (each contour edge split ``k`` times, one fan triangle an
+        edge), so placing it builds that grid, not it: the coarse levels are had without the
+        grid of 8,192 or the 64 and 256 refinements, which take seconds."""
+        grids = [MeshLevel(f"grid {n}", partial(conic_mesh, self, n)) for n in (8, 32, 128, 512, 2048, 8192)]
+        refined = [MeshLevel(f"grid 512 x {k} on the curve", partial(conic_mesh, self, 512, k),
+                             faces=partial(_times_faces, grids[3], k)) for k in (16, 64, 256)]
+        return MeshLevels.merged(grids, refined)
 
     # -- the catalogue ------------------------------------------------------------------
     @classmethod
@@ -383,6 +389,10 @@ def conic_mesh(c: Conic, n: int, refine: int = 1) -> trimesh.Trimesh:
     flip = mesh.face_normals @ normal < 0
     mesh.faces[flip] = mesh.faces[flip][:, ::-1]
     return mesh
+
+
+def _times_faces(level: MeshLevel, k: int) -> int:
+    return k * level.faces
 
 
 def _onto_conic(c: Conic, x, y, iterations=3):

@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import InputError
 from ..fields import Fields
 from ..lighting import Material
-from .base import GpuObject, Placement, ViewTransform
+from .base import GpuObject, MeshLevels, Placement, ViewTransform
 from .box import Box
 from .csg_tree import (MaskNode, Node, compile_tree, evaluate, flat_negatives, mask_program, or_bits, parse_tree,
                        stack_depth, tree_box, tree_names)
@@ -313,7 +313,7 @@ class Csg(GpuObject):
         return self.leaves[0].material
 
     def mesh_levels(self):
-        return [(f"{n} segments", self.tessellate(n)) for n in (8, 16, 32, 64, 128, 256)]
+        return MeshLevels((f"{n} segments", functools.partial(self.tessellate, n)) for n in (8, 16, 32, 64, 128, 256))
 
     def tessellate(self, segments=64):
         """The tree evaluated on the leaves' meshes (trimesh's booleans on manifold3d)."""

@@ -24,7 +24,7 @@ from ..errors import InputError
 from ..fields import MAX_MAGNITUDE, Fields
 from ..lighting import Material
 from .axial import axial_distance, axial_hits, axial_textbook
-from .base import GpuObject, Placement, perturb
+from .base import GpuObject, MeshLevels, Placement, perturb
 from .geometry import first_in_range
 
 
@@ -254,8 +254,8 @@ class CylinderSet(GpuObject):
         i = len(self) // 2
         return self.mids[i]
 
-    def mesh_levels(self) -> list:
-        return []
+    def mesh_levels(self) -> MeshLevels:
+        return MeshLevels()
 
     def distance(self, points) -> np.ndarray:
         p = np.asarray(points, dtype=np.float64)

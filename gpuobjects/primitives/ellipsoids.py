@@ -21,7 +21,7 @@ from .. import colors as set_colors
 from ..errors import InputError
 from ..fields import MAX_MAGNITUDE, Fields
 from ..lighting import Material
-from .base import GpuObject, Placement, perturb
+from .base import GpuObject, MeshLevels, Placement, perturb
 from .spheres import paired_sphere_hits
 from . import naive
 
@@ -241,8 +241,8 @@ class EllipsoidSet(GpuObject):
     def interior_point(self):
         return self.centers[len(self) // 2].copy()
 
-    def mesh_levels(self) -> list:
-        return []
+    def mesh_levels(self) -> MeshLevels:
+        return MeshLevels()
 
     def distance(self, points) -> np.ndarray:
         """First order: |f| / |grad f| of f = |M^-1 (p - c)|^2 - 1, the nearest ellipsoid's."""

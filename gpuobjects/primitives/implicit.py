@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import InputError
 from ..lighting import Material
 from . import implicit_expr as ix
-from .base import Placement, Primitive, ViewTransform
+from .base import MeshLevels, Placement, Primitive, ViewTransform
 from .layout import Layout, Slot
 
 DEPTH = 22
@@ -212,7 +212,7 @@ class Implicit(Primitive):
 
     def mesh_levels(self):
         """Marching cubes on 8^3 to 256^3 grids."""
-        return [(f"grid {n}", self.marching(n)) for n in GRIDS]
+        return MeshLevels((f"grid {n}", functools.partial(self.marching, n)) for n in GRIDS)
 
     def distance(self, points):
         """First order: |f| / |grad f| (exact on the tangent plane), or the box's where nearer."""

@@ -6,16 +6,20 @@ subdivision of a coarse mesh where the shape is exact at its first level,
 marching cubes or squares of an implicit form (``skimage``) for clipped
 quadrics and conics (in their own modules), and fast-simplification for the
 decimated family. Every level is a ``(name, trimesh.Trimesh)`` pair with
-outward normals. The heavy libraries are imported where they are used, so
-that rendering never loads them.
+outward normals, in a :class:`~gpuobjects.primitives.base.MeshLevels` that
+builds each when it is first indexed (the helpers here give each level's
+builder, a picklable ``functools.partial``). The heavy libraries are imported
+where they are used, so that rendering never loads them.
 """
 
 from __future__ import annotations
 
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .base import MeshLevel, MeshLevels
 from .geometry import basis
 
 if TYPE_CHECKING:
@@ -44,16 +48,24 @@ def icosphere_subdivisions(segments: int) -> int:
     return int(np.clip(np.round(np.log2(max(segments, 5) / 5.0)), 0, 7))
 
 
-def subdivided(mesh: trimesh.Trimesh, steps: int) -> list[tuple[str, trimesh.Trimesh]]:
-    """``mesh`` and its ``steps`` successive midpoint subdivisions (exact for flat faces)."""
+def _subdivide(level: MeshLevel) -> trimesh.Trimesh:
     import trimesh
 
-    out = [("subdiv 0", mesh)]
-    v, f = mesh.vertices, mesh.faces
+    v, f = trimesh.remesh.subdivide(level.mesh.vertices, level.mesh.faces)
+    return trimesh.Trimesh(v, f, process=False)
+
+
+def subdivided(mesh: trimesh.Trimesh, steps: int) -> MeshLevels:
+    """``mesh`` and its ``steps`` successive midpoint subdivisions (exact for flat faces), each
+    made from the one before when first indexed."""
+    levels = [MeshLevel("subdiv 0", partial(_same, mesh))]
     for s in range(1, steps + 1):
-        v, f = trimesh.remesh.subdivide(v, f)
-        out.append((f"subdiv {s}", trimesh.Trimesh(v, f, process=False)))
-    return out
+        levels.append(MeshLevel(f"subdiv {s}", partial(_subdivide, levels[-1])))
+    return MeshLevels(levels)
+
+
+def _same(mesh):
+    return mesh
 
 
 def subdivision_steps(triangles: int, target: float = SUBDIVISION_TARGET) -> int:
@@ -61,26 +73,33 @@ def subdivision_steps(triangles: int, target: float = SUBDIVISION_TARGET) -> int
     return int(max(5, np.floor(np.log(target / max(triangles, 1)) / np.log(4.0))))
 
 
-def flat_levels(base: trimesh.Trimesh) -> list[tuple[str, trimesh.Trimesh]]:
+def flat_levels(base: trimesh.Trimesh) -> MeshLevels:
     """A flat-faced shape's levels: its exact mesh, subdivided to about a million triangles."""
     return subdivided(base, subdivision_steps(len(base.faces)))
 
 
-def ellipsoid_levels(center, axes) -> list[tuple[str, trimesh.Trimesh]]:
+def _icosphere(subdivisions: int, world_from_unit) -> trimesh.Trimesh:
+    import trimesh
+
+    return trimesh.creation.icosphere(subdivisions, 1.0).apply_transform(world_from_unit)
+
+
+def ellipsoid_levels(center, axes) -> MeshLevels:
     """Icospheres through ``center + axes @ u``, ``|u| = 1``."""
+    m = affine(axes, center)
+    return MeshLevels((f"icosphere {s}", partial(_icosphere, s, m)) for s in ICO_LEVELS)
+
+
+def _uv_sphere(rings: int, world_from_unit) -> trimesh.Trimesh:
     import trimesh
 
-    m = affine(axes, center)
-    return [(f"icosphere {s}", trimesh.creation.icosphere(s, 1.0).apply_transform(m)) for s in ICO_LEVELS]
+    return trimesh.creation.uv_sphere(1.0, count=[rings, 2 * rings]).apply_transform(world_from_unit)
 
 
-def uv_levels(center, axes) -> list[tuple[str, trimesh.Trimesh]]:
+def uv_levels(center, axes) -> MeshLevels:
     """trimesh's UV spheres (latitude x longitude rings) through ``center + axes @ u``."""
-    import trimesh
-
     m = affine(axes, center)
-    return [(f"uv {n}x{2 * n}", trimesh.creation.uv_sphere(1.0, count=[n, 2 * n]).apply_transform(m))
-            for n in UV_RINGS]
+    return MeshLevels((f"uv {n}x{2 * n}", partial(_uv_sphere, n, m)) for n in UV_RINGS)
 
 
 def disk(center, radius, normal, n) -> trimesh.Trimesh:
@@ -117,11 +136,13 @@ def decimation_levels(levels) -> list[tuple[str, trimesh.Trimesh]]:
 
 def pick_levels(obj, budgets) -> list[tuple[str, trimesh.Trimesh]]:
     """Per triangle budget, the subdivision level of ``obj`` nearest it (on a log
-    scale), each level once, in the budgets' order (``zoom --levels``, ``view``)."""
+    scale, the coarser on a tie), each level once, in the budgets' order (``zoom --levels``,
+    ``view``). Levels run coarse to fine, so none past the first of at least the budget's
+    triangles is nearer: those are neither looked at nor built (:meth:`MeshLevels.until`)."""
     levels = obj.mesh_levels()
     chosen = {}
     for budget in budgets:
-        name, mesh = min(levels, key=lambda lv: abs(np.log(len(lv[1].faces) / budget)))
+        name, mesh = min(levels.until(budget), key=lambda lv: abs(np.log(len(lv[1].faces) / budget)))
         chosen.setdefault(name, mesh)
     return list(chosen.items())
 

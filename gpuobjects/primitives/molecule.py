@@ -24,7 +24,7 @@ from .. import loaders
 from ..errors import InputError
 from ..fields import Fields
 from ..lighting import Material
-from .base import GpuObject, Placement, perturb
+from .base import GpuObject, MeshLevels, Placement, perturb
 from .cylinders import CylinderSet
 from .spheres import SphereSet
 
@@ -247,8 +247,8 @@ class Molecule(GpuObject):
     def contains(self, points):
         return np.any([np.linalg.norm(points - c, axis=1) <= r for c, r in zip(self.positions, self.radii)], axis=0)
 
-    def mesh_levels(self) -> list:
-        return []
+    def mesh_levels(self) -> MeshLevels:
+        return MeshLevels()
 
     def distance(self, points) -> np.ndarray:
         return np.min([p.distance(points) for p in self.parts], axis=0)

@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import InputError
 from ..lighting import Material
 from . import naive
-from .base import Placement, Primitive, ViewTransform, scad_matrix
+from .base import MeshLevels, Placement, Primitive, ViewTransform, scad_matrix
 from .geometry import box_interval, clipped_region_hits, dot, normalized, quadratic_region, sort_hits
 from .layout import Layout, Slot
 from .meshing import affine, ellipsoid_levels, icosphere_subdivisions, uv_levels
@@ -262,8 +262,8 @@ class Quadric(Primitive):
     def mesh_levels(self):
         if self.is_ellipsoid:
             return ellipsoid_levels(*self.ellipsoid)
-        return [(f"grid {n}", marching_quadric(self, n)) for n in (8, 16, 32, 64, 128, 256)] + \
-            [("grid 256 subdivided", refined_quadric(self, 256, 1))]
+        grids = [(f"grid {n}", functools.partial(marching_quadric, self, n)) for n in (8, 16, 32, 64, 128, 256)]
+        return MeshLevels(grids + [("grid 256 subdivided", functools.partial(refined_quadric, self, 256, 1))])
 
     def mesh_families(self):
         return {"uv sphere": uv_levels(*self.ellipsoid)} if self.is_ellipsoid else {}

@@ -23,7 +23,7 @@ from ..errors import InputError
 from ..fields import Fields
 from ..lighting import Material
 from . import naive
-from .base import GpuObject, Placement, perturb
+from .base import GpuObject, MeshLevels, Placement, perturb
 
 
 def intersect_spheres(origins, dirs, centers, radii):
@@ -248,8 +248,8 @@ class SphereSet(GpuObject):
         """Just off the centre of the set's middle sphere."""
         return self.centers[len(self.centers) // 2] + 0.05 * self.radii[0]
 
-    def mesh_levels(self) -> list:
-        return []
+    def mesh_levels(self) -> MeshLevels:
+        return MeshLevels()
 
     def distance(self, points) -> np.ndarray:
         p = np.asarray(points, dtype=np.float64)

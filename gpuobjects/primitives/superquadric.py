@@ -34,13 +34,14 @@ surface by Barr's parametric form with signed powers (exact surface points).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
 from ..errors import InputError
 from ..lighting import Material
 from . import naive
-from .base import Placement, Primitive, ViewTransform, perturb
+from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb
 from .geometry import rotation_matrix, vec3
 from .layout import Layout, Slot
 from .meshing import ICO_LEVELS
@@ -289,7 +290,7 @@ class Superquadric(Primitive):
     def mesh_levels(self):
         """Icospheres of 0 to 8 subdivisions (20 to 1,310,720 triangles) carried onto the surface by
         Barr's parametric form (signed powers of the latitude's and longitude's cosines and sines)."""
-        return [(f"icosphere {s}", self._mesh(s)) for s in ICO_LEVELS]
+        return MeshLevels((f"icosphere {s}", partial(self._mesh, s)) for s in ICO_LEVELS)
 
     def distance(self, points):
         """First order: |h - 1| / |grad h| (exact on the surface, h being smooth off the edges)."""

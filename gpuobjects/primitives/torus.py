@@ -36,6 +36,7 @@ R + r and half height r about the axis (``axial_bound_vertex`` of
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -43,7 +44,7 @@ from ..errors import InputError
 from ..lighting import Material
 from . import naive
 from .axial import frame_along
-from .base import Placement, Primitive, ViewTransform, perturb, scad_matrix
+from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb, scad_matrix
 from .geometry import dot, normalized, unit, vec3
 from .layout import Layout, Slot
 from .meshing import affine
@@ -300,7 +301,7 @@ class Torus(Primitive):
 
     def mesh_levels(self):
         """trimesh's torus at 8 x 4 to 1024 x 512 sections: 64 to 1,048,576 triangles."""
-        return [(f"{a} x {b} sections", self._mesh(a, b)) for a, b in TORUS_SECTIONS]
+        return MeshLevels((f"{a} x {b} sections", partial(self._mesh, a, b)) for a, b in TORUS_SECTIONS)
 
     def _mesh(self, major_sections, minor_sections):
         import trimesh
