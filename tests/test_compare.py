@@ -107,7 +107,7 @@ def test_sweep_claims_and_memory_accounting(renderer):
     assert all(b < a or b == a == 0.0 for a, b in zip(errs, errs[1:])), errs
     assert all(b["geom_err_max"] < a["geom_err_max"] for a, b in zip(at1, at1[1:]))
     # Memory: what the GL buffers hold, read back from the moderngl objects.
-    levels = dict(ball.mesh_levels())           # built once (up to 1.3 M triangles), not once a row
+    levels = dict(ball.mesh_levels().up_to(6000))       # built once, not once a row; the big ones not at all
     for r in at1:
         level = levels[r["level"]]
         drawn = Mesh.from_level(level)

@@ -1,0 +1,172 @@
+"""Mesh levels built when first asked for (:class:`~gpuobjects.primitives.base.MeshLevels`): each level
+is what building it directly gives, bit for bit, in the order an eager sort gave, and a caller that
+asks for the coarse levels builds none of the fine ones."""
+
+from __future__ import annotations
+
+import pickle
+import re
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import trimesh
+
+from gpuobjects import load_scene
+from gpuobjects.primitives import KINDS, Sphere, conic as conic_module, meshing
+from gpuobjects.primitives.base import MeshLevel, MeshLevels
+from gpuobjects.primitives.conic import conic_mesh
+from gpuobjects.primitives.meshing import affine, disk, pick_levels
+from gpuobjects.primitives.quadric_mesh import marching_quadric, refined_quadric
+from gpuobjects.resources import scene_dir
+
+MESHED = [kind for kind in KINDS if kind.MESH_LEVELS]
+EXAMPLES = [(kind, variant, False) for kind in MESHED for variant in kind.EXAMPLES] + \
+    [(kind, kind.EXAMPLES[0], True) for kind in MESHED if kind.DEGENERATE]
+
+
+def direct(obj, name: str, base) -> trimesh.Trimesh:
+    """The level called ``name`` built as the kinds built their levels before they were lazy, from its
+    name alone (``base``: the flat kinds' level 0, whose subdivisions are taken here)."""
+    n = [int(x) for x in re.findall(r"\d+", name)]
+    kind = obj.TYPE
+    if name.startswith("icosphere"):
+        if kind == "superquadric":
+            return obj._mesh(n[0])
+        center, axes = obj.ellipsoid if kind == "quadric" else (obj.center, obj.radius * np.eye(3))
+        return trimesh.creation.icosphere(n[0], 1.0).apply_transform(affine(axes, center))
+    if name.startswith("subdiv"):
+        v, f = base.vertices, base.faces
+        for _ in range(n[0]):
+            v, f = trimesh.remesh.subdivide(v, f)
+        return trimesh.Trimesh(v, f, process=False) if n[0] else base
+    if kind == "conic":                         # "grid N", "grid 512 x K on the curve"
+        return conic_mesh(obj, *n)
+    if kind == "quadric":
+        return refined_quadric(obj, 256, 1) if name.endswith("subdivided") else marching_quadric(obj, n[0])
+    if kind == "implicit":
+        return obj.marching(n[0])
+    if kind == "torus":
+        return obj._mesh(*n)
+    if kind == "circle":
+        return disk(obj.center, obj.radius, obj.normal, n[0])
+    return obj.tessellate(n[0])                 # the axial kinds' and the capsule's sections, CSG's segments
+
+
+def same(a, b) -> bool:
+    """The same vertices and faces, bit for bit."""
+    pairs = ((np.asarray(a.vertices), np.asarray(b.vertices)), (np.asarray(a.faces), np.asarray(b.faces)))
+    return all(x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes() for x, y in pairs)
+
+
+@pytest.mark.parametrize("kind, variant, degenerate", EXAMPLES,
+                         ids=[f"{k.TYPE}-{v or 'default'}{'-degenerate' if d else ''}" for k, v, d in EXAMPLES])
+def test_each_level_is_the_one_built_directly(kind, variant, degenerate):
+    obj = kind.example(variant, degenerate=degenerate)
+    levels = obj.mesh_levels()
+    assert isinstance(levels, MeshLevels) and len(levels) >= 6
+    pickle.loads(pickle.dumps(levels))          # builders a worker can be sent (no lambdas)
+    got = {i: levels[i] for i in (3, 0, 2, 1)}  # out of order: level 3 first
+    assert all(a is b for (_, a), (_, b) in zip(levels[:4], (got[i] for i in range(4))))    # kept, not rebuilt
+    tris = [len(got[i][1].faces) for i in range(4)]
+    assert tris == sorted(tris), tris
+    for name, mesh in levels[:4]:
+        assert same(mesh, direct(obj, name, got[0][1])), name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", ["zoom_ellipse.toml"])
+def test_a_conic_s_levels_are_its_eagerly_sorted_levels(scene):
+    c = load_scene(scene_dir() / scene).objects[0]
+    eager = sorted([(f"grid {n}", conic_mesh(c, n)) for n in (8, 32, 128, 512, 2048, 8192)]
+                   + [(f"grid 512 x {k} on the curve", conic_mesh(c, 512, k)) for k in (16, 64, 256)],
+                   key=lambda level: len(level[1].faces))
+    lazy = list(c.mesh_levels())
+    assert [name for name, _ in lazy] == [name for name, _ in eager]
+    assert all(same(a, b) for (_, a), (_, b) in zip(lazy, eager))
+
+
+def fake(faces: int):
+    return SimpleNamespace(faces=np.zeros((faces, 3), dtype=np.int64))
+
+
+def test_merged_families_fall_as_a_stable_sort_of_their_concatenation():
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        families = [np.sort(rng.integers(1, 40, rng.integers(0, 6))) for _ in range(rng.integers(1, 4))]
+        built = []
+
+        def level(f, j, count, declared):
+            def build():
+                built.append((f, j))
+                return fake(int(count))
+            return MeshLevel(f"{f}.{j}", build, (lambda: int(count)) if declared else None)
+
+        levels = MeshLevels.merged(*[[level(f, j, c, rng.random() < 0.5) for j, c in enumerate(fam)]
+                                     for f, fam in enumerate(families)])
+        eager = sorted([(f"{f}.{j}", c) for f, fam in enumerate(families) for j, c in enumerate(fam)],
+                       key=lambda lv: lv[1])
+        assert len(levels) == len(eager)
+        order = rng.permutation(len(eager))
+        for i in order:                         # in any order of asking
+            name, mesh = levels[int(i)]
+            assert (name, len(mesh.faces)) == eager[i]
+        assert len(built) == len(set(built)) == len(eager)      # each built once
+        if eager:
+            assert levels[-1][0] == eager[-1][0]
+
+
+def test_picking_by_budget_is_the_eager_nearest_and_builds_no_further():
+    """pick_levels against the rule on the whole list, on counts with ties: the same levels, and
+    none built past the first of at least the largest budget's triangles."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        counts = np.sort(rng.integers(1, 3000, rng.integers(1, 9)))
+        budgets = tuple(int(b) for b in rng.integers(1, 4000, rng.integers(1, 4)))
+        built = []
+
+        def build(i):
+            built.append(i)
+            return fake(int(counts[i]))
+
+        obj = SimpleNamespace(mesh_levels=lambda: MeshLevels((f"level {i}", lambda i=i: build(i))
+                                                             for i in range(len(counts))))
+        whole = [(f"level {i}", fake(int(c))) for i, c in enumerate(counts)]
+        eager = {}
+        for b in budgets:
+            name, mesh = min(whole, key=lambda lv: abs(np.log(len(lv[1].faces) / b)))
+            eager.setdefault(name, len(mesh.faces))
+        picked = pick_levels(obj, budgets)
+        assert [(name, len(mesh.faces)) for name, mesh in picked] == list(eager.items())
+        enough = [i for i, c in enumerate(counts) if c >= max(budgets)]
+        assert max(built) == (enough[0] if enough else len(counts) - 1)
+
+
+def test_a_small_budget_leaves_the_zoom_ellipse_s_fine_levels_unbuilt(monkeypatch):
+    calls = []
+
+    def counting(c, n, refine=1):
+        calls.append((n, refine))
+        return conic_mesh(c, n, refine)
+
+    monkeypatch.setattr(conic_module, "conic_mesh", counting)
+    ellipse = load_scene(scene_dir() / "zoom_ellipse.toml").objects[0]
+    assert [name for name, _ in pick_levels(ellipse, (100,))] == ["grid 32"]
+    # grid 32 has 120 triangles; the 512 grid is built for the refined levels' counts (k times its
+    # own), which place them after it; nothing else is built
+    assert sorted(calls) == [(8, 1), (32, 1), (512, 1)], calls
+
+
+def test_a_triangle_cap_leaves_the_sphere_s_big_levels_unbuilt(monkeypatch):
+    made = []
+    for name in ("_icosphere", "_uv_sphere"):
+        real = getattr(meshing, name)
+        monkeypatch.setattr(meshing, name, lambda n, m, real=real, name=name: made.append((name, n)) or real(n, m))
+    ball = Sphere.make([0.0, 0.0, 0.0], 1.0)
+    levels, uv = ball.mesh_levels(), ball.mesh_families()["uv sphere"]
+    assert [name for name, _ in levels.up_to(6000)] == [f"icosphere {s}" for s in range(5)]
+    assert [name for name, _ in uv.up_to(6000)] == ["uv 4x8", "uv 8x16", "uv 16x32"]
+    # each family up to its first level over the cap (to know it is over: icosphere 5, uv 32 x 64), none beyond
+    assert made == [("_icosphere", s) for s in range(6)] + [("_uv_sphere", n) for n in (4, 8, 16, 32)], made
+    levels.up_to(6000), levels[3]
+    assert len(made) == 10                      # kept by the sequence: asked again, nothing is rebuilt
