@@ -84,9 +84,7 @@ def main() -> None:
                       ("genus 2", Implicit.example("genus 2"))):
         lo, hi = obj.bounds()
         size = float(np.linalg.norm(hi - lo))
-        for label, mesh in obj.mesh_levels():
-            if len(mesh.faces) > 300_000:
-                continue
+        for label, mesh in obj.mesh_levels().up_to(300_000):       # the finer ones are not built
             mx, mean = geometric_error(obj, mesh)
             out.write(f"| {name} | {label} | {len(mesh.faces):,} | {mx / size:.1e} | {mean / size:.1e} |\n")
             print(name, label, len(mesh.faces), file=sys.stderr)
