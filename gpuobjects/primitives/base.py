@@ -194,8 +194,8 @@ class MeshLevels(Sequence):
     """A kind's mesh levels: a sequence of ``(name, trimesh.Trimesh)`` pairs, coarse to fine
     (triangle counts non-decreasing), whose length is known at once and whose levels are each
     built when first indexed (:class:`MeshLevel`), then kept as long as the sequence is:
-    ``mesh_levels()`` makes a new one a call, so a caller that asks for the 100-triangle level
-    builds that one alone, and nothing outlives the caller's hold on it.
+    ``mesh_levels()`` makes a new one a call, so a caller that asks for coarse levels builds no
+    fine one, and no mesh outlives the caller's hold on the sequence.
 
     ``MeshLevels(levels)`` is one family, in the order given (``(name, build)`` pairs or
     :class:`MeshLevel`); :meth:`merged` interleaves several by triangle count. A slice is a list
