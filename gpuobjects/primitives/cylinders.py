@@ -26,6 +26,7 @@ from ..lighting import Material
 from .axial import axial_distance, axial_hits, axial_textbook
 from .base import GpuObject, Placement, perturb
 from .geometry import first_in_range
+from .set_index import index_of, line_limits, line_rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,14 +178,32 @@ class CylinderSet(GpuObject):
         miss2 = np.einsum("rk,rk->r", f, f) - along * along
         return np.flatnonzero(miss2 <= (radii[i] * (1.0 + 1e-9)) ** 2)
 
+    @functools.cached_property
+    def _line_limits(self) -> np.ndarray:
+        return line_limits(self.instance_spheres()[1])
+
+    def _member_rows(self, origins, dirs):
+        """``(i, rows)`` per cylinder: :meth:`_candidates`, through the set's index when it has one."""
+        index = index_of(self)
+        if index is None or not index.usable(origins, dirs):
+            return ((i, self._candidates(origins, dirs, i)) for i in range(len(self)))
+        return line_rows(index, origins, dirs, self.instance_spheres()[0], self._line_limits)
+
     def first_hit_index(self, origins, dirs, t_min, t_max):
         """``t`` (R,), outward normal (R, 3) and the cylinder hit (-1 on a miss)."""
+        return self._first_hit_over(origins, dirs, t_min, t_max, self._member_rows(origins, dirs))
+
+    def first_hit_index_brute(self, origins, dirs, t_min, t_max):
+        """:meth:`first_hit_index` selecting each cylinder's rays over all rays (the index's oracle)."""
+        return self._first_hit_over(origins, dirs, t_min, t_max,
+                                    ((i, self._candidates(origins, dirs, i)) for i in range(len(self))))
+
+    def _first_hit_over(self, origins, dirs, t_min, t_max, member_rows):
         n = len(origins)
         best_t = np.full(n, np.inf)
         best_n = np.full((n, 3), np.nan)
         best_i = np.full(n, -1, dtype=np.int64)
-        for i in range(len(self)):
-            rows = self._candidates(origins, dirs, i)
+        for i, rows in member_rows:
             if len(rows) == 0:
                 continue
             t, nn = axial_hits(origins[rows], dirs[rows], self.starts[i], self.ends[i], self.radii[i],

@@ -22,6 +22,7 @@ from ..errors import InputError
 from ..fields import MAX_MAGNITUDE, Fields
 from ..lighting import Material
 from .base import GpuObject, Placement, perturb
+from .set_index import index_of, line_limits, line_rows
 from .spheres import paired_sphere_hits
 from . import naive
 
@@ -178,16 +179,38 @@ class EllipsoidSet(GpuObject):
         n[~np.isfinite(t)] = 0.0
         return t / scale[:, None], n
 
+    def _candidates(self, origins, dirs, i):
+        """The rays whose line passes within ellipsoid ``i``'s bounding sphere."""
+        centers, reach = self.instance_spheres()
+        f = centers[i] - origins
+        along = np.einsum("rk,rk->r", f, dirs)
+        return np.flatnonzero(np.einsum("rk,rk->r", f, f) - along * along <= (reach[i] * (1 + 1e-9)) ** 2)
+
+    @functools.cached_property
+    def _line_limits(self) -> np.ndarray:
+        return line_limits(self.instance_spheres()[1])
+
+    def _member_rows(self, origins, dirs):
+        """``(i, rows)`` per ellipsoid: :meth:`_candidates`, through the set's index when it has one."""
+        index = index_of(self)
+        if index is None or not index.usable(origins, dirs):
+            return ((i, self._candidates(origins, dirs, i)) for i in range(len(self)))
+        return line_rows(index, origins, dirs, self.instance_spheres()[0], self._line_limits)
+
     def first_hit_index(self, origins, dirs, t_min, t_max):
+        return self._first_hit_over(origins, dirs, t_min, t_max, self._member_rows(origins, dirs))
+
+    def first_hit_index_brute(self, origins, dirs, t_min, t_max):
+        """:meth:`first_hit_index` selecting each ellipsoid's rays over all rays (the index's oracle)."""
+        return self._first_hit_over(origins, dirs, t_min, t_max,
+                                    ((i, self._candidates(origins, dirs, i)) for i in range(len(self))))
+
+    def _first_hit_over(self, origins, dirs, t_min, t_max, member_rows):
         n = len(origins)
         best_t = np.full(n, np.inf)
         best_n = np.full((n, 3), np.nan)
         best_i = np.full(n, -1, dtype=np.int64)
-        centers, reach = self.instance_spheres()
-        for i in range(len(self)):
-            f = centers[i] - origins
-            along = np.einsum("rk,rk->r", f, dirs)
-            rows = np.flatnonzero(np.einsum("rk,rk->r", f, f) - along * along <= (reach[i] * (1 + 1e-9)) ** 2)
+        for i, rows in member_rows:
             if len(rows) == 0:
                 continue
             t, nn = self._hits(origins[rows], dirs[rows], i)

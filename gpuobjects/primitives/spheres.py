@@ -24,6 +24,7 @@ from ..fields import Fields
 from ..lighting import Material
 from . import naive
 from .base import GpuObject, Placement, perturb
+from .set_index import index_of
 
 
 def intersect_spheres(origins, dirs, centers, radii):
@@ -88,6 +89,73 @@ def _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, chunk=64):
         better = tk < best_t
         best_t[better] = tk[better]
         best_s[better] = start + k[better]
+    normal = np.full((n, 3), np.nan)
+    hit = best_s >= 0
+    p = origins[hit] + best_t[hit, None] * dirs[hit]
+    normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
+    normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
+    return best_t, normal, best_s
+
+
+def _pair_t(origins, dirs, t_min, t_max, centers, radii, ray, member):
+    """The ``t`` :func:`_first_hit_spheres` takes for ray ``ray[p]`` and sphere ``member[p]``
+    (+inf outside [t_min, t_max] or on a miss), per pair (P,): :func:`intersect_spheres` and the
+    choice of root line by line, on the pairs instead of every ray times every sphere (the same
+    float64 operations on the same numbers, so the same bits)."""
+    d = dirs[ray]
+    f = origins[ray] - centers[member]
+    b = np.einsum("pk,pk->p", f, d)
+    v = f - b[..., None] * d
+    vlen = np.linalg.norm(v, axis=-1)
+    r = radii[member]
+    disc = (r - vlen) * (r + vlen)
+    flen = np.linalg.norm(f, axis=-1)
+    c = (flen - r) * (flen + r)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.sqrt(disc)
+        q = -(b + np.copysign(s, b))
+        ta = c / q
+        tb = q
+        ta = np.where(q == 0.0, 0.0, ta)
+    t0 = np.minimum(ta, tb)
+    t1 = np.maximum(ta, tb)
+    miss = ~(disc >= 0.0)
+    t0[miss] = np.nan
+    t1[miss] = np.nan
+    lo = t_min[ray]
+    hi = t_max[ray]
+    with np.errstate(invalid="ignore"):
+        t = np.where(t0 >= lo, t0, np.where(t1 >= lo, t1, np.inf))
+        t = np.where(t <= hi, t, np.inf)
+    return t
+
+
+def first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, index=None):
+    """The nearest sphere hit per ray in [t_min, t_max]: ``t`` (R,), unit normal (R, 3) and
+    the sphere's index (-1 on a miss); ties go to the lowest index.
+
+    With ``index`` (:class:`~gpuobjects.primitives.set_index.SetIndex` of these spheres) each
+    ray is tested only against its candidates (:func:`_pair_t`), and of its nearest ``t`` the
+    lowest sphere index wins, as in the brute force (:func:`_first_hit_spheres`): the same
+    numbers for every ray."""
+    if index is None or not index.usable(origins, dirs):
+        return _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii)
+    n = len(origins)
+    best_t = np.full(n, np.inf)
+    best_s = np.full(n, -1, dtype=np.int64)
+    for ray, member in index.pairs(origins, dirs, t_min, line=False):
+        t = _pair_t(origins, dirs, t_min, t_max, centers, radii, ray, member)
+        finite = np.isfinite(t)
+        ray, member, t = ray[finite], member[finite], t[finite]
+        if len(ray) == 0:
+            continue
+        first = np.flatnonzero(np.diff(ray, prepend=-1))          # pairs run by ray, members ascending
+        nearest = np.minimum.reduceat(t, first)
+        win = t == np.repeat(nearest, np.diff(np.append(first, len(ray))))
+        ray, member, t = ray[win], member[win], t[win]
+        first = np.flatnonzero(np.diff(ray, prepend=-1))          # the lowest member of the nearest
+        best_t[ray[first]] = t[first]
+        best_s[ray[first]] = member[first]
     normal = np.full((n, 3), np.nan)
     hit = best_s >= 0
     p = origins[hit] + best_t[hit, None] * dirs[hit]
@@ -214,11 +282,16 @@ class SphereSet(GpuObject):
         return lo.copy(), hi.copy()
 
     def first_hit(self, origins, dirs, t_min, t_max):
-        t, normal, _ = _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
+        t, normal, _ = self.first_hit_index(origins, dirs, t_min, t_max)
         return t, normal, normal
 
     def first_hit_index(self, origins, dirs, t_min, t_max):
-        """``first_hit``'s ``t`` and normal, and the index of the sphere hit (-1 on a miss)."""
+        """``first_hit``'s ``t`` and normal, and the index of the sphere hit (-1 on a miss);
+        a set of :data:`~gpuobjects.primitives.set_index.MIN_MEMBERS` or more through its index."""
+        return first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii, index_of(self))
+
+    def first_hit_index_brute(self, origins, dirs, t_min, t_max):
+        """:meth:`first_hit_index` testing every ray against every sphere (the index's oracle)."""
         return _first_hit_spheres(origins, dirs, t_min, t_max, self.centers, self.radii)
 
     def hits_of(self, index):
@@ -331,4 +404,4 @@ def sphere_textbook(center, radius, o, d, A) -> list:
     return naive.quadratic(naive.dot(d, d), 2 * naive.dot(d, oc), naive.dot(oc, oc) - r * r, A)
 
 
-__all__ = ["SphereSet", "intersect_spheres", "paired_sphere_hits", "sphere_textbook"]
+__all__ = ["SphereSet", "first_hit_spheres", "intersect_spheres", "paired_sphere_hits", "sphere_textbook"]
