@@ -10,31 +10,42 @@ member index, ties included, is the brute force's (tests/test_set_index.py holds
 
 How: the members' bounding spheres (``instance_spheres``) are sorted along a Morton curve
 and cut into clusters of :data:`CLUSTER`, each with a sphere around its members' spheres.
-The rays are sorted along a Morton curve of their origins and of their points one set's
-width along, and cut into blocks of :data:`RAY_BLOCK`. Each block is bounded by a cone:
-an apex ball around its origins and the half angle around its mean direction that holds
-every direction. A cluster, then a member, is a candidate of the block where its sphere,
-grown by a relative pad (:data:`PAD`: sqrt(eps) scaled, the rounding of the exact
-tests' differences of squares), comes within reach of that cone (both ways along a line
-for the tests that take the line, or where a ray may start behind the eye; forward from
-the apex otherwise). A block whose rays are not coherent (half angle past 90 degrees)
-simply takes every member: slower, never wrong.
+The rays are sorted along a Morton curve of their origins across and their directions
+(octahedral), both about their mean direction, and cut into blocks of :data:`RAY_BLOCK`
+(a tile of pixels for a camera's rays). A run of rays is bounded by a cone: an apex ball
+around its origins and the half angle around its mean direction that holds every
+direction. A block keeps the clusters, then the members, its cone reaches; it is halved
+down to :data:`LEAF` rays, each half keeping those of its parent's candidates its own cone
+reaches, and each ray of a leaf keeps those its own line (or ray) reaches. "Reaches": the
+distance from the centre to the cone (both ways along the axis for the tests that take
+the whole line, or where a ray may start behind its origin; forward otherwise), less the
+apex ball, is at most the radius grown by :data:`PAD` of the distances involved (the
+rounding of the exact tests' differences of squares, ~sqrt(eps), with room to spare). A
+run whose rays are not coherent (half angle past 90 degrees) keeps every candidate: slower,
+never wrong.
+
+Memory: one block's pairs at a time (spheres), or the pairs that pass the brute force's own
+line test (cylinders, ellipsoids: the rows it casts), never rays times members.
 
 Rays the index cannot bound (not finite, not float64 rows, directions far from unit
-length) take the brute force; so do sets of fewer than :data:`MIN_MEMBERS` members, where
-the index does not pay (measured: docs/sphere-sets.md).
+length) take the brute force; so do sets under :data:`MIN_MEMBERS`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-MIN_MEMBERS = 96
-"""Sets smaller than this take the brute force (below it the index's fixed cost of a call
-is more than the tests it saves; measured on the blob of tests/test_spheres.py)."""
+MIN_MEMBERS = {"spheres": 64, "cylinders": 512, "ellipsoids": 512}
+"""Per kind, sets smaller than this take the brute force: below it the index's fixed cost of
+a call is more than the tests it saves (measured at 80 x 64 rays on blob-like sets: spheres
+gain from about 64, cylinders and ellipsoids, whose exact tests stay one call per member
+either way, only from a few hundred)."""
 RAY_BLOCK = 256
-"""Rays per block (a Morton-ordered run: a 16 x 16 tile of pixels), halved down to single
-rays, each half keeping the candidates its own cone reaches."""
+"""Rays per block (a Morton-ordered run: a 16 x 16 tile of a camera's pixels)."""
+LEAF = 16
+"""Rays of a run where the halving stops and each ray is taken by itself."""
+PAIRS = 1 << 18
+"""Pairs a leaf's rays are tested in at a time (bounds the temporaries: ~50 MB)."""
 CLUSTER = 32
 """Members per cluster (the first level of the cull)."""
 PAD = 4e-7
@@ -48,8 +59,9 @@ ANGLE_PAD = 1e-7
 def _morton(points, bits=10):
     """(N, D) float64 -> (N,) uint64 Morton keys of the points quantised to ``bits`` per axis."""
     lo = points.min(axis=0)
-    span = points.max(axis=0) - lo
-    span[~(span > 0.0)] = 1.0
+    hi = points.max(axis=0)
+    span = hi - lo
+    span[~(span > 1e-9 * np.maximum(np.abs(lo), np.abs(hi)))] = np.inf    # one value (up to rounding): no bits
     q = np.clip(((points - lo) / span * ((1 << bits) - 1)).astype(np.int64), 0, (1 << bits) - 1).astype(np.uint64)
     dims = points.shape[1]
     key = np.zeros(len(points), dtype=np.uint64)
@@ -69,6 +81,7 @@ class SetIndex:
         order = np.argsort(_morton(centers), kind="stable")
         self.order = order
         self.centers = centers[order]
+        self.columns = np.ascontiguousarray(self.centers.T)
         self.radii = radii[order]
         starts = np.arange(0, self.count, CLUSTER)
         self.starts = np.append(starts, self.count)
@@ -100,31 +113,37 @@ class SetIndex:
         order = _ray_order(origins, dirs)
         back = np.ones(len(origins), dtype=bool) if line else ~(t_min >= 0.0)
         for start in range(0, len(order), RAY_BLOCK):
-            rows = order[start:start + RAY_BLOCK]
-            at, members = self._block(origins[rows], dirs[rows], back[rows])
-            rays = rows[at]
-            keep = np.lexsort((members, rays))
-            yield rays[keep], members[keep]
+            runs = [order[start:start + RAY_BLOCK]]
+            while runs:
+                rows = runs.pop()
+                at, members = self._block(origins[rows], dirs[rows], back[rows])
+                if at is None:                  # rays too far apart for one cone: halve the run first
+                    half = (len(rows) + 1) // 2
+                    runs += [rows[half:], rows[:half]]
+                    continue
+                rays = rows[at]
+                keep = np.lexsort((members, rays))
+                yield rays[keep], members[keep]
 
     def _block(self, o, d, back):
         """(positions in the block, members) of the candidate pairs of one block of rays."""
         starts = np.zeros(1, dtype=np.int64)
         ends = np.array([len(o)])
         cone = _cones(o, d, back, starts, ends)
-        if cone[-1][0]:
+        if cone[11, 0]:
+            if len(o) > 1:
+                return None, None
             members = np.arange(self.count)
         else:
-            whole = tuple(c[np.zeros(len(self.cluster_radii), dtype=np.int64)] for c in cone[:-1])
-            clusters = np.flatnonzero(_near(*whole, self.cluster_centers, self.cluster_radii))
+            clusters = np.flatnonzero(_near(cone, self.cluster_centers.T, self.cluster_radii))
             lo, hi = self.starts[clusters], self.starts[clusters + 1]
             counts = hi - lo
             members = np.repeat(lo - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-            whole = tuple(c[np.zeros(len(members), dtype=np.int64)] for c in cone[:-1])
-            members = members[_near(*whole, self.centers[members], self.radii[members])]
+            members = members[_near(cone, self.columns[:, members], self.radii[members])]
         node = np.zeros(len(members), dtype=np.int64)
-        # halve every node of more than one ray and keep, per half, the pairs its cone reaches
-        while np.any(ends - starts > 1):
-            split = ends - starts > 1
+        # halve every node of more than LEAF rays and keep, per half, the pairs its cone reaches
+        while np.any(ends - starts > LEAF):
+            split = ends - starts > LEAF
             mids = starts + (ends - starts + 1) // 2
             new_starts = np.sort(np.concatenate([starts, mids[split]]))
             new_ends = np.append(new_starts[1:], len(o))
@@ -134,11 +153,28 @@ class SetIndex:
             node = np.concatenate([first[node], second[node[dup]]])
             members = np.concatenate([members, members[dup]])
             starts, ends = new_starts, new_ends
-            cone = _cones(o, d, back, starts, ends)
-            per_pair = tuple(c[node] for c in cone)
-            keep = per_pair[-1] | _near(*per_pair[:-1], self.centers[members], self.radii[members])
+            keep = _near(_cones(o, d, back, starts, ends)[:, node], self.columns[:, members], self.radii[members])
             node, members = node[keep], members[keep]
-        return starts[node], self.order[members]
+        # then each ray of a leaf, by its own cone (its line, or its ray from the origin), at
+        # most PAIRS pairs at a time
+        n = len(o)
+        single = _cones(o, d, back, np.arange(n), np.arange(1, n + 1))
+        counts = (ends - starts)[node]
+        total = np.cumsum(counts)
+        out_at, out_members = [], []
+        lo = 0
+        while lo < len(node):
+            hi = max(lo + 1, int(np.searchsorted(total, (total[lo - 1] if lo else 0) + PAIRS, side="right")))
+            c = counts[lo:hi]
+            at = np.repeat(starts[node[lo:hi]] - np.cumsum(c) + c, c) + np.arange(c.sum())
+            m = np.repeat(members[lo:hi], c)
+            keep = _near(single[:, at], self.columns[:, m], self.radii[m])
+            out_at.append(at[keep])
+            out_members.append(m[keep])
+            lo = hi
+        if not out_at:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.concatenate(out_at), self.order[np.concatenate(out_members)]
 
 
 def _ray_order(origins, dirs):
@@ -151,22 +187,29 @@ def _ray_order(origins, dirs):
     e1 /= np.linalg.norm(e1)
     frame = np.stack([e1, np.cross(axis, e1), axis])
     local = dirs @ frame.T
-    local = local / np.abs(local).sum(axis=1, keepdims=True)
-    x, y = local[:, 0], local[:, 1]
-    under = local[:, 2] < 0.0
-    x, y = np.where(under, (1.0 - np.abs(y)) * np.sign(x), x), np.where(under, (1.0 - np.abs(x)) * np.sign(y), y)
+    if np.all(local[:, 2] > 0.2 * np.sqrt(np.einsum("rk,rk->r", local, local))):
+        x, y = local[:, 0] / local[:, 2], local[:, 1] / local[:, 2]     # a camera's pixels: a grid
+    else:
+        local = local / np.abs(local).sum(axis=1, keepdims=True)
+        x, y = local[:, 0], local[:, 1]
+        under = local[:, 2] < 0.0
+        x, y = (np.where(under, (1.0 - np.abs(y)) * np.sign(x), x),
+                np.where(under, (1.0 - np.abs(x)) * np.sign(y), y))
     across = origins @ frame[:2].T
     return np.argsort(_morton(np.stack([across[:, 0], across[:, 1], x, y], axis=1), bits=15), kind="stable")
 
 
 def _cones(o, d, back, starts, ends):
-    """Per node (the rays ``starts[k]:ends[k]``): its cone (apex, apex radius, axis, sine and
-    cosine of the half angle), whether it reaches back, its pad, and whether it bounds nothing
-    (half angle past 90 degrees: every member is a candidate)."""
+    """(12, K) per node (the rays ``starts[k]:ends[k]``): its cone (apex 0:3, axis 3:6, apex
+    radius 6, sine and cosine of the half angle 7, 8), whether it reaches back (9), its pad
+    (10), and whether it bounds nothing (11: half angle past 90 degrees, every member a
+    candidate). Rows, so that a gather per pair is contiguous."""
     counts = ends - starts
+    out = np.empty((12, len(starts)))
     apex = np.add.reduceat(o, starts, axis=0) / counts[:, None]
     rel = o - np.repeat(apex, counts, axis=0)
-    ro = np.sqrt(np.maximum.reduceat(np.einsum("rk,rk->r", rel, rel), starts))
+    out[0:3] = apex.T
+    out[6] = np.sqrt(np.maximum.reduceat(np.einsum("rk,rk->r", rel, rel), starts))
     dd = np.einsum("rk,rk->r", d, d)
     unit_error = np.maximum.reduceat(np.abs(dd - 1.0), starts)
     u = d / np.sqrt(dd)[:, None]
@@ -176,29 +219,35 @@ def _cones(o, d, back, starts, ends):
         axis = axis / length[:, None]
         cos_min = np.minimum.reduceat(np.einsum("rk,rk->r", u, np.repeat(axis, counts, axis=0)), starts)
         angle = np.arccos(np.clip(cos_min, -1.0, 1.0)) + ANGLE_PAD
-    full = ~(unit_error <= 1e-3) | ~(length > 0.0) | ~(angle < 0.5 * np.pi)
-    both = np.logical_or.reduceat(back, starts)
-    return apex, ro, axis, np.sin(angle), np.cos(angle), both, PAD + 4.0 * np.sqrt(unit_error), full
+    out[3:6] = axis.T
+    out[7] = np.sin(angle)
+    out[8] = np.cos(angle)
+    out[9] = np.logical_or.reduceat(back, starts)
+    out[10] = PAD + 4.0 * np.sqrt(unit_error)
+    out[11] = ~(unit_error <= 1e-3) | ~(length > 0.0) | ~(angle < 0.5 * np.pi)
+    return out
 
 
-def _near(apex, ro, axis, sin, cos, both, pad, centers, radii):
-    """(P,) whether each sphere (``centers``, ``radii``) comes within reach of its cone (each
-    argument per pair): the distance from the centre to the cone (both ways along the axis
-    where ``both``), less the apex ball and the pads, at most the radius."""
-    w = centers - apex
-    a = np.einsum("rk,rk->r", w, axis)
-    ww = np.einsum("rk,rk->r", w, w)
+def _near(cone, centers, radii):
+    """(P,) whether each sphere (``centers`` (3, P), ``radii`` (P,)) comes within reach of its
+    cone (``cone`` (12, P), a column of :func:`_cones` per pair): the distance from the centre
+    to the cone (both ways along the axis where it reaches back), less the apex ball and the
+    pads, at most the radius; or the cone bounds nothing."""
+    wx, wy, wz = centers[0] - cone[0], centers[1] - cone[1], centers[2] - cone[2]
+    a = wx * cone[3] + wy * cone[4] + wz * cone[5]
+    ww = wx * wx + wy * wy + wz * wz
     lw = np.sqrt(ww)
     p = np.sqrt(np.maximum(ww - a * a, 0.0))
-    a = np.where(both, np.abs(a), a)
+    a = np.where(cone[9] > 0.0, np.abs(a), a)
+    sin, cos, ro = cone[7], cone[8], cone[6]
     dist = np.where(a * cos + p * sin >= 0.0, p * cos - a * sin, lw)
-    return dist <= radii * (1.0 + 1e-9) + ro + pad * (lw + ro + radii)
+    return (dist <= radii * (1.0 + 1e-9) + ro + cone[10] * (lw + ro + radii)) | (cone[11] > 0.0)
 
 
 def index_of(obj):
     """The set's :class:`SetIndex` (built on first use, kept on the object), or None for a set
     under :data:`MIN_MEMBERS`."""
-    if len(obj) < MIN_MEMBERS:
+    if len(obj) < MIN_MEMBERS.get(obj.TYPE, 0):
         return None
     index = obj.__dict__.get("_set_index")
     if index is None:
