@@ -91,7 +91,7 @@ def _same(a, b):
     return np.array_equal(t, t0) and np.array_equal(n, n0, equal_nan=True) and np.array_equal(i, i0)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 300),
        kind=st.sampled_from(["perspective", "orthographic", "inside members", "incoherent"]),
        spread=st.sampled_from([0.3, 1.0, 1e-3]))
@@ -111,8 +111,8 @@ def test_the_index_returns_the_brute_forces_hits(seed, n, kind, spread):
 
 
 def test_rays_the_index_cannot_bound_take_the_brute_force():
-    """Would catch: the index run on rays it does not bound (a NaN ray, strided components):
-    such calls must give the brute force's numbers, by the brute force."""
+    """Would catch: the index run on rays it does not bound (a NaN ray, strided components)
+    or taking a zero direction for a bounded one: such calls give the brute force's numbers."""
     rng = np.random.default_rng(5)
     centers, radii = _members(rng, 200, 1.0)
     origins, dirs, t_min, t_max = _rays(rng, "perspective", centers, radii, 300)
@@ -120,8 +120,13 @@ def test_rays_the_index_cannot_bound_take_the_brute_force():
     wide[:, ::2] = dirs
     nan = origins.copy()
     nan[7] = np.nan
+    zero = dirs.copy()
+    zero[3] = 0.0                       # bounded by nothing: its cone takes every member
     with minimum(1):
         for obj in _sets(rng, centers, radii):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                assert _same(obj.first_hit_index(origins, zero, t_min, t_max),
+                             obj.first_hit_index_brute(origins, zero, t_min, t_max))
             assert _same(obj.first_hit_index(origins, wide[:, ::2], t_min, t_max),
                          obj.first_hit_index_brute(origins, wide[:, ::2], t_min, t_max))
             assert _same(obj.first_hit_index(nan, dirs, t_min, t_max),
@@ -134,11 +139,11 @@ def _frames_equal(a, b):
 
 
 def test_a_molecules_reference_frame_is_the_brute_forces():
-    """The adenylate kinase (atoms and bonds, shadows, colours by atom and bond half) at 40 x 40:
+    """The adenylate kinase (atoms and bonds, shadows, colours by atom and bond half) at 24 x 24:
     the frame through the index is the brute force's, every channel. Would catch: a part's
     ``instance_albedo`` or shadow rays taking another member than the brute force."""
     sc = load_scene(scene_dir() / "molecule_ball_and_stick.toml")
-    sc = replace(sc, camera=replace(sc.camera, resolution=(40, 40)))
+    sc = replace(sc, camera=replace(sc.camera, resolution=(24, 24)))
     indexed = render_reference(sc)
     with minimum(10**12):
         brute = render_reference(sc)

@@ -11,7 +11,7 @@ member index, ties included, is the brute force's (tests/test_set_index.py holds
 How: the members' bounding spheres (``instance_spheres``) are sorted along a Morton curve
 and cut into clusters of :data:`CLUSTER`, each with a sphere around its members' spheres.
 The rays are sorted along a Morton curve of their origins across and their directions
-(octahedral), both about their mean direction, and cut into blocks of :data:`RAY_BLOCK`
+(gnomonic, or octahedral for rays all ways), both about their mean direction, and cut into blocks of :data:`RAY_BLOCK`
 (a tile of pixels for a camera's rays). A run of rays is bounded by a cone: an apex ball
 around its origins and the half angle around its mean direction that holds every
 direction. A block keeps the clusters, then the members, its cone reaches; it is halved
@@ -178,8 +178,8 @@ class SetIndex:
 
 
 def _ray_order(origins, dirs):
-    """The rays along a Morton curve of their origins across, and directions (octahedral),
-    about their mean direction: runs of it are bundles (a tile of pixels)."""
+    """The rays along a Morton curve of their origins across, and directions (gnomonic or
+    octahedral), about their mean direction: runs of it are bundles (a tile of pixels)."""
     axis = dirs.sum(axis=0)
     length = np.linalg.norm(axis)
     axis = axis / length if length > 1e-9 * len(dirs) else np.array([0.0, 0.0, 1.0])
@@ -187,6 +187,16 @@ def _ray_order(origins, dirs):
     e1 /= np.linalg.norm(e1)
     frame = np.stack([e1, np.cross(axis, e1), axis])
     local = dirs @ frame.T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x, y = _direction_plane(local)
+    across = origins @ frame[:2].T
+    points = np.nan_to_num(np.stack([across[:, 0], across[:, 1], x, y], axis=1))
+    return np.argsort(_morton(points, bits=15), kind="stable")
+
+
+def _direction_plane(local):
+    """Directions in a frame about their mean -> 2D: gnomonic where all lie within ~78 degrees
+    of the mean (a camera's pixels: a grid), else octahedral."""
     if np.all(local[:, 2] > 0.2 * np.sqrt(np.einsum("rk,rk->r", local, local))):
         x, y = local[:, 0] / local[:, 2], local[:, 1] / local[:, 2]     # a camera's pixels: a grid
     else:
@@ -195,8 +205,7 @@ def _ray_order(origins, dirs):
         under = local[:, 2] < 0.0
         x, y = (np.where(under, (1.0 - np.abs(y)) * np.sign(x), x),
                 np.where(under, (1.0 - np.abs(x)) * np.sign(y), y))
-    across = origins @ frame[:2].T
-    return np.argsort(_morton(np.stack([across[:, 0], across[:, 1], x, y], axis=1), bits=15), kind="stable")
+    return x, y
 
 
 def _cones(o, d, back, starts, ends):
@@ -212,10 +221,10 @@ def _cones(o, d, back, starts, ends):
     out[6] = np.sqrt(np.maximum.reduceat(np.einsum("rk,rk->r", rel, rel), starts))
     dd = np.einsum("rk,rk->r", d, d)
     unit_error = np.maximum.reduceat(np.abs(dd - 1.0), starts)
-    u = d / np.sqrt(dd)[:, None]
-    axis = np.add.reduceat(u, starts, axis=0)
-    length = np.linalg.norm(axis, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
+        u = d / np.sqrt(dd)[:, None]
+        axis = np.add.reduceat(u, starts, axis=0)
+        length = np.linalg.norm(axis, axis=1)
         axis = axis / length[:, None]
         cos_min = np.minimum.reduceat(np.einsum("rk,rk->r", u, np.repeat(axis, counts, axis=0)), starts)
         angle = np.arccos(np.clip(cos_min, -1.0, 1.0)) + ANGLE_PAD
