@@ -26,11 +26,11 @@ from ..lighting import Material
 from .axial import axial_distance, axial_hits, axial_textbook
 from .base import GpuObject, MeshLevels, Placement, perturb
 from .geometry import first_in_range
-from .set_index import index_of, line_limits, line_rows
+from .set_index import IndexedLines
 
 
 @dataclass(frozen=True, eq=False)
-class CylinderSet(GpuObject):
+class CylinderSet(IndexedLines, GpuObject):
     """A set of cylinders drawn in one instanced call.
 
     Parameters
@@ -177,17 +177,6 @@ class CylinderSet(GpuObject):
         along = np.einsum("rk,rk->r", f, dirs)
         miss2 = np.einsum("rk,rk->r", f, f) - along * along
         return np.flatnonzero(miss2 <= (radii[i] * (1.0 + 1e-9)) ** 2)
-
-    @functools.cached_property
-    def _line_limits(self) -> np.ndarray:
-        return line_limits(self.instance_spheres()[1])
-
-    def _member_rows(self, origins, dirs):
-        """``(i, rows)`` per cylinder: :meth:`_candidates`, through the set's index when it has one."""
-        index = index_of(self)
-        if index is None or not index.usable(origins, dirs):
-            return ((i, self._candidates(origins, dirs, i)) for i in range(len(self)))
-        return line_rows(index, origins, dirs, self.instance_spheres()[0], self._line_limits)
 
     def first_hit_index(self, origins, dirs, t_min, t_max):
         """``t`` (R,), outward normal (R, 3) and the cylinder hit (-1 on a miss)."""

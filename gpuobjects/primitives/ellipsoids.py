@@ -22,7 +22,7 @@ from ..errors import InputError
 from ..fields import MAX_MAGNITUDE, Fields
 from ..lighting import Material
 from .base import GpuObject, MeshLevels, Placement, perturb
-from .set_index import index_of, line_limits, line_rows
+from .set_index import IndexedLines
 from .spheres import paired_sphere_hits
 from . import naive
 
@@ -37,7 +37,7 @@ def quaternion_matrices(q) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class EllipsoidSet(GpuObject):
+class EllipsoidSet(IndexedLines, GpuObject):
     """A set of ellipsoids drawn in one instanced call.
 
     Parameters
@@ -185,17 +185,6 @@ class EllipsoidSet(GpuObject):
         f = centers[i] - origins
         along = np.einsum("rk,rk->r", f, dirs)
         return np.flatnonzero(np.einsum("rk,rk->r", f, f) - along * along <= (reach[i] * (1 + 1e-9)) ** 2)
-
-    @functools.cached_property
-    def _line_limits(self) -> np.ndarray:
-        return line_limits(self.instance_spheres()[1])
-
-    def _member_rows(self, origins, dirs):
-        """``(i, rows)`` per ellipsoid: :meth:`_candidates`, through the set's index when it has one."""
-        index = index_of(self)
-        if index is None or not index.usable(origins, dirs):
-            return ((i, self._candidates(origins, dirs, i)) for i in range(len(self)))
-        return line_rows(index, origins, dirs, self.instance_spheres()[0], self._line_limits)
 
     def first_hit_index(self, origins, dirs, t_min, t_max):
         return self._first_hit_over(origins, dirs, t_min, t_max, self._member_rows(origins, dirs))

@@ -33,6 +33,8 @@ length) take the brute force; so do sets under :data:`MIN_MEMBERS`.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 MIN_MEMBERS = {"spheres": 64, "cylinders": 512, "ellipsoids": 512}
@@ -296,3 +298,20 @@ def line_limits(radii) -> np.ndarray:
 
 
 __all__ = ["MIN_MEMBERS", "SetIndex", "index_of", "line_limits", "line_rows"]
+
+
+class IndexedLines:
+    """For a set whose exact test takes the rays whose line passes within a member's bounding
+    sphere (cylinder and ellipsoid sets: their ``_candidates(origins, dirs, i)`` and
+    ``instance_spheres()``): those rows per member, through the set's index when it has one."""
+
+    @functools.cached_property
+    def _line_limits(self) -> np.ndarray:
+        return line_limits(self.instance_spheres()[1])
+
+    def _member_rows(self, origins, dirs):
+        """``(i, rows)`` per member: :meth:`_candidates`, through the set's index when it has one."""
+        index = index_of(self)
+        if index is None or not index.usable(origins, dirs):
+            return ((i, self._candidates(origins, dirs, i)) for i in range(len(self)))
+        return line_rows(index, origins, dirs, self.instance_spheres()[0], self._line_limits)

@@ -49,11 +49,15 @@ def intersect_spheres(origins, dirs, centers, radii):
     ``(r - |v|)(r + |v|)``, and the roots from the stable quadratic
     ``q = -(b + sign(b) sqrt(D)); t0 = c / q, t1 = q`` (half-b form, a = 1).
     """
-    f = origins[:, None, :] - centers[None, :, :]               # (R, S, 3)
-    b = np.einsum("rsk,rk->rs", f, dirs)                         # f . d
-    v = f - b[..., None] * dirs[:, None, :]
+    return _roots(origins[:, None, :] - centers[None, :, :], dirs[:, None, :], radii[None, :])   # (R, S)
+
+
+def _roots(f, d, r):
+    """Both roots of |f + t d| = r (nan on a miss), broadcast over f's and d's leading axes:
+    every ray times every sphere, or pair by pair (:func:`_pair_t`), by the same operations."""
+    b = np.einsum("...k,...k->...", f, d)                        # f . d
+    v = f - b[..., None] * d
     vlen = np.linalg.norm(v, axis=-1)
-    r = radii[None, :]
     disc = (r - vlen) * (r + vlen)
     flen = np.linalg.norm(f, axis=-1)
     c = (flen - r) * (flen + r)
@@ -102,26 +106,7 @@ def _pair_t(origins, dirs, t_min, t_max, centers, radii, ray, member):
     (+inf outside [t_min, t_max] or on a miss), per pair (P,): :func:`intersect_spheres` and the
     choice of root line by line, on the pairs instead of every ray times every sphere (the same
     float64 operations on the same numbers, so the same bits)."""
-    d = dirs[ray]
-    f = origins[ray] - centers[member]
-    b = np.einsum("pk,pk->p", f, d)
-    v = f - b[..., None] * d
-    vlen = np.linalg.norm(v, axis=-1)
-    r = radii[member]
-    disc = (r - vlen) * (r + vlen)
-    flen = np.linalg.norm(f, axis=-1)
-    c = (flen - r) * (flen + r)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.sqrt(disc)
-        q = -(b + np.copysign(s, b))
-        ta = c / q
-        tb = q
-        ta = np.where(q == 0.0, 0.0, ta)
-    t0 = np.minimum(ta, tb)
-    t1 = np.maximum(ta, tb)
-    miss = ~(disc >= 0.0)
-    t0[miss] = np.nan
-    t1[miss] = np.nan
+    t0, t1 = _roots(origins[ray] - centers[member], dirs[ray], radii[member])
     lo = t_min[ray]
     hi = t_max[ray]
     with np.errstate(invalid="ignore"):
