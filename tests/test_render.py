@@ -170,3 +170,44 @@ def test_frames_of_different_sizes_do_not_leak_viewports(renderer):
     assert renderer.render(sc).coverage.all()
     assert renderer.render(small).coverage.all()
     assert renderer.render(sc).coverage.all()
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_a_frame_leaves_gl_state_as_other_code_expects(renderer, samples):
+    """After a frame (clip distance 0 on, scissors, the sample mask, reversed Z's clip control
+    and GREATER depth test inside it), the context is at GL's defaults again: another
+    program's triangle that writes no clip distance covers its whole viewport, at the depth
+    range GL's default clip control gives."""
+    import moderngl
+
+    from gpuobjects.gl.context import GL_CLIP_DISTANCE0, GL_SAMPLE_MASK
+
+    if samples not in (1, *renderer.limits.sample_counts):
+        pytest.skip(f"no {samples} samples here")
+    rng = np.random.default_rng(3)
+    cam = Camera(eye=[0.0, 0.5, 4.0], target=[0.0, 0.0, 0.0], resolution=(48, 40), samples=samples)
+    blob = SphereSet(rng.uniform(-1.0, 1.0, (300, 3)), np.full(300, 0.08))
+    sc = scene(cam, blob, sphere([0.0, 0.0, 0.0], 0.5), plane_mesh(height=-0.6))
+    Renderer(renderer.ctx, sphere_path="splat" if renderer.limits.has_splat else "quads").render(sc)
+    ctx, raw = renderer.ctx, renderer.raw
+    assert not raw.is_enabled(GL_CLIP_DISTANCE0) and not raw.is_enabled(GL_SAMPLE_MASK)
+    assert not raw.is_enabled(0x0C11) and not raw.is_enabled(0x0BE2)       # scissor test, blend
+    assert raw.get_integer(0x0B74) == 0x0201                                  # depth func: LESS
+    if renderer.limits.clip_control:
+        assert raw.get_integer(0x935D) == 0x935E                              # clip depth: -1 to 1
+    prog = ctx.program(vertex_shader="""#version 330
+        void main() {
+            vec2 xy = vec2(float((gl_VertexID & 1) << 2), float((gl_VertexID & 2) << 1)) - 1.0;
+            gl_Position = vec4(xy, -0.5, 1.0);
+        }""", fragment_shader="#version 330\nout vec4 c; void main() { c = vec4(1.0); }")
+    fbo = ctx.framebuffer(color_attachments=[ctx.texture((16, 16), 4)], depth_attachment=ctx.depth_texture((16, 16)))
+    fbo.use()
+    ctx.viewport = (0, 0, 16, 16)
+    fbo.clear(depth=1.0)
+    ctx.vertex_array(prog, []).render(moderngl.TRIANGLES, vertices=3)
+    drawn = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(16, 16, 4)
+    depth = np.frombuffer(fbo.read(attachment=-1, components=1, dtype="f4"), dtype=np.float32)
+    fbo.release()
+    prog.release()
+    assert (drawn == 255).all()
+    np.testing.assert_allclose(depth, 0.25, atol=1e-6)       # z = -0.5 at GL's default depth range

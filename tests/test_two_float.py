@@ -82,7 +82,7 @@ def test_a_double_shader_rewritten_onto_floats_computes_what_float64_does(render
         prog[f"{name}_lo"].write(lo.tobytes())
     fbo = ctx.simple_framebuffer((OPS, N), components=4, dtype="f4")
     fbo.use()
-    # the state this draw needs (a frame of the session's renderer leaves its own: clip distance 0 on)
+    # the state this draw needs (a frame puts back GL's defaults, Renderer._restore; set here all the same)
     from gpuobjects.gl.context import GL_CLIP_DISTANCE0
 
     ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)

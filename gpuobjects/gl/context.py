@@ -90,6 +90,7 @@ class RawGL:
         self._sample_mask_i = ctypes.CFUNCTYPE(None, u, u)(load("glSampleMaski"))
         self._enable = ctypes.CFUNCTYPE(None, u)(load("glEnable"))
         self._disable = ctypes.CFUNCTYPE(None, u)(load("glDisable"))
+        self._is_enabled = ctypes.CFUNCTYPE(ctypes.c_ubyte, u)(load("glIsEnabled"))
         self.has_sample_shading = ctx.version_code >= 400 or "GL_ARB_sample_shading" in ctx.extensions
         self._copy_image_sub_data = ctypes.CFUNCTYPE(None, u, u, i, i, i, i, u, u, i, i, i, i, i, i, i)(
             load("glCopyImageSubData")) if ctx.version_code >= 430 else None
@@ -155,6 +156,9 @@ class RawGL:
             these = {int(v) for v in values[:n[0]] if v > 1}
             counts = these if counts is None else counts & these
         return tuple(sorted(counts or ()))
+
+    def is_enabled(self, capability: int) -> bool:
+        return bool(self._is_enabled(capability))
 
     def sample_mask(self, mask: int | None) -> None:
         """Let only the samples of ``mask`` be written (None: all, the mask disabled)."""

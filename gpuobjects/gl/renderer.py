@@ -245,29 +245,32 @@ class Renderer:
         ``extra_defines`` go to the analytic primitives' programs (tests and
         measurements: ``OUTPUT_SPANS``); they draw one sample."""
         scene = gpu_scene.scene
-        shadows = self.shadows.frame(gpu_scene, camera)
-        view = gpu_scene.view(camera, normals=target.normals, mesh_writes_depth=self.depth_mode == "frag_depth",
-                              shadows=shadows)
-        env = gpu_scene.environment
-        if env is not None:
-            env.bind()
-        if shadows is not None:
-            shadows.bind()
-        self._begin(target, scene.background, camera)
-        if scene.shows_environment:
-            # Behind everything: no depth test, and the depth buffer stays cleared.
-            self.ctx.disable(moderngl.DEPTH_TEST)
-            env.draw_background(view)
-            self.ctx.enable(moderngl.DEPTH_TEST)
-        for p in gpu_scene.passes:
-            if p.RAY_CAST:
-                p.draw(view, **extra_defines)
-            else:
-                p.draw(view)
-        if camera.samples > 1 and not extra_defines:
-            self._draw_samples(gpu_scene, camera, target, plate, shadows)
-        if scene.ambient_occlusion is not None and not extra_defines:
-            self.ambient.draw(target, camera, view, scene.ambient_occlusion)
+        try:
+            shadows = self.shadows.frame(gpu_scene, camera)
+            view = gpu_scene.view(camera, normals=target.normals,
+                                  mesh_writes_depth=self.depth_mode == "frag_depth", shadows=shadows)
+            env = gpu_scene.environment
+            if env is not None:
+                env.bind()
+            if shadows is not None:
+                shadows.bind()
+            self._begin(target, scene.background, camera)
+            if scene.shows_environment:
+                # Behind everything: no depth test, and the depth buffer stays cleared.
+                self.ctx.disable(moderngl.DEPTH_TEST)
+                env.draw_background(view)
+                self.ctx.enable(moderngl.DEPTH_TEST)
+            for p in gpu_scene.passes:
+                if p.RAY_CAST:
+                    p.draw(view, **extra_defines)
+                else:
+                    p.draw(view)
+            if camera.samples > 1 and not extra_defines:
+                self._draw_samples(gpu_scene, camera, target, plate, shadows)
+            if scene.ambient_occlusion is not None and not extra_defines:
+                self.ambient.draw(target, camera, view, scene.ambient_occlusion)
+        finally:
+            self._restore()
 
     @staticmethod
     def needs_normals(scene) -> bool:
@@ -358,8 +361,7 @@ class Renderer:
         encodes the colour written as ``pow(linear, 1 / gamma)`` for buffers
         of display values. A multisampled ``framebuffer`` (pyrender's) gets
         one ray per sample, each sample's own depth (:mod:`gpuobjects.gl.samples`).
-        The GL state this changes is put back to GL's defaults (blend, scissor,
-        clip distance, sample mask off; depth test on, LESS). ``shadows``: the frame's
+        The GL state this changes is put back to GL's defaults (:meth:`_restore`). ``shadows``: the frame's
         (:class:`~gpuobjects.gl.shadows.FrameShadows`, the other renderer's maps: its lights'
         shadows on the GPU Objects), bound here.
         """
@@ -385,9 +387,21 @@ class Renderer:
                 for p in gpu_scene.passes:
                     p.draw(view)
         finally:
-            ctx.disable_direct(GL_CLIP_DISTANCE0)
-            ctx.scissor = None
-            ctx.depth_func = "<"
+            self._restore()
+
+    def _restore(self) -> None:
+        """Put back GL's defaults for the state the passes set, so that the context is as
+        other GL code expects it after a frame (:meth:`draw`, :meth:`draw_over`): clip
+        distance 0, the sample mask and blending off, no scissor, the depth test on with
+        LESS, glClipControl's default depth range (-1 to 1)."""
+        ctx = self.ctx
+        ctx.disable_direct(GL_CLIP_DISTANCE0)
+        self.raw.sample_mask(None)
+        ctx.disable(moderngl.BLEND)
+        ctx.scissor = None
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"
+        self.raw.clip_control(False)
 
     def _begin(self, target: RenderTarget, background, camera: Camera, *, depth_test: bool = True) -> None:
         """Bind and clear ``target`` and set the GL state every frame starts from."""
