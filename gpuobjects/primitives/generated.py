@@ -39,12 +39,14 @@ def csg_leaves_glsl() -> str:
     lines = ["// Generated from CSG_KINDS (gpuobjects/primitives/kinds.py): do not edit.",
              "// Leaves are ordered by kind: CSG_<TYPE>_BEGIN <= leaf < CSG_<TYPE>_END. One loop per kind",
              "// present calls that kind's code alone; a per-leaf dispatch on the type would run every",
-             "// kind's code masked on SIMD lanes.",
+             "// kind's code masked on SIMD lanes. ROWS: the vec4 rows of PRIM_VEC4S the kind's layout uses",
+             "// (the rest are never read, so never fetched).",
              "#define CSG_FOR_EACH_TYPE(RUN) " + " ".join(f"RUN_{k.TYPE.upper()}(RUN)" for k in CSG_KINDS)]
     for kind in CSG_KINDS:
         t, name = kind.TYPE.upper(), kind.LAYOUT.name
         lines += [f"#ifdef CSG_HAS_{t}",
-                  f"#define RUN_{t}(RUN) RUN(CSG_{t}_BEGIN, CSG_{t}_END, hits_{name}, unpack_{name})",
+                  f"#define RUN_{t}(RUN) RUN(CSG_{t}_BEGIN, CSG_{t}_END, hits_{name}, unpack_{name}, "
+                  f"{kind.LAYOUT.rows})",
                   "#else", f"#define RUN_{t}(RUN)", "#endif"]
     return "\n".join(lines) + "\n"
 
@@ -57,12 +59,14 @@ expression, casts through a map like meshes)."""
 def occluders_glsl() -> str:
     lines = ["// Generated from PRIMITIVES (gpuobjects/primitives/kinds.py): do not edit.",
              "// Exact shadows' occluders are ordered by kind: OCC_<TYPE>_BEGIN <= k < OCC_<TYPE>_END; one",
-             "// loop per kind present (gpuobjects/gl/shadows.py), as CSG's leaves (generated/csg_leaves.glsl).",
+             "// loop per kind present (gpuobjects/gl/shadows.py), as CSG's leaves (generated/csg_leaves.glsl),",
+             "// with the rows of its layout (ROWS).",
              "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in OCCLUDER_KINDS)]
     for kind in OCCLUDER_KINDS:
         t, name = kind.TYPE.upper(), kind.LAYOUT.name
         lines += [f"#ifdef OCC_HAS_{t}", f"#include <primitives/{name}.glsl>",
-                  f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, intersect_{name}, unpack_{name})",
+                  f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, intersect_{name}, unpack_{name}, "
+                  f"{kind.LAYOUT.rows})",
                   "#else", f"#define OCC_RUN_{t}(RUN)", "#endif"]
     return "\n".join(lines) + "\n"
 

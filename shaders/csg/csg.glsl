@@ -57,21 +57,22 @@ Material csg_leaf_material(int leaf) {
     return Material(a.rgb, a.w, b.x, b.y, b.z, b.w);
 }
 
-// A leaf's parameters; under PRECISE from CsgDataD, the same rows in double.
+// A leaf's parameters, the first ``rows`` of them (its kind's layout's, generated/csg_leaves.glsl:
+// the others are never read); under PRECISE from CsgDataD, the same rows in double.
 #ifdef PRECISE
 layout(std140) uniform CsgDataD {
     dvec4 csg_data_d[CSG_ROW * CSG_LEAVES];     // the leaves' rows only
 };
 
-dvec4[PRIM_VEC4S] csg_params(int leaf) {
+dvec4[PRIM_VEC4S] csg_params(int leaf, int rows) {
     dvec4 p[PRIM_VEC4S];
-    for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = csg_data_d[leaf * CSG_ROW + CSG_PARAMS_AT + i];
+    for (int i = 0; i < rows; ++i) p[i] = csg_data_d[leaf * CSG_ROW + CSG_PARAMS_AT + i];
     return p;
 }
 #else
-vec4[PRIM_VEC4S] csg_params(int leaf) {
+vec4[PRIM_VEC4S] csg_params(int leaf, int rows) {
     vec4 p[PRIM_VEC4S];
-    for (int i = 0; i < PRIM_VEC4S; ++i) p[i] = csg_texel(CSG_PARAMS_AT + i, leaf);
+    for (int i = 0; i < rows; ++i) p[i] = csg_texel(CSG_PARAMS_AT + i, leaf);
     return p;
 }
 #endif
@@ -79,8 +80,8 @@ vec4[PRIM_VEC4S] csg_params(int leaf) {
 #include <generated/csg_leaves.glsl>
 
 // The crossings of one leaf (once per visible pixel, for its normal).
-#define CSG_LEAF_HITS(BEGIN, END, HITS, UNPACK) \
-    if (leaf >= BEGIN && leaf < END) return HITS(r, UNPACK(csg_params(leaf)));
+#define CSG_LEAF_HITS(BEGIN, END, HITS, UNPACK, ROWS) \
+    if (leaf >= BEGIN && leaf < END) return HITS(r, UNPACK(csg_params(leaf, ROWS)));
 
 Hits csg_leaf_hits(int leaf, RRay r) {
     CSG_FOR_EACH_TYPE(CSG_LEAF_HITS)
@@ -143,9 +144,9 @@ bool csg_first(RRay r, Csg c, real2 t_range, bool exit_only, out RHit h, out int
     int ids[CSG_CROSSINGS];
     int n = 0;
     uint state = 0u;
-#define CSG_GATHER(BEGIN, END, HITS, UNPACK) \
+#define CSG_GATHER(BEGIN, END, HITS, UNPACK, ROWS) \
     for (int l = BEGIN; l < END; ++l) { \
-        Hits hs = HITS(r, UNPACK(csg_params(l))); \
+        Hits hs = HITS(r, UNPACK(csg_params(l, ROWS))); \
         for (int k = 0; k < MAX_HITS; ++k) { \
             if (k >= hs.count) break; \
             real t = hs.t[k]; \

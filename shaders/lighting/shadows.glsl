@@ -114,10 +114,12 @@ float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, 
 #include <common/primitive.glsl>
 #include <generated/occluders.glsl>
 
-#define OCC_TEST(BEGIN, END, INTERSECT, UNPACK) \
+// (only the ROWS rows its layout uses are read: a copy of all PRIM_VEC4S rows per point and
+// occluder cost a tenth of the default scene's frame on llvmpipe, docs/performance.md)
+#define OCC_TEST(BEGIN, END, INTERSECT, UNPACK, ROWS) \
     for (int k = BEGIN; k < END; ++k) { \
         real4 q[PRIM_VEC4S]; \
-        for (int i = 0; i < PRIM_VEC4S; ++i) q[i] = real4(u_occluders[k * PRIM_VEC4S + i]); \
+        for (int i = 0; i < ROWS; ++i) q[i] = real4(u_occluders[k * PRIM_VEC4S + i]); \
         RHit h; \
         if (INTERSECT(r, UNPACK(q), range, h)) return 0.0; \
     }
