@@ -7,7 +7,10 @@ For each sphere set, every variant (a `SplatOptions`, gpuobjects/gl/device.py)
 draws its frames in turn with the others, round after round (A, B, A, B, ...;
 each round's order reversed from the last's), and each variant's median over
 its frames is given beside the baseline's and the floor
-(gpuobjects/gl/floor.py, with the atomics) of the frame's size. Every
+(gpuobjects/gl/floor.py, with the atomics) of the frame's size; then the
+same with the camera turning one degree a frame about its target (as
+`gpuobjects bench --orbit 1`), whose spheres the last frame showed are not
+quite this frame's (the two-phase culling's worst case). Every
 variant's frame is checked against the baseline's bit for bit (colour,
 depth, ids) before it is timed; a variant that changes a frame is reported
 so and not timed. Compare numbers only within one run.
@@ -16,6 +19,7 @@ so and not timed. Compare numbers only within one run.
 from __future__ import annotations
 
 import io
+import math
 import statistics
 import sys
 
@@ -26,6 +30,7 @@ from gpuobjects import Renderer, load_scene, parse_scene
 from gpuobjects.gl.device import SplatOptions
 from gpuobjects.gl.floor import FloorProbe
 from gpuobjects.resources import scene_dir
+from gpuobjects.viewer import orbit
 
 RIBOSOME = (scene_dir() / "ribosome_size.toml").read_text()
 
@@ -46,9 +51,19 @@ SETS = (  # label, scene maker, frames per round
     ("million_spheres.toml", lambda: load_scene(scene_dir() / "million_spheres.toml"), 2),
 )
 
-BASELINE = SplatOptions(tile_resolve_overdraw=0.0)
-VARIANTS = (  # label, options
+BASELINE = SplatOptions()                   # the defaults
+VARIANTS = (  # label, options: each one choice of the defaults changed
+    ("resolve by one triangle over the rectangle, every set", SplatOptions(tile_resolve_overdraw=0.0)),
     ("resolve over the tiles that hold a splat, every set", SplatOptions(tile_resolve_overdraw=1e9)),
+    ("one phase: no tile culling (but one pass after the last frame's spheres)",
+     SplatOptions(phases=(0.0, 1.0), phases_thin=(0.0, 1.0), phases_listed=(0.0, 1.0))),
+    ("three phases for dense sets too", SplatOptions(phases=(0.0, 0.25, 1.0))),
+    ("after the last frame's spheres, the rest in the dense sets' phases",
+     SplatOptions(phases_listed=SplatOptions().phases)),
+    ("after the last frame's spheres, the rest in one culled pass", SplatOptions(phases_listed=(0.0, 1.0))),
+    ("no group cull", SplatOptions(group_cull=False)),
+    ("no compaction of the culled phases", SplatOptions(compact=False)),
+    ("no two-phase (last frame's spheres first)", SplatOptions(two_phase=False)),
 )
 ROUNDS = 6
 
@@ -60,9 +75,15 @@ def frame_of(renderer, gpu, camera):
     return f.color, f.window_depth, f.object_id
 
 
-def timed(renderer, gpu, camera, frames: int) -> list[float]:
-    """Milliseconds of ``frames`` draws, each draw + glFinish (Renderer.time_frames)."""
-    return renderer.time_frames(gpu, camera, renderer.target(camera.width, camera.height), frames)
+def timed(renderer, gpu, camera, frames: int, cameras=None) -> list[float]:
+    """Milliseconds of ``frames`` draws, each draw + glFinish (Renderer.time_frames); ``cameras``:
+    one per frame (a turning view) in place of ``camera``."""
+    return renderer.time_frames(gpu, camera, renderer.target(camera.width, camera.height), frames, cameras=cameras)
+
+
+def turning(camera, frames: int) -> list:
+    """``frames`` cameras turning one degree a frame about the target from ``camera`` on."""
+    return [orbit(camera, math.radians(k), 0.0) for k in range(1, frames + 1)]
 
 
 def measure(label, make, frames, base_renderer):
@@ -83,16 +104,21 @@ def measure(label, make, frames, base_renderer):
         floor = probe.measure(base_renderer.target(camera.width, camera.height), camera, True, 10, 3)
         probe.release()
         times = [[] for _ in runs]
+        turned = [[] for _ in runs]
         order = list(range(len(runs)))
+        cameras = turning(camera, frames)
         for k in range(ROUNDS):
             for i in (order if k % 2 == 0 else order[::-1]):
                 if same[i]:
                     times[i] += timed(renderers[i], gpus[i], camera, frames)
+                    turned[i] += timed(renderers[i], gpus[i], camera, frames, cameras)
         medians = [statistics.median(t) if t else None for t in times]
+        turns = [statistics.median(t) if t else None for t in turned]
     finally:
         for g in gpus:
             g.release()
-    return [(label, overdraw, name, m, medians[0], floor, ok) for (name, _), m, ok in zip(runs, medians, same)]
+    return [(label, overdraw, name, m, medians[0], floor, ok, t, turns[0])
+            for (name, _), m, ok, t in zip(runs, medians, same, turns)]
 
 
 def main() -> None:
@@ -104,15 +130,16 @@ def main() -> None:
             print(r, file=sys.stderr)
     out = io.StringIO()
     out.write(" ".join(__doc__.split("\n\n", 2)[2].split()) + f" {ROUNDS} rounds.\n\n")
-    out.write("| set | overdraw | variant | median ms | baseline ms | variant / baseline | floor ms | x floor |\n"
-              "|---|---|---|---|---|---|---|---|\n")
-    for label, overdraw, name, ms, baseline, floor, same in rows:
+    out.write("| set | overdraw | variant | median ms | baseline ms | variant / baseline | floor ms | x floor | "
+              "turning ms | turning / baseline's | turning / still |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|\n")
+    for label, overdraw, name, ms, baseline, floor, same, turn, turn_baseline in rows:
         if not same:
             out.write(f"| {label} | {overdraw:.2f} | {name} | changes the frame: not timed | {baseline:.1f} | – | "
-                      f"{floor:.1f} | – |\n")
+                      f"{floor:.1f} | – | – | – | – |\n")
             continue
         out.write(f"| {label} | {overdraw:.2f} | {name} | {ms:.1f} | {baseline:.1f} | {ms / baseline:.2f} | {floor:.1f} | "
-                  f"{ms / floor:.1f} |\n")
+                  f"{ms / floor:.1f} | {turn:.1f} | {turn / turn_baseline:.2f} | {turn / ms:.2f} |\n")
     measured.write("splat_fixed_cost", "The splat path's fixed cost, variant by variant", base.gl_renderer,
                    out.getvalue(), timed=True)
 

@@ -130,6 +130,12 @@ class SplatOptions:
     phases_thin: tuple[float, ...] = (0.0, 0.25, 1.0)
     """The phases of a set whose spheres' projected area is under ``cull_overdraw`` times its
     screen rectangle: little of it can be hidden, and each phase costs a pass over the tiles."""
+    phases_listed: tuple[float, ...] = (0.0, 0.25, 1.0)
+    """The phases of a frame that cast the spheres the last frame showed first (``two_phase``):
+    those hide most of what the tiles can, so two culled passes: 99,130 spheres still 0.76 and
+    turning a degree a frame 0.81 times the time with ``phases``, the volume blob 0.88 and 0.97;
+    one culled pass was as fast still but cost a turning camera 1.3 times its still frame
+    (docs/tables/splat_fixed_cost.md)."""
     cull_overdraw: float = 6.0
     two_phase: bool = True
     """Dense sets drawn by one window: the spheres the last frame of the same size showed are

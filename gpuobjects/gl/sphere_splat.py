@@ -274,7 +274,6 @@ class SplatPath:
         rect = frame.rect
         overdraw = frame.overdraw
         dense = overdraw >= opt.cull_overdraw
-        phases = opt.phases if dense else opt.phases_thin
         # dense sets of spheres of a few pixels and more: the culled phases compacted, and the spheres
         # the last frame showed drawn first (tiny spheres cost more in the extra passes than they save)
         area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
@@ -282,6 +281,7 @@ class SplatPath:
         seen = self.shown.buffers((cam.width, cam.height)) \
             if compacted and opt.two_phase and len(frame.windows) == 1 else None
         listed = seen is not None and seen["last"] is not None
+        phases = opt.phases_listed if listed else opt.phases if dense else opt.phases_thin
         skip = {"SPLAT_SKIP_LISTED": None} if listed else {}
         splat = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, **skip, **late})
         cast_list = self.programs.compute(self.SPLAT, {**view.defines, "SPLAT_PASS": 0, "SPLAT_LISTED": None,
