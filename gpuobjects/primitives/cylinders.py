@@ -25,7 +25,6 @@ from ..fields import MAX_MAGNITUDE, Fields
 from ..lighting import Material
 from .axial import axial_distance, axial_hits, axial_textbook
 from .base import GpuObject, MeshLevels, Placement, perturb
-from .geometry import first_in_range
 from .set_index import IndexedLines
 
 
@@ -170,45 +169,9 @@ class CylinderSet(IndexedLines, GpuObject):
         lo, hi = self._bounds
         return lo.copy(), hi.copy()
 
-    def _candidates(self, origins, dirs, i):
-        """The rays whose line passes within cylinder ``i``'s bounding sphere."""
-        centers, radii = self.instance_spheres()
-        f = centers[i] - origins
-        along = np.einsum("rk,rk->r", f, dirs)
-        miss2 = np.einsum("rk,rk->r", f, f) - along * along
-        return np.flatnonzero(miss2 <= (radii[i] * (1.0 + 1e-9)) ** 2)
-
-    def first_hit_index(self, origins, dirs, t_min, t_max):
-        """``t`` (R,), outward normal (R, 3) and the cylinder hit (-1 on a miss)."""
-        return self._first_hit_over(origins, dirs, t_min, t_max, self._member_rows(origins, dirs))
-
-    def first_hit_index_brute(self, origins, dirs, t_min, t_max):
-        """:meth:`first_hit_index` selecting each cylinder's rays over all rays (the index's oracle)."""
-        return self._first_hit_over(origins, dirs, t_min, t_max,
-                                    ((i, self._candidates(origins, dirs, i)) for i in range(len(self))))
-
-    def _first_hit_over(self, origins, dirs, t_min, t_max, member_rows):
-        n = len(origins)
-        best_t = np.full(n, np.inf)
-        best_n = np.full((n, 3), np.nan)
-        best_i = np.full(n, -1, dtype=np.int64)
-        for i, rows in member_rows:
-            if len(rows) == 0:
-                continue
-            t, nn = axial_hits(origins[rows], dirs[rows], self.starts[i], self.ends[i], self.radii[i],
-                               self.radii[i], self.capped)
-            t, nn = first_in_range(t, nn, t_min[rows], t_max[rows])
-            better = t < best_t[rows]
-            r = rows[better]
-            best_t[r], best_n[r], best_i[r] = t[better], nn[better], i
-        return best_t, best_n, best_i
-
-    def first_hit(self, origins, dirs, t_min, t_max):
-        t, normal, _ = self.first_hit_index(origins, dirs, t_min, t_max)
-        return t, normal, normal
-
-    def surface_index(self, origins, dirs, t_min, t_max) -> np.ndarray:
-        return self.first_hit_index(origins, dirs, t_min, t_max)[2]
+    def _member_hits(self, origins, dirs, i):
+        """The crossings (R, K), sorted, and outward normals of the rays with cylinder ``i``."""
+        return axial_hits(origins, dirs, self.starts[i], self.ends[i], self.radii[i], self.radii[i], self.capped)
 
     def half_at(self, points, index) -> np.ndarray:
         """(R,) 0 where a point lies on its cylinder's start half, 1 on its end half."""
@@ -224,24 +187,6 @@ class CylinderSet(IndexedLines, GpuObject):
         p = origins[hit] + t[hit, None] * dirs[hit]
         out[hit] = self.albedo[index[hit], self.half_at(p, index[hit])]
         return out
-
-    def hits_of(self, index):
-        """``hits(origins, dirs, rows)``: the crossings of each ray with cylinder ``index[rows]``."""
-        def hits(origins, dirs, rows):
-            t = np.full((len(rows), 2), np.inf)
-            n = np.zeros((len(rows), 2, 3))
-            which = index[rows]
-            for i in np.unique(which):
-                at = np.flatnonzero(which == i)
-                ti, ni = axial_hits(origins[at], dirs[at], self.starts[i], self.ends[i], self.radii[i],
-                                    self.radii[i], self.capped)
-                k = min(2, ti.shape[1])
-                t[at, :k], n[at, :k] = ti[:, :k], ni[:, :k]
-            return t, n
-        return hits
-
-    def first_surface(self, origins, dirs, t_min, t_max):
-        return self.hits_of(self.first_hit_index(origins, dirs, t_min, t_max)[2])
 
     def contains(self, points):
         p = np.asarray(points, dtype=np.float64)

@@ -163,7 +163,7 @@ class EllipsoidSet(IndexedLines, GpuObject):
         lo, hi = self._bounds
         return lo.copy(), hi.copy()
 
-    def _hits(self, origins, dirs, i):
+    def _member_hits(self, origins, dirs, i):
         """Both crossings (R, 2) and outward normals (R, 2, 3) of the rays with ellipsoid ``i``,
         cast in its unit sphere's frame (the GLSL's form)."""
         m = self.frames[i]
@@ -179,65 +179,10 @@ class EllipsoidSet(IndexedLines, GpuObject):
         n[~np.isfinite(t)] = 0.0
         return t / scale[:, None], n
 
-    def _candidates(self, origins, dirs, i):
-        """The rays whose line passes within ellipsoid ``i``'s bounding sphere."""
-        centers, reach = self.instance_spheres()
-        f = centers[i] - origins
-        along = np.einsum("rk,rk->r", f, dirs)
-        return np.flatnonzero(np.einsum("rk,rk->r", f, f) - along * along <= (reach[i] * (1 + 1e-9)) ** 2)
-
-    def first_hit_index(self, origins, dirs, t_min, t_max):
-        return self._first_hit_over(origins, dirs, t_min, t_max, self._member_rows(origins, dirs))
-
-    def first_hit_index_brute(self, origins, dirs, t_min, t_max):
-        """:meth:`first_hit_index` selecting each ellipsoid's rays over all rays (the index's oracle)."""
-        return self._first_hit_over(origins, dirs, t_min, t_max,
-                                    ((i, self._candidates(origins, dirs, i)) for i in range(len(self))))
-
-    def _first_hit_over(self, origins, dirs, t_min, t_max, member_rows):
-        n = len(origins)
-        best_t = np.full(n, np.inf)
-        best_n = np.full((n, 3), np.nan)
-        best_i = np.full(n, -1, dtype=np.int64)
-        for i, rows in member_rows:
-            if len(rows) == 0:
-                continue
-            t, nn = self._hits(origins[rows], dirs[rows], i)
-            with np.errstate(invalid="ignore"):
-                ok = (t >= t_min[rows, None]) & (t <= t_max[rows, None])
-            k = np.argmax(ok, axis=1)
-            found = ok[np.arange(len(rows)), k]
-            tk = np.where(found, t[np.arange(len(rows)), k], np.inf)
-            better = tk < best_t[rows]
-            r = rows[better]
-            best_t[r], best_n[r], best_i[r] = tk[better], nn[np.arange(len(rows)), k][better], i
-        return best_t, best_n, best_i
-
-    def first_hit(self, origins, dirs, t_min, t_max):
-        t, normal, _ = self.first_hit_index(origins, dirs, t_min, t_max)
-        return t, normal, normal
-
-    def surface_index(self, origins, dirs, t_min, t_max) -> np.ndarray:
-        return self.first_hit_index(origins, dirs, t_min, t_max)[2]
-
     def instance_albedo(self, origins, dirs, t_min, t_max):
         if self.colors is None:
             return None
         return self.albedo[np.maximum(self.first_hit_index(origins, dirs, t_min, t_max)[2], 0)]
-
-    def hits_of(self, index):
-        def hits(origins, dirs, rows):
-            t = np.full((len(rows), 2), np.inf)
-            n = np.zeros((len(rows), 2, 3))
-            which = index[rows]
-            for i in np.unique(which):
-                at = np.flatnonzero(which == i)
-                t[at], n[at] = self._hits(origins[at], dirs[at], i)
-            return t, n
-        return hits
-
-    def first_surface(self, origins, dirs, t_min, t_max):
-        return self.hits_of(self.first_hit_index(origins, dirs, t_min, t_max)[2])
 
     def contains(self, points):
         p = np.asarray(points, dtype=np.float64)

@@ -37,6 +37,8 @@ import functools
 
 import numpy as np
 
+from .geometry import first_in_range
+
 MIN_MEMBERS = {"spheres": 64, "cylinders": 512, "ellipsoids": 512}
 """Per kind, sets smaller than this take the brute force: below it the index's fixed cost of
 a call is more than the tests it saves (measured at 80 x 64 rays on blob-like sets: spheres
@@ -301,13 +303,25 @@ __all__ = ["MIN_MEMBERS", "SetIndex", "index_of", "line_limits", "line_rows"]
 
 
 class IndexedLines:
-    """For a set whose exact test takes the rays whose line passes within a member's bounding
-    sphere (cylinder and ellipsoid sets: their ``_candidates(origins, dirs, i)`` and
-    ``instance_spheres()``): those rows per member, through the set's index when it has one."""
+    """The float64 twin's ray queries of a set of members (cylinder and ellipsoid sets), made
+    from one routine per member, ``_member_hits(origins, dirs, i)``: the crossings (R, K) of
+    each ray's line with member ``i``, sorted, and their outward normals (R, K, 3). A member is
+    tested against the rays whose line passes within its bounding sphere
+    (``instance_spheres()``), those found through the set's index when it has one."""
+
+    def _member_hits(self, origins, dirs, i):
+        raise NotImplementedError
 
     @functools.cached_property
     def _line_limits(self) -> np.ndarray:
         return line_limits(self.instance_spheres()[1])
+
+    def _candidates(self, origins, dirs, i):
+        """The rays whose line passes within member ``i``'s bounding sphere (all rays searched)."""
+        centers, reach = self.instance_spheres()
+        f = centers[i] - origins
+        along = np.einsum("rk,rk->r", f, dirs)
+        return np.flatnonzero(np.einsum("rk,rk->r", f, f) - along * along <= (reach[i] * (1.0 + 1e-9)) ** 2)
 
     def _member_rows(self, origins, dirs):
         """``(i, rows)`` per member: :meth:`_candidates`, through the set's index when it has one."""
@@ -315,3 +329,52 @@ class IndexedLines:
         if index is None or not index.usable(origins, dirs):
             return ((i, self._candidates(origins, dirs, i)) for i in range(len(self)))
         return line_rows(index, origins, dirs, self.instance_spheres()[0], self._line_limits)
+
+    def first_hit_index(self, origins, dirs, t_min, t_max):
+        """``t`` (R,), outward normal (R, 3) and the member hit (-1 on a miss)."""
+        return self._first_hit_over(origins, dirs, t_min, t_max, self._member_rows(origins, dirs))
+
+    def first_hit_index_brute(self, origins, dirs, t_min, t_max):
+        """:meth:`first_hit_index` selecting each member's rays over all rays (the index's oracle)."""
+        return self._first_hit_over(origins, dirs, t_min, t_max,
+                                    ((i, self._candidates(origins, dirs, i)) for i in range(len(self))))
+
+    def _first_hit_over(self, origins, dirs, t_min, t_max, member_rows):
+        n = len(origins)
+        best_t = np.full(n, np.inf)
+        best_n = np.full((n, 3), np.nan)
+        best_i = np.full(n, -1, dtype=np.int64)
+        for i, rows in member_rows:
+            if len(rows) == 0:
+                continue
+            t, nn = self._member_hits(origins[rows], dirs[rows], i)
+            t, nn = first_in_range(t, nn, t_min[rows], t_max[rows])
+            better = t < best_t[rows]
+            r = rows[better]
+            best_t[r], best_n[r], best_i[r] = t[better], nn[better], i
+        return best_t, best_n, best_i
+
+    def first_hit(self, origins, dirs, t_min, t_max):
+        t, normal, _ = self.first_hit_index(origins, dirs, t_min, t_max)
+        return t, normal, normal
+
+    def surface_index(self, origins, dirs, t_min, t_max) -> np.ndarray:
+        return self.first_hit_index(origins, dirs, t_min, t_max)[2]
+
+    def hits_of(self, index):
+        """``hits(origins, dirs, rows)``: the first two crossings of each ray with member
+        ``index[rows]`` (+inf where there are fewer)."""
+        def hits(origins, dirs, rows):
+            t = np.full((len(rows), 2), np.inf)
+            n = np.zeros((len(rows), 2, 3))
+            which = index[rows]
+            for i in np.unique(which):
+                at = np.flatnonzero(which == i)
+                ti, ni = self._member_hits(origins[at], dirs[at], i)
+                k = min(2, ti.shape[1])
+                t[at, :k], n[at, :k] = ti[:, :k], ni[:, :k]
+            return t, n
+        return hits
+
+    def first_surface(self, origins, dirs, t_min, t_max):
+        return self.hits_of(self.first_hit_index(origins, dirs, t_min, t_max)[2])
