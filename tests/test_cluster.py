@@ -184,9 +184,10 @@ def test_stress_matrix_on_two_local_workers_equals_serial(tmp_path):
         [("sphere", "reference"), ("sphere", "offset 1e7")]
 
 
-SWEEPS = {
-    "compare": lambda scene, out: ["-m", "gpuobjects", "compare", str(scene), "-o", str(out), *COMPARE_ARGS,
-                                   "--no-pyrender"],
+SWEEPS = {  # each long enough (seconds of work after the cluster is up) to be interrupted mid-sweep
+    "compare": lambda scene, out: ["-m", "gpuobjects", "compare", str(scene), "-o", str(out), "--zooms",
+                                   "1,10,100,1000,10000,100000", "--frames", "20", "--max-triangles", "20000",
+                                   "--no-decimation", "--samples", "4", "--no-pyrender"],
     "stress": lambda scene, out: ["-m", "gpuobjects.compare.stress", "-o", str(out), "--resolution", "48"],
 }
 
@@ -206,9 +207,13 @@ def test_sigint_exits_130_leaving_no_output_and_no_worker(tmp_path, scene_file, 
     try:
         line = proc.stderr.readline()                  # the cluster is up when it names it
         assert "Dask workers" in line, line
-        time.sleep(2.0)                                # the workers at work
-        children = psutil.Process(proc.pid).children(recursive=True)
-        assert len(children) >= 2
+        children, deadline = [], time.monotonic() + 30.0
+        while len(children) < 2 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+            children = psutil.Process(proc.pid).children(recursive=True)
+        assert len(children) >= 2, (children, proc.poll())
+        time.sleep(0.5)                                # the workers at work
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
         os.killpg(proc.pid, signal.SIGINT)
         stderr = proc.stderr.read()
         assert proc.wait(60) == 130, stderr
