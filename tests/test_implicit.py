@@ -46,6 +46,14 @@ def test_every_parser_error_names_file_object_key_and_column(f, column, words):
     assert f"at column {column}" in err.message and words in err.message, err.message
 
 
+def test_a_number_run_into_a_word_is_refused_without_a_python_warning(recwarn):
+    """Python parses "1or y" with a SyntaxWarning printed to the user's terminal; the parser
+    refuses it as the syntax error it is, at its column."""
+    err = error_of(HEAD + 'f = "x^2 + 1or y"\n')
+    assert "at column 7" in err.message and "syntax error (invalid decimal literal)" in err.message, err.message
+    assert not [w for w in recwarn if issubclass(w.category, SyntaxWarning)]
+
+
 def test_a_bad_expression_exits_2_on_the_command_line(tmp_path):
     (tmp_path / "bad.toml").write_text(HEAD + 'f = "x^2 + y^2 + w^2 - 1"\n')
     r = run("render", "bad.toml", "-o", "x.png", cwd=tmp_path)

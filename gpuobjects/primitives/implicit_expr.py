@@ -19,6 +19,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import math
+import warnings
 
 import numpy as np
 
@@ -62,7 +63,10 @@ def parse(text: str, key: str = "f"):
         return origin[max(0, min(offset, len(origin) - 1))] + 1
 
     try:
-        tree = ast.parse(source, mode="eval")
+        with warnings.catch_warnings():
+            # a number run into a word ("1or x") is refused, not parsed with Python's warning printed
+            warnings.simplefilter("error", SyntaxWarning)
+            tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
         offset = (exc.offset or 1) - 1
         raise _error(f"syntax error ({exc.msg})", text, col_of(offset), key) from None
