@@ -302,6 +302,32 @@ def test_a_still_lights_maps_are_drawn_once_and_kept(renderer, light):
         kept.release()
 
 
+@pytest.mark.parametrize("shadow", ["map", "exact"])
+def test_gathered_filter_is_the_fetched_one_bit_for_bit(renderer, shadow):
+    """A directional light's 3 x 3 filter read by textureGather (where GLSL 4.00 is) gives the
+    frame of nine texelFetch calls bit for bit, at the map's clamped edge too: a map of 32 texels
+    under a slanting light, so the floor's border pixels filter across the map's edge."""
+    if renderer.limits.version < 400:
+        pytest.skip("textureGather needs GL 4.0")
+    lights = (Light("ambient", intensity=AMBIENT),
+              Light("directional", vector=(0.5, -1.0, 0.3), shadow=shadow, shadow_resolution=32))
+    camera = Camera(eye=[0.0, 4.0, 3.0], target=[0.0, 0.0, 0.0], fov_y=50.0, resolution=(96, 72))
+    sc = Scene(camera, (plane_mesh(2.0), box_mesh([0.4, 0.3, -0.5], [0.3, 0.6, 0.3]), sphere([0.0, HEIGHT, 0.0], RADIUS)),
+               lights)
+    frames = []
+    for gather in (True, False):
+        r = Renderer(renderer.ctx)
+        r.shadows.gather = gather
+        frames.append(r.render(sc))
+        sources = [p.source for p in r.programs]
+        assert any("textureGather" in s for s in sources) == gather
+        r.release()
+    gathered, fetched = frames
+    assert np.array_equal(gathered.color, fetched.color) and np.array_equal(gathered.depth, fetched.depth)
+    unshadowed = Renderer(renderer.ctx).render(Scene(camera, sc.objects, (lights[0], replace(lights[1], shadow="none"))))
+    assert (gathered.color != unshadowed.color).any()      # the map is read
+
+
 def test_exact_shadow_edge_at_a_thousandfold_zoom(renderer):
     """Zoomed 1000x onto the shadow's edge, the exact shadow's edge is the disk's, off 1 px."""
     edge = np.array([RADIUS, 0.0, 0.0])

@@ -189,9 +189,9 @@ class ShaderLibrary:
             raise ShaderError(f"{name}: #if without #endif")
 
 
-VERSION_NEEDS = {"SAMPLES": 400, "PRECISE": 410}
-"""The GLSL version a define's code needs: gl_SamplePosition (GLSL 4.00), double
-vertex attributes (4.10)."""
+VERSION_NEEDS = {"SAMPLES": 400, "SHADOW_GATHER": 400, "PRECISE": 410}
+"""The GLSL version a define's code needs: gl_SamplePosition and textureGather (GLSL 4.00),
+double vertex attributes (4.10)."""
 
 
 def version_for(version: str, defines: dict) -> str:

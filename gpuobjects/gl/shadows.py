@@ -141,6 +141,9 @@ class Shadows:
         self._drawn: dict[tuple, tuple] = {}     # map key -> (the scene drawn, what was drawn)
         self.maps_drawn = 0
         """How many maps (a cube's six faces count one) were drawn, not kept: tests and the benchmark."""
+        self.gather = renderer.limits.version >= 400
+        """Whether a directional light's map is filtered by textureGather (GLSL 4.00): four texels
+        a fetch, the frame bit for bit that of nine texelFetch calls (``shaders/lighting/shadows.glsl``)."""
 
     def _kept(self, key, gpu_scene, content) -> bool:
         """Whether the map ``key`` holds ``content`` of ``gpu_scene`` already; else marks it as
@@ -199,6 +202,8 @@ class Shadows:
             R = light.shadow_resolution
             content = (light, lo.tobytes(), hi.tobytes(), tuple(id(p) for p in casters))
             if light.type == "directional":
+                if self.gather:
+                    out.defines["SHADOW_GATHER"] = None
                 cam = directional_camera(light, lo, hi, R)
                 m = self._map(k, (R, R))
                 if not self._kept((k, m.size), gpu_scene, content):

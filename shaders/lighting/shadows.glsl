@@ -28,11 +28,14 @@ const int SHADOW_ORTHO = 0;
 const int SHADOW_REVERSED = 1;
 const int SHADOW_OPENGL = 2;
 
-float shadow_depth(sampler2D map, ivec2 q, vec4 proj, int mapping) {
-    float z = texelFetch(map, q, 0).r;
+float shadow_z_depth(float z, vec4 proj, int mapping) {
     if (mapping == SHADOW_REVERSED) return z > 0.0 ? proj.z / z : 3.0e38;
     if (mapping == SHADOW_OPENGL) return z < 1.0 ? proj.z / (1.0 - z * (proj.w - proj.z) / proj.w) : 3.0e38;
     return proj.z + z * (proj.w - proj.z);
+}
+
+float shadow_depth(sampler2D map, ivec2 q, vec4 proj, int mapping) {
+    return shadow_z_depth(texelFetch(map, q, 0).r, proj, mapping);
 }
 
 // Percentage-closer filtering: the share of the 3 x 3 texels about st (texel units within the
@@ -49,6 +52,33 @@ float shadow_pcf(sampler2D map, ivec2 lo, ivec2 size, vec2 st, float d, float bi
     return lit / 9.0;
 }
 
+#ifdef SHADOW_GATHER
+// The same share over a map that is one tile (a directional light's, clamped to its edge by
+// its sampler as shadow_pcf clamps), its texels read four at a time: textureGather at the
+// corner (i, j) returns the 2 x 2 texels from (i - 1, j - 1) as x (i - 1, j), y (i, j),
+// z (i, j - 1), w (i - 1, j - 1). Three gathers and one fetch read the nine texels, bit for
+// bit those of shadow_pcf (GLSL 4.00: gpuobjects/gl/shadows.py defines it where the context
+// has it). On llvmpipe the default scene's frame is about a tenth faster (docs/performance.md).
+float shadow_lit(float z, float e, vec4 proj, int mapping) {
+    return e <= shadow_z_depth(z, proj, mapping) ? 1.0 : 0.0;
+}
+float shadow_pcf_gather(sampler2D map, ivec2 size, vec2 st, float d, float bias, vec4 proj, int mapping) {
+    ivec2 c = ivec2(floor(st));
+    vec2 texel = 1.0 / vec2(size);
+    float e = d - bias;
+    vec4 a = textureGather(map, vec2(c) * texel);                  // (c-1 .. c, c-1 .. c)
+    vec4 b = textureGather(map, vec2(c + ivec2(2, 0)) * texel);    // column c+1: w, x
+    vec4 u = textureGather(map, vec2(c + ivec2(0, 2)) * texel);    // row c+1: w, z
+    float z = texelFetch(map, clamp(c + 1, ivec2(0), size - 1), 0).r;
+    float lit = shadow_lit(a.x, e, proj, mapping) + shadow_lit(a.y, e, proj, mapping)
+              + shadow_lit(a.z, e, proj, mapping) + shadow_lit(a.w, e, proj, mapping)
+              + shadow_lit(b.w, e, proj, mapping) + shadow_lit(b.x, e, proj, mapping)
+              + shadow_lit(u.w, e, proj, mapping) + shadow_lit(u.z, e, proj, mapping)
+              + shadow_lit(z, e, proj, mapping);
+    return lit / 9.0;
+}
+#endif
+
 vec3 shadow_to_light(vec3 p, vec4 lv) {
     return lv.w == 0.0 ? lv.xyz : normalize(lv.xyz - p);
 }
@@ -63,8 +93,13 @@ float map_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, v
     vec3 q = (from_view * vec4(p + n * (SHADOW_NORMAL_OFFSET * texel), 1.0)).xyz;
     vec2 uv = 0.5 * q.xy / proj.xy + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
+#ifdef SHADOW_GATHER
+    return shadow_pcf_gather(map, size, uv * vec2(size), -q.z, shadow_slope_bias(texel, cos_t), proj,
+                             SHADOW_ORTHO);
+#else
     return shadow_pcf(map, ivec2(0), size, uv * vec2(size), -q.z, shadow_slope_bias(texel, cos_t), proj,
                       SHADOW_ORTHO);
+#endif
 }
 
 // Another renderer's perspective map of a spot light in OpenGL's depth mapping (pyrender's,
