@@ -20,22 +20,29 @@ from .base import MeshLevels, perturb, scad_matrix
 from .geometry import clipped_region_hits, dot, normalized, quadratic_region, slab_interval
 
 
-def axial_hits(origins, dirs, start, end, r0, r1, capped):
-    """Crossings of lines with a truncated cone (cylinder when r0 == r1): sorted (t, n)."""
+def axis_frame(origins, dirs, start, end):
+    """The lines (``origins``, ``dirs`` (R, 3)) seen from their closest approach to the midpoint
+    of the axis ``start``-``end``: the unit axis ``a`` and half its length, the shift ``tc``
+    (R,) along each line to that approach ``fs`` (R, 3, relative to the midpoint), the
+    components of ``fs`` and of the direction along the axis (``fa``, ``da``) and across it
+    (``fp``, ``dp``). The axial solids' and the capsule's quadratics are set up in it
+    (``axis_frame`` in ``shaders/primitives/axial.glsl``, the same expressions)."""
     axis = end - start
     length = np.linalg.norm(axis)
     a = axis / length
-    half = 0.5 * length
-    mid = 0.5 * (start + end)
-    k = (r1 - r0) / length                      # radius slope per unit along the axis
-    rm = 0.5 * (r0 + r1)
-    f = origins - mid
+    f = origins - 0.5 * (start + end)
     tc = -dot(f, dirs)
-    fs = f + tc[:, None] * dirs                  # closest approach to the midpoint
+    fs = f + tc[:, None] * dirs
     fa = fs @ a
     da = dirs @ a
-    fp = fs - fa[:, None] * a
-    dp = dirs - da[:, None] * a
+    return a, 0.5 * length, tc, fs, fa, da, fs - fa[:, None] * a, dirs - da[:, None] * a
+
+
+def axial_hits(origins, dirs, start, end, r0, r1, capped):
+    """Crossings of lines with a truncated cone (cylinder when r0 == r1): sorted (t, n)."""
+    a, half, tc, fs, fa, da, fp, dp = axis_frame(origins, dirs, start, end)
+    k = (r1 - r0) / (2.0 * half)                # radius slope per unit along the axis
+    rm = 0.5 * (r0 + r1)
     rho = rm + k * fa
     qa = dot(dp, dp) - k * k * da * da
     qb = dot(fp, dp) - k * da * rho

@@ -24,13 +24,12 @@ from functools import partial
 
 import numpy as np
 
-from ..errors import InputError
 from ..lighting import Material
 from . import naive
-from .axial import frame_along
+from .axial import axis_frame, frame_along
 from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb, scad_matrix
-from .cone import check_axis
-from .geometry import dot, normalized, quadratic_region, vec3
+from .cone import set_spine
+from .geometry import dot, normalized, quadratic_region
 from .layout import Layout, Slot
 from .meshing import affine
 from .spheres import paired_sphere_hits
@@ -51,18 +50,7 @@ def segment_distance(points, start, end) -> np.ndarray:
 def capsule_hits(origins, dirs, start, end, radius):
     """Entry and exit of lines with the capsule: t (R, 2) (+inf where it misses), outward
     normals (R, 2, 3)."""
-    axis = end - start
-    length = np.linalg.norm(axis)
-    a = axis / length
-    half = 0.5 * length
-    mid = 0.5 * (start + end)
-    f = origins - mid
-    tc = -dot(f, dirs)
-    fs = f + tc[:, None] * dirs                  # closest approach to the midpoint
-    fa = fs @ a
-    da = dirs @ a
-    fp = fs - fa[:, None] * a
-    dp = dirs - da[:, None] * a
+    a, half, tc, fs, fa, da, fp, dp = axis_frame(origins, dirs, start, end)
     lo, hi, _, _ = quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - radius * radius)
     with np.errstate(invalid="ignore"):
         lat_in = np.where(np.abs(fa + lo * da) <= half, lo, np.inf)
@@ -117,12 +105,7 @@ class Capsule(Primitive):
     name: str = ""
 
     def __post_init__(self):
-        object.__setattr__(self, "start", vec3(self.start, "start"))
-        object.__setattr__(self, "end", vec3(self.end, "end"))
-        check_axis(self.start, self.end)
-        if not (np.isfinite(self.radius) and self.radius > 0.0):
-            raise InputError(f"must be finite and > 0, got {self.radius:g}", key="radius")
-        object.__setattr__(self, "radius", float(self.radius))
+        set_spine(self, "radius")
 
     @classmethod
     def make(cls, start, end, radius, material=None, name=""):

@@ -34,6 +34,20 @@ def check_axis(start, end):
         raise InputError("start and end are the same point: the axis has zero length", key="end")
 
 
+def set_spine(obj, *positive: str) -> None:
+    """In a frozen solid's ``__post_init__``: its ``start`` and ``end`` as float64 3-vectors
+    that are apart, and each field named in ``positive`` a finite float > 0 (cones, cylinders,
+    capsules)."""
+    object.__setattr__(obj, "start", vec3(obj.start, "start"))
+    object.__setattr__(obj, "end", vec3(obj.end, "end"))
+    check_axis(obj.start, obj.end)
+    for key in positive:
+        r = getattr(obj, key)
+        if not (np.isfinite(r) and r > 0.0):
+            raise InputError(f"must be finite and > 0, got {r:g}", key=key)
+        object.__setattr__(obj, key, float(r))
+
+
 @dataclass(frozen=True, eq=False)
 class Cone(AxialSolid, Primitive):
     """A truncated cone: ``start``, ``end`` (3,), ``start_radius``, ``end_radius`` >= 0
@@ -59,9 +73,7 @@ class Cone(AxialSolid, Primitive):
     name: str = ""
 
     def __post_init__(self):
-        object.__setattr__(self, "start", vec3(self.start, "start"))
-        object.__setattr__(self, "end", vec3(self.end, "end"))
-        check_axis(self.start, self.end)
+        set_spine(self)
         for key in ("start_radius", "end_radius"):
             r = getattr(self, key)
             if not (np.isfinite(r) and r >= 0.0):

@@ -10,12 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
 from ..lighting import Material
 from .axial import AxialSolid, axial_layout_values
 from .base import Placement, Primitive, ViewTransform
-from .cone import AXIAL_SLOTS, check_axis
-from .geometry import vec3
+from .cone import AXIAL_SLOTS, set_spine
 from .layout import Layout, Slot
 
 
@@ -41,12 +39,7 @@ class Cylinder(AxialSolid, Primitive):
     name: str = ""
 
     def __post_init__(self):
-        object.__setattr__(self, "start", vec3(self.start, "start"))
-        object.__setattr__(self, "end", vec3(self.end, "end"))
-        check_axis(self.start, self.end)
-        if not (np.isfinite(self.radius) and self.radius > 0.0):
-            raise InputError(f"must be finite and > 0, got {self.radius:g}", key="radius")
-        object.__setattr__(self, "radius", float(self.radius))
+        set_spine(self, "radius")
 
     @classmethod
     def make(cls, start, end, radius, capped=True, material=None, name=""):

@@ -14,20 +14,27 @@ struct Axial {
     real r1;           // radius at end
 };
 
-// The quadratic is set up after moving the origin to the ray's closest
-// approach to the midpoint, so its coefficients have the object's scale.
+// The ray r seen from its closest approach to the midpoint MID of the unit axis A
+// (twin axis_frame, gpuobjects/primitives/axial.py), declared as locals: the shift tc
+// along the ray to that approach fs (relative to the midpoint), the components of fs
+// and of the direction along the axis (fa, da) and across it (fp, dp). Quadratics set
+// up in it have the object's scale, not the distance's (axial solids, capsules). A
+// macro: the same values returned in a struct round differently on llvmpipe.
+#define AXIS_FRAME(MID, A) \
+    real3 f = r.origin - (MID); \
+    real tc = -dot(f, r.dir); \
+    real3 fs = f + tc * r.dir; \
+    real fa = dot(fs, A); \
+    real da = dot(r.dir, A); \
+    real3 fp = fs - fa * (A); \
+    real3 dp = r.dir - da * (A)
+
 Hits axial_hits(RRay r, Axial c) {
     Hits hs = no_hits();
     real3 a = c.axis;
     real k = (c.r1 - c.r0) / (2.0 * c.half_length);
     real rm = 0.5 * (c.r0 + c.r1);
-    real3 f = r.origin - c.mid;
-    real tc = -dot(f, r.dir);
-    real3 fs = f + tc * r.dir;
-    real fa = dot(fs, a);
-    real da = dot(r.dir, a);
-    real3 fp = fs - fa * a;
-    real3 dp = r.dir - da * a;
+    AXIS_FRAME(c.mid, a);
     real rho = rm + k * fa;
     real2 p0, p1;
     quadratic_region(dot(dp, dp) - k * k * da * da, dot(fp, dp) - k * da * rho, dot(fp, fp) - rho * rho, p0, p1);

@@ -14,13 +14,7 @@
 Hits hits_capsule(RRay r, Capsule c) {
     Hits hs = no_hits();
     real3 a = c.axis;
-    real3 f = r.origin - c.mid;
-    real tc = -dot(f, r.dir);
-    real3 fs = f + tc * r.dir;
-    real fa = dot(fs, a);
-    real da = dot(r.dir, a);
-    real3 fp = fs - fa * a;
-    real3 dp = r.dir - da * a;
+    AXIS_FRAME(c.mid, a);
     real2 p0, p1;
     quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - c.radius * c.radius, p0, p1);
     real t_in = T_INF, t_out = -T_INF;

@@ -9,13 +9,7 @@
 Hits hits_cylinder(RRay r, Cylinder s) {
     Hits hs = no_hits();
     real3 a = s.axis;
-    real3 f = r.origin - s.mid;
-    real tc = -dot(f, r.dir);
-    real3 fs = f + tc * r.dir;
-    real fa = dot(fs, a);
-    real da = dot(r.dir, a);
-    real3 fp = fs - fa * a;
-    real3 dp = r.dir - da * a;
+    AXIS_FRAME(s.mid, a);
     real2 p0, p1;
     quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, p0, p1);
     if (p0.x > p0.y) return hs;                 // a = |dp|^2 >= 0: one piece at most
