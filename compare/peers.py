@@ -23,7 +23,10 @@ points, radii, camera and resolution, the median frame time of
 Each row is counted against gpuobjects' best at the same samples per pixel
 (``x our best``): the same points, radii, camera, resolution and samples;
 and against the floor of a frame of its size and samples, measured in this
-process just before the row (``x floor``, gpuobjects/gl/floor.py).
+process just before the row (``x floor``, gpuobjects/gl/floor.py). A row of
+several samples says how much of the spheres' silhouette they antialias
+(``edge reached``, :func:`silhouette_reach`, against the same renderer's
+frame of one sample): equal samples are not always equal pictures.
 
 The peers run in their own processes (each makes its own EGL context
 current). A peer that is not installed is reported as such: ``pip install
@@ -61,6 +64,7 @@ from datetime import date
 from pathlib import Path
 
 import numpy as np
+from scipy.ndimage import binary_dilation, generate_binary_structure
 
 from ..outputs import atomic_write
 
@@ -100,10 +104,10 @@ def _camera_arrays(camera) -> dict:
             "size": np.array(camera.resolution), "near": np.array(camera.near), "far": np.array(camera.far)}
 
 
-def run_vtk(data, frames: int, samples: int = 1, coverage: Path | None = None) -> dict:
+def run_vtk(data, frames: int, samples: int = 1, coverage: Path | None = None, frame: Path | None = None) -> dict:
     """VTK's median frame with ``samples`` per pixel (0 or 1: one; None: the window's default);
     ``coverage``: where to save the frame's covered pixels (.npy, bool, rows top down as
-    ``Frame.coverage``)."""
+    ``Frame.coverage``); ``frame``: where to save its pixels (.npy, (H, W, 3) uint8, rows top down)."""
     import vtk
     from vtk.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 
@@ -128,14 +132,17 @@ def run_vtk(data, frames: int, samples: int = 1, coverage: Path | None = None) -
     else:
         mapper.SetRadius(float(radii[0]))
     window, result = _vtk_frames(mapper, data, frames, samples)
-    if coverage is not None:               # the background is black: covered where any channel is not
+    if coverage is not None or frame is not None:
         w, h = (int(v) for v in data["size"])
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(window)
         grab.Update()
         image = grab.GetOutput()
-        rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, -1)[..., :3]
-        np.save(coverage, rgb.max(axis=2)[::-1] > 0)
+        rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(h, w, -1)[::-1, :, :3]
+        if coverage is not None:           # the background is black: covered where any channel is not
+            np.save(coverage, rgb.max(axis=2) > 0)
+        if frame is not None:
+            np.save(frame, np.ascontiguousarray(rgb, dtype=np.uint8))
     return result
 
 
@@ -204,9 +211,10 @@ def run_vtk_molecule(data, frames: int) -> dict:
     return _vtk_frames(mapper, data, frames)[1]
 
 
-def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | None = None) -> dict:
+def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | None = None,
+                 frame: Path | None = None) -> dict:
     """pyrender's median frame: one sample per pixel (see the module's docstring), or with
-    ``samples=None`` its own 4; ``coverage`` as for :func:`run_vtk`."""
+    ``samples=None`` its own 4; ``coverage`` and ``frame`` as for :func:`run_vtk`."""
     import pyrender
     import pyrender.renderer
     import trimesh
@@ -244,13 +252,15 @@ def run_pyrender(data, frames: int, samples: int | None = 1, coverage: Path | No
         times = []
         for _ in range(frames):
             start = time.perf_counter()
-            _, depth = r.render(scene)
+            color, depth = r.render(scene)
             times.append((time.perf_counter() - start) * 1e3)
         # the samples of the renderbuffer pyrender draws into, as GL made it
         GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, r._renderer._main_cb_ms)
         samples = int(GL.glGetRenderbufferParameteriv(GL.GL_RENDERBUFFER, GL.GL_RENDERBUFFER_SAMPLES))
         if coverage is not None:
             np.save(coverage, depth > 0)
+        if frame is not None:
+            np.save(frame, np.ascontiguousarray(color[..., :3], dtype=np.uint8))
     finally:
         r.delete()
     return {"median_ms": statistics.median(times), "triangles": int(len(ico.faces) * len(centers)),
@@ -269,16 +279,47 @@ def _floor(renderer, camera, atomics: bool, frames: int) -> float:
         probe.release()
 
 
+def silhouette_reach(pixels: np.ndarray, single: np.ndarray, covered: np.ndarray) -> float:
+    """The share of the background pixels beside a covered one (4-neighbours) in a frame of one
+    sample (``single``, (H, W, 3) uint8; ``covered``, (H, W) bool) whose colour a frame of more
+    samples (``pixels``) moves off the background's by more than one level: the pixels whose
+    centre misses the silhouette that its samples reach. Antialiasing that samples the
+    silhouette reaches a share of them; multisampling that decides a whole pixel from its
+    centre (a fragment shader that discards beside the outline) reaches none. NaN where the
+    frame has no such pixel."""
+    outside = ~covered & binary_dilation(covered, structure=generate_binary_structure(2, 1))
+    if not outside.any():
+        return float("nan")
+    moved = np.abs(pixels[outside].astype(np.int16) - single[outside].astype(np.int16)).max(axis=-1) > 1
+    return float(moved.mean())
+
+
+def _reaches(rows: list[dict], pictures: dict) -> None:
+    """Each row of more samples than one gets ``silhouette_aa``: :func:`silhouette_reach` of its
+    frame against the frame of one sample of the same renderer (``pictures``: (family,
+    samples) -> (pixels, covered))."""
+    for r in rows:
+        family = r.pop("_family", None)
+        n = r.get("samples", 1)
+        if family is None or n <= 1 or (family, n) not in pictures or (family, 1) not in pictures:
+            continue
+        single, covered = pictures[(family, 1)]
+        r["silhouette_aa"] = silhouette_reach(pictures[(family, n)][0], single, covered)
+
+
 def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[dict]:
     """The rows of one scene: gpuobjects' paths, then each peer; every row with the floor of a
     frame of its size and samples measured just before it (``floor_ms``; with the splat path's
-    atomics for the splat rows and the peers', the path ``auto`` draws these sets by)."""
+    atomics for the splat rows and the peers', the path ``auto`` draws these sets by), and each
+    row of several samples with how much of its silhouette they antialias (``silhouette_aa``)."""
     from ..gl.renderer import Renderer
+    from ..images import to_srgb8
     from ..scene import load_scene
 
     sc = load_scene(scene_path)
     (obj,) = [o for o in sc.objects if o.TYPE in ("spheres", "sphere")]
     rows = []
+    pictures = {}
     base = Renderer()
     counts = [n for n in SAMPLES if n == 1 or n in base.limits.sample_counts]
     for samples in counts:
@@ -290,29 +331,38 @@ def measure(scene_path: Path, frames: int, peers=PEERS, progress=None) -> list[d
                 target = r.target(camera.width, camera.height)
                 floor_ms = _floor(r, camera, path == "splat", frames)
                 ms = statistics.median(r.time_frames(gpu, camera, target, frames, 2))
+                r.draw(gpu, camera, target)
+                frame = target.read(camera)
+                pictures[(path, samples)] = (to_srgb8(frame.color), frame.coverage)
             finally:
                 gpu.release()
             rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": f"gpuobjects ({path})",
                          "median_ms": ms, "renderer": base.gl_renderer, "size": list(sc.camera.resolution),
-                         "samples": samples, "floor_ms": floor_ms})
+                         "samples": samples, "floor_ms": floor_ms, "_family": path})
             if progress:
                 progress(rows[-1])
     with tempfile.TemporaryDirectory() as tmp:
         npz = Path(tmp) / "set.npz"
         np.savez(npz, centers=obj.centers, radii=obj.radii, **_camera_arrays(sc.camera))
         for peer in peers:
+            family = peer.removesuffix("-default")
             if peer.startswith("pyrender") and len(obj) > PYRENDER_LIMIT:
                 result = {"error": f"not run above {PYRENDER_LIMIT:,} spheres (minutes per frame)"}
             else:
                 # the floor at the samples the peer draws with (its default multisampling: four here)
                 floor_samples = max(counts) if peer.endswith("-default") else 1
                 floor_ms = _floor(base, sc.camera.with_samples(floor_samples), True, frames)
-                result = _peer(peer, npz, max(3, frames // 4) if peer.startswith("pyrender") else frames)
+                shot, covered = Path(tmp) / f"{peer}.npy", Path(tmp) / f"{peer}-covered.npy"
+                result = _peer(peer, npz, max(3, frames // 4) if peer.startswith("pyrender") else frames,
+                               ["--frame", str(shot), "--coverage", str(covered)])
                 if "median_ms" in result:
                     result = {**result, "floor_ms": floor_ms, "floor_samples": floor_samples}
-            rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": LABELS[peer], **result})
+                    pictures[(family, result["samples"])] = (np.load(shot), np.load(covered))
+            rows.append({"scene": scene_path.stem, "spheres": len(obj), "peer": LABELS[peer], **result,
+                         "_family": family})
             if progress:
                 progress(rows[-1])
+    _reaches(rows, pictures)
     return count_against_ours(rows)
 
 
@@ -344,18 +394,25 @@ def markdown(rows, frames, command="python -m gpuobjects.compare.peers") -> str:
              "gpuobjects' best at the same samples per pixel (`x our best`), and against the floor of a "
              "frame of its size and samples measured just before it in this process (`floor ms`, "
              "`x floor`: a clear, one full-screen pass writing every attachment and depth, and for "
-             "the splat rows and the peers one atomic per pixel; gpuobjects/gl/floor.py).", "",
-             "| scene | spheres | renderer | samples | median ms | fps | x our best | floor ms | x floor |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "the splat rows and the peers one atomic per pixel; gpuobjects/gl/floor.py). A row of several "
+             "samples says how much of the silhouette they antialias (`edge reached`): the share of the "
+             "background pixels beside a sphere in the same renderer's frame of one sample that its "
+             "samples colour (the pixels whose centre misses a sphere that a sample hits; "
+             "`silhouette_reach`).", "",
+             "| scene | spheres | renderer | samples | median ms | fps | x our best | floor ms | x floor "
+             "| edge reached |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         samples = r.get("samples", 1)
         if "median_ms" in r:
             ratio = f"{r['times_ours']:.1f}" if "times_ours" in r else "no gpuobjects row at these samples"
             floor = f"{r['floor_ms']:.1f} | {r['x_floor']:.1f}" if "x_floor" in r else "– | –"
+            aa = r.get("silhouette_aa")
+            reach = f"{100 * aa:.0f} %" if aa is not None and np.isfinite(aa) else "–"
             lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | {samples} | {r['median_ms']:.1f} | "
-                         f"{r['fps']:.1f} | {ratio} | {floor} |")
+                         f"{r['fps']:.1f} | {ratio} | {floor} | {reach} |")
         else:
-            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | | – | – | {r['error']} | – | – |")
+            lines.append(f"| {r['scene']} | {r['spheres']:,} | {r['peer']} | | – | – | {r['error']} | – | – | – |")
     return "\n".join(lines) + "\n"
 
 
@@ -459,6 +516,7 @@ def main(argv=None) -> int:
                         "(molecules.md, molecules.json)")
     p.add_argument("--peer", choices=CHILDREN, help=argparse.SUPPRESS)
     p.add_argument("--coverage", type=Path, help=argparse.SUPPRESS)
+    p.add_argument("--frame", type=Path, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.frames is None:
         a.frames = 10 if a.molecules else 20
@@ -468,9 +526,9 @@ def main(argv=None) -> int:
         if a.peer == "vtk-molecule":
             result = run_vtk_molecule(data, a.frames)
         elif a.peer.startswith("pyrender"):
-            result = run_pyrender(data, a.frames, samples=samples, coverage=a.coverage)
+            result = run_pyrender(data, a.frames, samples=samples, coverage=a.coverage, frame=a.frame)
         else:
-            result = run_vtk(data, a.frames, samples=samples, coverage=a.coverage)
+            result = run_vtk(data, a.frames, samples=samples, coverage=a.coverage, frame=a.frame)
         print(json.dumps(result))
         return 0
     command = shlex.join(["python", "-m", "gpuobjects.compare.peers", *(sys.argv[1:] if argv is None else argv)])
