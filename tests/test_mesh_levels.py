@@ -170,3 +170,47 @@ def test_a_triangle_cap_leaves_the_sphere_s_big_levels_unbuilt(monkeypatch):
     assert made == [("_icosphere", s) for s in range(6)] + [("_uv_sphere", n) for n in (4, 8, 16, 32)], made
     levels.up_to(6000), levels[3]
     assert len(made) == 10                      # kept by the sequence: asked again, nothing is rebuilt
+
+
+def _gallery(name):
+    return next(o for o in load_scene(scene_dir() / "compare_gallery.toml").objects if o.name == name)
+
+
+def test_decimation_gives_each_mesh_it_reaches_once():
+    """fast-simplification stops short of small targets: the gallery's superquadric's 327,680
+    triangles reach 1,462 for 20, 80, 320 and 1,280 alike. That mesh is one decimated level, not
+    four rows of compare, and each level is the densest one decimated (fewer triangles)."""
+    from gpuobjects.compare.levels import levels_of
+
+    obj = _gallery("superquadric")
+    levels = levels_of(obj, max_triangles=400_000)
+    decimated = [(n, m) for family, n, m in levels if family == "decimation"]
+    counts = [len(m.faces) for _, m in decimated]
+    densest = max(len(m.faces) for family, _, m in levels if family == "subdivision")
+    assert densest == 327_680 and len(counts) == len(set(counts)) and counts == sorted(counts)
+    assert all(n == f"decimated to {c}" and c < densest for (n, _), c in zip(decimated, counts))
+    assert counts[0] > 1_280                    # the floor the targets below it all met
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_marching_cubes_levels_face_outwards_along_the_gradient(mirror):
+    """Every face of the implicit kind's marching-cubes levels is wound with its normal up the
+    field's gradient (outwards), at every grid of the gallery's metaballs: at 256^3 their mesh
+    has five bodies and is not watertight, which turned trimesh's fix_normals inside out; and
+    under a mirroring transform."""
+    from gpuobjects.primitives import implicit_expr as ix
+
+    obj = _gallery("metaballs")
+    grids = (16, 256) if not mirror else (16, 64)
+    if mirror:
+        m = obj.transform.copy()
+        m[:3, 0] *= -1.0
+        obj = type(obj).make(obj.f, obj.bounds_box, m, obj.material, obj.name)
+    for n in grids:
+        mesh = obj.marching(n)
+        _, g = ix.dual(obj.tree, obj.local(mesh.triangles_center))
+        outward = np.einsum("ij,ij->i", mesh.face_normals, obj.world_normals(g))
+        flat = ~mesh.face_normals.any(axis=1)   # slivers (16 at 256^3) trimesh gives no normal
+        assert flat.sum() < 1e-3 * len(outward)
+        assert (outward[~flat] > 0.0).all(), (n, int((outward[~flat] <= 0.0).sum()), len(outward))
+    assert n != 256 or len(mesh.split(only_watertight=False)) > 1    # the case that went wrong

@@ -206,9 +206,13 @@ class Implicit(Primitive):
         field = np.concatenate([self.field(x[i:i + (1 << 20)]) for i in range(0, len(x), 1 << 20)])  # bounded memory
         verts, faces, _, _ = marching_cubes(field.reshape(n, n, n), 0.0, spacing=spacing)
         verts = verts + lo
-        mesh = trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces[:, ::-1], process=True)
-        mesh.fix_normals()
-        return mesh
+        # skimage winds each face (its default gradient_direction) with its normal up the
+        # field's gradient: outwards, as the field rises outwards; reversed where the transform
+        # mirrors. Not trimesh's fix_normals: it orients all of a mesh's bodies by the sign of
+        # one volume, and left the gallery's metaballs at 256^3 (five bodies, not watertight)
+        # inside out.
+        faces = faces if np.linalg.det(self.transform[:3, :3]) > 0.0 else faces[:, ::-1]
+        return trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces, process=True)
 
     def mesh_levels(self):
         """Marching cubes on 8^3 to 256^3 grids."""

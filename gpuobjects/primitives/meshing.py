@@ -116,19 +116,26 @@ def disk(center, radius, normal, n) -> trimesh.Trimesh:
 
 def decimation_levels(levels) -> list[tuple[str, trimesh.Trimesh]]:
     """The densest of ``levels`` decimated by fast-simplification to the other
-    levels' triangle counts, then the densest itself (named "(source)")."""
+    levels' triangle counts, each count it reaches once, then the densest itself
+    (named "(source)"). Asked for fewer triangles than it can reach, it stops at
+    the same mesh for several targets (the superquadric's 327,680: 1,462 for 20,
+    80, 320 and 1,280): that mesh is one level, not one per target."""
     import trimesh
 
     import fast_simplification
 
     densest = levels[-1][1]
     out = []
+    reached = set()
     for _, mesh in levels[:-1]:
         ratio = 1.0 - len(mesh.faces) / len(densest.faces)
         if ratio <= 0.0:
             continue
         v, f = fast_simplification.simplify(densest.vertices.astype(np.float32), densest.faces.astype(np.int64),
                                             target_reduction=float(ratio))
+        if len(f) in reached:
+            continue
+        reached.add(len(f))
         out.append((f"decimated to {len(f)}", trimesh.Trimesh(v.astype(np.float64), f, process=False)))
     out.append((f"{levels[-1][0]} (source)", densest))
     return out
