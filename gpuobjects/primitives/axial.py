@@ -26,7 +26,7 @@ def axis_frame(origins, dirs, start, end):
     (R,) along each line to that approach ``fs`` (R, 3, relative to the midpoint), the
     components of ``fs`` and of the direction along the axis (``fa``, ``da``) and across it
     (``fp``, ``dp``). The axial solids' and the capsule's quadratics are set up in it
-    (``axis_frame`` in ``shaders/primitives/axial.glsl``, the same expressions)."""
+    (``AXIS_FRAME`` in ``shaders/primitives/axial.glsl``, the same expressions)."""
     axis = end - start
     length = np.linalg.norm(axis)
     a = axis / length
