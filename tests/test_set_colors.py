@@ -213,3 +213,30 @@ def test_a_pdb_set_colours_by_element_unless_told_otherwise(tmp_path):
     assert np.all(got[0] == got[1]) and np.all(got[2] == got[3]) and np.any(got[0] != got[2])
     err = error_of(_spheres_scene('color_by = "element"'))
     assert err.exit_status == 2 and err.key == "color_by" and ".pdb" in err.message
+
+
+def test_a_multisampled_splat_frame_comes_out_the_same_every_time(paths):
+    """Four samples of a coloured set drawn again and again by the splat path, the frame read
+    back each time: every frame is the first, bit for bit. Each sample's pass clears the
+    per-pixel words the last one's resolve, repair and wide quads wrote; without the barrier
+    before those clears (gpuobjects/gl/sphere_splat.py, ``_begin``) about one frame in a
+    hundred on llvmpipe lost one sample of a pixel (0.25 off)."""
+    if "splat" not in paths:
+        pytest.skip("no GL 4.3")
+    sampled = scene(Camera(eye=[0.4, 0.3, 3.0], target=[0, 0, 0], fov_y=40, near=0.1, far=10, resolution=(48, 40),
+                           samples=4), coloured_blob(1500, 5))
+    splat = paths["splat"]
+    gpu = splat.prepare(sampled)
+    cam = sampled.camera
+    try:
+        target = splat.target(cam.width, cam.height)
+        frames = []
+        for _ in range(400):
+            splat.draw(gpu, cam, target)
+            frames.append(target.read(cam).color)
+    finally:
+        gpu.release()
+    first = frames[0]
+    differing = [k for k, f in enumerate(frames) if not np.array_equal(f, first)]
+    assert differing == []
+    assert np.abs(first - paths["quads"].render(sampled).color).max() <= 2.0 / 255
