@@ -195,9 +195,10 @@ def test_decimation_gives_each_mesh_it_reaches_once():
 @pytest.mark.parametrize("mirror", [False, True])
 def test_marching_cubes_levels_face_outwards_along_the_gradient(mirror):
     """Every face of the implicit kind's marching-cubes levels is wound with its normal up the
-    field's gradient (outwards), at every grid of the gallery's metaballs: at 256^3 their mesh
-    has five bodies and is not watertight, which turned trimesh's fix_normals inside out; and
-    under a mirroring transform."""
+    field's gradient (outwards), at every grid of the gallery's metaballs, and under a mirroring
+    transform; and each level is one closed body. At 256^3 marching cubes gave four pairs of
+    faces whose corners merged (zero area, each pair a body of its own, the mesh not
+    watertight): they turned trimesh's fix_normals inside out, and are dropped now."""
     from gpuobjects.primitives import implicit_expr as ix
 
     obj = _gallery("metaballs")
@@ -208,9 +209,10 @@ def test_marching_cubes_levels_face_outwards_along_the_gradient(mirror):
         obj = type(obj).make(obj.f, obj.bounds_box, m, obj.material, obj.name)
     for n in grids:
         mesh = obj.marching(n)
+        assert mesh.is_watertight and len(mesh.split(only_watertight=False)) == 1, n
+        assert (mesh.area_faces > 0.0).all() and mesh.volume > 0.0, n
         _, g = ix.dual(obj.tree, obj.local(mesh.triangles_center))
         outward = np.einsum("ij,ij->i", mesh.face_normals, obj.world_normals(g))
-        flat = ~mesh.face_normals.any(axis=1)   # slivers (16 at 256^3) trimesh gives no normal
-        assert flat.sum() < 1e-3 * len(outward)
+        flat = ~mesh.face_normals.any(axis=1)   # slivers trimesh gives no normal (8 at 256^3, 1e-9 of
+        assert flat.sum() < 1e-4 * len(outward)  # the median area): part of the closed surface
         assert (outward[~flat] > 0.0).all(), (n, int((outward[~flat] <= 0.0).sum()), len(outward))
-    assert n != 256 or len(mesh.split(only_watertight=False)) > 1    # the case that went wrong

@@ -209,10 +209,16 @@ class Implicit(Primitive):
         # skimage winds each face (its default gradient_direction) with its normal up the
         # field's gradient: outwards, as the field rises outwards; reversed where the transform
         # mirrors. Not trimesh's fix_normals: it orients all of a mesh's bodies by the sign of
-        # one volume, and left the gallery's metaballs at 256^3 (five bodies, not watertight)
+        # one volume, and turned the gallery's metaballs at 256^3 (then five bodies, below)
         # inside out.
         faces = faces if np.linalg.det(self.transform[:3, :3]) > 0.0 else faces[:, ::-1]
-        return trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces, process=True)
+        mesh = trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces, process=True)
+        # Where the field is all but zero at a grid node, the vertices on its edges merge into one
+        # and their faces keep a corner twice: zero-area faces, joined to nothing, each pair a
+        # body of its own (the gallery's metaballs at 256^3: four, and not watertight). Dropped.
+        mesh.update_faces(mesh.nondegenerate_faces(height=None))
+        mesh.remove_unreferenced_vertices()
+        return mesh
 
     def mesh_levels(self):
         """Marching cubes on 8^3 to 256^3 grids."""
