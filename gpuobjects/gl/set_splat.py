@@ -25,8 +25,10 @@ Nothing is cleared between frames: the index pass clears each flag it reads and 
 resolve each pixel's words it shades (every pixel a member hit has its index). A
 glClearBufferData between the draws of a multisampled frame's samples lost the samples
 drawn before it on llvmpipe (the frames of tests/test_set_splat.py's multisampled test
-kept only the last sample's colour); the sphere sets' path, which clears the same way,
-kept all four in the same frame (why the two differ was not found).
+kept only the last sample's colour). The likely cause, found later on the sphere sets'
+path: a clear waits for the shader writes before it only across a memory barrier
+(GL_BUFFER_UPDATE_BARRIER_BIT), and that path lost one sample in about a hundred frames
+until it put one before its clears (gpuobjects/gl/sphere_splat.py, ``_begin``).
 
 Unlike the sphere sets' path it has no cells, phases, tile cull or repair: two casts
 of each member that ever led a pixel buy a frame that no race can leave wrong
