@@ -93,6 +93,13 @@ def summary(rows, header: str, target=None, command: str | None = None) -> str:
     return out.getvalue()
 
 
+def log_axis_values(rows, key: str) -> list[float]:
+    """The rows' ``key`` on a log axis: as measured, a value of 0 (the procedural path's
+    memory) at 1. Frame times under a millisecond stay where they are (a floor of 1 for
+    every key once put every procedural frame of the gallery at 1 ms)."""
+    return [float(r[key]) if r[key] > 0 else 1.0 for r in rows]
+
+
 def plots(rows, folder: Path) -> list[Path]:
     import matplotlib
 
@@ -114,15 +121,16 @@ def plots(rows, folder: Path) -> list[Path]:
         return max(v, 1e-3)
 
     for name, x_key, x_label in (("pareto_error_vs_time.png", "frame_ms", "frame time (ms)"),
-                                 ("memory_vs_error.png", "memory_bytes", "GPU memory (bytes)")):
+                                 ("memory_vs_error.png", "memory_bytes",
+                                  "GPU memory (bytes; the procedural path's 0 at 1)")):
         fig, ax = plt.subplots(figsize=(7, 4.5))
         for obj in objects:
             mesh = [r for r in rows if r["object"] == obj and r["zoom"] == 1.0 and r["path"] == "mesh"
                     and r["family"] == "subdivision"]
             proc = [r for r in rows if r["object"] == obj and r["zoom"] == 1.0 and r["path"] == "procedural"]
-            line, = ax.plot([max(r[x_key], 1) for r in mesh], [floor(r["silhouette_err_px"]) for r in mesh],
+            line, = ax.plot(log_axis_values(mesh, x_key), [floor(r["silhouette_err_px"]) for r in mesh],
                             "o-", ms=3, label=f"{obj} (mesh levels)")
-            ax.plot([max(r[x_key], 1) for r in proc], [floor(r["silhouette_err_px"]) for r in proc], "*",
+            ax.plot(log_axis_values(proc, x_key), [floor(r["silhouette_err_px"]) for r in proc], "*",
                     ms=12, color=line.get_color(), label=f"{obj} (procedural)")
         ax.set_xscale("log")
         ax.set_yscale("log")

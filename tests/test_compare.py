@@ -182,3 +182,13 @@ def test_coverage_error_at_equal_samples(renderer):
     assert proc[4]["coverage_err_mean"] < 0.5 * proc[1]["coverage_err_mean"]
     coarse = min((r for r in by[4] if r["path"] == "mesh"), key=lambda r: r["triangles"])
     assert coarse["coverage_err_mean"] > proc[4]["coverage_err_mean"]
+
+
+def test_plots_put_each_row_where_it_was_measured():
+    """The report's log axes: a frame under a millisecond stays where it was measured (a floor
+    of 1 once drew every procedural frame of the gallery at 1 ms), memory of 0 B goes to 1."""
+    from gpuobjects.compare.report import log_axis_values
+
+    rows = [{"frame_ms": 0.56, "memory_bytes": 0}, {"frame_ms": 13.45, "memory_bytes": 5_449_056}]
+    assert log_axis_values(rows, "frame_ms") == [0.56, 13.45]
+    assert log_axis_values(rows, "memory_bytes") == [1.0, 5_449_056.0]
