@@ -212,6 +212,12 @@ class SplatPath:
         else:
             ends = np.array([len(groups)])
         starts = np.concatenate([[0], ends[:-1]])
+        # A barrier before this frame's writes and clears: a buffer write or clear waits for the
+        # shader writes before it only across one (GL_BUFFER_UPDATE_BARRIER_BIT), and the last
+        # sample's or frame's resolve, repair and wide quads wrote the pixels' words and armed the
+        # repair's commands after the last barrier. Without it, about one 4-sample frame in a
+        # hundred on llvmpipe lost one sample of a pixel (tests/test_set_colors.py).
+        self.ctx.memory_barrier()
         self._groups.write(groups.tobytes())
         # The repair's indirect commands, disarmed (no instance, no work group in y) until the
         # resolve marks a pixel: per window a DrawArraysIndirectCommand (moderngl's 20-byte
@@ -219,12 +225,7 @@ class SplatPath:
         self._commands.write(np.concatenate([np.tile(np.array([4, 0, 0, 0, 0], dtype=np.uint32), len(windows)),
                                              np.stack([ends - starts, np.zeros_like(ends), np.ones_like(ends)],
                                                       axis=1).astype(np.uint32).ravel()]).tobytes())
-        # cleared: nothing drawn (orthographic depth runs the other way, camera.py). The barrier
-        # first: a clear waits for the shader writes before it only across a barrier
-        # (GL_BUFFER_UPDATE_BARRIER_BIT), and the last sample's or frame's resolve, repair and
-        # wide quads wrote these words after the last one. Without it, about one 4-sample frame
-        # in a hundred on llvmpipe lost one sample of a pixel (tests/test_set_colors.py).
-        self.ctx.memory_barrier()
+        # cleared: nothing drawn (orthographic depth runs the other way, camera.py)
         raw = self.device.raw
         raw.fill_buffer(depth, int(np.array(cam.depth_clear, dtype=np.float32).view(np.uint32)))
         raw.fill_buffer(index, 0)
