@@ -63,11 +63,10 @@ def test_interrupted_commands_exit_130_and_keep_what_was_there(tmp_path):
         "zoom": gpuobjects("zoom", SCENES / "zoom_ellipse.toml", "-o", tmp_path / "zoom_out", "--frames", "400",
                            cwd=tmp_path),
     }
-    for p in runs.values():             # past start-up and imports: into the work itself
-        wait_for_cpu(p, seconds=4.0)
-    for command, p in runs.items():
+    for command, p in runs.items():     # each past start-up and imports, into the work itself, then
+        wait_for_cpu(p, seconds=4.0)    # interrupted at once (the render's work is about 6 CPU seconds:
         assert p.poll() is None, f"{command} finished before the interrupt: make its work longer"
-        p.send_signal(signal.SIGINT)
+        p.send_signal(signal.SIGINT)    # waiting for the others first let it finish, once)
     for command, p in runs.items():
         _, err = p.communicate(timeout=120)
         assert p.returncode == 130, (command, p.returncode, err)
