@@ -56,7 +56,8 @@ def test_interrupted_commands_exit_130_and_keep_what_was_there(tmp_path):
         (tmp_path / name / "results.csv").write_text("an earlier run\n")
         (tmp_path / name / "zoom.csv").write_text("an earlier run\n")
     runs = {
-        "render": gpuobjects("render", SCENES / "ten_million_spheres.toml", "-o", old_png, cwd=tmp_path),
+        "render": gpuobjects("render", SCENES / "ten_million_spheres.toml", "--samples", "4", "--width", "2048",
+                             "--height", "2048", "-o", old_png, cwd=tmp_path),      # about 14 CPU seconds
         "bench": gpuobjects("bench", SCENES / "million_spheres.toml", "--frames", "100000", cwd=tmp_path),
         "compare": gpuobjects("compare", SCENES / "compare_sphere.toml", "-o", tmp_path / "compare_out",
                               cwd=tmp_path),
@@ -64,9 +65,9 @@ def test_interrupted_commands_exit_130_and_keep_what_was_there(tmp_path):
                            cwd=tmp_path),
     }
     for command, p in runs.items():     # each past start-up and imports, into the work itself, then
-        wait_for_cpu(p, seconds=4.0)    # interrupted at once (the render's work is about 6 CPU seconds:
+        wait_for_cpu(p, seconds=4.0)    # interrupted at once (the render at 512 x 512, 6 CPU seconds,
         assert p.poll() is None, f"{command} finished before the interrupt: make its work longer"
-        p.send_signal(signal.SIGINT)    # waiting for the others first let it finish, once)
+        p.send_signal(signal.SIGINT)    # finished first in two fresh clones' runs)
     for command, p in runs.items():
         _, err = p.communicate(timeout=120)
         assert p.returncode == 130, (command, p.returncode, err)
