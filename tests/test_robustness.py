@@ -23,11 +23,19 @@ pytestmark = pytest.mark.gl
 SCENES = default_scene_path().parent
 
 
+def _sigint_by_default():
+    # A shell's background job (`cmd &`) starts with SIGINT ignored and passes that on, and a
+    # Python started so never turns SIGINT into KeyboardInterrupt: the commands would not be
+    # interrupted when the suite itself runs in the background.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def gpuobjects(*args, cwd):
     """The installed command in its own process (from ``cwd``: a source checkout in
-    the working folder must not shadow the installed package)."""
+    the working folder must not shadow the installed package), SIGINT at its default."""
     return subprocess.Popen([sys.executable, "-m", "gpuobjects", *map(str, args)], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_sigint_by_default)
 
 
 def cpu_seconds(pid: int) -> float:
@@ -56,23 +64,29 @@ def test_interrupted_commands_exit_130_and_keep_what_was_there(tmp_path):
         (tmp_path / name / "results.csv").write_text("an earlier run\n")
         (tmp_path / name / "zoom.csv").write_text("an earlier run\n")
     runs = {
-        "render": gpuobjects("render", SCENES / "ten_million_spheres.toml", "--samples", "4", "--width", "2048",
-                             "--height", "2048", "-o", old_png, cwd=tmp_path),      # about 14 CPU seconds
+        "render": gpuobjects("render", SCENES / "ten_million_spheres.toml", "-o", old_png, cwd=tmp_path),
         "bench": gpuobjects("bench", SCENES / "million_spheres.toml", "--frames", "100000", cwd=tmp_path),
         "compare": gpuobjects("compare", SCENES / "compare_sphere.toml", "-o", tmp_path / "compare_out",
                               cwd=tmp_path),
         "zoom": gpuobjects("zoom", SCENES / "zoom_ellipse.toml", "-o", tmp_path / "zoom_out", "--frames", "400",
                            cwd=tmp_path),
     }
-    for command, p in runs.items():     # each past start-up and imports, into the work itself, then
-        wait_for_cpu(p, seconds=4.0)    # interrupted at once (the render at 512 x 512, 6 CPU seconds,
-        assert p.poll() is None, f"{command} finished before the interrupt: make its work longer"
-        p.send_signal(signal.SIGINT)    # finished first in two fresh clones' runs)
-    for command, p in runs.items():
-        _, err = p.communicate(timeout=120)
-        assert p.returncode == 130, (command, p.returncode, err)
-        assert err.strip().splitlines()[-1] == "gpuobjects: interrupted", (command, err)
-        assert "Traceback" not in err, (command, err)
+    try:
+        for p in runs.values():         # past start-up and imports: into the work itself
+            wait_for_cpu(p, seconds=4.0)
+        for command, p in runs.items():
+            assert p.poll() is None, f"{command} finished before the interrupt: make its work longer"
+            p.send_signal(signal.SIGINT)
+        for command, p in runs.items():
+            _, err = p.communicate(timeout=120)
+            assert p.returncode == 130, (command, p.returncode, err)
+            assert err.strip().splitlines()[-1] == "gpuobjects: interrupted", (command, err)
+            assert "Traceback" not in err, (command, err)
+    finally:                            # a failed check leaves no command running on (the bench's
+        for p in runs.values():         # 100,000 frames would run for hours)
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
     assert old_png.read_bytes() == b"an earlier render"
     for name in ("compare_out", "zoom_out"):
         assert sorted(p.name for p in (tmp_path / name).iterdir()) == ["results.csv", "zoom.csv"]
