@@ -39,13 +39,21 @@ def rays_at(obj, rng, n=32, near=(0.5, 3.0)):
 
 
 # -- the twin against mpmath -------------------------------------------------------------
+FAR = (1e7 + 0.3, -6e6 - 0.2, 3e6 + 0.1)
+
+
 @pytest.mark.parametrize("kind", cells.KINDS)
-@pytest.mark.parametrize("degenerate", [False, True])
-def test_twin_agrees_with_mpmath(kind, degenerate):
+@pytest.mark.parametrize("degenerate,offset", [(False, (0.3, -0.2, 0.1)), (True, (0.3, -0.2, 0.1)), (False, FAR)],
+                         ids=["near the origin", "degenerate", "1e7 from the origin"])
+def test_twin_agrees_with_mpmath(kind, degenerate, offset):
+    """Near the origin and 1e7 from it, where a twin that forms a point's offset from a rounded
+    midpoint, inverse transform or plane offset (capsules, cylinder sets, implicit surfaces,
+    tetrahedra until 2026-12-24) is 3e-11 to 2e-10 off in t: differences of nearby points are
+    exact however far from the origin, sums and products of far ones are not."""
     if degenerate and kind not in cells.DEGENERATE:
         pytest.skip("no degenerate form")
     rng = np.random.default_rng(3)
-    obj = cells.shape(kind, 1.0, (0.3, -0.2, 0.1), degenerate)
+    obj = cells.shape(kind, 1.0, offset, degenerate)
     o, d, _, _ = rays_at(obj, rng, 24)
     t_min, t_max = np.zeros(len(o)), np.full(len(o), np.inf)
     exact = textbook.first_hit(obj, o, d, t_min, t_max, textbook.exact())
@@ -199,3 +207,24 @@ def test_stress_matrix_at_256(renderer, kind):
         assert row["nonfinite_px"] == 0 and row["oracle_disagree"] == 0, row
         assert row["oracle_rel"] <= checks.oracle_tolerance(kind, extreme), row
         assert row["within_floor"] if (kind, extreme) in checks.FLOAT32_LIMITED else row["meets"], row
+
+
+def test_a_cell_whose_twin_strays_from_mpmath_is_marked_and_fails_the_run(tmp_path):
+    """The twin is every other column's reference: a cell whose oracle is beyond its tolerance (as
+    the implicit kind 1e7 from the origin was, 1.1e-8, in a run that called all its cells met) or
+    that disagrees with mpmath on a hit is marked, whatever its other columns say."""
+    from gpuobjects.compare import stress
+
+    good = {"kind": "implicit", "extreme": "offset 1e7", "note": "", "applies": True, "covered_px": 1, "band_px": 0,
+            "depth_rel": 3e-7, "coverage_wrong": 0, "nonfinite_px": 0, "naive_depth_rel": 0.1,
+            "naive_coverage_wrong": 9, "naive_nonfinite_px": 0, "oracle_rel": 8e-15, "oracle_disagree": 0,
+            "floor_depth_rel": 2e-7, "floor_coverage_wrong": 0, "meets": True, "within_floor": True}
+    off = good | {"oracle_rel": 1.1e-8}
+    disagrees = good | {"oracle_disagree": 1}
+    degenerate = good | {"kind": "quadric", "extreme": "degenerate", "oracle_rel": 2.6e-10}
+    assert stress._status(good) == "meets" and stress._status(degenerate) == "meets"
+    assert stress._status(off) == stress.TWIN_OFF and stress._status(disagrees) == stress.TWIN_OFF
+    stress.write_outputs(tmp_path, [good, off], "test", 16, "python -m gpuobjects.compare.stress -o x")
+    table = (tmp_path / "stress.md").read_text()
+    assert f"| implicit | offset 1e7 | 3.0e-07 / 0 / 0 | 1.0e-01 / 9 / 0 | 2.0e-07 / 0 | 1.1e-08 / 0 | {stress.TWIN_OFF} |" \
+        in table

@@ -30,7 +30,10 @@ def axis_frame(origins, dirs, start, end):
     axis = end - start
     length = np.linalg.norm(axis)
     a = axis / length
-    f = origins - 0.5 * (start + end)
+    # origins - start and end - start are exact for an axis near the origins (as far from the
+    # world origin as you like); the midpoint 0.5 (start + end) itself rounds at the
+    # coordinates' size (2e-9 at 1e7, a 1e-9 error in t there).
+    f = (origins - start) - 0.5 * axis
     tc = -dot(f, dirs)
     fs = f + tc[:, None] * dirs
     fa = fs @ a
@@ -67,7 +70,7 @@ def axial_contains(points, start, end, r0, r1):
     axis = end - start
     length = np.linalg.norm(axis)
     a = axis / length
-    rel = points - 0.5 * (start + end)
+    rel = (points - start) - 0.5 * axis
     s = rel @ a
     perp = np.linalg.norm(rel - s[:, None] * a, axis=1)
     return (np.abs(s) <= 0.5 * length) & (perp <= 0.5 * (r0 + r1) + (r1 - r0) / length * s)

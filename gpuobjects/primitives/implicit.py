@@ -117,8 +117,11 @@ class Implicit(Primitive):
         return np.linalg.inv(self.transform)
 
     def local(self, points):
-        m = self.object_from_world
-        return np.asarray(points, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]
+        # A (p - T), not A p + b: p - T is exact for points near the object however far it lies
+        # from the world origin, where b = -A T rounds at the coordinates' size (2e-9 at 1e7, a
+        # 1e-9 error in t there).
+        t = self.transform[:3, 3]
+        return (np.asarray(points, dtype=np.float64) - t) @ self.object_from_world[:3, :3].T
 
     def local_dirs(self, dirs):
         return np.asarray(dirs, dtype=np.float64) @ self.object_from_world[:3, :3].T
@@ -270,7 +273,11 @@ class Implicit(Primitive):
         from . import naive
 
         m = self.object_from_world
-        ol = tuple(naive.dot(naive.vec(m[i, :3], A), o) + A.scalar(m[i, 3]) for i in range(3))
+        if A.name == "float32":                 # the inverse matrix applied, as a first implementation does
+            ol = tuple(naive.dot(naive.vec(m[i, :3], A), o) + A.scalar(m[i, 3]) for i in range(3))
+        else:                                   # the object its transform places, as the twin's local()
+            ot = naive.sub(o, naive.vec(self.transform[:3, 3], A))
+            ol = tuple(naive.dot(naive.vec(m[i, :3], A), ot) for i in range(3))
         dl = tuple(naive.dot(naive.vec(m[i, :3], A), d) for i in range(3))
         lo_b, hi_b = self.bounds_box
         planes = []

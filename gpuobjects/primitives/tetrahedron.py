@@ -94,9 +94,12 @@ class Tetrahedron(Primitive):
 
     # -- the twin ---------------------------------------------------------------------
     def hits(self, origins, dirs):
-        n, w = self.planes()
+        n, _ = self.planes()
         anchor = self.vertices.mean(axis=0)
-        return span_hits(*planes_interval(origins - anchor, dirs, n, w - n @ anchor))
+        # the offsets from the anchor as n . (v - anchor), exact differences: n . v - n . anchor
+        # cancels at the coordinates' size (1e-9 at 1e7, 2e-10 of t there)
+        w = np.einsum("ik,ik->i", n, self.vertices[[f[0] for f in self.FACES]] - anchor)
+        return span_hits(*planes_interval(origins - anchor, dirs, n, w))
 
     def contains(self, points):
         n, w = self.planes()
