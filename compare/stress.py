@@ -34,7 +34,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..outputs import atomic_write, staged_folder
 from .stress_cells import DEGENERATE, EXTREMES, KINDS, cell
-from .stress_checks import FLOAT32_LIMITED, FLOOR_FACTOR, measure
+from .stress_checks import FLOAT32_LIMITED, FLOOR_FACTOR, measure, oracle_tolerance
 
 
 def run_matrix(renderer, kinds=KINDS, extremes=tuple(EXTREMES), resolution=128, progress=None):
@@ -52,7 +52,13 @@ def _fmt(v):
     return f"{v:.1e}" if v else "0"
 
 
+TWIN_OFF = "**twin off mpmath**"
+
+
 def _status(r) -> str:
+    # the twin is every other column's reference: a cell whose twin strays from mpmath proves nothing
+    if r["oracle_disagree"] or r["oracle_rel"] > oracle_tolerance(r["kind"], r["extreme"]):
+        return TWIN_OFF
     if r["meets"]:
         return "meets"
     if (r["kind"], r["extreme"]) in FLOAT32_LIMITED and r["within_floor"]:
@@ -83,7 +89,8 @@ def pivot(rows) -> str:
             if r is None or not r["applies"]:
                 cells.append("-")
                 continue
-            mark = {"meets": "", "float32 floor": "*" if r["coverage_wrong"] else "", "**misses**": "!"}[_status(r)]
+            mark = {"meets": "", "float32 floor": "*" if r["coverage_wrong"] else "", "**misses**": "!",
+                    TWIN_OFF: "!"}[_status(r)]
             cells.append(f"{r['depth_rel']:.0e}{mark}".replace("e-0", "e-"))
         lines.append(f"| {k} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -106,7 +113,8 @@ def markdown(rows, renderer_name, resolution, command="python -m gpuobjects.comp
              "disagreements.", "",
              "Targets: depth <= 1e-6, 0 coverage mismatches, 0 NaN/inf pixels. *float32 floor* marks "
              f"a listed cell (reasons below) that misses a target but stays within {FLOOR_FACTOR}x "
-             "the floor.", "",
+             "the floor. A cell whose twin is further than 1e-9 from mpmath in t (1e-8 for the "
+             f"near-degenerate shapes) or disagrees on a hit is marked {TWIN_OFF}, whatever the rest.", "",
              "At a glance, the robust renderer's max relative depth error (* a coverage mismatch "
              "remains, within the float32 floor; ! a miss; - does not apply):", "", pivot(rows),
              "| kind | extreme | robust | naive | floor | oracle | status |",
@@ -191,8 +199,9 @@ def _run(a, kinds, extremes, argv) -> int:
         write_outputs(stage, rows, renderer_name, a.resolution, command)
     status = [_status(r) for r in rows if r.get("applies")]
     print(f"{len(status)} cells: {status.count('meets')} meet the targets, {status.count('float32 floor')} are at "
-          f"the float32 floor, {status.count('**misses**')} miss; {a.output / 'stress.md'}", file=sys.stderr)
-    return 1 if "**misses**" in status else 0
+          f"the float32 floor, {status.count('**misses**')} miss, {status.count(TWIN_OFF)} have the twin off "
+          f"mpmath; {a.output / 'stress.md'}", file=sys.stderr)
+    return 1 if "**misses**" in status or TWIN_OFF in status else 0
 
 
 def _without_cluster(args) -> list[str]:
