@@ -183,8 +183,34 @@ def test_auto_takes_the_splat_path_for_a_dense_frame_and_the_quads_for_a_sparse_
     # the estimated overdraw alone: members ten times longer over the large frame
     _, thick = drawn(auto, scene(replace(cam, resolution=(1024, 1024)), spread(20_000, 0.03)))
     assert thick["path"] == "splat" and thick["overdraw"] >= opt.set_splat_overdraw > thick["members_per_pixel"]
-    _, few = drawn(auto, scene(cam, spread(opt.set_splat_min - 1, 0.05)))
+    _, few = drawn(auto, scene(cam, spread(CylinderSet.SPLAT_MIN - 1, 0.05)))
     assert few["path"] == "quads" and few["overdraw"] is None
+
+
+def test_auto_keeps_each_kind_below_its_own_minimum_on_the_quads(renderer):
+    """Each kind's ``SPLAT_MIN`` (ellipsoids 4,096, cylinders 16,384: their quads cost 18 and 6
+    bound vertices a member) unless ``set_splat_min`` names one for every kind: 8,000 members
+    filling a 96 x 96 frame are dense either way, and take the splat path as ellipsoids, the
+    quads as cylinders, and the quads as ellipsoids under a minimum of 10,000."""
+    from gpuobjects import Renderer
+
+    if not renderer.has_compute:
+        pytest.skip("the splat path needs GL 4.3")
+    assert EllipsoidSet.SPLAT_MIN < 8_000 < CylinderSet.SPLAT_MIN
+    cam = Camera(eye=[0.4, 0.3, 3.2], target=[0, 0, 0], fov_y=40, near=0.1, far=10, resolution=(96, 96))
+    cylinders = spread(8_000, 0.05)
+    rng = np.random.default_rng(4)
+    ellipsoids = EllipsoidSet(rng.uniform(-1.0, 1.0, (8_000, 3)), rng.uniform(0.01, 0.03, (8_000, 3)),
+                              rng.normal(size=(8_000, 4)), MATTE)
+    auto = Renderer(renderer.ctx, set_path="auto")
+    _, e = drawn(auto, scene(cam, ellipsoids))
+    assert e["path"] == "splat" and e["members_per_pixel"] >= auto.device.options.set_splat_members_per_pixel
+    _, c = drawn(auto, scene(cam, cylinders))
+    assert c["path"] == "quads" and c["overdraw"] is None
+    fixed = Renderer(renderer.ctx, set_path="auto")
+    fixed.device.options = replace(fixed.device.options, set_splat_min=10_000)
+    _, f = drawn(fixed, scene(cam, ellipsoids))
+    assert f["path"] == "quads" and f["overdraw"] is None
 
 
 def _storage_blocks(stage_source):

@@ -226,10 +226,11 @@ class PassOptions:
     path (:mod:`gpuobjects.gl.set_splat`; GL 4.3); ``auto``, per frame the splat path for a set
     of at least ``set_splat_min`` members that is dense on screen by the frame's estimate
     (:meth:`~gpuobjects.gl.instance_pass.InstancePass.frame_path_for`), else the quads."""
-    set_splat_min: int = 16384
-    """See ``set_path``: below this many members ``auto`` keeps the quads: the splat path's
-    two dispatches and resolve cost tens of milliseconds a 512 x 512 frame on llvmpipe, and
-    1,000 to 4,000 cylinders took the quads 0.2 to 0.4 times its time (docs/performance.md)."""
+    set_splat_min: int | None = None
+    """See ``set_path``: below this many members ``auto`` keeps the quads, whose frame costs
+    nothing fixed where the splat path's dispatches and resolve cost several milliseconds a
+    512 x 512 frame on llvmpipe. ``None``: each kind's own ``SPLAT_MIN`` (cylinders 16,384,
+    ellipsoids 4,096: docs/performance.md); a number: that for every kind."""
     set_splat_overdraw: float = 1.0
     """See ``set_path``: a frame whose estimated overdraw (the members' bounding spheres'
     projected area over the set's screen rectangle, :meth:`~gpuobjects.gl.sphere_cells.SetCells.overdraw`)

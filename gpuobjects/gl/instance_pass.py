@@ -70,13 +70,15 @@ class InstancePass(Pass):
     def path_for(device: Device, obj) -> str:
         """The set's path: ``quads``, ``splat``, or ``auto`` (chosen per frame:
         :meth:`frame_path_for`), from ``PassOptions.set_path``; ``auto`` keeps a set of fewer
-        than ``set_splat_min`` members on the quads, and every path does on a context that cannot run
-        the splat path (``Limits.splat_refusal``: GL 4.3 and its storage buffers) or for a kind
-        without a ``SPLAT_CHUNK`` (its member, box, cast and colour)."""
+        than ``set_splat_min`` members (by default the kind's own ``SPLAT_MIN``) on the quads,
+        and every path does on a context that cannot run the splat path
+        (``Limits.splat_refusal``: GL 4.3 and its storage buffers) or for a kind without a
+        ``SPLAT_CHUNK`` (its member, box, cast and colour)."""
         options, limits = device.options, device.limits
         if options.set_path == "quads" or not limits.has_splat or getattr(obj, "SPLAT_CHUNK", None) is None:
             return "quads"
-        if options.set_path == "auto" and len(obj) < options.set_splat_min:
+        minimum = obj.SPLAT_MIN if options.set_splat_min is None else options.set_splat_min
+        if options.set_path == "auto" and len(obj) < minimum:
             return "quads"
         return options.set_path
 

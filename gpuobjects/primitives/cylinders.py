@@ -53,6 +53,10 @@ class CylinderSet(IndexedLines, GpuObject):
     """vec4 rows a member (:meth:`pack`)."""
     SPLAT_CHUNK = "primitives/cylinders_splat.glsl"
     """The member, its box of pixels, cast and colour for the splat path (gpuobjects/gl/set_splat.py)."""
+    SPLAT_MIN = 16384
+    """``auto`` keeps a set of fewer members on the quads (``PassOptions.set_splat_min``): on
+    llvmpipe at 512 x 512 (2026-12-24, docs/performance.md) the quads were faster up to 16,000
+    cylinders (0.82 to 0.93 of the splat path's time there), the splat path from 32,000."""
     MESH_LEVELS = False
     EXAMPLES = ("", "open")
     FLOAT32_LIMITED = {"grazing": None, "on surface": None}

@@ -58,6 +58,11 @@ class EllipsoidSet(IndexedLines, GpuObject):
     """vec4 rows a member (:meth:`pack`)."""
     SPLAT_CHUNK = "primitives/ellipsoids_splat.glsl"
     """The member, its box of pixels, cast and colour for the splat path (gpuobjects/gl/set_splat.py)."""
+    SPLAT_MIN = 4096
+    """``auto`` keeps a set of fewer members on the quads (``PassOptions.set_splat_min``). On
+    llvmpipe at 512 x 512 (2026-12-24, docs/performance.md) the two paths tied at 4,000 members,
+    the splat path 1.5 to 1.8 times faster at 8,000 and 2.2 to 3.5 times at 16,000: an ellipsoid's
+    18 bound vertices make its quads dearer than a cylinder's."""
     MESH_LEVELS = False
     closed = True
     FLOAT32_LIMITED = {"inside": "the eye inside one ellipsoid of an overlapping set, its neighbours cutting the "
