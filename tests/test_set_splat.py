@@ -163,26 +163,26 @@ def spread(n, size, seed=2):
 
 
 def test_auto_takes_the_splat_path_for_a_dense_frame_and_the_quads_for_a_sparse_one(renderer):
-    """``auto`` decides from the frame's estimate: 20,000 members filling a 96 x 96 frame are
-    dense (members per pixel of the set's rectangle over set_splat_members_per_pixel), the
-    same members seen at 1,024 x 1,024 are sparse (few members a pixel, tiny estimated
-    overdraw); a set of fewer members than set_splat_min stays on the quads."""
+    """``auto`` decides from the frame's estimate: a frame is dense where the members per pixel of
+    the set's rectangle reach m + k times its estimated overdraw (the kind's SPLAT_DENSITY).
+    20,000 thin members filling a 96 x 96 frame are dense; the same members seen at 1,024 x 1,024
+    are sparse; members ten times longer at 384 x 384 have members enough for m alone, but their
+    overdraw (a thick cylinder's box costs the splat path more than its quad's fragments) asks
+    for more: the quads. A set of fewer members than its kind's SPLAT_MIN stays on the quads."""
     from gpuobjects import Renderer
 
     if not renderer.has_compute:
         pytest.skip("the splat path needs GL 4.3")
     auto = Renderer(renderer.ctx, set_path="auto")
-    opt = auto.device.options
+    m, k = CylinderSet.SPLAT_DENSITY
     obj = spread(20_000, 0.003)
     cam = Camera(eye=[0.4, 0.3, 3.2], target=[0, 0, 0], fov_y=40, near=0.1, far=10, resolution=(96, 96))
     _, dense = drawn(auto, scene(cam, obj))
-    assert dense["path"] == "splat" and dense["members_per_pixel"] >= opt.set_splat_members_per_pixel
+    assert dense["path"] == "splat" and dense["members_per_pixel"] >= m + k * dense["overdraw"]
     _, sparse = drawn(auto, scene(replace(cam, resolution=(1024, 1024)), obj))
-    assert sparse["path"] == "quads"
-    assert sparse["members_per_pixel"] < opt.set_splat_members_per_pixel and sparse["overdraw"] < opt.set_splat_overdraw
-    # the estimated overdraw alone: members ten times longer over the large frame
-    _, thick = drawn(auto, scene(replace(cam, resolution=(1024, 1024)), spread(20_000, 0.03)))
-    assert thick["path"] == "splat" and thick["overdraw"] >= opt.set_splat_overdraw > thick["members_per_pixel"]
+    assert sparse["path"] == "quads" and sparse["members_per_pixel"] < m
+    _, thick = drawn(auto, scene(replace(cam, resolution=(384, 384)), spread(20_000, 0.1)))
+    assert thick["path"] == "quads" and m <= thick["members_per_pixel"] < m + k * thick["overdraw"]
     _, few = drawn(auto, scene(cam, spread(CylinderSet.SPLAT_MIN - 1, 0.05)))
     assert few["path"] == "quads" and few["overdraw"] is None
 
@@ -204,7 +204,8 @@ def test_auto_keeps_each_kind_below_its_own_minimum_on_the_quads(renderer):
                               rng.normal(size=(8_000, 4)), MATTE)
     auto = Renderer(renderer.ctx, set_path="auto")
     _, e = drawn(auto, scene(cam, ellipsoids))
-    assert e["path"] == "splat" and e["members_per_pixel"] >= auto.device.options.set_splat_members_per_pixel
+    m, k = EllipsoidSet.SPLAT_DENSITY
+    assert e["path"] == "splat" and e["members_per_pixel"] >= m + k * e["overdraw"]
     _, c = drawn(auto, scene(cam, cylinders))
     assert c["path"] == "quads" and c["overdraw"] is None
     fixed = Renderer(renderer.ctx, set_path="auto")

@@ -231,16 +231,13 @@ class PassOptions:
     nothing fixed where the splat path's dispatches and resolve cost several milliseconds a
     512 x 512 frame on llvmpipe. ``None``: each kind's own ``SPLAT_MIN`` (cylinders 16,384,
     ellipsoids 4,096: docs/performance.md); a number: that for every kind."""
-    set_splat_overdraw: float = 1.0
-    """See ``set_path``: a frame whose estimated overdraw (the members' bounding spheres'
-    projected area over the set's screen rectangle, :meth:`~gpuobjects.gl.sphere_cells.SetCells.overdraw`)
-    reaches this is dense: the splat path."""
-    set_splat_members_per_pixel: float = 1.0 / 16.0
-    """See ``set_path``: so is a frame of at least this many members per pixel of the set's
-    rectangle, however small they are: the quads' per-member vertex work then outweighs the
-    splat path's per-pixel resolve. Below both, sparse: the quads (20,000 members of 0.03 to
-    1 pixel took the splat path 0.23 to 0.87 times the quads' time at 512 x 512, 0.11 members
-    a pixel; 3.2 to 9 times at 2048 x 2048, 0.007 a pixel: docs/performance.md)."""
+    set_splat_density: tuple[float, float] | None = None
+    """See ``set_path``: (m, k): a frame is dense, and takes the splat path, where the set's
+    members per pixel of its screen rectangle reach m + k times its estimated overdraw (the
+    members' bounding spheres' projected area over that rectangle,
+    :meth:`~gpuobjects.gl.sphere_cells.SetCells.overdraw`): the quads cost per member, the splat
+    path per pixel of the rectangle, and per pixel of overdraw somewhat more than the quads.
+    ``None``: each kind's own ``SPLAT_DENSITY`` (docs/performance.md)."""
     set_max_side: float = 32.0
     """Members whose box of pixels is wider than this go from the splat path to the quads."""
     conservative_depth: bool = True

@@ -65,6 +65,8 @@ class InstancePass(Pass):
         """``auto``: the last frame's estimated overdraw, what its choice went by (with
         ``last_members_per_pixel``)."""
         self.last_members_per_pixel = None
+        self.last_members_needed = None
+        """``auto``: the members per pixel the last frame needed for the splat path."""
 
     @staticmethod
     def path_for(device: Device, obj) -> str:
@@ -92,11 +94,11 @@ class InstancePass(Pass):
     def frame_path_for(self, view: View, extra_defines: dict) -> str:
         """This frame's path: the quads for shadow maps and measurements (``extra_defines``),
         refractive materials (the resolve shades no refraction) and rows beyond one storage
-        block; for ``auto``, the splat path where the set is dense on screen: its estimated
-        overdraw (the members' bounding spheres' projected area over the set's screen rectangle,
-        :meth:`SetCells.overdraw`) reaches ``set_splat_overdraw``, or its members per pixel of
-        that rectangle reach ``set_splat_members_per_pixel``. Decided from the estimate alone
-        (``last_overdraw``, ``last_members_per_pixel``), never from timing."""
+        block; for ``auto``, the splat path where the set is dense on screen: its members per
+        pixel of the set's screen rectangle reach m + k times its estimated overdraw (the
+        members' bounding spheres' projected area over that rectangle, :meth:`SetCells.overdraw`),
+        (m, k) the kind's ``SPLAT_DENSITY`` or ``set_splat_density``. Decided from the estimate
+        alone (``last_overdraw``, ``last_members_per_pixel``), never from timing."""
         if self.splat is None or extra_defines or self.obj.material.uses_refraction or \
                 16 * self.obj.ROWS * len(self.obj) > self.device.limits.storage_block:
             return "quads"
@@ -107,9 +109,9 @@ class InstancePass(Pass):
         area = float(rect[2] * rect[3]) if rect is not None else float(cam.width * cam.height)
         self.last_overdraw = self.cells.overdraw(cam, rect)
         self.last_members_per_pixel = len(self.obj) / max(area, 1.0)
-        dense = self.last_overdraw >= options.set_splat_overdraw or \
-            self.last_members_per_pixel >= options.set_splat_members_per_pixel
-        return "splat" if dense else "quads"
+        m, k = self.obj.SPLAT_DENSITY if options.set_splat_density is None else options.set_splat_density
+        self.last_members_needed = m + k * self.last_overdraw
+        return "splat" if self.last_members_per_pixel >= self.last_members_needed else "quads"
 
     def draw(self, view: View, **extra_defines) -> None:
         lo, hi = self.obj.bounds()

@@ -57,6 +57,12 @@ class CylinderSet(IndexedLines, GpuObject):
     """``auto`` keeps a set of fewer members on the quads (``PassOptions.set_splat_min``): on
     llvmpipe at 512 x 512 (2026-12-24, docs/performance.md) the quads were faster up to 16,000
     cylinders (0.82 to 0.93 of the splat path's time there), the splat path from 32,000."""
+    SPLAT_DENSITY = (0.056, 0.006)
+    """``auto``'s splat path from (m, k): a frame whose members per pixel of the set's rectangle
+    reach m + k times its estimated overdraw (``PassOptions.set_splat_density``). A thick
+    cylinder's box of pixels costs the splat path more than its quad's fragments: at overdraw 7
+    to 17 the quads won at 0.03 to 0.12 members a pixel. Measured on llvmpipe at 512 and 1024
+    pixels, members per pixel 0.03 to 0.25, overdraw 0.5 to 22 (2026-12-24, docs/performance.md)."""
     MESH_LEVELS = False
     EXAMPLES = ("", "open")
     FLOAT32_LIMITED = {"grazing": None, "on surface": None}

@@ -63,6 +63,12 @@ class EllipsoidSet(IndexedLines, GpuObject):
     llvmpipe at 512 x 512 (2026-12-24, docs/performance.md) the two paths tied at 4,000 members,
     the splat path 1.5 to 1.8 times faster at 8,000 and 2.2 to 3.5 times at 16,000: an ellipsoid's
     18 bound vertices make its quads dearer than a cylinder's."""
+    SPLAT_DENSITY = (0.012, 0.0008)
+    """``auto``'s splat path from (m, k): a frame whose members per pixel of the set's rectangle
+    reach m + k times its estimated overdraw (``PassOptions.set_splat_density``). The quads cost
+    per member, the splat path per pixel of the rectangle, and per pixel of overdraw a little
+    more than the quads: measured on llvmpipe at 512 to 2048 pixels, members per pixel 0.004 to
+    0.06, overdraw 0.02 to 53 (2026-12-24, docs/performance.md)."""
     MESH_LEVELS = False
     closed = True
     FLOAT32_LIMITED = {"inside": "the eye inside one ellipsoid of an overlapping set, its neighbours cutting the "
