@@ -216,19 +216,3 @@ def test_marching_cubes_levels_face_outwards_along_the_gradient(mirror):
         flat = ~mesh.face_normals.any(axis=1)   # slivers trimesh gives no normal (8 at 256^3, 1e-9 of
         assert flat.sum() < 1e-4 * len(outward)  # the median area): part of the closed surface
         assert (outward[~flat] > 0.0).all(), (n, int((outward[~flat] <= 0.0).sum()), len(outward))
-
-
-def test_a_refined_conic_level_has_no_face_with_a_corner_twice():
-    """Contours refined finely onto the gallery's hyperbola (cut by its extent) put points so close
-    that trimesh merges them into one vertex, and fan faces kept that corner twice: 64 faces of
-    256,000 on a grid of 256 refined 128 times, 484 of 1,024,000 at the 512 x 256 level. They are
-    dropped, and the region's area is what it was to 1e-9."""
-    obj = _gallery("hyperbola")
-    coarse = conic_mesh(obj, 256)
-    mesh = conic_mesh(obj, 256, 128)
-    f = mesh.faces
-    assert ((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])).all()
-    assert (mesh.area_faces > 0.0).all()
-    assert len(f) > 255_900                     # only the repeated corners' faces went
-    assert mesh.area == pytest.approx(coarse.area, rel=1e-3)
-    assert (mesh.face_normals @ np.cross(obj.u, obj.v) > 0.0).all()

@@ -385,13 +385,6 @@ def conic_mesh(c: Conic, n: int, refine: int = 1) -> trimesh.Trimesh:
     tris = np.asarray(tris)
     world = c.origin + tris[..., :1] * c.u + tris[..., 1:] * c.v
     mesh = trimesh.Trimesh(world.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3), process=True)
-    # Refined finely (512 x 256), neighbouring points moved onto the curve can come closer than
-    # trimesh's merge tolerance and merge into one vertex, leaving zero-area faces with a corner
-    # twice (the gallery's hyperbola: 484 of 1,024,000). Dropped, as the implicit kind's marching
-    # cubes drop theirs.
-    f = mesh.faces
-    mesh.update_faces((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2]))
-    mesh.remove_unreferenced_vertices()
     normal = np.cross(c.u, c.v)
     flip = mesh.face_normals @ normal < 0
     mesh.faces[flip] = mesh.faces[flip][:, ::-1]
