@@ -17,15 +17,15 @@ def levels_of(obj, decimation: bool = True, max_triangles: int | None = None) ->
     """(family, name, trimesh.Trimesh) of every level of ``obj`` with at most
     ``max_triangles`` triangles: the subdivision family, the decimated one (where
     the kind allows it and ``decimation``), then the kind's other families."""
-    def small(mesh):
-        return max_triangles is None or len(mesh.faces) <= max_triangles
-
-    subdivision = [(name, mesh) for name, mesh in obj.mesh_levels() if small(mesh)]
+    # Each family runs coarse to fine, so the levels over the cap are left unbuilt (all but the
+    # first of them, which says the rest are over): the gallery's conics and spheres have
+    # levels of a million triangles and more that take seconds to build.
+    subdivision = obj.mesh_levels().up_to(max_triangles)
     out = [("subdivision", name, mesh) for name, mesh in subdivision]
     if decimation and type(obj).DECIMATION and subdivision:
         out += [("decimation", name, mesh) for name, mesh in decimation_levels(subdivision) if "source" not in name]
     for family, levels in obj.mesh_families().items():
-        out += [(family, name, mesh) for name, mesh in levels if small(mesh)]
+        out += [(family, name, mesh) for name, mesh in levels.up_to(max_triangles)]
     return out
 
 

@@ -172,6 +172,27 @@ def test_a_triangle_cap_leaves_the_sphere_s_big_levels_unbuilt(monkeypatch):
     assert len(made) == 10                      # kept by the sequence: asked again, nothing is rebuilt
 
 
+def test_compare_s_triangle_cap_leaves_the_big_levels_unbuilt(monkeypatch):
+    """compare's levels (``levels_of``) under ``--max-triangles``: the same levels as every level
+    filtered by the cap, and none built past each family's first over it. It used to build every
+    level and filter after: the gallery's hyperbola built its 1,024,000-triangle level under a cap
+    of 20,000."""
+    from gpuobjects.compare.levels import levels_of
+
+    made = []
+    for name in ("_icosphere", "_uv_sphere"):
+        real = getattr(meshing, name)
+        monkeypatch.setattr(meshing, name, lambda n, m, real=real, name=name: made.append((name, n)) or real(n, m))
+    ball = Sphere.make([0.0, 0.0, 0.0], 1.0)
+    capped = levels_of(ball, decimation=False, max_triangles=6000)
+    assert [(family, name) for family, name, _ in capped] == \
+        [("subdivision", f"icosphere {s}") for s in range(5)] + [("uv sphere", n) for n in ("uv 4x8", "uv 8x16", "uv 16x32")]
+    assert all(len(mesh.faces) <= 6000 for _, _, mesh in capped)
+    assert made == [("_icosphere", s) for s in range(6)] + [("_uv_sphere", n) for n in (4, 8, 16, 32)], made
+    every = [(f, n) for f, n, mesh in levels_of(ball, decimation=False) if len(mesh.faces) <= 6000]
+    assert every == [(f, n) for f, n, _ in capped]
+
+
 def _gallery(name):
     return next(o for o in load_scene(scene_dir() / "compare_gallery.toml").objects if o.name == name)
 
