@@ -23,8 +23,8 @@ import sys
 import numpy as np
 
 import measured
-from sets_table import CAMERA
-from gpuobjects import CylinderSet, EllipsoidSet, Renderer
+from sets_table import CAMERA, make
+from gpuobjects import Renderer
 from gpuobjects.scene import Scene
 
 # (kind, resolution, members per pixel, size scales)
@@ -34,25 +34,12 @@ POINTS = (("ellipsoids", 512, (0.008, 0.016, 0.03, 0.06), (0.5, 2.0, 10.0)),
           ("cylinders", 1024, (0.03, 0.06, 0.12), (1.0, 3.0)))
 
 
-def make(kind: str, n: int, scale: float):
-    """``n`` members in [-1, 1]^3, sized as docs/sets_table.py's sets times ``scale``."""
-    rng = np.random.default_rng(n)
-    centers = rng.uniform(-1.0, 1.0, (n, 3))
-    size = scale * 0.6 * n ** (-1.0 / 3.0)
-    d = rng.normal(size=(n, 3))
-    if kind == "cylinders":
-        d *= 0.5 * size / np.linalg.norm(d, axis=1, keepdims=True)
-        return CylinderSet(centers - d, centers + d, 0.15 * size)
-    axes = size * rng.uniform([0.2, 0.12, 0.06], [0.4, 0.24, 0.12], (n, 3))
-    return EllipsoidSet(centers, axes, rng.normal(size=(n, 4)))
-
-
 def point(renderers, kind: str, res: int, mpp: float, scale: float) -> dict:
     cam = dataclasses.replace(CAMERA, resolution=(res, res))
     n = int(mpp * res * res)
     # the same members per pixel at every resolution: sizes in pixels shrink with the frame's
     # members, so scale them back to the 512 frame's
-    sc = Scene(cam, (make(kind, n, scale * (512 / res) ** (2.0 / 3.0)),))
+    sc = Scene(cam, (make(kind, n, False, scale * (512 / res) ** (2.0 / 3.0)),))
     gpus = [(r, r.prepare(sc)) for r in renderers]
     try:
         times = [[] for _ in gpus]

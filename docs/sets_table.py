@@ -35,11 +35,12 @@ KINDS = ("spheres", "cylinders", "ellipsoids")
 CAMERA = Camera([0.4, 0.3, 3.2], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], "perspective", 40.0, 2.0, 0.1, 10.0, (512, 512))
 
 
-def make(kind: str, n: int, colored: bool):
-    """The set of ``kind`` with ``n`` members; coloured or not, the same members."""
+def make(kind: str, n: int, colored: bool, scale: float = 1.0):
+    """The set of ``kind`` with ``n`` members, ``scale`` times this table's size; coloured or
+    not, the same members."""
     rng = np.random.default_rng(n)
     centers = rng.uniform(-1.0, 1.0, (n, 3))
-    size = 0.6 * n ** (-1.0 / 3.0)
+    size = scale * 0.6 * n ** (-1.0 / 3.0)
     d = rng.normal(size=(n, 3))
     axes = size * rng.uniform([0.2, 0.12, 0.06], [0.4, 0.24, 0.12], (n, 3))
     turns = rng.normal(size=(n, 4))
