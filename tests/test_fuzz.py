@@ -28,13 +28,15 @@ from hypothesis import strategies as st
 from gpuobjects import cli
 from gpuobjects.resources import default_scene_path
 
-SEEDS = ("mixed_occlusion", "sphere_set", "csg_classic", "gallery", "paper_fig5", "paper_fig6b", "zoom_ellipse")
+SEEDS = ("mixed_occlusion", "sphere_set", "csg_classic", "gallery", "paper_fig5", "paper_fig6b", "zoom_ellipse",
+         "implicit", "superquadrics", "shadows", "molecule_ball_and_stick")
 INTERESTING = [0, -1, 1, 7, -0.0, 0.5, 1e-300, -1e-300, 1e300, -1e300, math.nan, math.inf, -math.inf,
                2 ** 63 - 1, -(2 ** 63), 1e20, "", "x", "sphere", "../../etc/passwd", True, False, [], [1.0],
                [1.0, 2.0], [math.nan, 0.0, 0.0], [1e300, 1e300, 1e300], [0.0, 0.0, 0.0], [[1.0, 0.0], [0.0]],
                {"a": 1}, [{"b": 2}], "ünïcødé", [1, "a", 2.0]]
 KEYS = ["type", "radius", "center", "file", "material", "color", "eye", "target", "resolution", "near", "far",
-        "count", "generate", "tree", "extra_key", "position", "direction", "intensity", "matrix", "bounds"]
+        "count", "generate", "tree", "extra_key", "position", "direction", "intensity", "matrix", "bounds",
+        "samples", "shadows", "ao", "colors", "expression", "exponents", "major", "minor", "bonds"]
 HANG_SECONDS = 120
 
 
@@ -235,17 +237,18 @@ def test_damaged_point_files(world, shared_renderer, capsys, request):
 
 # -- command lines ---------------------------------------------------------------
 OPTIONS = ["--width", "--height", "--frames", "--warmup", "--zooms", "--levels", "--at", "--sphere-path",
-           "--plate-depth", "--max-triangles", "--target-error", "--show", "-o"]
+           "--plate-depth", "--max-triangles", "--target-error", "--show", "-o", "--samples", "--set-path",
+           "--camera", "--time", "--orbit"]
 VALUES = ["0", "-3", "8", "abc", "1e400", "nan", "", "1,2", "auto", "splat", "camera", ",", "9" * 30, "/dev/null/x"]
 
 
 @st.composite
 def command_line(draw, world):
-    command = draw(st.sampled_from(["render", "bench", "zoom", "compare", "composite", "view", "nothing"]))
+    command = draw(st.sampled_from(["render", "export", "bench", "zoom", "compare", "composite", "view", "nothing"]))
     argv = [command]
     if command == "composite":
         argv.append(draw(st.sampled_from(["plate.exr", str(world / "mixed_occlusion.toml")])))
-    argv.append(str(world / draw(st.sampled_from(["csg_classic.toml", "missing.toml", "data/pts.npy"]))))
+    argv.append(str(world / draw(st.sampled_from(["csg_classic.toml", "stage.usda", "missing.toml", "data/pts.npy"]))))
     for _ in range(draw(st.integers(0, 4))):
         argv += [draw(st.sampled_from(OPTIONS)), draw(st.sampled_from(VALUES))]
     return argv
@@ -305,6 +308,55 @@ def test_damaged_plates(world, plate, shared_renderer, capsys, request):
         out = world.parent / "out.exr"
         status, err = run_cli(["composite", str(damaged), str(world / "csg_classic.toml"), "-o", str(out),
                                "--width", "32", "--height", "32"], capsys)
+        check_outcome(status, err, out, [damaged.name])
+
+    one()
+
+
+# -- damaged USD stages ---------------------------------------------------------------
+NUMBER = re.compile(rb"(?<![\w.])-?\d+(\.\d+)?(e-?\d+)?(?![\w.])")
+USD_VALUES = [b"nan", b"inf", b"-inf", b"1e300", b"-1e300", b"1e-300", b"1e39", b"0", b"-1", b"-0.5", b"7"]
+
+
+@st.composite
+def damaged_stage(draw):
+    op = draw(st.sampled_from(["numbers", "numbers", "truncate", "flip", "garbage", "empty"]))
+    return op, draw(st.floats(0.0, 1.0)), draw(st.integers(0, 2 ** 32 - 1))
+
+
+def test_damaged_stages(world, shared_renderer, capsys, request):
+    """The shipped USD stage with its numbers replaced (NaN, inf, 1e300, negative sizes), or
+    truncated, with bytes flipped or garbage inserted: drawn, or refused in one line naming it."""
+    stage = (world / "stage.usda").read_bytes()
+    spans = [m.span() for m in NUMBER.finditer(stage)]
+
+    @fuzz_settings(request, share=0.25)
+    @given(case=damaged_stage())
+    def one(case):
+        op, where, seed = case
+        rng = np.random.default_rng(seed)
+        cut = int(where * len(stage))
+        if op == "numbers":
+            data = bytearray(stage)
+            for i in sorted(rng.choice(len(spans), size=int(rng.integers(1, 4)), replace=False), reverse=True):
+                a, b = spans[i]
+                data[a:b] = USD_VALUES[int(rng.integers(len(USD_VALUES)))]
+            data = bytes(data)
+        elif op == "truncate":
+            data = stage[:cut]
+        elif op == "flip":
+            b = bytearray(stage)
+            for i in rng.integers(0, len(b), size=8):
+                b[i] ^= int(rng.integers(1, 256))
+            data = bytes(b)
+        elif op == "garbage":
+            data = stage[:cut] + rng.bytes(64) + stage[cut:]
+        else:
+            data = b""
+        damaged = world / "damaged_stage.usda"
+        damaged.write_bytes(data)
+        out = world.parent / "out.png"
+        status, err = run_cli(["render", str(damaged), "-o", str(out), "--width", "8", "--height", "8"], capsys)
         check_outcome(status, err, out, [damaged.name])
 
     one()

@@ -571,6 +571,10 @@ def test_unreadable_files_and_options_are_refused(tmp_path):
     (tmp_path / "junk.usdc").write_bytes(b"\x00not a crate file")
     r = run("render", tmp_path / "junk.usdc", "-o", tmp_path / "o.png", cwd=tmp_path)
     assert r.returncode == 2 and "junk.usdc: not a readable USD stage" in r.stderr
+    (tmp_path / "latin1.usda").write_bytes(b'#usda 1.0\ndef Sphere "Ball\xe9\xd2" {\n}\n')   # USD quotes the bytes
+    r = run("render", tmp_path / "latin1.usda", "-o", tmp_path / "o.png", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "latin1.usda: not a readable USD stage: bytes that are not UTF-8 text" in r.stderr, r.stderr
     path = write(tmp_path, stage_text(""))
     r = run("render", path, "-o", tmp_path / "o.png", "--camera", "/Nope", cwd=tmp_path)
     assert r.returncode == 2 and "no camera at /Nope (cameras on the stage: /Cam)" in r.stderr

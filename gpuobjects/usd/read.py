@@ -201,17 +201,19 @@ class _Reader:
 
 
 def _tf_message(exc) -> str:
-    """The messages of a ``Tf.ErrorException`` without USD's source locations."""
-    import re
-
-    text = str(exc)
-    found = re.findall(r" : '(.*?)'\s*(?=\n\tError in|$)", text, flags=re.S)
+    """The messages of a ``Tf.ErrorException`` without USD's source locations: each error's
+    commentary, which quotes the text where the parser stopped (and so may not decode: a
+    damaged file's bytes are not UTF-8)."""
     messages = []
-    for m in found or [text.strip()]:
-        m = " ".join(m.split())
-        if m not in messages:
+    for error in exc.args:
+        try:
+            m = error.commentary if hasattr(error, "commentary") else str(error)
+        except UnicodeDecodeError:
+            m = "bytes that are not UTF-8 text"
+        m = " ".join(str(m).split())
+        if m and m not in messages:
             messages.append(m)
-    return "; ".join(messages)
+    return "; ".join(messages) or "no reason given"
 
 
 def open_stage(path: Path):
