@@ -110,6 +110,9 @@ def check_outcome(status, err, out: Path, names):
         out.unlink()
     else:
         lines = err.strip().splitlines()
+        if len(lines) == 3:         # an implicit expression's refusal: the expression, a caret at the column
+            assert lines[1].startswith("    ") and lines[2].strip() == "^" and "at column" in lines[0], err
+            lines = lines[:1]
         assert len(lines) == 1 and lines[0].startswith("gpuobjects: error: "), err
         assert any(n in lines[0] for n in names), (names, err)
         assert not out.exists(), err
@@ -174,18 +177,25 @@ def mutated_scene(draw, seeds):
         cut = draw(st.integers(0, len(text)))
         stray = draw(st.sampled_from(["", "[", "=", "\"", "]]", "\x00", "é"]))
         text = text[:cut] + stray + (text[cut:] if stray else "")
-    return name, text
+    return name, text, draw(st.sampled_from(["render", "render", "render", "export"]))
 
 
 def test_mutated_scenes(world, seeds, shared_renderer, capsys, request):
+    """Rendered, or exported as a USD stage that then renders: a scene accepted is written as one
+    that can be read back."""
     @fuzz_settings(request)
     @given(case=mutated_scene(seeds))
     def one(case):
-        name, text = case
+        name, text, command = case
         path = world / f"fuzz_{name}.toml"
         path.write_text(text, encoding="utf-8")
-        out = world.parent / "out.png"
-        status, err = run_cli(["render", str(path), "-o", str(out), "--width", "8", "--height", "8"], capsys)
+        out = world.parent / ("out.usda" if command == "export" else "out.png")
+        status, err = run_cli([command, str(path), "-o", str(out), "--width", "8", "--height", "8"], capsys)
+        if command == "export" and status == 0:
+            back = world.parent / "back.png"
+            again, err_again = run_cli(["render", str(out), "-o", str(back)], capsys)
+            assert again == 0 and back.is_file(), (text, err_again)
+            back.unlink()
         message = check_outcome(status, err, out, [path.name])
         if message:
             check_located(message)
