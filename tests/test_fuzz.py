@@ -190,6 +190,7 @@ def test_mutated_scenes(world, seeds, shared_renderer, capsys, request):
         path = world / f"fuzz_{name}.toml"
         path.write_text(text, encoding="utf-8")
         out = world.parent / ("out.usda" if command == "export" else "out.png")
+        out.unlink(missing_ok=True)             # a failed case's, not this one's
         status, err = run_cli([command, str(path), "-o", str(out), "--width", "8", "--height", "8"], capsys)
         if command == "export" and status == 0:
             back = world.parent / "back.png"

@@ -868,6 +868,19 @@ radius = 1
         assert b.fov_y == pytest.approx(a.fov_y, rel=1e-7)
 
 
+@pytest.mark.parametrize("lens, key", [("fov_y = 1e-40", "fov_y"), ("near = 1e-300", "near"),
+                                       ('projection = "orthographic"\nheight = 1e-39', "height")])
+def test_export_refuses_a_camera_usds_float32_cannot_hold(tmp_path, lens, key):
+    """Written as is, each would round to 0 in the stage's float32 attributes, a stage its own
+    reader refuses (found by the fuzzer): exit 2 naming the scene's camera key, nothing written."""
+    (tmp_path / "s.toml").write_text(f"[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n{lens}\n"
+                                     "[[object]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n")
+    r = run("export", "s.toml", "-o", tmp_path / "s.usda", cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert f"s.toml: camera: key '{key}'" in r.stderr and "float32" in r.stderr, r.stderr
+    assert not (tmp_path / "s.usda").exists() and not list(tmp_path.glob(".s*"))
+
+
 def test_material_subsets_and_holes_split_a_mesh(tmp_path):
     """A materialBind GeomSubset draws its faces with its own material, the others keep the
     mesh's; holeIndices leave faces out."""

@@ -372,19 +372,37 @@ class _Writer:
         g.CreateProjectionAttr(UsdGeom.Tokens.orthographic if cam.orthographic else UsdGeom.Tokens.perspective)
         if cam.orthographic:
             v_ap = 10.0 * cam.view_height                   # apertures are in tenths of a unit
+            view = ("height", cam.view_height, "world units")
             g.CreateFocalLengthAttr(50.0)
         else:
             focal = 50.0
             v_ap = 2.0 * focal * np.tan(np.radians(cam.fov_y) / 2.0)
+            view = ("fov_y", cam.fov_y, "degrees")
             g.CreateFocalLengthAttr(focal)
+        for attr, value in (("verticalAperture", v_ap), ("horizontalAperture", v_ap * cam.aspect)):
+            self.float32(value, *view, attr)
+        self.float32(cam.near, "near", cam.near, "", "clippingRange")
+        self.float32(cam.far, "far", cam.far, "", "clippingRange")
         g.CreateVerticalApertureAttr(float(v_ap))
         g.CreateHorizontalApertureAttr(float(v_ap * cam.aspect))
         g.CreateClippingRangeAttr(Gf.Vec2f(cam.near, cam.far))
-        g.CreateFocusDistanceAttr(float(np.linalg.norm(cam.target - cam.eye)))
+        focus = float(np.linalg.norm(cam.target - cam.eye))
+        if np.float32(focus) >= np.finfo(np.float32).tiny:     # optional: left out where float32 loses it
+            g.CreateFocusDistanceAttr(focus)
         settings = UsdRender.Settings.Define(self.stage, "/Render/Settings")
         settings.CreateResolutionAttr(Gf.Vec2i(cam.width, cam.height))
         settings.CreateCameraRel().SetTargets([g.GetPath()])
         self.stage.SetMetadata("renderSettingsPrimPath", "/Render/Settings")
+
+    def float32(self, value: float, key: str, given: float, unit: str, attr: str) -> None:
+        """Refuse a camera whose ``attr`` (``value``, from the scene's ``key``) a float32 of USD's
+        cannot hold: zero or infinite once rounded, which the stage's reader would refuse."""
+        tiny, big = np.finfo(np.float32).tiny, np.finfo(np.float32).max
+        if not tiny <= abs(value) <= big:
+            would = f" (it would be {value:.3g})" if value != given else ""
+            raise InputError(f"{given:g}{' ' + unit if unit else ''} cannot be written to USD, whose camera holds "
+                             f"its {attr} as a float32, {tiny:.2g} to {big:.2g}{would}",
+                             file=self.scene.path, where="camera", key=key)
 
     def save(self) -> None:
         from pxr import Gf
