@@ -327,17 +327,22 @@ def test_damaged_plates(world, plate, shared_renderer, capsys, request):
 # -- damaged USD stages ---------------------------------------------------------------
 NUMBER = re.compile(rb"(?<![\w.])-?\d+(\.\d+)?(e-?\d+)?(?![\w.])")
 USD_VALUES = [b"nan", b"inf", b"-inf", b"1e300", b"-1e300", b"1e-300", b"1e39", b"0", b"-1", b"-0.5", b"7"]
+PRIM_TYPE = re.compile(rb"(?<=def )[A-Za-z]+(?= )")
+USD_TYPES = [b"Sphere", b"Cube", b"Cylinder", b"Cylinder_1", b"Cone", b"Capsule", b"Capsule_1", b"Plane", b"Points",
+             b"PointInstancer", b"Mesh", b"Camera", b"Xform", b"Scope", b"Material", b"Shader", b"DomeLight",
+             b"DistantLight", b"SphereLight", b"RectLight", b"BasisCurves", b"NoSuchSchema"]
 
 
 @st.composite
 def damaged_stage(draw):
-    op = draw(st.sampled_from(["numbers", "numbers", "truncate", "flip", "garbage", "empty"]))
+    op = draw(st.sampled_from(["numbers", "numbers", "types", "lines", "truncate", "flip", "garbage", "empty"]))
     return op, draw(st.floats(0.0, 1.0)), draw(st.integers(0, 2 ** 32 - 1))
 
 
 def test_damaged_stages(world, shared_renderer, capsys, request):
-    """The shipped USD stage with its numbers replaced (NaN, inf, 1e300, negative sizes), or
-    truncated, with bytes flipped or garbage inserted: drawn, or refused in one line naming it."""
+    """The shipped USD stage with its numbers replaced (NaN, inf, 1e300, negative sizes), prims
+    turned into other schemas, lines deleted, or truncated, with bytes flipped or garbage
+    inserted: drawn, or refused in one line naming it."""
     stage = (world / "stage.usda").read_bytes()
     spans = [m.span() for m in NUMBER.finditer(stage)]
 
@@ -353,6 +358,18 @@ def test_damaged_stages(world, shared_renderer, capsys, request):
                 a, b = spans[i]
                 data[a:b] = USD_VALUES[int(rng.integers(len(USD_VALUES)))]
             data = bytes(data)
+        elif op == "types":         # a prim of another schema keeps the attributes it had
+            data = bytearray(stage)
+            found = [m.span() for m in PRIM_TYPE.finditer(stage)]
+            for i in sorted(rng.choice(len(found), size=int(rng.integers(1, 3)), replace=False), reverse=True):
+                a, b = found[i]
+                data[a:b] = USD_TYPES[int(rng.integers(len(USD_TYPES)))]
+            data = bytes(data)
+        elif op == "lines":         # an attribute, a connection, a brace or a metadata line gone
+            lines = stage.split(b"\n")
+            for i in sorted(rng.choice(len(lines), size=int(rng.integers(1, 4)), replace=False), reverse=True):
+                del lines[i]
+            data = b"\n".join(lines)
         elif op == "truncate":
             data = stage[:cut]
         elif op == "flip":
