@@ -129,6 +129,27 @@ def test_leaf_errors_name_the_shape():
     assert info.value.where == "object[0] (csg) shape 'ball' (sphere)" and info.value.key == "radius"
 
 
+def test_a_leaf_whose_mesh_collapses_is_refused_by_the_mesh_path_naming_it(tmp_path):
+    """A ball 9.2e18 from the origin is drawn (ray cast), but its mesh collapses there (float64's
+    spacing is 2048): manifold3d's booleans refused it with a traceback (found by the fuzzer)."""
+    far = BALL.replace("center = [0, 0, 0]", "center = [0, 0, 9.2e18]").replace("1.0", "0.3")
+    sc = parse_scene(csg_text('tree = "union(ball, cube)"', {"ball": far, "cube": CUBE}), "bad.toml")
+    with pytest.raises(InputError) as info:
+        sc.objects[0].tessellate(16)
+    assert info.value.key == "shapes" and "shape 'ball' (sphere)" in info.value.message
+    assert "9.2e+18 from the origin" in info.value.message and "not a closed volume" in info.value.message
+    sc = parse_scene(csg_text('tree = "union(ball, cube)"', {"ball": BALL, "cube": CUBE}))
+    assert sc.objects[0].tessellate(16).is_volume
+
+    from gpuobjects.usd.write import export_scene
+
+    sc = parse_scene(csg_text('tree = "union(ball, cube)"', {"ball": far, "cube": CUBE}), tmp_path / "bad.toml")
+    with pytest.raises(InputError) as info:
+        export_scene(sc, tmp_path / "bad.usda")
+    assert info.value.where == "object[0] (csg)" and str(tmp_path / "bad.toml") == info.value.file
+    assert not (tmp_path / "bad.usda").exists()
+
+
 def test_leaf_limit_is_checked_before_work():
     shapes = {f"s{i}": f'type = "sphere"\ncenter = [{i}, 0, 0]\nradius = 0.6' for i in range(MAX_LEAVES + 1)}
     tree = f'tree = "union({", ".join(shapes)})"'

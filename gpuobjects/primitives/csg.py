@@ -320,6 +320,17 @@ class Csg(GpuObject):
         import trimesh
 
         meshes = {name: leaf.tessellate(segments) for name, leaf in zip(self.names, self.leaves)}
+        for (name, mesh), leaf in zip(meshes.items(), self.leaves):
+            with np.errstate(all="ignore"):         # a collapsed mesh's mass properties divide by 0
+                closed = mesh.is_volume
+            if not closed:              # manifold3d's booleans take closed volumes only
+                lo, hi = leaf.bounds()
+                far, size = float(np.max(np.abs(np.concatenate([lo, hi])))), float(np.max(hi - lo))
+                why = (f" (it lies {far:.3g} from the origin, {size:.3g} across: float64 holds too few digits for it "
+                       "there)") if size < 1e-9 * far else ""
+                raise InputError(f"shape '{name}' ({leaf.TYPE}): its mesh of {segments} segments is not a closed "
+                                 f"volume{why}, so the mesh path (compare, export) cannot build this CSG object's "
+                                 "booleans", key="shapes")
         ops = {"union": trimesh.boolean.union, "intersection": trimesh.boolean.intersection,
                "difference": trimesh.boolean.difference}
 

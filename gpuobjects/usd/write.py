@@ -154,11 +154,14 @@ class _Writer:
     def objects(self) -> None:
         for i, obj in enumerate(self.scene.objects):
             path = self.name("/World", obj.name or f"{obj.TYPE}_{i}")
-            prim = self.object(obj, path)
-            if prim is not None:
-                self.bind(prim.GetPrim(), obj.material)
-            else:
-                self.tessellated(obj, path)
+            try:
+                prim = self.object(obj, path)
+                if prim is not None:
+                    self.bind(prim.GetPrim(), obj.material)
+                else:
+                    self.tessellated(obj, path)
+            except InputError as exc:
+                raise exc.located(file=self.scene.path, where=f"object[{i}] ({obj.TYPE})") from None
 
     def object(self, obj, path):
         """The implicit prim (or Points, Mesh) for ``obj``, or None where USD has none."""
