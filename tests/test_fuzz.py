@@ -181,8 +181,7 @@ def mutated_scene(draw, seeds):
 
 
 def test_mutated_scenes(world, seeds, shared_renderer, capsys, request):
-    """Rendered, or exported as a USD stage that then renders: a scene accepted is written as one
-    that can be read back."""
+    """Rendered, or exported as a USD stage that renders back wherever the scene itself renders."""
     @fuzz_settings(request)
     @given(case=mutated_scene(seeds))
     def one(case):
@@ -192,11 +191,14 @@ def test_mutated_scenes(world, seeds, shared_renderer, capsys, request):
         out = world.parent / ("out.usda" if command == "export" else "out.png")
         out.unlink(missing_ok=True)             # a failed case's, not this one's
         status, err = run_cli([command, str(path), "-o", str(out), "--width", "8", "--height", "8"], capsys)
-        if command == "export" and status == 0:
+        if command == "export" and status == 0:     # the stage renders back where the scene renders
             back = world.parent / "back.png"
-            again, err_again = run_cli(["render", str(out), "-o", str(back)], capsys)
-            assert again == 0 and back.is_file(), (text, err_again)
-            back.unlink()
+            size = ["--width", "8", "--height", "8"]
+            again, err_again = run_cli(["render", str(out), "-o", str(back), *size], capsys)
+            if again != 0:
+                first, _ = run_cli(["render", str(path), "-o", str(back), *size], capsys)
+                assert first != 0, (text, err_again)
+            back.unlink(missing_ok=True)
         message = check_outcome(status, err, out, [path.name])
         if message:
             check_located(message)

@@ -445,3 +445,25 @@ def test_zoom_into_a_shadow_edge(renderer, tmp_path):
     assert error[("exact", 1.0)] <= 0.05 and error[("exact", 100.0)] <= 0.05
     assert error[("map 128", 100.0)] > 1.0 and error[("map 128", 100.0)] > error[("map 128", 1.0)]
     assert {p.name for p in tmp_path.iterdir()} >= {"contact_sheet.png", "shadow_edge_error_vs_zoom.png", "zoom.csv"}
+
+
+def test_a_caster_beyond_the_maps_reach_does_not_refuse_the_frame(renderer):
+    """A sphere 3e13 to the side of the shadows scene (the fuzzer found one at 1.19e13): the frame's own
+    view holds it at 4 x 4 pixels, but the directional light's map, clipped to the camera's far
+    distance, sees it far outside and its precision check refused the frame with a key ('height')
+    the scene does not have. The map is now cast as precisely as it can be; the frame's geometry
+    is the one without the far sphere."""
+    from gpuobjects.resources import default_scene_path
+
+    text = (default_scene_path().parent / "shadows.toml").read_text()
+    base = parse_scene(text, default_scene_path().parent / "shadows.toml")
+    i = next(k for k, o in enumerate(base.objects) if o.TYPE == "sphere")
+    far = replace(base.objects[i], center=np.array([3e13, 0.6, 0.2]))
+    cam = base.camera.with_resolution(4, 4)
+    with_far = replace(base, objects=base.objects[:i] + (far,) + base.objects[i + 1:]).with_camera(cam)
+    without = replace(base, objects=base.objects[:i] + base.objects[i + 1:]).with_camera(cam)
+    a, b = renderer.render(with_far), renderer.render(without)
+    ids = np.where(a.object_id > i, a.object_id - 1, a.object_id)     # the far sphere's index gone
+    assert not np.any(a.object_id == i + 1)
+    np.testing.assert_array_equal(ids, b.object_id)
+    np.testing.assert_array_equal(a.depth, b.depth)
