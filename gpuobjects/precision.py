@@ -86,6 +86,27 @@ def rounding_depth(camera, view_from_world, lo, hi, curvature: float | None, pre
     return moved / (depth * cos)
 
 
+def out_of_view(camera, view_from_world, lo, hi) -> bool:
+    """Whether the box [lo, hi] lies wholly outside one plane of the camera's view (a side, the
+    near or the far plane), farther than float32's rounding of it could move it: no pixel can
+    show it, so no precision need hold its silhouette."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return False
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    v = corners @ view_from_world[:3, :3].T + view_from_world[:3, 3]
+    margin = EPS[FLOAT32] * AMPLIFICATION * 4.0 * float(np.abs(v).max())     # any coordinate's rounding, twice
+    hx, hy = camera.half_extent
+    x, y, depth = v[:, 0], v[:, 1], -v[:, 2]
+    if camera.orthographic:
+        beyond = [x - hx, -x - hx, y - hy, -y - hy]
+    else:               # signed distances to the side planes through the eye
+        beyond = [(x - hx * depth) / np.hypot(1.0, hx), (-x - hx * depth) / np.hypot(1.0, hx),
+                  (y - hy * depth) / np.hypot(1.0, hy), (-y - hy * depth) / np.hypot(1.0, hy)]
+    beyond += [camera.near - depth, depth - camera.far]
+    return any(bool(np.all(b > margin)) for b in beyond)
+
+
 def holds(camera, view_from_world, lo, hi, curvature, precision: str) -> bool:
     """Whether ``precision``'s rounding holds the silhouette to :data:`BUDGET_PX` and the depth to
     :data:`BUDGET_DEPTH`."""
@@ -98,8 +119,9 @@ def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, d
     """:data:`FLOAT32` where its rounding holds the silhouette to :data:`BUDGET_PX` and the depth
     to :data:`BUDGET_DEPTH`, else :data:`DOUBLE`; where the context has no double,
     :data:`TWO_FLOAT` where the pass has that variant and it holds, else :data:`TWIN`; an
-    :class:`InputError` naming the limit where float64 cannot hold it either."""
-    if holds(camera, view_from_world, lo, hi, curvature, FLOAT32):
+    :class:`InputError` naming the limit where float64 cannot hold it either. An object no
+    pixel can show (:func:`out_of_view`) is :data:`FLOAT32`, however far away."""
+    if holds(camera, view_from_world, lo, hi, curvature, FLOAT32) or out_of_view(camera, view_from_world, lo, hi):
         return FLOAT32
     need = rounding_px(camera, view_from_world, lo, hi, DOUBLE)
     if need > BUDGET_PX:
@@ -118,4 +140,4 @@ def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, d
 
 
 __all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "TWIN", "TWO_FLOAT", "choose", "holds",
-           "pixel_size", "rounding_px"]
+           "out_of_view", "pixel_size", "rounding_px"]

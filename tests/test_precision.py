@@ -188,3 +188,34 @@ def test_the_choice_without_doubles_is_two_float_then_the_twin():
         assert choose(cz, cz.view_from_world(), lo, hi, curvature=sphere.curvature_radius(),
                       double_available=True) == (FLOAT32 if zoom == 1.0 else DOUBLE)
     assert got == {1.0: FLOAT32, 1e5: TWO_FLOAT, 1e7: TWO_FLOAT, 1e9: TWIN}, got
+
+
+def test_an_object_no_pixel_can_show_is_not_refused_however_far(renderer):
+    """A sphere 1.2e13 to the side of a view that shows another (found by the fuzzer): float64
+    could not hold its silhouette to 0.01 px there, and the frame was refused for an object it does
+    not show. Outside the view by more than its rounding it is cast in float32 and the frame is
+    the one without it; one that reaches into the view is not out of it (the refusal of one in
+    view: test_a_zoom_beyond_float64_is_refused_with_the_limit)."""
+    from gpuobjects.precision import choose, out_of_view
+    from gpuobjects.scene import parse_scene
+
+    body = ('[camera]\neye = [0.0, 0.0, 5.0]\ntarget = [0.0, 0.0, 0.0]\nresolution = [64, 40]\n'
+            '[[object]]\ntype = "sphere"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n')
+    far = '[[object]]\ntype = "sphere"\ncenter = [1.2e13, 0.0, 4.0]\nradius = 0.6\n'
+    a, b = renderer.render(parse_scene(body + far)), renderer.render(parse_scene(body))
+    np.testing.assert_array_equal(a.object_id, b.object_id)
+    np.testing.assert_array_equal(a.depth, b.depth)
+    assert (a.object_id == 1).sum() > 100
+
+    cam = Camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], resolution=(64, 40))
+    v = cam.view_from_world()
+    box = lambda c, r: (np.asarray(c) - r, np.asarray(c) + r)       # noqa: E731
+    assert out_of_view(cam, v, *box([1.2e13, 0.0, 4.0], 0.6))          # beside the eye
+    assert out_of_view(cam, v, *box([0.0, 0.0, 9.0], 0.5))             # behind it
+    assert out_of_view(cam, v, *box([0.0, 0.0, -1e3], 0.5))            # past the far plane (100)
+    assert not out_of_view(cam, v, *box([0.0, 0.0, 0.0], 1.0))
+    edge = 5.0 * np.tan(np.radians(cam.fov_y) / 2.0)                  # the top edge of the view at z = 0
+    assert not out_of_view(cam, v, *box([0.0, edge + 0.4, 0.0], 0.5))  # reaching into the view
+    assert out_of_view(cam, v, *box([0.0, edge + 0.8, 0.0], 0.5))      # its far side 0.02 above it
+    assert not out_of_view(cam, v, np.full(3, -np.inf), np.full(3, np.inf))
+    assert choose(cam, v, *box([1.2e13, 0.0, 4.0], 0.6)) == FLOAT32
