@@ -44,6 +44,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..camera import Camera
+from ..errors import InputError
 from ..primitives import Mesh
 from ..primitives.meshing import geometric_error
 from ..reference import render_reference
@@ -146,6 +147,17 @@ def zoomed(camera: Camera, point, zoom: float) -> Camera:
 
 
 # -- the sweep ---------------------------------------------------------------------
+def object_point(scene, obj, camera, where: str | None = None) -> np.ndarray:
+    """The silhouette point the sweep zooms into (:func:`silhouette_point` of ``obj`` alone), or
+    an :class:`InputError` naming it where the camera does not show it."""
+    try:
+        return silhouette_point(replace(scene, objects=(obj,), camera=camera), camera)
+    except ValueError:
+        raise InputError(f"the camera ({camera.width} x {camera.height}) shows none of it (it is out of view, or "
+                         "an empty solid): compare measures the objects in view", file=scene.path,
+                         where=where or f"{obj.TYPE} '{obj.name or obj.TYPE}'") from None
+
+
 def object_levels(obj, settings: Settings) -> list[tuple[str, str, object]]:
     """The mesh levels the sweep draws of ``obj`` (:func:`~gpuobjects.compare.levels.levels_of`)."""
     return levels_of(obj, settings.decimation, settings.max_triangles)
@@ -167,7 +179,7 @@ class ObjectSweep:
         self.obj, self.settings, self.keep = obj, settings, keep
         self.camera = scene.camera.with_resolution(*settings.resolution)
         self.alone = replace(scene, objects=(obj,), camera=self.camera)
-        self.point = silhouette_point(self.alone, self.camera) if point is None else point
+        self.point = object_point(scene, obj, self.camera) if point is None else point
         if renderer is not None:            # a zoom beyond float64: refused before work
             deepest = zoomed(self.camera, self.point, max(settings.zooms))
             renderer.check_limits(self.alone.with_camera(deepest), deepest)
@@ -267,10 +279,10 @@ class ObjectSweep:
                 "geom_err_rel": g_max / self.radius, **cost, "pyrender_ms": pyrender_ms}
 
 
-def object_rows(renderer, scene, obj, settings: Settings, progress=None, levels=None) -> list[dict]:
+def object_rows(renderer, scene, obj, settings: Settings, progress=None, levels=None, point=None) -> list[dict]:
     """The rows of one object: the procedural path and every level (``levels``, default
-    :func:`object_levels`) at every zoom."""
-    sweep = ObjectSweep(scene, obj, settings, levels, renderer=renderer)
+    :func:`object_levels`) at every zoom, zoomed into ``point`` (default :func:`object_point`)."""
+    sweep = ObjectSweep(scene, obj, settings, levels, renderer=renderer, point=point)
     rows = []
     for zoom, level in sweep.cells():
         rows.append(sweep.row(renderer, zoom, level))

@@ -310,7 +310,7 @@ def cmd_compare(args) -> int:
     import datetime
 
     from .compare.report import write_all
-    from .compare.sweep import Settings, cheapest, object_levels, object_rows
+    from .compare.sweep import Settings, cheapest, object_levels, object_point, object_rows
 
     out = _output_folder(args.output)
     zooms = _zoom_factors(args.zooms)
@@ -323,7 +323,8 @@ def cmd_compare(args) -> int:
         scene, camera = _scene_and_camera(args)
     else:
         bundle, scene, camera = _bundle_and_camera(args)
-    objects = [o for o in scene.objects if o.MESH_LEVELS]
+    indexed = [(i, o) for i, o in enumerate(scene.objects) if o.MESH_LEVELS]
+    objects = [o for _, o in indexed]
     if not objects:
         raise InputError("the scene has no GPU Object to compare (meshes and sphere sets are left out)",
                          file=scene.path)
@@ -337,13 +338,14 @@ def cmd_compare(args) -> int:
     rows = []
     from tqdm import tqdm
 
+    points = [object_point(scene, o, camera, where=f"object[{i}] ({o.TYPE})") for i, o in indexed]
     levels = [object_levels(o, settings) for o in objects]
     with tqdm(total=sum(map(len, levels)) * len(zooms), desc="compare", unit="render", file=sys.stderr,
               disable=not sys.stderr.isatty() and not args.progress) as bar:
-        for obj, obj_levels in zip(objects, levels):
+        for obj, obj_levels, point in zip(objects, levels, points):
             bar.set_postfix_str(obj.name or obj.TYPE)
             rows += object_rows(renderer, scene.with_camera(camera), obj, settings, progress=lambda: bar.update(1),
-                                levels=obj_levels)
+                                levels=obj_levels, point=point)
     header = (f"Scene `{scene.name}`, {camera.width} x {camera.height}, {camera.samples} sample(s) per pixel, zooms "
               f"{', '.join(f'{z:g}' for z in zooms)}; "
               f"GL_RENDERER: {renderer.gl_renderer}; {datetime.date.today()}.")

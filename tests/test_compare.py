@@ -164,6 +164,21 @@ def test_compare_bad_options_exit_2(tmp_path, args, words):
     assert not (tmp_path / "o").exists()
 
 
+def test_compare_refuses_an_object_out_of_view_before_any_work(tmp_path):
+    """An object the camera shows none of (behind it) has no silhouette to zoom into: compare
+    ended in a ValueError traceback from the sweep. Now exit 2 naming the object, before any mesh
+    level is built (the fuzzer found it with a CSG whose shapes no longer meet)."""
+    (tmp_path / "s.toml").write_text(
+        '[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\nresolution = [32, 32]\n'
+        '[[object]]\ntype = "sphere"\ncenter = [0, 0, 0]\nradius = 1\n'
+        '[[object]]\ntype = "torus"\ncenter = [0, 0, 9]\nmajor_radius = 0.5\nminor_radius = 0.2\n')
+    r = subprocess.run([sys.executable, "-m", "gpuobjects", "compare", "s.toml", "-o", str(tmp_path / "o"),
+                        "--zooms", "1"], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert "s.toml: object[1] (torus): the camera (32 x 32) shows none of it" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+
+
 def test_coverage_error_at_equal_samples(renderer):
     """The coverage column: at one sample alpha is 0 or 1, off the true area coverage by about
     a quarter on silhouette pixels; at 4 samples the procedural path's error falls by half

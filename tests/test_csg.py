@@ -150,6 +150,29 @@ def test_a_leaf_whose_mesh_collapses_is_refused_by_the_mesh_path_naming_it(tmp_p
     assert not (tmp_path / "bad.usda").exists()
 
 
+def test_shapes_that_no_longer_meet_give_an_empty_mesh_and_export_leaves_it_out(tmp_path):
+    """An intersection of a ball and a cube moved apart is an empty solid: ray casting draws
+    nothing, and the mesh path handed manifold3d an empty part ('Not all meshes are volumes', a
+    traceback from export; found by the fuzzer). Its levels are empty meshes, exact (error 0),
+    and export writes nothing for it, saying so."""
+    from gpuobjects.primitives.meshing import geometric_error
+    from gpuobjects.usd.write import export_scene
+
+    apart = CUBE.replace("center = [0, 0, 0]", "center = [7, 0, 0]")
+    text = csg_text('tree = "difference(intersection(cube, ball), rod)"', {"cube": apart, "ball": BALL, "rod": ROD})
+    sc = parse_scene(text, tmp_path / "s.toml")
+    mesh = sc.objects[0].tessellate(16)
+    assert len(mesh.faces) == 0 and geometric_error(sc.objects[0], mesh) == (0.0, 0.0)
+    notes = export_scene(sc, tmp_path / "s.usda")
+    assert len(notes) == 1 and "its solid is empty" in notes[0], notes
+    from pxr import Usd
+    stage = Usd.Stage.Open(str(tmp_path / "s.usda"))
+    assert not [p for p in stage.Traverse() if p.GetTypeName() == "Mesh"]
+    met = csg_text('tree = "difference(union(cube, ball), rod)"', {"cube": apart, "ball": BALL, "rod": ROD})
+    kept = parse_scene(met).objects[0].tessellate(16)       # a union keeps both, apart or not
+    assert kept.is_volume and kept.bounds[1][0] == pytest.approx(7.8)
+
+
 def test_leaf_limit_is_checked_before_work():
     shapes = {f"s{i}": f'type = "sphere"\ncenter = [{i}, 0, 0]\nradius = 0.6' for i in range(MAX_LEAVES + 1)}
     tree = f'tree = "union({", ".join(shapes)})"'

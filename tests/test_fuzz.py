@@ -4,8 +4,8 @@ output) or exit 2 with one line naming the file; never a traceback, a hang
 or an output file on failure.
 
 ``--fuzz-cases N`` sets the number of cases per test (default 200, derandomised
-so CI runs the same cases; with ``--fuzz-cases`` the cases are random). The
-README records the long run's result.
+so CI runs the same cases; with ``--fuzz-cases`` the cases are random).
+docs/robustness.md records the long runs and what they found.
 """
 
 from __future__ import annotations

@@ -337,7 +337,16 @@ class Csg(GpuObject):
         def build(node):
             if not node.args:
                 return meshes[node.op]
-            return ops[node.op]([build(a) for a in node.args], engine="manifold")
+            parts = [build(a) for a in node.args]
+            # manifold3d takes volumes only, and an empty part (shapes that do not meet) is not one
+            if node.op == "intersection" and any(p.is_empty for p in parts):
+                return trimesh.Trimesh()
+            if node.op == "difference" and parts[0].is_empty:
+                return trimesh.Trimesh()
+            keep = [p for i, p in enumerate(parts) if not p.is_empty or (i == 0 and node.op != "union")]
+            if not keep:
+                return trimesh.Trimesh()
+            return keep[0] if len(keep) == 1 else ops[node.op](keep, engine="manifold")
 
         return build(self.tree)
 

@@ -171,6 +171,8 @@ def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
     o = center - 3.0 * radius * d + 0.6 * radius * rng.uniform(-1, 1, (4096, 3))
     t, _, _ = obj.first_hit(o, d, np.zeros(len(o)), np.full(len(o), 10.0 * radius))
     hit = np.isfinite(t)
+    if len(mesh.faces) == 0:        # an empty mesh: exact for an empty solid (a CSG whose shapes miss)
+        return (np.inf, np.inf) if hit.any() else (0.0, 0.0)
     d_true = np.zeros(0)
     if hit.any():
         d_true = distance_to_mesh(mesh, (o[hit] + t[hit, None] * d[hit])[:2000])

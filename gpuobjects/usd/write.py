@@ -322,6 +322,10 @@ class _Writer:
         if not obj.MESH_LEVELS:
             raise InputError(f"{path}: a {obj.TYPE} has no mesh levels to write it as")
         name, level, err = cheapest_level(obj, self.scene.camera, self.target_px)
+        if len(level.faces) == 0:
+            self.notes.append(f"{path} ({obj.TYPE}): its solid is empty (as drawn: its shapes do not meet); "
+                              "nothing written for it")
+            return
         if err > self.target_px:
             self.notes.append(f"{path} ({obj.TYPE}): its finest level ({name}, {len(level.faces):,} triangles) is "
                               f"{err:.2g} px from the surface, over the {self.target_px:g} px asked")
