@@ -519,9 +519,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    import warnings
+
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            # numpy's overflow and invalid-value warnings are the arithmetic of extreme input, which
+            # is refused or drawn on its own terms; on a terminal they only bury the one line that says
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return args.func(args)
     except InputError as exc:
         print(f"gpuobjects: error: {exc}", file=sys.stderr)
         return 2

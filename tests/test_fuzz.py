@@ -101,7 +101,7 @@ def run_cli(argv, capsys):
 
 def check_outcome(status, err, out: Path, names):
     folder = out.parent
-    assert "Traceback" not in err, err
+    assert "Traceback" not in err and "Warning" not in err, err
     assert status in (0, 2), (status, err)
     leftovers = [p.name for p in folder.iterdir() if p.name.startswith(f".{out.stem}")]
     assert not leftovers, leftovers

@@ -539,6 +539,9 @@ BAD = [
     ("type", prim_text("Cylinder", 'string height = "tall"'), "/P: key 'height'"),
     ("axis", prim_text("Cone", 'uniform token axis = "W"'), "/P: key 'axis'"),
     ("singular", prim_text("Cube", "", scale='float3 xformOp:scale = (1, 0, 1)'), "/P: key 'xformOp'"),
+    # overflowed the singularity test (numpy's warnings on stderr, then "singular"): the fuzzer's
+    ("huge scale", prim_text("Sphere", "", scale='double3 xformOp:scale = (1e200, 1e200, 1e200)'),
+     "/P: key 'xformOp': the world transform reaches"),
     ("faces", 'def Mesh "M"\n{\n    int[] faceVertexCounts = [3]\n    int[] faceVertexIndices = [0, 1, 7]\n'
               '    point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]\n}\n', "/M: key 'faceVertexIndices'"),
     ("points", 'def Points "S"\n{\n    string[] points = ["a", "b"]\n}\n', "/S: key 'points'"),

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..fields import MAX_MAGNITUDE
 from ..primitives import Box, Capsule, Cone, Csg, Cylinder, Parallelepiped, Parallelogram, Quadric, Sphere
 from ..primitives.csg_tree import Node
 
@@ -73,8 +74,15 @@ class Placement:
         if not np.all(np.isfinite(self.linear)) or not np.all(np.isfinite(self.offset)):
             raise InputError("the world transform is not finite", key="xformOp")
         scale = np.abs(self.linear).max()
-        if not scale > 0.0 or abs(np.linalg.det(self.linear)) <= 1e-12 * scale ** 3:
-            raise InputError("the world transform is singular (a zero scale flattens the prim)", key="xformOp")
+        far = float(max(scale, np.abs(self.offset).max()))
+        if far > MAX_MAGNITUDE:
+            raise InputError(f"the world transform reaches {far:.3g}: its entries must be within "
+                             f"+-{MAX_MAGNITUDE:g} (the GPU holds float32)", key="xformOp")
+        flat = abs(float(np.linalg.det(self.linear / scale))) if scale > 0.0 else 0.0
+        if flat <= 1e-12:
+            raise InputError(f"the world transform is singular or nearly so (its determinant over its largest "
+                             f"entry cubed is {flat:.2g}, at most 1e-12): a zero or tiny scale flattens the prim",
+                             key="xformOp")
 
 
 def _ellipsoid(at: Placement, center, radius, material, name) -> Quadric:
