@@ -29,13 +29,14 @@ def _rays_at(obj, rng, scale, offset, n=64):
     return origins, dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
 
 
-def _posed(kind, seed, log_scale):
-    """(object, scale, origins, dirs): the kind at a seeded pose and size 10**log_scale, with rays at it."""
+def _posed(kind, seed, log_scale, n=64):
+    """(object, scale, origins, dirs): the kind at a seeded pose and size 10**log_scale, with ``n``
+    rays at it."""
     rng = np.random.default_rng(seed)
     scale = 10.0 ** log_scale
     offset = scale * rng.uniform(-10.0, 10.0, 3)
     obj = make(kind, rng, scale, offset)
-    o, d = _rays_at(obj, rng, scale, offset)
+    o, d = _rays_at(obj, rng, scale, offset, n)
     return obj, scale, o, d
 
 
@@ -44,8 +45,10 @@ def _posed(kind, seed, log_scale):
 def test_convex_spans_enter_and_leave_the_solid(kind, seed, log_scale):
     """Each span's midpoint is inside, points just outside its ends are
     outside, normals are unit and face against the ray at the entry and
-    along it at the exit, and a ray spawned past the exit never hits again."""
-    obj, scale, o, d = _posed(kind, seed, log_scale)
+    along it at the exit, and a ray spawned past the exit never hits again. 256 rays: a rotated,
+    squeezed implicit sphere fills as little as a sixth of the box they aim at, and 64 rays hit
+    it only 6 times at one seed in a few hundred (seed 5426, 6 by the analytic ellipsoid too)."""
+    obj, scale, o, d = _posed(kind, seed, log_scale, n=256)
     t, n = obj.hits(o, d)
     spans = obj.spans(o, d)
     hit = np.isfinite(spans[:, 0, 0])
