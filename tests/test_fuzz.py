@@ -217,25 +217,28 @@ def damaged_data(draw):
     return name, op, draw(st.floats(0.0, 1.0)), draw(st.integers(0, 2 ** 32 - 1))
 
 
+def damage(data: bytes, op: str, where: float, rng) -> bytes:
+    """``data`` truncated at ``where`` (a fraction of it), with 8 bytes flipped, with 64 bytes of
+    garbage inserted there, or empty."""
+    cut = int(where * len(data))
+    if op == "truncate":
+        return data[:cut]
+    if op == "flip":
+        b = bytearray(data)
+        for i in rng.integers(0, len(b), size=8):
+            b[i] ^= int(rng.integers(1, 256))
+        return bytes(b)
+    if op == "garbage":
+        return data[:cut] + rng.bytes(64) + data[cut:]
+    return b""
+
+
 def test_damaged_point_files(world, shared_renderer, capsys, request):
     @fuzz_settings(request)
     @given(case=damaged_data())
     def one(case):
         name, op, where, seed = case
-        data = (world / "data" / name).read_bytes()
-        rng = np.random.default_rng(seed)
-        cut = int(where * len(data))
-        if op == "truncate":
-            data = data[:cut]
-        elif op == "flip":
-            b = bytearray(data)
-            for i in rng.integers(0, len(b), size=8):
-                b[i] ^= int(rng.integers(1, 256))
-            data = bytes(b)
-        elif op == "garbage":
-            data = data[:cut] + rng.bytes(64) + data[cut:]
-        else:
-            data = b""
+        data = damage((world / "data" / name).read_bytes(), op, where, np.random.default_rng(seed))
         damaged = world / "data" / f"damaged_{name}"
         damaged.write_bytes(data)
         scene = world / "fuzz_points.toml"
@@ -305,17 +308,7 @@ def test_damaged_plates(world, plate, shared_renderer, capsys, request):
     @given(case=damaged_data())
     def one(case):
         _, op, where, seed = case
-        rng = np.random.default_rng(seed)
-        cut = int(where * len(plate))
-        data = {"truncate": lambda: plate[:cut], "empty": lambda: b"",
-                "garbage": lambda: plate[:cut] + rng.bytes(64) + plate[cut:]}.get(op)
-        if data is None:            # flip
-            b = bytearray(plate)
-            for i in rng.integers(0, len(b), size=8):
-                b[i] ^= int(rng.integers(1, 256))
-            data = bytes(b)
-        else:
-            data = data()
+        data = damage(plate, op, where, np.random.default_rng(seed))
         damaged = world / "damaged_plate.exr"
         damaged.write_bytes(data)
         out = world.parent / "out.exr"
@@ -353,7 +346,6 @@ def test_damaged_stages(world, shared_renderer, capsys, request):
     def one(case):
         op, where, seed = case
         rng = np.random.default_rng(seed)
-        cut = int(where * len(stage))
         if op == "numbers":
             data = bytearray(stage)
             for i in sorted(rng.choice(len(spans), size=int(rng.integers(1, 4)), replace=False), reverse=True):
@@ -372,17 +364,8 @@ def test_damaged_stages(world, shared_renderer, capsys, request):
             for i in sorted(rng.choice(len(lines), size=int(rng.integers(1, 4)), replace=False), reverse=True):
                 del lines[i]
             data = b"\n".join(lines)
-        elif op == "truncate":
-            data = stage[:cut]
-        elif op == "flip":
-            b = bytearray(stage)
-            for i in rng.integers(0, len(b), size=8):
-                b[i] ^= int(rng.integers(1, 256))
-            data = bytes(b)
-        elif op == "garbage":
-            data = stage[:cut] + rng.bytes(64) + stage[cut:]
         else:
-            data = b""
+            data = damage(stage, op, where, rng)
         damaged = world / "damaged_stage.usda"
         damaged.write_bytes(data)
         out = world.parent / "out.png"
