@@ -323,8 +323,8 @@ class _Writer:
             raise InputError(f"{path}: a {obj.TYPE} has no mesh levels to write it as")
         name, level, err = cheapest_level(obj, self.scene.camera, self.target_px)
         if len(level.faces) == 0:
-            self.notes.append(f"{path} ({obj.TYPE}): its solid is empty (as drawn: its shapes do not meet); "
-                              "nothing written for it")
+            self.notes.append(f"{path} ({obj.TYPE}): its solid is empty (its shapes do not meet, or too thinly for "
+                              f"its finest mesh level, {name}); nothing written for it")
             return
         if err > self.target_px:
             self.notes.append(f"{path} ({obj.TYPE}): its finest level ({name}, {len(level.faces):,} triangles) is "
