@@ -29,6 +29,8 @@ RETRIES = 2
 failure of its tasks: they are rescheduled, up to Dask's ``allowed-failures``)."""
 
 EXTRA = "pip install 'gpuobjects[cluster]'"
+QUIET = ("distributed", "distributed.client")
+"""The loggers of this process's scheduler and client, silenced while a session is open."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,12 @@ class Session:
             import distributed
         except ImportError:
             raise InputError(f"--workers and --scheduler need Dask's distributed scheduler: {EXTRA}") from None
+        # this process's scheduler and client log nothing: what they say as a cluster closes (a
+        # comm closed while the scheduler still writes to it, most under load and on Ctrl-C) is
+        # noise with a traceback, and a task's failure reaches the command as its exception
+        self._levels = {name: logging.getLogger(name).level for name in QUIET}
+        for name in QUIET:
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
         try:
             if self.spec.workers is not None:
                 # logs: only the critical; a local worker's errors as the cluster closes (its scheduler
@@ -97,12 +105,16 @@ class Session:
                              f"{timeout}); start one: dask worker {address} --nthreads 1") from None
 
     def __exit__(self, *exc) -> None:
-        if self.client is not None:
-            self.client.close()
-            self.client = None
-        if self.cluster is not None:
-            self.cluster.close()
-            self.cluster = None
+        try:
+            if self.client is not None:
+                self.client.close()
+                self.client = None
+            if self.cluster is not None:
+                self.cluster.close()
+                self.cluster = None
+        finally:
+            for name, level in getattr(self, "_levels", {}).items():
+                logging.getLogger(name).setLevel(level)
 
     # -- what runs where ------------------------------------------------------------------
     def workers(self) -> dict[str, str]:

@@ -226,6 +226,23 @@ def test_sigint_exits_130_leaving_no_output_and_no_worker(tmp_path, scene_file, 
     assert not alive, alive
 
 
+def test_a_session_silences_its_schedulers_and_clients_logs_until_it_closes(capfd):
+    """On Ctrl-C under load the local scheduler logged a CRITICAL 'Closed comm ... while trying to
+    write' with a traceback as the client closed (seen once in .ci/run): a session's own process
+    logs nothing through distributed's loggers, and leaves them as it found them."""
+    import logging
+
+    from gpuobjects.compare.cluster import QUIET, ClusterSpec, Session
+
+    before = {name: logging.getLogger(name).level for name in QUIET}
+    with Session(ClusterSpec(workers=1)):
+        capfd.readouterr()
+        logging.getLogger("distributed.scheduler").critical("scheduler noise")
+        logging.getLogger("distributed.client").critical("client noise")
+        assert "noise" not in capfd.readouterr().err
+    assert {name: logging.getLogger(name).level for name in QUIET} == before
+
+
 # -- a scheduler and workers started here ----------------------------------------------------------
 @pytest.mark.gl
 def test_compare_on_a_scheduler_and_with_a_worker_killed_mid_sweep(tmp_path, scene_file, serial, renderer):
