@@ -451,8 +451,8 @@ def test_a_caster_beyond_the_maps_reach_does_not_refuse_the_frame(renderer):
     """A sphere 3e13 to the side of the shadows scene (the fuzzer found one at 1.19e13): the frame's own
     view holds it at 4 x 4 pixels, but the directional light's map, clipped to the camera's far
     distance, sees it far outside and its precision check refused the frame with a key ('height')
-    the scene does not have. The map is now cast as precisely as it can be; the frame's geometry
-    is the one without the far sphere."""
+    the scene does not have. Outside the map's view it is now float32 (precision.out_of_view);
+    the frame's geometry is the one without the far sphere."""
     from gpuobjects.resources import default_scene_path
 
     text = (default_scene_path().parent / "shadows.toml").read_text()

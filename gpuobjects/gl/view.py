@@ -11,7 +11,6 @@ import moderngl
 import numpy as np
 
 from .. import precision
-from ..errors import InputError
 from ..primitives.base import ViewTransform
 from .device import Buffers, Device, VertexArrays
 from .shaders import gl_matrix
@@ -86,7 +85,6 @@ class View:
         """The frame's shadows (:class:`~gpuobjects.gl.shadows.FrameShadows`), or None."""
         if shadows is not None:
             self.defines.update(shadows.defines)
-        self.depth_only = depth_only
         if depth_only:
             # a light's shadow map: every pass writes its depth, shading skipped
             self.defines["DEPTH_ONLY"] = None
@@ -154,15 +152,8 @@ class View:
             return precision.FLOAT32
         if self.precision_policy == precision.DOUBLE:
             return precision.DOUBLE if self.fp64 else precision.TWO_FLOAT if two_float else precision.TWIN
-        try:
-            return precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
-                                    double_available=self.fp64, two_float_available=two_float, where=where)
-        except InputError:
-            if not self.depth_only:
-                raise
-            # a light's map, fit to the casters (one far away stretches it): its texels are far
-            # coarser than the 0.01 px asked of a frame, so it is cast as precisely as it can be
-            return precision.DOUBLE if self.fp64 else precision.TWO_FLOAT if two_float else precision.TWIN
+        return precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
+                                double_available=self.fp64, two_float_available=two_float, where=where)
 
     @property
     def precise_uniforms(self) -> dict:
