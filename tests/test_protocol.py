@@ -161,6 +161,32 @@ def test_csg_dispatch_is_generated_for_every_leaf_kind():
     assert not re.search(r"RUN_[A-Z]+\(RUN\) RUN\(", csg), "csg.glsl runs a leaf kind by hand"
 
 
+def test_each_chunk_writes_its_hits_and_the_casts_over_them_come_generated():
+    """A CSG leaf kind's chunk writes ``hits_<name>`` and includes ``<generated/casts/<name>.glsl>``
+    after it, and no shipped shader writes that chunk's ``spans_<name>``, nor its
+    ``intersect_<name>`` unless the kind declares its own (``OWN_INTERSECT``); every other kind's
+    chunk writes ``intersect_<name>`` itself. The casts' text is what the passes call."""
+    texts = {p: p.read_text() for p in shader_dir().rglob("*") if p.suffix in (".glsl", ".vert", ".frag", ".comp")}
+    for kind in PRIMITIVES:
+        name, struct = kind.LAYOUT.name, kind.LAYOUT.struct
+        chunk = (shader_dir() / "primitives" / f"{name}.glsl").read_text()
+        written = {fn for fn in ("hits", "intersect", "spans")
+                   if re.search(rf"^\w+ {fn}_{name}\(RRay r, {struct} \w+", chunk, re.M)}
+        elsewhere = [(p, fn) for p, text in texts.items() for fn in ("intersect", "spans")
+                     if p.name != f"{name}.glsl" and re.search(rf"^\w+ {fn}_{name}\(", text, re.M)]
+        assert not elsewhere, f"{elsewhere} write {name}'s casts outside its chunk"
+        include = f"#include <generated/casts/{name}.glsl>"
+        if kind.CSG_LEAF:
+            assert written == ({"hits", "intersect"} if kind.OWN_INTERSECT else {"hits"}), (name, written)
+            assert chunk.index(include) > chunk.index(f"Hits hits_{name}("), name
+            casts = generated.chunk(f"generated/casts/{name}.glsl")
+            assert f"return hits_spans(hits_{name}(r, s), spans);" in casts
+            assert (f"bool intersect_{name}(" in casts) != kind.OWN_INTERSECT, name
+        else:
+            assert written == {"intersect"} and include not in chunk, (name, written)
+            assert not kind.OWN_INTERSECT and generated.chunk(f"generated/casts/{name}.glsl") is None, name
+
+
 def _random_values(layout, rng):
     values = {}
     for slot in layout.slots:

@@ -272,7 +272,13 @@ class GpuObject:
     GPU_OBJECT = True
     DRAWN_BY = ""
     CSG_LEAF = False
-    """A closed instance may be a CSG leaf (its chunk gives ``hits_<name>``)."""
+    """A closed instance may be a CSG leaf (its chunk gives ``hits_<name>``, every crossing;
+    the generated ``<layout/<name>.glsl>`` casts ``intersect_<name>`` and ``spans_<name>``
+    over it, gpuobjects/primitives/generated.py)."""
+    OWN_INTERSECT = False
+    """A CSG leaf kind's chunk writes its own ``intersect_<name>``, a first hit that costs less
+    than sorting every crossing (the sphere's), instead of the generated one over ``hits_<name>``.
+    A kind that is no CSG leaf (the flat ones) always writes it."""
     EXACT_OCCLUDER = True
     """Exact shadow rays may test it themselves (an analytic kind whose chunk is its own,
     gpuobjects/gl/shadows.py); else it casts through a shadow map."""

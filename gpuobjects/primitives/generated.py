@@ -6,6 +6,8 @@ library under their include names (``gpuobjects.gl.shaders.ShaderLibrary``):
 * ``<layout/<name>.glsl>``: a kind's struct and ``unpack_<name>`` from its
   :class:`~gpuobjects.primitives.layout.Layout` (and ``<layout/<name>_flatten.glsl>``,
   the inverse, for the layout's round-trip test);
+* ``<generated/casts/<name>.glsl>``: for a kind that gives every crossing (``hits_<name>``),
+  its ``intersect_<name>`` and ``spans_<name>`` over them (:func:`casts_glsl`);
 * ``<generated/implicit/<key>.glsl>``: the functions of a set of implicit surfaces'
   expressions (:mod:`gpuobjects.primitives.implicit_expr`), made as the objects are;
 * ``<generated/csg_leaves.glsl>``: ``CSG_FOR_EACH_TYPE(RUN)``, one loop per
@@ -127,19 +129,38 @@ def _static_chunk(name: str) -> str | None:
     if name in GENERATED:
         return GENERATED[name]()
     if name.startswith("layout/") and name.endswith(".glsl"):
-        layouts = {kind.LAYOUT.name: kind.LAYOUT for kind in PRIMITIVES}
+        kinds = {kind.LAYOUT.name: kind for kind in PRIMITIVES}
         stem = name[len("layout/"):-len(".glsl")]
-        if stem.endswith("_flatten") and stem[:-len("_flatten")] in layouts:
-            return layouts[stem[:-len("_flatten")]].flatten_glsl()
-        layout = layouts.get(stem)
-        return None if layout is None else layout.glsl()
+        if stem.endswith("_flatten") and stem[:-len("_flatten")] in kinds:
+            return kinds[stem[:-len("_flatten")]].LAYOUT.flatten_glsl()
+        kind = kinds.get(stem)
+        return None if kind is None else kind.LAYOUT.glsl()
+    if name.startswith("generated/casts/") and name.endswith(".glsl"):
+        kind = {k.LAYOUT.name: k for k in CSG_KINDS}.get(name[len("generated/casts/"):-len(".glsl")])
+        return None if kind is None else casts_glsl(kind)
     return None
+
+
+def casts_glsl(kind) -> str:
+    """``<generated/casts/<name>.glsl>``, included by the chunk of a kind that gives every
+    crossing (``CSG_LEAF``) after its ``hits_<name>``: what the passes that call a kind by name
+    cast from them, ``spans_<name>`` (``hits_spans``) and, unless the chunk writes a cheaper one
+    (``OWN_INTERSECT``), ``intersect_<name>`` (``hits_first``: the nearest crossing in range)."""
+    name, struct = kind.LAYOUT.name, kind.LAYOUT.struct
+    lines = [f"// Generated for the CSG_LEAF kind '{name}' (gpuobjects/primitives/generated.py): do not edit.", ""]
+    if not kind.OWN_INTERSECT:
+        lines += [f"bool intersect_{name}(RRay r, {struct} s, real2 t_range, out RHit h) {{",
+                  f"    return hits_first(hits_{name}(r, s), t_range, h);", "}", ""]
+    lines += [f"int spans_{name}(RRay r, {struct} s, out Span spans[2]) {{",
+              f"    return hits_spans(hits_{name}(r, s), spans);", "}", ""]
+    return "\n".join(lines)
 
 
 def names() -> list[str]:
     """Every generated chunk's include name."""
     return ["generated/constants.glsl", "generated/csg_leaves.glsl", *GENERATED,
-            *(f"layout/{kind.LAYOUT.name}.glsl" for kind in PRIMITIVES)]
+            *(f"layout/{kind.LAYOUT.name}.glsl" for kind in PRIMITIVES),
+            *(f"generated/casts/{kind.LAYOUT.name}.glsl" for kind in CSG_KINDS)]
 
 
-__all__ = ["PREFIXES", "chunk", "csg_leaves_glsl", "names"]
+__all__ = ["PREFIXES", "casts_glsl", "chunk", "csg_leaves_glsl", "names"]

@@ -73,7 +73,8 @@ class Layout:
     ----------
     name : str
         The kind's GLSL name: the chunk ``primitives/<name>.glsl``, the functions
-        ``unpack_<name>``, ``intersect_<name>``, ``hits_<name>`` ...
+        ``unpack_<name>``, ``intersect_<name>``, ``hits_<name>`` ... and the generated
+        chunks ``<layout/<name>.glsl>`` and ``<generated/casts/<name>.glsl>``
     struct : str
         The GLSL struct's name.
     slots : sequence of Slot

@@ -28,6 +28,7 @@ class Sphere(Primitive):
     TYPE = "sphere"
     DRAWN_BY = "spheres"
     CSG_LEAF = True
+    OWN_INTERSECT = True
     closed = True
     LAYOUT = Layout("sphere", "Sphere", Slot("center", "vec3", doc="view space"), Slot("radius", "float"))
     FLOAT32_LIMITED = {"grazing": None, "on surface": None}

@@ -10,13 +10,8 @@ Hits hits_box(RRay r, Box b) {
     return slab_hits(r, b.ref, b.axis, b.lo, b.hi);
 }
 
-bool intersect_box(RRay r, Box b, real2 t_range, out RHit h) {
-    return hits_first(hits_box(r, b), t_range, h);
-}
-
-int spans_box(RRay r, Box b, out Span s[2]) {
-    return hits_spans(hits_box(r, b), s);
-}
+// intersect_box and spans_box over hits_box (generated from CSG_LEAF):
+#include <generated/casts/box.glsl>
 
 #ifndef PRECISE
 BoundVertex box_bound_vertex(Box b, Camera cam, mat4 clip_from_view, int vertex) {

@@ -56,13 +56,8 @@ Hits hits_capsule(RRay r, Capsule c) {
     return hs;
 }
 
-bool intersect_capsule(RRay r, Capsule c, real2 t_range, out RHit h) {
-    return hits_first(hits_capsule(r, c), t_range, h);
-}
-
-int spans_capsule(RRay r, Capsule c, out Span s[2]) {
-    return hits_spans(hits_capsule(r, c), s);
-}
+// intersect_capsule and spans_capsule over hits_capsule (generated from CSG_LEAF):
+#include <generated/casts/capsule.glsl>
 
 #ifndef PRECISE
 BoundVertex capsule_bound_vertex(Capsule c, Camera cam, mat4 clip_from_view, int vertex) {

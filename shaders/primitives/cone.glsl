@@ -11,13 +11,8 @@ Hits hits_cone(RRay r, Cone c) {
     return axial_hits(r, cone_axial(c));
 }
 
-bool intersect_cone(RRay r, Cone c, real2 t_range, out RHit h) {
-    return hits_first(axial_hits(r, cone_axial(c)), t_range, h);
-}
-
-int spans_cone(RRay r, Cone c, out Span s[2]) {
-    return hits_spans(axial_hits(r, cone_axial(c)), s);
-}
+// intersect_cone and spans_cone over hits_cone (generated from CSG_LEAF):
+#include <generated/casts/cone.glsl>
 
 #ifndef PRECISE
 BoundVertex cone_bound_vertex(Cone c, Camera cam, mat4 clip_from_view, int vertex) {

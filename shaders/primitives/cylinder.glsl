@@ -37,13 +37,8 @@ Hits hits_cylinder(RRay r, Cylinder s) {
     return hs;
 }
 
-bool intersect_cylinder(RRay r, Cylinder c, real2 t_range, out RHit h) {
-    return hits_first(hits_cylinder(r, c), t_range, h);
-}
-
-int spans_cylinder(RRay r, Cylinder c, out Span s[2]) {
-    return hits_spans(hits_cylinder(r, c), s);
-}
+// intersect_cylinder and spans_cylinder over hits_cylinder (generated from CSG_LEAF):
+#include <generated/casts/cylinder.glsl>
 
 #ifndef PRECISE
 BoundVertex cylinder_bound_vertex(Cylinder c, Camera cam, mat4 clip_from_view, int vertex) {

@@ -110,13 +110,8 @@ Hits hits_implicit(RRay r, Implicit s) {
     return hs;
 }
 
-bool intersect_implicit(RRay r, Implicit s, real2 t_range, out RHit h) {
-    return hits_first(hits_implicit(r, s), t_range, h);
-}
-
-int spans_implicit(RRay r, Implicit s, out Span s_out[2]) {
-    return hits_spans(hits_implicit(r, s), s_out);
-}
+// intersect_implicit and spans_implicit over hits_implicit (generated from CSG_LEAF):
+#include <generated/casts/implicit.glsl>
 
 #ifndef PRECISE
 // The box's back faces (quadric.glsl's clipped form).

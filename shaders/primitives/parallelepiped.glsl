@@ -37,13 +37,8 @@ Hits hits_parallelepiped(RRay r, Parallelepiped q) {
     return face_span_hits(span, n_in, n_out);
 }
 
-bool intersect_parallelepiped(RRay r, Parallelepiped q, real2 t_range, out RHit h) {
-    return hits_first(hits_parallelepiped(r, q), t_range, h);
-}
-
-int spans_parallelepiped(RRay r, Parallelepiped q, out Span s[2]) {
-    return hits_spans(hits_parallelepiped(r, q), s);
-}
+// intersect_parallelepiped and spans_parallelepiped over hits_parallelepiped (generated from CSG_LEAF):
+#include <generated/casts/parallelepiped.glsl>
 
 #ifndef PRECISE
 BoundVertex parallelepiped_bound_vertex(Parallelepiped q, Camera cam, mat4 clip_from_view, int vertex) {

@@ -73,13 +73,8 @@ Hits hits_quadric(RRay r, Quadric s) {
     return hs;
 }
 
-bool intersect_quadric(RRay r, Quadric s, real2 t_range, out RHit h) {
-    return hits_first(hits_quadric(r, s), t_range, h);
-}
-
-int spans_quadric(RRay r, Quadric s, out Span s_out[2]) {
-    return hits_spans(hits_quadric(r, s), s_out);
-}
+// intersect_quadric and spans_quadric over hits_quadric (generated from CSG_LEAF):
+#include <generated/casts/quadric.glsl>
 
 #ifndef PRECISE
 // Corner k (0..7) of the octagon around the ellipsoid's silhouette, view space;

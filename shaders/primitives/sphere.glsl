@@ -41,6 +41,9 @@ Hits hits_sphere(RRay r, Sphere s) {
     return hs;
 }
 
+// spans_sphere over hits_sphere (generated from CSG_LEAF):
+#include <generated/casts/sphere.glsl>
+
 // The nearest hit with t in [t_range.x, t_range.y].
 bool intersect_sphere(RRay r, Sphere s, real2 t_range, out RHit h) {
     real t0, t1;

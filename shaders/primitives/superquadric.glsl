@@ -167,13 +167,8 @@ Hits hits_superquadric(RRay r, Superquadric s) {
     return hs;
 }
 
-bool intersect_superquadric(RRay r, Superquadric s, real2 t_range, out RHit h) {
-    return hits_first(hits_superquadric(r, s), t_range, h);
-}
-
-int spans_superquadric(RRay r, Superquadric s, out Span s_out[2]) {
-    return hits_spans(hits_superquadric(r, s), s_out);
-}
+// intersect_superquadric and spans_superquadric over hits_superquadric (generated from CSG_LEAF):
+#include <generated/casts/superquadric.glsl>
 
 #ifndef PRECISE
 // The rotated box [-a, a] x [-b, b] x [-c, c]: its back faces.

@@ -27,13 +27,8 @@ Hits hits_tetrahedron(RRay r, Tetrahedron q) {
     return face_span_hits(span, n_in, n_out);
 }
 
-bool intersect_tetrahedron(RRay r, Tetrahedron q, real2 t_range, out RHit h) {
-    return hits_first(hits_tetrahedron(r, q), t_range, h);
-}
-
-int spans_tetrahedron(RRay r, Tetrahedron q, out Span s[2]) {
-    return hits_spans(hits_tetrahedron(r, q), s);
-}
+// intersect_tetrahedron and spans_tetrahedron over hits_tetrahedron (generated from CSG_LEAF):
+#include <generated/casts/tetrahedron.glsl>
 
 #ifndef PRECISE
 // Faces as in Tetrahedron.FACES: face i is opposite vertex i. Scaling about

@@ -155,13 +155,8 @@ Hits hits_torus(RRay r, Torus s) {
     return hs;
 }
 
-bool intersect_torus(RRay r, Torus s, real2 t_range, out RHit h) {
-    return hits_first(hits_torus(r, s), t_range, h);
-}
-
-int spans_torus(RRay r, Torus s, out Span s_out[2]) {
-    return hits_spans(hits_torus(r, s), s_out);
-}
+// intersect_torus and spans_torus over hits_torus (generated from CSG_LEAF):
+#include <generated/casts/torus.glsl>
 
 #ifndef PRECISE
 // The bounding slab: the cylinder of radius R + r and half height r about the axis.
