@@ -12,7 +12,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from ..outputs import atomic_write
+from ..outputs import atomic_write, write_figure
 from .sweep import COLUMNS
 
 
@@ -110,11 +110,8 @@ def plots(rows, folder: Path) -> list[Path]:
     objects = list(dict.fromkeys(r["object"] for r in rows))
 
     def save(fig, name):
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
         path = folder / name
-        atomic_write(path, buf.getvalue())
+        write_figure(path, fig, bbox_inches="tight")
         written.append(path)
 
     def floor(v):

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..images import to_srgb8
-from ..outputs import atomic_write
+from ..outputs import atomic_write, write_figure
 from ..primitives import Mesh
 from ..primitives.meshing import pick_levels
 from ..reference import render_reference
@@ -246,10 +246,7 @@ def contact_sheet(path, sheet, title: str):
                 ax.set_ylabel(f"zoom {zoom:g}x", fontsize=8)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    write_figure(path, fig)
 
 
 def _plot(path, rows):
@@ -271,10 +268,7 @@ def _plot(path, rows):
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    write_figure(path, fig)
 
 
 def _animation(path, frames):

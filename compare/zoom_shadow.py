@@ -12,13 +12,12 @@ renamed: ``contact_sheet.png`` (rows: zooms; columns: paths, wrong pixels in mag
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..outputs import atomic_write
+from ..outputs import write_figure
 from ..reference import trace, visibility_frame
 from .metrics import rays_at
 from .shadow_edges import edge_length, edge_point, gl_visibility, with_light
@@ -97,13 +96,6 @@ def write_outputs(out_dir: Path, rows, sheet, scene, light) -> None:
     _plot(out_dir / "shadow_edge_error_vs_zoom.png", rows)
 
 
-def _png(fig) -> bytes:
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def _plot(path, rows):
@@ -123,4 +115,4 @@ def _plot(path, rows):
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    atomic_write(path, _png(fig))
+    write_figure(path, fig)

@@ -31,6 +31,7 @@ import numpy as np
 
 import measured
 from gpuobjects import Renderer, parse_scene
+from gpuobjects.outputs import write_figure
 from gpuobjects.resources import scene_dir
 
 SIZES = (64, 256, 512, 4096, 32768, 262144, 1000000)
@@ -112,8 +113,7 @@ def plot(rows, path):
     ax.set_title("auto's frame over the fastest path's (1.15: the target)", fontsize=9)
     fig.colorbar(im, ax=ax, shrink=0.8)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    write_figure(path, fig, dpi=100)
 
 
 def main() -> None:

@@ -31,7 +31,7 @@ from gpuobjects import Camera, Renderer, render_reference
 from gpuobjects.compare.metrics import silhouette_error
 from gpuobjects.compare.sweep import silhouette_point, zoomed
 from gpuobjects.lighting import default_lights
-from gpuobjects.outputs import atomic_write
+from gpuobjects.outputs import atomic_write, write_figure
 from gpuobjects.primitives import KINDS
 from gpuobjects.scene import Scene
 
@@ -134,10 +134,7 @@ def plot(rows, path):
     fig.suptitle("float32 (dashed) against double (solid) and two-float (dotted), every kind zoomed into a "
                  "silhouette point", fontsize=10)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write(path, buf.getvalue())
+    write_figure(path, fig)
 
 
 def main(argv=None):

@@ -40,6 +40,19 @@ def atomic_write(path, data: bytes) -> None:
         tmp.write_bytes(data)
 
 
+def write_figure(path, fig, dpi: int = 110, **savefig) -> None:
+    """A matplotlib figure written to ``path`` as a PNG through :func:`atomic_write`, then closed
+    (``savefig``'s other keywords passed on)."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, **savefig)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
 @contextlib.contextmanager
 def staged_folder(out):
     """Yield a temporary folder beside ``out`` for a command's outputs. On
