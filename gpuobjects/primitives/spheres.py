@@ -76,6 +76,24 @@ def _roots(f, d, r):
     return t0, t1
 
 
+def _in_range(t0, t1, lo, hi):
+    """The root a ray takes of its sorted crossings ``t0 <= t1`` in [lo, hi]: the nearer one
+    from ``lo`` on; +inf where neither lies in the range, and on a miss (NaN roots)."""
+    with np.errstate(invalid="ignore"):
+        t = np.where(t0 >= lo, t0, np.where(t1 >= lo, t1, np.inf))
+        return np.where(t <= hi, t, np.inf)
+
+
+def _normals(origins, dirs, best_t, best_s, centers, radii):
+    """The unit outward normal (R, 3) at each ray's hit of sphere ``best_s`` (NaN where -1)."""
+    normal = np.full((len(origins), 3), np.nan)
+    hit = best_s >= 0
+    p = origins[hit] + best_t[hit, None] * dirs[hit]
+    normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
+    normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
+    return normal
+
+
 def _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, chunk=64):
     n = origins.shape[0]
     best_t = np.full(n, np.inf)
@@ -83,22 +101,13 @@ def _first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, chunk=64):
     for start in range(0, len(centers), chunk):
         c = centers[start:start + chunk]
         t0, t1 = intersect_spheres(origins, dirs, c, radii[start:start + chunk])
-        lo = t_min[:, None]
-        hi = t_max[:, None]
-        with np.errstate(invalid="ignore"):
-            t = np.where(t0 >= lo, t0, np.where(t1 >= lo, t1, np.inf))
-            t = np.where(t <= hi, t, np.inf)
+        t = _in_range(t0, t1, t_min[:, None], t_max[:, None])
         k = np.argmin(t, axis=1)
         tk = t[np.arange(n), k]
         better = tk < best_t
         best_t[better] = tk[better]
         best_s[better] = start + k[better]
-    normal = np.full((n, 3), np.nan)
-    hit = best_s >= 0
-    p = origins[hit] + best_t[hit, None] * dirs[hit]
-    normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
-    normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
-    return best_t, normal, best_s
+    return best_t, _normals(origins, dirs, best_t, best_s, centers, radii), best_s
 
 
 def _pair_t(origins, dirs, t_min, t_max, centers, radii, ray, member):
@@ -107,12 +116,7 @@ def _pair_t(origins, dirs, t_min, t_max, centers, radii, ray, member):
     choice of root line by line, on the pairs instead of every ray times every sphere (the same
     float64 operations on the same numbers, so the same bits)."""
     t0, t1 = _roots(origins[ray] - centers[member], dirs[ray], radii[member])
-    lo = t_min[ray]
-    hi = t_max[ray]
-    with np.errstate(invalid="ignore"):
-        t = np.where(t0 >= lo, t0, np.where(t1 >= lo, t1, np.inf))
-        t = np.where(t <= hi, t, np.inf)
-    return t
+    return _in_range(t0, t1, t_min[ray], t_max[ray])
 
 
 def first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, index=None):
@@ -141,12 +145,7 @@ def first_hit_spheres(origins, dirs, t_min, t_max, centers, radii, index=None):
         first = np.flatnonzero(np.diff(ray, prepend=-1))          # the lowest member of the nearest
         best_t[ray[first]] = t[first]
         best_s[ray[first]] = member[first]
-    normal = np.full((n, 3), np.nan)
-    hit = best_s >= 0
-    p = origins[hit] + best_t[hit, None] * dirs[hit]
-    normal[hit] = (p - centers[best_s[hit]]) / radii[best_s[hit], None]
-    normal[hit] /= np.linalg.norm(normal[hit], axis=-1, keepdims=True)
-    return best_t, normal, best_s
+    return best_t, _normals(origins, dirs, best_t, best_s, centers, radii), best_s
 
 
 def paired_sphere_hits(origins, dirs, centers, radii):
