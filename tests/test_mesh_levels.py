@@ -237,3 +237,34 @@ def test_marching_cubes_levels_face_outwards_along_the_gradient(mirror):
         flat = ~mesh.face_normals.any(axis=1)   # slivers trimesh gives no normal (8 at 256^3, 1e-9 of
         assert flat.sum() < 1e-4 * len(outward)  # the median area): part of the closed surface
         assert (outward[~flat] > 0.0).all(), (n, int((outward[~flat] <= 0.0).sum()), len(outward))
+
+
+NORMAL_EXAMPLES = [(kind, variant) for kind, variant, degenerate in EXAMPLES if not degenerate]
+
+
+@pytest.mark.parametrize("kind, variant", NORMAL_EXAMPLES,
+                         ids=[f"{k.TYPE}-{v or 'default'}" for k, v in NORMAL_EXAMPLES])
+def test_levels_are_one_shape_from_1e_9_to_1e9(kind, variant):
+    """trimesh's creators and its vertex merge work in absolute tolerances (``tol.merge``, 1e-8):
+    built at their own size, a cylinder, cone, capsule or torus of 1e-4 came out with no faces, a
+    conic, quadric, tetrahedron or implicit surface of 1e-9 flat or empty, and a CSG object of
+    1e-9 was refused; and a capped quadric's box-face vertices, which skimage places in float32,
+    were told from its lateral ones at 1e-9 of the extent, so that half of them were pulled onto
+    the quadric at one size and not at another. Each kind's first three levels at 1e-9 to 1e9 times the catalogue's size
+    must be its levels at unit size scaled: the same names and triangles (a CSG boolean's count
+    moves with manifold3d's rounding, so for CSG the measures alone), area and volume in
+    proportion, the same closedness, no face of zero area."""
+    ref = kind.example(variant).mesh_levels()[:3]
+    for scale in (1e-9, 1e-4, 1e4, 1e9):
+        got = kind.example(variant, scale=scale).mesh_levels()[:3]
+        for (name, unit), (got_name, mesh) in zip(ref, got):
+            where = (scale, name)
+            assert got_name == name, where
+            if kind.TYPE != "csg":
+                assert len(mesh.faces) == len(unit.faces), where
+            assert len(mesh.faces) > 0 and (mesh.area_faces > 0.0).all() == (unit.area_faces > 0.0).all(), where
+            assert mesh.area / scale ** 2 == pytest.approx(unit.area, rel=1e-6), where
+            assert mesh.is_watertight == unit.is_watertight, where
+            if unit.is_watertight:
+                assert mesh.volume / scale ** 3 == pytest.approx(unit.volume, rel=1e-6), where
+

@@ -31,7 +31,7 @@ from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb, scad
 from .cone import set_spine
 from .geometry import dot, normalized, quadratic_region
 from .layout import Layout, Slot
-from .meshing import affine
+from .meshing import at_size
 from .spheres import paired_sphere_hits
 
 CAPSULE_RINGS = (4, 8, 16, 32, 64, 128, 256, 512)
@@ -147,8 +147,9 @@ class Capsule(Primitive):
         import trimesh
 
         n = max(4, int(segments))
-        mesh = trimesh.creation.capsule(height=self.length, radius=self.radius, count=[n, n])
-        return mesh.apply_transform(affine(frame_along(self.start, self.end), 0.5 * (self.start + self.end)))
+        size = 0.5 * self.length + self.radius                          # built at unit size (meshing.at_size)
+        mesh = trimesh.creation.capsule(height=self.length / size, radius=self.radius / size, count=[n, n])
+        return mesh.apply_transform(at_size(size, 0.5 * (self.start + self.end), frame_along(self.start, self.end)))
 
     def openscad(self, segments):
         return (f"multmatrix({scad_matrix(frame_along(self.start, self.end), self.start)}) hull() "

@@ -21,7 +21,7 @@ from .axial import AxialSolid, axial_layout_values, frame_along
 from .base import Placement, Primitive, ViewTransform
 from .geometry import vec3
 from .layout import Layout, Slot
-from .meshing import affine
+from .meshing import at_size
 
 AXIAL_SLOTS = (Slot("mid", "vec3", doc="view space, midpoint of the axis segment"), Slot("half_length", "float"),
                Slot("axis", "vec3", doc="unit, start -> end"), Slot("capped", "bool"))
@@ -102,9 +102,10 @@ class Cone(AxialSolid, Primitive):
         import trimesh
 
         length = float(np.linalg.norm(self.end - self.start))
-        profile = np.array([[0.0, 0.0], [self.start_radius, 0.0], [self.end_radius, length], [0.0, length]])
+        size = max(length, self.start_radius, self.end_radius)        # built at unit size (meshing.at_size)
+        profile = np.array([[0.0, 0.0], [self.start_radius, 0.0], [self.end_radius, length], [0.0, length]]) / size
         mesh = trimesh.creation.revolve(profile, sections=segments)
-        return mesh.apply_transform(affine(frame_along(self.start, self.end), self.start))
+        return mesh.apply_transform(at_size(size, self.start, frame_along(self.start, self.end)))
 
     # -- the catalogue ------------------------------------------------------------------
     @classmethod

@@ -356,9 +356,9 @@ def conic_mesh(c: Conic, n: int, refine: int = 1) -> trimesh.Trimesh:
     ``refine`` > 1 splits every contour edge that many times and moves the new
     points onto the conic (Newton along the gradient of f), so levels beyond
     what a grid can hold stay on the curve."""
-    import trimesh
-
     from skimage.measure import find_contours
+
+    from .meshing import merged
 
     tris = []
     for mid, a, b in c._bounding_rect():
@@ -384,7 +384,7 @@ def conic_mesh(c: Conic, n: int, refine: int = 1) -> trimesh.Trimesh:
                 tris.append([(cx, cy), (px[i], py[i]), (px[i + 1], py[i + 1])])
     tris = np.asarray(tris)
     world = c.origin + tris[..., :1] * c.u + tris[..., 1:] * c.v
-    mesh = trimesh.Trimesh(world.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3), process=True)
+    mesh = merged(world.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3))
     normal = np.cross(c.u, c.v)
     flip = mesh.face_normals @ normal < 0
     mesh.faces[flip] = mesh.faces[flip][:, ::-1]

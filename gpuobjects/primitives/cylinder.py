@@ -15,6 +15,7 @@ from .axial import AxialSolid, axial_layout_values
 from .base import Placement, Primitive, ViewTransform
 from .cone import AXIAL_SLOTS, set_spine
 from .layout import Layout, Slot
+from .meshing import at_size
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +63,13 @@ class Cylinder(AxialSolid, Primitive):
     def tessellate(self, segments=64):
         import trimesh
 
-        return trimesh.creation.cylinder(self.radius, segment=np.stack([self.start, self.end]), sections=segments)
+        # built at unit size about the origin, then moved (meshing.at_size: trimesh's creators
+        # work in absolute tolerances); trimesh turns it about its axis as before
+        mid = 0.5 * (self.start + self.end)
+        size = max(float(np.linalg.norm(self.end - self.start)), self.radius)
+        mesh = trimesh.creation.cylinder(self.radius / size, segment=np.stack([self.start - mid, self.end - mid]) / size,
+                                         sections=segments)
+        return mesh.apply_transform(at_size(size, mid))
 
     # -- the catalogue ------------------------------------------------------------------
     @classmethod

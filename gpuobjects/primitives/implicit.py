@@ -197,8 +197,9 @@ class Implicit(Primitive):
 
     def marching(self, n: int):
         """Marching cubes of :meth:`field` on an n^3 grid over the padded box, in world space."""
-        import trimesh
         from skimage.measure import marching_cubes
+
+        from .meshing import merged
 
         lo, hi = self.bounds_box
         pad = 0.02 * (hi - lo)
@@ -215,12 +216,16 @@ class Implicit(Primitive):
         # one volume, and turned the gallery's metaballs at 256^3 (then five bodies, below)
         # inside out.
         faces = faces if np.linalg.det(self.transform[:3, :3]) > 0.0 else faces[:, ::-1]
-        mesh = trimesh.Trimesh(verts @ self.transform[:3, :3].T + self.transform[:3, 3], faces, process=True)
+        # Merged and cleaned in object space, where the box is the expression's whatever the
+        # object's size (trimesh's tolerances are absolute: in world space a sphere of 1e-6 lost
+        # faces, one of 1e-9 all of them), then moved to world space.
+        mesh = merged(verts, faces)
         # Where the field is all but zero at a grid node, the vertices on its edges merge into one
         # and their faces keep a corner twice: zero-area faces, joined to nothing, each pair a
         # body of its own (the gallery's metaballs at 256^3: four, and not watertight). Dropped.
         mesh.update_faces(mesh.nondegenerate_faces(height=None))
         mesh.remove_unreferenced_vertices()
+        mesh.vertices = mesh.vertices @ self.transform[:3, :3].T + self.transform[:3, 3]
         return mesh
 
     def mesh_levels(self):

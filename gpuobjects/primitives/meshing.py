@@ -43,6 +43,48 @@ def affine(axes, center) -> np.ndarray:
     return m
 
 
+def at_size(size: float, center, axes=None) -> np.ndarray:
+    """The 4 x 4 that puts a mesh built at unit size about the origin (``axes``' frame, by default
+    the world's) at ``size`` about ``center``. trimesh's creators merge vertices closer than
+    ``tol.merge`` (1e-8) and drop faces thinner than it, absolute lengths, so a shape built at
+    its own size of 1e-4 comes out empty (a cylinder, a torus): the kinds build theirs at unit
+    size and move it with this (``tests/test_mesh_levels.py`` holds every kind's levels to one
+    shape from 1e-9 to 1e9)."""
+    return affine(size * (np.eye(3) if axes is None else np.asarray(axes, dtype=np.float64)), center)
+
+
+def merge_digits(vertices) -> int:
+    """The decimal digits a mesh's vertex merge rounds to: trimesh's own (``tol.merge``, 8) for a
+    shape of unit size and larger, one more each time its extent is ten times smaller, so that a
+    shape of 1e-6 keeps apart what one of 1 does."""
+    import trimesh
+
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    v = v[np.isfinite(v).all(axis=1)]
+    digits = trimesh.util.decimal_to_digits(trimesh.tol.merge)
+    extent = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
+    if 0.0 < extent < 1.0:
+        digits += int(np.ceil(-np.log10(extent)))
+    return digits
+
+
+def merged(vertices, faces) -> trimesh.Trimesh:
+    """``trimesh.Trimesh(vertices, faces, process=True)`` with the merge at the shape's own scale
+    (:func:`merge_digits`): non-finite vertices dropped, coincident ones merged."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    return merge_at_scale(mesh)
+
+
+def merge_at_scale(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """What ``process=True`` does to a mesh (non-finite vertices dropped, coincident ones merged),
+    with the merge at the mesh's own scale (:func:`merge_digits`); in place, and returned."""
+    mesh.remove_infinite_values()
+    mesh.merge_vertices(digits_vertex=merge_digits(mesh.vertices))
+    return mesh
+
+
 def icosphere_subdivisions(segments: int) -> int:
     """Subdivisions giving about ``segments`` edges around a great circle (5 * 2**s)."""
     return int(np.clip(np.round(np.log2(max(segments, 5) / 5.0)), 0, 7))

@@ -24,9 +24,9 @@ def project_to_quadric(q, v: np.ndarray, iterations: int = 3) -> np.ndarray:
 
 def marching_quadric(q, n: int) -> trimesh.Trimesh:
     """Marching cubes of max(f / |grad f|, box distance) on an n^3 grid, lateral vertices projected."""
-    import trimesh
-
     from skimage.measure import marching_cubes
+
+    from .meshing import merged
 
     lo, hi = q.bounds_box
     pad = 0.02 * (hi - lo)
@@ -40,7 +40,11 @@ def marching_quadric(q, n: int) -> trimesh.Trimesh:
     spacing = tuple((hi - lo) / (n - 1))
     verts, faces, _, _ = marching_cubes(field.reshape(n, n, n), 0.0, spacing=spacing)
     verts = verts + lo
-    on_box = np.max(np.maximum(blo - verts, verts - bhi), axis=1) > -1e-9 * np.abs(hi - lo).max()
+    # A vertex on a box face stays there. skimage places its vertices in float32 (about 1e-7 of
+    # the grid's extent), so half of the faces' vertices read just inside the box: at 1e-9 of
+    # the extent they were taken for lateral ones and pulled onto the quadric, up to a cell off
+    # the cap (the gallery's hyperboloid: 125 of 250 at grid 16).
+    on_box = np.max(np.maximum(blo - verts, verts - bhi), axis=1) > -1e-6 * np.abs(hi - lo).max()
     moved = verts.copy()
     projected = project_to_quadric(q, verts[~on_box])
     # Newton from a vertex near an edge of the box may run to another part
@@ -48,7 +52,7 @@ def marching_quadric(q, n: int) -> trimesh.Trimesh:
     cell = float(np.max(spacing))
     near = np.linalg.norm(projected - verts[~on_box], axis=1) <= cell
     moved[np.flatnonzero(~on_box)[near]] = projected[near]
-    mesh = trimesh.Trimesh(moved, faces[:, ::-1], process=True)
+    mesh = merged(moved, faces[:, ::-1])
     mesh.fix_normals()
     return mesh
 

@@ -14,7 +14,7 @@ from . import naive
 from .base import Placement, Primitive, ViewTransform, distance_to_triangles, perturb
 from .geometry import basis, planes_interval, unit, vec3
 from .layout import Layout, Slot
-from .meshing import flat_levels
+from .meshing import at_size, flat_levels
 from .polytope import span_hits
 
 
@@ -137,7 +137,10 @@ class Tetrahedron(Primitive):
     def tessellate(self, segments=64):
         import trimesh
 
-        return trimesh.convex.convex_hull(np.asarray(self.vertices))
+        v = np.asarray(self.vertices, dtype=np.float64)
+        center = v.mean(axis=0)
+        size = float(np.linalg.norm(v - center, axis=1).max())          # qhull at unit size (meshing.at_size)
+        return trimesh.convex.convex_hull((v - center) / size).apply_transform(at_size(size, center))
 
     def openscad(self, segments):
         pts = ", ".join("[" + ", ".join(f"{v:.9g}" for v in p) + "]" for p in np.asarray(self.vertices))

@@ -47,7 +47,7 @@ from .axial import frame_along
 from .base import MeshLevels, Placement, Primitive, ViewTransform, perturb, scad_matrix
 from .geometry import dot, normalized, unit, vec3
 from .layout import Layout, Slot
-from .meshing import affine
+from .meshing import at_size
 
 TORUS_SECTIONS = ((8, 4), (16, 8), (32, 16), (64, 32), (128, 64), (256, 128), (512, 256), (1024, 512))
 """(major, minor) sections of the torus's mesh levels: 64 ... 1,048,576 triangles (trimesh's torus)."""
@@ -306,9 +306,10 @@ class Torus(Primitive):
     def _mesh(self, major_sections, minor_sections):
         import trimesh
 
-        mesh = trimesh.creation.torus(self.major_radius, self.minor_radius, major_sections=major_sections,
-                                      minor_sections=minor_sections)
-        return mesh.apply_transform(affine(self.frame, self.center))
+        size = self.major_radius + self.minor_radius                   # built at unit size (meshing.at_size)
+        mesh = trimesh.creation.torus(self.major_radius / size, self.minor_radius / size,
+                                      major_sections=major_sections, minor_sections=minor_sections)
+        return mesh.apply_transform(at_size(size, self.center, self.frame))
 
     def distance(self, points):
         """Exact: the distance to the core circle less the minor radius."""
