@@ -96,8 +96,6 @@ def write_outputs(out_dir: Path, rows, sheet, scene, light) -> None:
     _plot(out_dir / "shadow_edge_error_vs_zoom.png", rows)
 
 
-
-
 def _plot(path, rows):
     import matplotlib
     matplotlib.use("Agg")

@@ -273,8 +273,8 @@ class GpuObject:
     DRAWN_BY = ""
     CSG_LEAF = False
     """A closed instance may be a CSG leaf (its chunk gives ``hits_<name>``, every crossing;
-    the generated ``<layout/<name>.glsl>`` casts ``intersect_<name>`` and ``spans_<name>``
-    over it, gpuobjects/primitives/generated.py)."""
+    the generated ``<generated/casts/<name>.glsl>`` casts ``intersect_<name>`` and
+    ``spans_<name>`` over it, gpuobjects/primitives/generated.py)."""
     OWN_INTERSECT = False
     """A CSG leaf kind's chunk writes its own ``intersect_<name>``, a first hit that costs less
     than sorting every crossing (the sphere's), instead of the generated one over ``hits_<name>``.
