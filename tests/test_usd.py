@@ -884,6 +884,29 @@ def test_export_refuses_a_camera_usds_float32_cannot_hold(tmp_path, lens, key):
     assert not (tmp_path / "s.usda").exists() and not list(tmp_path.glob(".s*"))
 
 
+def test_export_refuses_a_transform_a_stage_cannot_hold(tmp_path):
+    """A quadric whose x coefficient is 1e-300 renders (an ellipsoid 1e150 long, centred at 2.4e300,
+    out of view), but its axes overflow: export wrote inf and nan into the stage and said it wrote
+    it, a stage its own reader refuses (found by the fuzzer). Exit 2 naming the object and its
+    key, nothing written; the same quadric at 1e-3 exports and reads back."""
+    for coefficient, written in (("1e-300", False), ("1e-3", True)):
+        (tmp_path / "s.toml").write_text(
+            "[camera]\neye = [0, 0.6, 6]\ntarget = [0, 0.1, 0]\n[[object]]\ntype = \"quadric\"\nname = \"e\"\n"
+            f"matrix = [[{coefficient}, 0, 0, -2.44898], [0, 0.826446, 0, 0], [0, 0, 2.040816, 0], "
+            "[-2.44898, 0, 0, 1.938776]]\n")
+        assert run("render", "s.toml", "-o", tmp_path / "s.png", "--width", "32", "--height", "20",
+                   cwd=tmp_path).returncode == 0
+        r = run("export", "s.toml", "-o", tmp_path / "s.usda", cwd=tmp_path)
+        if written:
+            assert r.returncode == 0, r.stderr
+            assert run("render", "s.usda", "-o", tmp_path / "b.png", "--width", "32", "--height", "20",
+                       cwd=tmp_path).returncode == 0
+        else:
+            assert r.returncode == 2, r.stderr
+            assert "s.toml: object[0] (quadric): key 'matrix':" in r.stderr and "not finite" in r.stderr, r.stderr
+            assert not (tmp_path / "s.usda").exists() and not list(tmp_path.glob(".s*"))
+
+
 def test_material_subsets_and_holes_split_a_mesh(tmp_path):
     """A materialBind GeomSubset draws its faces with its own material, the others keep the
     mesh's; holeIndices leave faces out."""

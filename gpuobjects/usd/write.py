@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..fields import MAX_MAGNITUDE
 from ..outputs import atomic_path
 from ..primitives.axial import frame_along
 from .looks import roughness_from_shininess
@@ -46,7 +47,18 @@ def _matrix(linear, offset):
     return Gf.Matrix4d(*m.T.reshape(-1).tolist())
 
 
-def _set_transform(xformable, linear, offset):
+def _set_transform(xformable, linear, offset, key=None):
+    """The prim's one transform op, ``world = linear @ local + offset``. Refused (``key``: the
+    scene's key it comes from) where an entry is not finite or beyond +-MAX_MAGNITUDE, which the
+    stage's own reader refuses (gpuobjects/usd/read.py): an ellipsoid's axes formed from a quadric
+    whose coefficient is 1e-300 overflow, and were written as inf."""
+    m = np.concatenate([np.asarray(linear, dtype=np.float64).reshape(-1), np.asarray(offset, dtype=np.float64)])
+    with np.errstate(invalid="ignore"):
+        bad = m[~(np.abs(m) <= MAX_MAGNITUDE)]
+    if bad.size:
+        what = "values that are not finite" if not np.all(np.isfinite(bad)) else f"{bad[0]:.3g}"
+        raise InputError(f"cannot be written to USD: its transform would hold {what}, where a stage's reader "
+                         f"takes finite values within +-{MAX_MAGNITUDE:g} (the GPU holds float32)", key=key)
     xformable.ClearXformOpOrder()
     xformable.AddTransformOp().Set(_matrix(linear, offset))
 
@@ -177,7 +189,7 @@ class _Writer:
             center, axes = obj.ellipsoid
             g = UsdGeom.Sphere.Define(s, path)
             g.CreateRadiusAttr(1.0)
-            _set_transform(g, axes, center)
+            _set_transform(g, axes, center, key="matrix")
         elif kind == "box":
             g = UsdGeom.Cube.Define(s, path)
             g.CreateSizeAttr(2.0)
