@@ -54,6 +54,16 @@ def test_a_number_run_into_a_word_is_refused_without_a_python_warning(recwarn):
     assert not [w for w in recwarn if issubclass(w.category, SyntaxWarning)]
 
 
+def test_an_invalid_escape_is_refused_without_a_python_warning(recwarn):
+    """A string with an invalid escape ("\\F") made Python warn (a DeprecationWarning before 3.12, a
+    SyntaxWarning from it) beside the refusal, on the user's terminal (found by the fuzzer): one
+    refusal, at its column, and no warning."""
+    err = error_of(HEAD + "f = 'x + \"\\F\" - 1'\n")
+    assert err.key == "f" and "at column 5" in err.message, err.message
+    assert not [w for w in recwarn if issubclass(w.category, (SyntaxWarning, DeprecationWarning))], \
+        [str(w.message) for w in recwarn]
+
+
 def test_a_bad_expression_exits_2_on_the_command_line(tmp_path):
     (tmp_path / "bad.toml").write_text(HEAD + 'f = "x^2 + y^2 + w^2 - 1"\n')
     r = run("render", "bad.toml", "-o", "x.png", cwd=tmp_path)

@@ -64,8 +64,11 @@ def parse(text: str, key: str = "f"):
 
     try:
         with warnings.catch_warnings():
-            # a number run into a word ("1or x") is refused, not parsed with Python's warning printed
+            # a number run into a word ("1or x"), or a string with an invalid escape ("\F", a
+            # DeprecationWarning before Python 3.12), is refused, not parsed with Python's warning
+            # printed
             warnings.simplefilter("error", SyntaxWarning)
+            warnings.simplefilter("error", DeprecationWarning)
             tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
         offset = (exc.offset or 1) - 1
