@@ -74,12 +74,6 @@ def merged(vertices, faces) -> trimesh.Trimesh:
     import trimesh
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
-    return merge_at_scale(mesh)
-
-
-def merge_at_scale(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
-    """What ``process=True`` does to a mesh (non-finite vertices dropped, coincident ones merged),
-    with the merge at the mesh's own scale (:func:`merge_digits`); in place, and returned."""
     mesh.remove_infinite_values()
     mesh.merge_vertices(digits_vertex=merge_digits(mesh.vertices))
     return mesh
