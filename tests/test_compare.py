@@ -17,8 +17,9 @@ from support.scenes import Camera, scene
 from gpuobjects import Material, Mesh
 from gpuobjects.compare.metrics import silhouette_error
 from gpuobjects.compare.sweep import Settings, cheapest, object_rows
-from gpuobjects.primitives import Box, Cylinder, Sphere
-from gpuobjects.primitives.meshing import decimation_levels, distance_to_mesh, geometric_error
+from gpuobjects.primitives import Box, Circle, Cylinder, Sphere
+from gpuobjects.primitives.meshing import (decimation_levels, distance_to_mesh, edge_samples, geometric_error,
+                                           point_triangle_distance)
 from gpuobjects.resources import scene_dir
 
 
@@ -78,6 +79,58 @@ def test_distances():
     assert np.allclose(box.distance(pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
     mesh = trimesh.creation.box(extents=[2, 2, 2])
     assert np.allclose(distance_to_mesh(mesh, pts), [1.0, 1.0, np.sqrt(2.0), 0.5])
+
+
+def test_distance_to_mesh_is_the_nearest_triangle_of_all():
+    # against every triangle, brute force, on a lumpy mesh: the AABB tree's nearest is the nearest
+    rng = np.random.default_rng(3)
+    mesh = trimesh.creation.icosphere(2)
+    mesh.vertices *= rng.uniform(0.6, 1.4, (len(mesh.vertices), 1))
+    pts = rng.normal(size=(300, 3)) * rng.uniform(0.1, 2.0, (300, 1))
+    brute = point_triangle_distance(np.repeat(mesh.triangles, len(pts), axis=0),
+                                    np.tile(pts, (len(mesh.faces), 1))).reshape(len(mesh.faces), -1).min(axis=0)
+    assert np.allclose(distance_to_mesh(mesh, pts), brute, rtol=1e-12, atol=1e-15)
+    # trimesh's closest point agrees on well-shaped triangles
+    tri = mesh.triangles[rng.integers(0, len(mesh.faces), 300)]
+    theirs = np.linalg.norm(trimesh.triangles.closest_point(tri, pts) - pts, axis=1)
+    assert np.allclose(point_triangle_distance(tri, pts), theirs, rtol=1e-9, atol=1e-12)
+
+
+def test_point_triangle_distance_loses_nothing_on_slivers():
+    # a fan triangle of a 65,536-gon: a point inside it is on it, one beside it off by its offset
+    # (barycentric solutions, libigl's and trimesh's, read 3e-9 here)
+    theta = 2 * np.pi / 65536
+    tri = np.array([[[0.0, 0.0, 0.0], [0.55, 0.0, 0.0], [0.55 * np.cos(theta), 0.55 * np.sin(theta), 0.0]]])
+    inside = np.array([[0.2 * np.cos(0.42 * theta), 0.2 * np.sin(0.42 * theta), 0.0]])
+    assert point_triangle_distance(tri, inside)[0] < 1e-16
+    above = inside + [0.0, 0.0, 1e-12]
+    assert point_triangle_distance(tri, above)[0] == pytest.approx(1e-12, rel=1e-6)
+    beside = np.array([[0.3, -1e-11, 0.0]])                 # 1e-11 below the first spoke, in the plane
+    assert point_triangle_distance(tri, beside)[0] == pytest.approx(1e-11, rel=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["cylinder", "circle"])
+def test_geometric_error_is_the_chord_error_at_every_level(kind):
+    # the sagitta r (1 - cos(pi / n)) of n sections, up to 16,384: a cylinder's long thin sides
+    # (candidate triangles under surface samples missed the nearest from 4,096 sections, reading
+    # up to 5,000 times too large) and a circle's segments beyond its n-gon, which random rays
+    # seldom hit (the 256-gon read 5e-14 against 4.1e-5): the edge samples find them
+    r = 0.55
+    obj = (Cylinder.make([0.3, -0.5, 0.2], [0.1, 0.5, -0.3], r) if kind == "cylinder"
+           else Circle(np.array([-1.0, 0.75, 2.6]), r, np.array([0.2, 0.3, 1.0])))
+    for name, mesh in obj.mesh_levels()[:7]:
+        n = int(name.split()[0].split("-")[0])
+        assert geometric_error(obj, mesh)[0] == pytest.approx(r * (1 - np.cos(np.pi / n)), rel=1e-6), name
+
+
+def test_edge_samples_lie_on_the_surfaces_edge():
+    disk = Circle(np.array([0.4, -0.2, 1.0]), 0.8, np.array([1.0, 2.0, -0.5]))
+    for _, mesh in disk.mesh_levels()[:4]:
+        pts = edge_samples(disk, mesh, np.random.default_rng(0))
+        assert len(pts) == 3 * len(mesh.faces)            # a quarter, half and three quarters along each rim edge
+        assert np.allclose(np.linalg.norm(pts - disk.center, axis=1), 0.8, rtol=1e-12)
+        assert np.abs(disk.distance(pts)).max() < 1e-14
+    assert len(edge_samples(Sphere.make([0, 0, 0], 1.0), trimesh.creation.icosphere(1), None)) == 0   # closed
 
 
 def test_silhouette_error_is_subpixel():

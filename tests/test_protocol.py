@@ -309,8 +309,8 @@ def test_compare_imports_the_package_one_way():
 @pytest.mark.gl
 def test_rendering_loads_neither_compare_nor_the_plotting_and_peer_libraries(tmp_path):
     """``import gpuobjects``, load the default scene, render a frame and write it: no
-    gpuobjects.compare, matplotlib, pyrender, mpmath or USD (pxr) module is loaded (a fresh
-    process)."""
+    gpuobjects.compare, matplotlib, pyrender, mpmath, libigl or USD (pxr) module is loaded (a
+    fresh process)."""
     import subprocess
     import sys
 
@@ -318,7 +318,7 @@ def test_rendering_loads_neither_compare_nor_the_plotting_and_peer_libraries(tmp
             "from gpuobjects.images import write_frame\n"
             "frame = gpuobjects.Renderer().render(gpuobjects.load_scene(gpuobjects.resources.default_scene_path()))\n"
             f"write_frame({str(tmp_path / 'f.png')!r}, frame.color, frame.depth)\n"
-            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('matplotlib', 'pyrender', 'mpmath', 'pxr') "
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('matplotlib', 'pyrender', 'mpmath', 'pxr', 'igl') "
             "or m.startswith('gpuobjects.compare'))\n"
             "print(','.join(bad))\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

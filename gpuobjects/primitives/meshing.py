@@ -194,7 +194,11 @@ def pick_levels(obj, budgets) -> list[tuple[str, trimesh.Trimesh]]:
 def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
     """(max, mean) two-sided distance between ``mesh`` and ``obj``'s surface, world
     units: mesh vertices and face centres to the surface (``obj.distance``), and
-    twin hits of 4096 random rays to the mesh (:func:`distance_to_mesh`)."""
+    points of the surface to the mesh (:func:`distance_to_mesh`, exact): twin hits
+    of 16,384 random rays (not grazing ones), and the surface's edge beside each
+    open edge of the mesh (:func:`edge_samples`), where a flat level's largest gap
+    lies (a circle's segments beyond its n-gon). The edge samples count in the max alone: the mean is
+    over the vertices, centres and ray hits, spread over the surface, not its edge."""
     rng = np.random.default_rng(seed)
     pts = np.vstack([mesh.vertices, mesh.triangles_center])
     if len(pts) > samples:
@@ -202,57 +206,128 @@ def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
     d_mesh = obj.distance(pts)
     lo, hi = obj.bounds()
     center, radius = 0.5 * (lo + hi), 0.5 * np.linalg.norm(hi - lo)
-    d = rng.normal(size=(4096, 3))
+    d = rng.normal(size=(RAYS, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    o = center - 3.0 * radius * d + 0.6 * radius * rng.uniform(-1, 1, (4096, 3))
-    t, _, _ = obj.first_hit(o, d, np.zeros(len(o)), np.full(len(o), 10.0 * radius))
-    hit = np.isfinite(t)
+    o = center - 3.0 * radius * d + 0.6 * radius * rng.uniform(-1, 1, (RAYS, 3))
+    t, normal, _ = obj.first_hit(o, d, np.zeros(len(o)), np.full(len(o), 10.0 * radius))
     if len(mesh.faces) == 0:        # an empty mesh: exact for an empty solid (a CSG whose shapes miss)
-        return (np.inf, np.inf) if hit.any() else (0.0, 0.0)
-    d_true = np.zeros(0)
-    if hit.any():
-        d_true = distance_to_mesh(mesh, (o[hit] + t[hit, None] * d[hit])[:2000])
+        return (np.inf, np.inf) if np.isfinite(t).any() else (0.0, 0.0)
+    # a grazing hit is off the surface by its rounding over the cosine: 1e-16 |t| / cos
+    hit = np.isfinite(t) & (np.abs(np.einsum("ij,ij->i", d, np.nan_to_num(normal))) >= GRAZING)
+    d_true = distance_to_mesh(mesh, o[hit] + t[hit, None] * d[hit])
+    d_edge = distance_to_mesh(mesh, edge_samples(obj, mesh, rng))
     both = np.concatenate([d_mesh[np.isfinite(d_mesh)], d_true])
-    return float(both.max()), float(both.mean())
+    return float(max(both.max(), d_edge.max(initial=0.0))), float(both.mean())
 
 
-def distance_to_mesh(mesh, points, k=24, samples=200_000, seed=0) -> np.ndarray:
-    """Distance from points to a triangle mesh: the exact point-triangle
-    distance to the candidate triangles under the k nearest of ``samples``
-    (at least 40 per triangle) area-weighted surface samples, their edge
-    neighbours, and under the k nearest triangle centres
-    (scipy's KD-tree; long thin triangles such as a cylinder's sides and a
-    fan's spokes are found by their samples, not their centres)."""
+RAYS = 16384
+"""Random rays whose twin hits sample the surface in :func:`geometric_error`."""
+GRAZING = 0.05
+"""The least |cos| between such a ray and the surface's normal for its hit to count."""
+
+
+def edge_samples(obj, mesh, rng, edges=1024, steps=48) -> np.ndarray:
+    """Points of ``obj``'s surface on its edge beside the mesh's open edges.
+
+    From a quarter, half and three quarters along each open edge (at most
+    ``edges`` of them, chosen at random), the twin is probed along the face's
+    normal at points stepped outward in the face's plane, and the step where
+    its hits end is bisected (``steps`` times, from one edge length out): the
+    last hit is a point of the surface within 2^-steps edge lengths of where it
+    ends. An edge whose start misses (the mesh overshoots there) or whose far end
+    still hits gives its probes' hits alone. A closed mesh has none."""
     import trimesh
 
-    from scipy.spatial import cKDTree
+    open_ = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+    if len(open_) == 0:
+        return np.zeros((0, 3))
+    if len(open_) > edges:
+        open_ = rng.choice(open_, edges, replace=False)
+    a, b = mesh.vertices[mesh.edges[open_, 0]], mesh.vertices[mesh.edges[open_, 1]]
+    face = mesh.edges_face[open_]
+    n = mesh.face_normals[face]
+    length = np.linalg.norm(b - a, axis=1)
+    out = np.cross(b - a, n)
+    out /= np.maximum(np.linalg.norm(out, axis=1), 1e-300)[:, None]
+    out *= np.where(np.einsum("ij,ij->i", out, a - mesh.triangles_center[face]) < 0, -1.0, 1.0)[:, None]
+    frac = np.array([0.25, 0.5, 0.75])
+    q = (a[:, None] + frac[None, :, None] * (b - a)[:, None]).reshape(-1, 3)
+    n, out, length = (np.repeat(x, len(frac), axis=0) for x in (n, out, length))
+    ok = length > 0
 
-    samples = int(min(max(samples, 40 * len(mesh.faces)), 4_000_000))
-    pts, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
-    k1 = min(k, len(pts))
-    k2 = min(k, len(mesh.faces))
-    _, a = cKDTree(pts).query(points, k=k1)
-    _, b = cKDTree(mesh.triangles_center).query(points, k=k2)
-    cand = np.hstack([np.asarray(faces)[np.asarray(a).reshape(len(points), k1)],
-                      np.asarray(b).reshape(len(points), k2)])
-    # and the faces sharing an edge with a candidate (a point over a quad's
-    # diagonal has its samples on the other half)
+    def probe(s):
+        """The twin's hit along -n through q + s out, within an edge length of the plane."""
+        o = q + s[:, None] * out + length[:, None] * n
+        t, _, _ = obj.first_hit(o, -n, np.zeros(len(o)), 2.0 * length)
+        return np.isfinite(t) & ok, o - t[:, None] * n
+
+    near, p_near = probe(np.zeros(len(q)))
+    far, p_far = probe(length)
+    found = [p_near[near & far], p_far[near & far]]
+    inside, lo, hi, last = near & ~far, np.zeros(len(q)), length.copy(), p_near
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        hit, p = probe(mid)
+        step = inside & hit
+        lo, last = np.where(step, mid, lo), np.where(step[:, None], p, last)
+        hi = np.where(inside & ~hit, mid, hi)
+    found.append(last[inside])
+    return np.vstack(found)
+
+
+def distance_to_mesh(mesh, points) -> np.ndarray:
+    """Distance from points to a triangle mesh, exact: the nearest triangle by
+    libigl's AABB tree (``igl.point_mesh_squared_distance``), then the distance
+    to it and to the triangles beside it by :func:`point_triangle_distance`.
+    libigl's own distance (and trimesh's closest point) solve for barycentric
+    coordinates, which loses accuracy as 1/sin^2 of a sliver's angle: a point
+    inside a 65,536-gon's fan triangle reads 3e-9 off it."""
+    import igl
+
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if len(points) == 0:
+        return np.zeros(0)
+    _, nearest, _ = igl.point_mesh_squared_distance(points, np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+                                                    np.ascontiguousarray(mesh.faces, dtype=np.int64))
+    cand = np.hstack([nearest[:, None], _edge_neighbours(mesh)[nearest]])
+    tri = mesh.triangles[cand].reshape(-1, 3, 3)
+    return point_triangle_distance(tri, np.repeat(points, cand.shape[1], axis=0)).reshape(len(points), -1).min(axis=1)
+
+
+def _edge_neighbours(mesh) -> np.ndarray:
+    """(F, 3) the faces sharing an edge with each face (the face itself where fewer)."""
+    neighbours = np.tile(np.arange(len(mesh.faces))[:, None], (1, 3))
     pairs = np.asarray(mesh.face_adjacency)
     if len(pairs):
         both = np.vstack([pairs, pairs[:, ::-1]])
         both = both[np.argsort(both[:, 0], kind="stable")]
-        first = np.searchsorted(both[:, 0], both[:, 0])
-        slot = np.arange(len(both)) - first
+        slot = np.arange(len(both)) - np.searchsorted(both[:, 0], both[:, 0])
         keep = slot < 3
-        neighbours = np.tile(np.arange(len(mesh.faces))[:, None], (1, 3))
         neighbours[both[keep, 0], slot[keep]] = both[keep, 1]
-        cand = np.hstack([cand, neighbours[cand].reshape(len(points), -1)])
-    tri = mesh.triangles[cand].reshape(-1, 3, 3)
-    rep = np.repeat(points, cand.shape[1], axis=0)
-    closest = trimesh.triangles.closest_point(tri, rep)
-    return np.linalg.norm(closest - rep, axis=1).reshape(len(points), -1).min(axis=1)
+    return neighbours
 
 
-__all__ = ["ICO_LEVELS", "SECTIONS", "UV_RINGS", "affine", "decimation_levels", "disk", "distance_to_mesh",
-           "ellipsoid_levels", "flat_levels", "geometric_error", "icosphere_subdivisions", "pick_levels",
-           "subdivided", "subdivision_steps", "uv_levels"]
+def point_triangle_distance(tri, points) -> np.ndarray:
+    """(N,) distance from each point to its triangle (N, 3, 3), from orientation
+    tests and segment distances alone, so a sliver loses nothing: inside the
+    triangle's prism, the distance to its plane; else to the nearest edge."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    n = np.cross(b - a, c - a)
+    nn = np.linalg.norm(n, axis=1)
+    inside = nn > 0
+    for u, v in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ij,ij->i", np.cross(v - u, points - u), n) >= 0
+    plane = np.abs(np.einsum("ij,ij->i", points - a, n)) / np.where(nn > 0, nn, 1.0)
+    edge = np.full(len(points), np.inf)
+    for u, v in ((a, b), (b, c), (c, a)):
+        e = v - u
+        ee = np.einsum("ij,ij->i", e, e)
+        s = np.clip(np.einsum("ij,ij->i", points - u, e) / np.where(ee > 0, ee, 1.0), 0.0, 1.0)
+        edge = np.minimum(edge, np.linalg.norm(points - (u + s[:, None] * e), axis=1))
+    return np.where(inside, plane, edge)
+
+
+__all__ = ["GRAZING", "ICO_LEVELS", "RAYS", "SECTIONS", "UV_RINGS", "affine", "decimation_levels", "disk",
+           "distance_to_mesh", "edge_samples", "ellipsoid_levels", "flat_levels", "geometric_error",
+           "icosphere_subdivisions", "pick_levels", "point_triangle_distance", "subdivided", "subdivision_steps",
+           "uv_levels"]
