@@ -194,11 +194,12 @@ def pick_levels(obj, budgets) -> list[tuple[str, trimesh.Trimesh]]:
 def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
     """(max, mean) two-sided distance between ``mesh`` and ``obj``'s surface, world
     units: mesh vertices and face centres to the surface (``obj.distance``), and
-    points of the surface to the mesh (:func:`distance_to_mesh`, exact): twin hits
-    of 16,384 random rays (not grazing ones), and the surface's edge beside each
-    open edge of the mesh (:func:`edge_samples`), where a flat level's largest gap
-    lies (a circle's segments beyond its n-gon). The edge samples count in the max alone: the mean is
-    over the vertices, centres and ray hits, spread over the surface, not its edge."""
+    points of the surface to the mesh (:func:`distance_to_mesh`): twin hits of
+    16,384 random rays (not grazing ones), and the surface's edge beside each open
+    edge of the mesh (:func:`edge_samples`), where a flat level's largest gap lies
+    (a circle's segments beyond its n-gon). The edge samples count in the max
+    alone: the mean is over the vertices, centres and ray hits, which spread over
+    the surface, not its edge."""
     rng = np.random.default_rng(seed)
     pts = np.vstack([mesh.vertices, mesh.triangles_center])
     if len(pts) > samples:
@@ -259,7 +260,8 @@ def edge_samples(obj, mesh, rng, edges=1024, steps=48) -> np.ndarray:
         """The twin's hit along -n through q + s out, within an edge length of the plane."""
         o = q + s[:, None] * out + length[:, None] * n
         t, _, _ = obj.first_hit(o, -n, np.zeros(len(o)), 2.0 * length)
-        return np.isfinite(t) & ok, o - t[:, None] * n
+        hit = np.isfinite(t) & ok
+        return hit, o - np.where(hit, t, 0.0)[:, None] * n
 
     near, p_near = probe(np.zeros(len(q)))
     far, p_far = probe(length)
@@ -276,12 +278,14 @@ def edge_samples(obj, mesh, rng, edges=1024, steps=48) -> np.ndarray:
 
 
 def distance_to_mesh(mesh, points) -> np.ndarray:
-    """Distance from points to a triangle mesh, exact: the nearest triangle by
-    libigl's AABB tree (``igl.point_mesh_squared_distance``), then the distance
-    to it and to the triangles beside it by :func:`point_triangle_distance`.
+    """Distance from points to a triangle mesh: the nearest triangle by libigl's
+    AABB tree (``igl.point_mesh_squared_distance``), then the distance to it and
+    to the triangles sharing its edges by :func:`point_triangle_distance`.
     libigl's own distance (and trimesh's closest point) solve for barycentric
     coordinates, which loses accuracy as 1/sin^2 of a sliver's angle: a point
-    inside a 65,536-gon's fan triangle reads 3e-9 off it."""
+    inside a 65,536-gon's fan triangle reads 3e-9 off it. So the distance is
+    exact to the triangles looked at, and libigl's pick among triangles within
+    its own rounding of each other is the one thing taken on trust."""
     import igl
 
     points = np.ascontiguousarray(points, dtype=np.float64)
