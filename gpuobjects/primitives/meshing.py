@@ -215,8 +215,9 @@ def geometric_error(obj, mesh, samples=20000, seed=0) -> tuple[float, float]:
         return (np.inf, np.inf) if np.isfinite(t).any() else (0.0, 0.0)
     # a grazing hit is off the surface by its rounding over the cosine: 1e-16 |t| / cos
     hit = np.isfinite(t) & (np.abs(np.einsum("ij,ij->i", d, np.nan_to_num(normal))) >= GRAZING)
-    d_true = distance_to_mesh(mesh, o[hit] + t[hit, None] * d[hit])
-    d_edge = distance_to_mesh(mesh, edge_samples(obj, mesh, rng))
+    # one distance query (one tree) for the ray hits and the edge samples
+    d_true = distance_to_mesh(mesh, np.vstack([o[hit] + t[hit, None] * d[hit], edge_samples(obj, mesh, rng)]))
+    d_true, d_edge = d_true[:hit.sum()], d_true[hit.sum():]
     both = np.concatenate([d_mesh[np.isfinite(d_mesh)], d_true])
     return float(max(both.max(), d_edge.max(initial=0.0))), float(both.mean())
 
