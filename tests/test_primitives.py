@@ -73,10 +73,13 @@ def test_convex_spans_enter_and_leave_the_solid(kind, seed, log_scale):
 @settings(max_examples=80, deadline=None)
 @given(kind=st.sampled_from(PLANAR), seed=st.integers(0, 2 ** 32 - 1), log_scale=st.floats(-6.0, 6.0))
 def test_planar_hits_lie_in_the_plane_and_inside_the_outline(kind, seed, log_scale):
-    obj, scale, o, d = _posed(kind, seed, log_scale)
+    """Hits lie in the face's plane and inside its bounds, with unit normals. 256 rays: a
+    hyperbola's two thin branches took fewer than 4 of 64 at 4 seeds in 3,000 (1609 among them),
+    and at least 25 of 256 at every one."""
+    obj, scale, o, d = _posed(kind, seed, log_scale, n=256)
     t, n = obj.hits(o, d)
     hit = np.isfinite(t[:, 0])
-    assert hit.sum() >= 4
+    assert hit.sum() >= 8, "rays aimed at the face must hit it"
     p = o[hit] + t[hit, :1] * d[hit]
     lo, hi = obj.bounds()
     point, normal = obj.flat_face()
