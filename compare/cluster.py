@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import logging
 import sys
+import uuid
 from collections import defaultdict
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import GpuObjectsError, InputError
 from .cluster_worker import LOCAL_ENV, Failed
 
 RETRIES = 2
@@ -128,9 +129,19 @@ class Session:
         where = "a local cluster" if self.cluster is not None else f"the scheduler at {self.spec.scheduler}"
         return f"{len(workers)} Dask workers on {len(set(workers.values()))} host(s), {where}"
 
-    def scatter(self, data):
-        """``data`` on every worker once (a future the tasks take)."""
-        return self.client.scatter(data, broadcast=True, hash=False)
+    def share(self, data):
+        """``data`` for the tasks: a future they take, made by a task that holds it, so that the
+        scheduler makes it again where every worker that held it has died. (A scattered value
+        cannot be made again, and Dask's active memory manager keeps only as many copies of one
+        as waiting tasks need, often one: a worker's death then cancelled every task after it.)
+        Each worker fetches it from a worker that has it, once, as a scatter's broadcast sent it."""
+        import warnings
+
+        from .cluster_worker import given
+
+        with warnings.catch_warnings():     # the scene's bytes are meant to be in the graph: its one spare copy
+            warnings.filterwarnings("ignore", message="Sending large graph")
+            return self.client.submit(given, data, key=f"scene-{uuid.uuid4().hex[:12]}", pure=False)
 
     def submit(self, fn, *args, key: str, worker: str | None = None):
         """A task; ``worker`` is where it should run (its locality), not where it must: if that
@@ -152,7 +163,8 @@ class Session:
 class Gather:
     """Tasks' results as they complete, each with the tag it was added with; more tasks
     may be added while iterating. A :class:`~.cluster_worker.Failed` result raises its
-    :class:`InputError`; a task that failed for good raises its exception."""
+    :class:`InputError`; a task that failed for good raises its exception; one the scheduler
+    cancelled (a client that lost the scheduler, say) a :class:`GpuObjectsError` naming it."""
 
     def __init__(self):
         from distributed import as_completed
@@ -165,10 +177,15 @@ class Gather:
         self._done.add(future)
 
     def __iter__(self):
+        from concurrent.futures import CancelledError      # what distributed's derive from
+
         for future, result in self._done:
             tag = self._tags.pop(future.key)
             if isinstance(result, Failed):
                 raise InputError(result.message)
+            if isinstance(result, CancelledError):       # as_completed gives a cancelled task's, not raises it
+                raise GpuObjectsError(f"the Dask scheduler cancelled task {future.key} "
+                                      f"({getattr(result, 'reason', 'no reason given')}): the sweep cannot finish")
             yield tag, result
 
 

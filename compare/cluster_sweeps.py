@@ -37,7 +37,7 @@ def compare(session, bundle, scene, settings, sphere_path: str, progress, exclus
     job = CompareJob(_token(), code_digest(), settings, sphere_path, scene.camera)
     objects = [i for i, o in enumerate(scene.objects) if o.MESH_LEVELS]
     pyrender = settings.pyrender and not scene.camera.orthographic
-    scene_f = session.scatter(bundle)
+    scene_f = session.share(bundle)
     cells, records, plans = _compare_cells(session, job, scene_f, objects, pyrender, progress)
     if exclusive:
         _retime(session, job, scene_f, plans, cells, records, progress)
@@ -179,7 +179,7 @@ def zoom(session, bundle, camera, settings, sphere_path: str, progress):
     """(rows, contact-sheet images by zoom, animation frames) of the zoom demo seen by ``camera``
     (the command line's), in the serial order."""
     job = ZoomJob(_token(), code_digest(), settings, camera, sphere_path)
-    scene_f = session.scatter(bundle)
+    scene_f = session.share(bundle)
     base_f = session.submit(tasks.zoom_base, job, scene_f, key=f"zoom-base-{job.token}")
     paths = value(base_f.result())[3]
     workers = list(session.workers())

@@ -176,6 +176,11 @@ def _scene(bundle):
     return _scenes[bundle.digest]
 
 
+def given(value):
+    """``value`` itself: the task that makes the scene for the others (``Session.share``)."""
+    return value
+
+
 def forget(token: str) -> None:
     """Drop what this worker keeps for a sweep (the client calls it when done)."""
     with _lock:
@@ -367,4 +372,4 @@ def stress_cell(job: StressJob, kind: str, extreme: str):
 __all__ = ["CompareJob", "Done", "Failed", "StressJob", "TaskRecord", "ZoomJob", "alive", "code_digest",
            "compare_cell", "compare_geometry", "compare_levels", "compare_plan", "compare_pyrender", "compare_reference",
            "compare_retime", "dask_setup",
-           "forget", "renderer", "stress_cell", "zoom_base", "zoom_cell", "zoom_frame"]
+           "forget", "given", "renderer", "stress_cell", "zoom_base", "zoom_cell", "zoom_frame"]

@@ -273,3 +273,34 @@ def test_compare_on_a_scheduler_and_with_a_worker_killed_mid_sweep(tmp_path, sce
         assert proc.returncode == 0, stderr
         assert victim not in cluster.worker_pids()               # it is gone, and its cells ran on the other
         check_same_as_serial(serial, killed, renderer.gl_renderer)
+
+
+def test_the_scene_outlives_every_worker_that_held_it():
+    """Dask's active memory manager drops a broadcast's replicas down to what waiting tasks
+    need, often one; when the worker holding the last one died, the scene sent to the workers
+    was lost for good and every task after it was cancelled ("lost dependencies"), failing the
+    sweep. The scene is a task the scheduler can run again instead."""
+    from gpuobjects.compare.cluster import ClusterSpec, Session
+
+    bundle = os.urandom(100_000)
+    with Session(ClusterSpec(workers=2)) as session:
+        scene_f = session.share(bundle)
+        assert session.submit(len, scene_f, key="before").result(timeout=60) == len(bundle)
+        holders = sorted(session.client.who_has([scene_f])[scene_f.key])
+        assert holders
+        session.client.restart_workers(holders, timeout=60)    # every copy of it gone
+        session.client.wait_for_workers(2, timeout=60)
+        assert session.submit(len, scene_f, key="after").result(timeout=60) == len(bundle)
+
+
+def test_a_task_the_scheduler_cancels_fails_the_sweep_naming_it():
+    from gpuobjects.compare.cluster import ClusterSpec, Session
+    from gpuobjects.errors import GpuObjectsError
+
+    with Session(ClusterSpec(workers=1)) as session:
+        gather = session.gather()
+        slow = session.submit(time.sleep, 60, key="slow-cell")
+        gather.add(slow, ("cell", 0))
+        session.client.cancel([slow])
+        with pytest.raises(GpuObjectsError, match="cancelled task slow-cell"):
+            list(gather)
