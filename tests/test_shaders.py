@@ -6,9 +6,12 @@ import shutil
 
 import pytest
 
+from gpuobjects import load_scene
 from gpuobjects.errors import ShaderError
-from gpuobjects.gl.shaders import ShaderLibrary
-from gpuobjects.resources import shader_dir
+from gpuobjects.gl import shaders
+from gpuobjects.gl.renderer import Renderer
+from gpuobjects.gl.shaders import VALIDATE_ENV, ProgramCache, ShaderLibrary, Source, validate
+from gpuobjects.resources import scene_dir, shader_dir
 
 
 def test_includes_resolve_once_with_line_mapping():
@@ -107,3 +110,63 @@ def test_a_broken_chunk_fails_the_command_with_its_file_and_line(tmp_path):
     assert f"primitives/sphere.glsl:{bad_line}:" in run.stderr and "undeclared_name" in run.stderr, run.stderr
     assert "Traceback" not in run.stderr
     assert not out.exists() and not list(tmp_path.glob(".out*"))
+
+
+def test_continued_lines_are_joined_as_glsl_420_reads_them(tmp_path):
+    """GLSL 3.30 to 4.10 has no line continuation: the assembler joins a continued macro into one
+    line (backslash and newline removed), numbered by its first line."""
+    (tmp_path / "a.frag").write_text("out vec4 c;\n#define TWICE(x) \\\n    ((x) + \\\n    (x))\n"
+                                     "void main() { c = vec4(TWICE(0.25)); }\n")
+    src = ShaderLibrary(tmp_path).assemble("a.frag")
+    lines = src.text.splitlines()
+    assert lines[2] == "#define TWICE(x)     ((x) +     (x))"
+    assert src.origins[2] == ("a.frag", 2) and src.origins[3] == ("a.frag", 5)
+    assert lines[3].startswith("void main()")
+
+
+@pytest.mark.parametrize("chunk", sorted(p.relative_to(shader_dir()).as_posix() for p in shader_dir().rglob("*")
+                                         if p.suffix in (".glsl", ".vert", ".frag", ".comp")))
+def test_no_assembled_chunk_holds_a_line_continuation(chunk):
+    assert not [line for line in ShaderLibrary().assemble(chunk).text.splitlines() if line.endswith("\\")]
+
+
+glslang = pytest.mark.skipif(shutil.which("glslangValidator") is None,
+                             reason="glslangValidator not on PATH (Debian: glslang-tools; .ci/run installs it)")
+
+
+@glslang
+def test_the_reference_compiler_names_the_chunk_and_line_it_rejects(tmp_path):
+    (tmp_path / "a.frag").write_text("out vec4 c;\nvoid main() {\n    c = vec4(undeclared_name);\n}\n")
+    with pytest.raises(ShaderError, match=r"a\.frag:3: 'undeclared_name' : undeclared identifier"):
+        validate(ShaderLibrary(tmp_path).assemble("a.frag"), "frag", "a.frag")
+    # the same with the line continuation GLSL 3.30 lacks, as a chunk would read unjoined
+    text = "#version 330 core\nout vec4 c;\n#define ONE \\\n    1.0\nvoid main() { c = vec4(ONE); }\n"
+    with pytest.raises(ShaderError, match="line continuation"):
+        validate(Source(text, tuple(("a.frag", i + 1) for i in range(5))), "frag", "a.frag")
+    # joined, it is valid
+    (tmp_path / "b.frag").write_text(text.split("\n", 1)[1])
+    validate(ShaderLibrary(tmp_path).assemble("b.frag"), "frag", "b.frag")
+
+
+@glslang
+def test_the_shipped_programs_are_valid_glsl_by_the_reference_compiler(renderer, monkeypatch):
+    """The gallery's programs (a kind each) and a two-float sphere program (ARB_gpu_shader5's
+    `precise`) pass glslangValidator; `.ci/run` checks every program of the suite the same way
+    (GPUOBJECTS_VALIDATE_GLSL)."""
+    monkeypatch.setenv(VALIDATE_ENV, "1")
+    monkeypatch.setattr(shaders, "_VALIDATED", set())      # what passed, from this test alone
+    programs = ProgramCache(renderer.ctx)
+    try:
+        two_float = programs.get("passes/spheres.vert", "passes/spheres.frag",
+                                 {"NUM_LIGHTS": 1, "PRECISE": None, "TWO_FLOAT": None})
+        assert "precise" in two_float.source and "#extension GL_ARB_gpu_shader5" in two_float.source
+        assert {stage for stage, _ in shaders._VALIDATED} == {"vert", "frag"}
+    finally:
+        programs.release()
+    fresh = Renderer(renderer.ctx)      # its own program cache: every program built anew, validated
+    try:
+        fresh.render(load_scene(scene_dir() / "gallery.toml"))
+        assert len(fresh.programs) >= 10
+        assert len(shaders._VALIDATED) >= len(fresh.programs)     # each stage text once
+    finally:
+        fresh.release()

@@ -11,7 +11,9 @@ only the code of the features it uses: ``#ifdef X``, ``#ifndef X`` and
 negated) are decided from the prefix and the ``#define`` lines seen so far;
 the lines of a branch not taken, and the chunks it includes, are left out.
 Any other ``#if`` (``#if NUM_LIGHTS > 0``) is left to the GLSL preprocessor
-with everything inside it. The assembler keeps,
+with everything inside it. A macro continued over several lines (``\\`` at a
+line's end) is joined into one, as GLSL 4.20 reads it: the GLSL of 3.30 to 4.10
+has no line continuation. The assembler keeps,
 for every line of the result, the chunk file and line it came from, so
 compiler messages are mapped back to ``chunk file:line`` (no ``#line``
 source numbers: Mesa ignores them in its messages).
@@ -19,8 +21,12 @@ source numbers: Mesa ignores them in its messages).
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
+import shutil
+import subprocess
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +47,22 @@ _INCLUDE = re.compile(r'^\s*#\s*include\s+[<"]([^>"]+)[>"]\s*$')
 _DEFINE_NAME = re.compile(r"^[A-Z_][A-Z0-9_]*$")
 _DIRECTIVE = re.compile(r"^\s*#\s*(ifdef|ifndef|if|elif|else|endif|define|undef)\b\s*(.*?)\s*(//.*)?$")
 _DEFINED = re.compile(r"^(!?)\s*defined\s*(?:\(\s*(\w+)\s*\)|\s(\w+))$")
+
+
+def _logical_lines(text: str):
+    """(line number, line) of a chunk with continued lines joined: a backslash ending a line
+    joins the next to it, backslash and newline removed, before comments and directives are
+    read (GLSL 4.20's rule; the GLSL of 3.30 to 4.10 has no line continuation, so an assembled
+    program holds none). A joined line is numbered by its first."""
+    lines = text.splitlines()
+    i = 0
+    while i < len(lines):
+        start, line = i + 1, lines[i]
+        while line.endswith("\\") and i + 1 < len(lines):
+            i += 1
+            line = line[:-1] + lines[i]
+        yield start, line
+        i += 1
 
 
 def _feature_test(expr: str, defined: set[str]):
@@ -74,14 +96,19 @@ class Source:
         return tuple(dict.fromkeys(name for name, _ in self.origins if name != "<prefix>"))
 
     def explain(self, log: str) -> str:
-        """Rewrite compiler locations ``S:L(C)`` (Mesa) or ``S(L)`` (NVIDIA) as ``chunk:line``."""
+        """Rewrite compiler locations ``S:L(C)`` (Mesa), ``S(L)`` (NVIDIA) or ``S:L:`` (glslang) as
+        ``chunk:line``."""
         def mesa(m):
             return f"{self._where(int(m.group(2)))}:{m.group(3)}"
 
         def nvidia(m):
             return self._where(int(m.group(2)))
 
+        def glslang(m):
+            return f"{m.group(1)}{self._where(int(m.group(3)))}:"
+
         log = re.sub(r"\b(\d+):(\d+)\((\d+)\)", mesa, log)
+        log = re.sub(r"^((?:ERROR|WARNING): )(\d+):(\d+):", glslang, log, flags=re.M)
         return re.sub(r"\b(\d+)\((\d+)\)(?= ?:)", nvidia, log)
 
     def _where(self, line: int) -> str:
@@ -144,7 +171,7 @@ class ShaderLibrary:
         # One entry per open conditional: True/False (decided here: taken or
         # not, its directives dropped) or None (left to GLSL, kept verbatim).
         conditions: list[bool | None] = []
-        for lineno, line in enumerate(text.splitlines(), 1):
+        for lineno, line in _logical_lines(text):
             active = all(c is not False for c in conditions)
             d = _DIRECTIVE.match(line)
             if d:
@@ -187,6 +214,54 @@ class ShaderLibrary:
                 origins.append((name, lineno))
         if conditions:
             raise ShaderError(f"{name}: #if without #endif")
+
+
+VALIDATE_ENV = "GPUOBJECTS_VALIDATE_GLSL"
+"""Set to 1, every program a :class:`ProgramCache` builds is also checked by the Khronos
+reference compiler, ``glslangValidator`` (Debian's glslang-tools), against the GLSL
+specification of its ``#version``, and one it rejects raises :class:`ShaderError` naming the
+chunk and line. llvmpipe accepts some GLSL that the specification (and a stricter driver) does
+not; ``.ci/run`` sets this so the whole suite's programs are checked. A text that passed is
+remembered for the process and, by its hash, under the temporary folder
+(``gpuobjects-glsl-valid``), so the many processes of a test run check it once."""
+_VALIDATED: set[tuple[str, str]] = set()
+
+
+def validating() -> bool:
+    return os.environ.get(VALIDATE_ENV, "") not in ("", "0")
+
+
+def validate(source: Source, stage: str, name: str) -> None:
+    """Check one assembled stage (``vert``, ``frag`` or ``comp``) with ``glslangValidator``;
+    :class:`ShaderError` with its messages mapped to ``chunk:line`` where it is rejected.
+
+    glslang reads ``precise`` only from GLSL 4.00 on, not from ``GL_ARB_gpu_shader5`` (which
+    brings 4.00's gpu_shader5 features to the two-float programs, shaders/common/two_float.glsl),
+    so a stage that enables the extension below 4.00 is checked as ``#version 400 core``, its
+    line numbers unchanged."""
+    text = source.text
+    first, _, rest = text.partition("\n")
+    if "#extension GL_ARB_gpu_shader5" in rest and int(first.split()[1]) < 400:
+        text = "#version 400 core\n" + rest
+    if (stage, text) in _VALIDATED:
+        return
+    # remembered across processes too (a test run's command-line processes build the same programs)
+    seen = Path(tempfile.gettempdir()) / "gpuobjects-glsl-valid" / hashlib.sha256(f"{stage}\0{text}".encode()).hexdigest()
+    if seen.exists():
+        _VALIDATED.add((stage, text))
+        return
+    exe = shutil.which("glslangValidator")
+    if exe is None:
+        raise ShaderError(f"{VALIDATE_ENV} is set but glslangValidator is not on PATH "
+                          "(Debian: apt-get install glslang-tools)")
+    run = subprocess.run([exe, "--stdin", "-S", stage], input=text, capture_output=True, text=True)
+    if run.returncode:
+        log = "\n".join(line for line in (run.stdout + run.stderr).splitlines()
+                        if line.startswith(("ERROR", "WARNING")))
+        raise ShaderError(f"shader {name} is not valid GLSL by glslangValidator:\n{source.explain(log)}")
+    _VALIDATED.add((stage, text))
+    seen.parent.mkdir(exist_ok=True)
+    seen.touch()
 
 
 VERSION_NEEDS = {"SAMPLES": 400, "SHADOW_GATHER": 400, "PRECISE": 410}
@@ -254,6 +329,8 @@ class ProgramCache:
                 shader = self.ctx.compute_shader(source.text)
             except moderngl.Error as exc:
                 raise ShaderError(f"shader {entry} failed to compile:\n{source.explain(str(exc))}") from None
+            if validating():
+                validate(source, "comp", entry)
             program = self._programs[key] = Program(shader, source.text, key_defines=defines)
         return program
 
@@ -272,10 +349,14 @@ class ProgramCache:
             log = str(exc)
             stage, source = (vertex, vs) if "vertex_shader" in log.split("=====")[0] else (fragment, fs)
             raise ShaderError(f"shader {stage} failed to compile:\n{source.explain(log)}") from None
+        if validating():
+            validate(vs, "vert", vertex)
+            validate(fs, "frag", fragment)
         return Program(prog, vs.text + fs.text, key_defines={**defines, **(fragment_defines or {})})
 
     def _two_float(self, source: Source, version: str) -> Source:
-        text = two_float.translate(source.text, self.library.text("common/two_float.glsl"), version)
+        library = "\n".join(line for _, line in _logical_lines(self.library.text("common/two_float.glsl")))
+        text = two_float.translate(source.text, library, version)
         return Source(text, tuple(("<two-float>", i + 1) for i in range(text.count("\n"))))
 
     def release(self):
