@@ -260,8 +260,11 @@ def validate(source: Source, stage: str, name: str) -> None:
                         if line.startswith(("ERROR", "WARNING")))
         raise ShaderError(f"shader {name} is not valid GLSL by glslangValidator:\n{source.explain(log)}")
     _VALIDATED.add((stage, text))
-    seen.parent.mkdir(exist_ok=True)
-    seen.touch()
+    try:
+        seen.parent.mkdir(exist_ok=True)
+        seen.touch()
+    except OSError:                     # a folder not ours to write: checked again next time
+        pass
 
 
 VERSION_NEEDS = {"SAMPLES": 400, "SHADOW_GATHER": 400, "PRECISE": 410}
