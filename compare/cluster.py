@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import sys
 import uuid
+import warnings
 from collections import defaultdict
 from dataclasses import dataclass
 
@@ -134,9 +135,7 @@ class Session:
         scheduler makes it again where every worker that held it has died. (A scattered value
         cannot be made again, and Dask's active memory manager keeps only as many copies of one
         as waiting tasks need, often one: a worker's death then cancelled every task after it.)
-        Each worker fetches it from a worker that has it, once, as a scatter's broadcast sent it."""
-        import warnings
-
+        Each worker fetches it once, from one that has it."""
         from .cluster_worker import given
 
         with warnings.catch_warnings():     # the scene's bytes are meant to be in the graph: its one spare copy
