@@ -149,12 +149,13 @@ def test_the_reference_compiler_names_the_chunk_and_line_it_rejects(tmp_path):
 
 
 @glslang
-def test_the_shipped_programs_are_valid_glsl_by_the_reference_compiler(renderer, monkeypatch):
+def test_the_shipped_programs_are_valid_glsl_by_the_reference_compiler(renderer, monkeypatch, tmp_path):
     """The gallery's programs (a kind each) and a two-float sphere program (ARB_gpu_shader5's
     `precise`) pass glslangValidator; `.ci/run` checks every program of the suite the same way
     (GPUOBJECTS_VALIDATE_GLSL)."""
     monkeypatch.setenv(VALIDATE_ENV, "1")
     monkeypatch.setattr(shaders, "_VALIDATED", set())      # what passed, from this test alone
+    monkeypatch.setattr(shaders, "_VALIDATED_DIR", tmp_path)   # none remembered by earlier runs: glslang runs
     programs = ProgramCache(renderer.ctx)
     try:
         two_float = programs.get("passes/spheres.vert", "passes/spheres.frag",

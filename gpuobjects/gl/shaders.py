@@ -225,6 +225,7 @@ not; ``.ci/run`` sets this so the whole suite's programs are checked. A text tha
 remembered for the process and, by its hash, under the temporary folder
 (``gpuobjects-glsl-valid``), so the many processes of a test run check it once."""
 _VALIDATED: set[tuple[str, str]] = set()
+_VALIDATED_DIR = Path(tempfile.gettempdir()) / "gpuobjects-glsl-valid"
 
 
 def validating() -> bool:
@@ -246,7 +247,7 @@ def validate(source: Source, stage: str, name: str) -> None:
     if (stage, text) in _VALIDATED:
         return
     # remembered across processes too (a test run's command-line processes build the same programs)
-    seen = Path(tempfile.gettempdir()) / "gpuobjects-glsl-valid" / hashlib.sha256(f"{stage}\0{text}".encode()).hexdigest()
+    seen = _VALIDATED_DIR / hashlib.sha256(f"{stage}\0{text}".encode()).hexdigest()
     if seen.exists():
         _VALIDATED.add((stage, text))
         return
