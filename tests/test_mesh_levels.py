@@ -268,3 +268,23 @@ def test_levels_are_one_shape_from_1e_9_to_1e9(kind, variant):
             if unit.is_watertight:
                 assert mesh.volume / scale ** 3 == pytest.approx(unit.volume, rel=1e-6), where
 
+
+
+def test_a_level_is_drawn_with_the_same_normals_from_1e_9_to_1e9():
+    """The mesh path's normals of a level (``Mesh.from_level``: trimesh's smooth shading, split at
+    30 degrees) were computed at the level's own size, where trimesh tells a face's normal, and so
+    the angles between faces, in absolute tolerances: a level of 1e-9 had no normals at all. Every
+    kind's first three levels, their vertices scaled by 1e-9 and 1e9, must be drawn with the
+    normals of the level at its size."""
+    from gpuobjects.primitives.mesh import Mesh
+
+    for kind in MESHED:
+        for variant in kind.EXAMPLES:
+            for name, unit in kind.example(variant).mesh_levels()[:3]:
+                ref = Mesh.from_level(unit)
+                for scale in (1e-9, 1e9):
+                    got = Mesh.from_level(trimesh.Trimesh(unit.vertices * scale, unit.faces, process=False))
+                    where = (kind.TYPE, variant, name, scale)
+                    assert got.normals.shape == ref.normals.shape, where
+                    np.testing.assert_allclose(got.normals, ref.normals, atol=1e-9, err_msg=str(where))
+                    np.testing.assert_allclose(got.vertices / scale, ref.vertices, rtol=1e-12, atol=1e-12)

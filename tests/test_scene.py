@@ -152,3 +152,31 @@ def _write(tmp_path, text):
     path = tmp_path / "scene.toml"
     path.write_text(text)
     return path
+
+
+@pytest.mark.parametrize("name", ["box", "torus", "plane"])
+def test_a_mesh_file_is_one_shape_from_1e_9_to_1e9(tmp_path, name):
+    """trimesh's loader merges vertices closer than ``tol.merge`` (1e-8) whatever the mesh's
+    size: the shipped box written at 1e-9 of its size came out with 6 vertices instead of 24,
+    the torus with 834 of 1,152, the plane with one. The file at 1e-9 to 1e9 must be the file
+    at unit size, scaled: the same vertices, faces and normals."""
+    import re
+
+    src = (scene_dir() / "meshes" / f"{name}.obj").read_text()
+    scene = CAMERA + '[[object]]\ntype = "mesh"\nfile = "{}"\n'
+    ref = load_scene_text(tmp_path, scene.format(scene_dir() / "meshes" / f"{name}.obj")).objects[0]
+    for scale in (1e-9, 1e-4, 1e9):
+        scaled = re.sub(r"^v (\S+) (\S+) (\S+)",
+                        lambda m: "v " + " ".join(repr(float(x) * scale) for x in m.groups()), src, flags=re.M)
+        (tmp_path / f"{name}.obj").write_text(scaled)
+        got = load_scene_text(tmp_path, scene.format(tmp_path / f"{name}.obj")).objects[0]
+        assert got.vertices.shape == ref.vertices.shape, scale
+        np.testing.assert_array_equal(got.faces, ref.faces)
+        np.testing.assert_allclose(got.vertices / scale, ref.vertices, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(got.normals, ref.normals, atol=1e-12)
+
+
+def load_scene_text(folder, text):
+    path = folder / "scene.toml"
+    path.write_text(text)
+    return load_scene(path)

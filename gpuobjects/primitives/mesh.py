@@ -65,7 +65,7 @@ class Mesh:
 
     @classmethod
     def from_trimesh(cls, mesh, world_from_object=None, material=None, name=""):
-        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(mesh.vertex_normals),
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), vertex_normals(mesh),
                    np.eye(4) if world_from_object is None else world_from_object,
                    material or Material(), name)
 
@@ -74,8 +74,18 @@ class Mesh:
         """A mesh level as the mesh path draws it: smooth vertex normals, split where
         faces meet at more than 30 degrees (trimesh's smooth shading), so a
         cylinder's rim or a box's edges are not rounded by averaged normals."""
-        shaded = mesh.smooth_shaded if len(mesh.faces) > 1 else mesh
-        return cls.from_trimesh(shaded, material=material, name=name)
+        import trimesh
+
+        # shaded at about unit size, scaled by a power of two (exact both ways): trimesh tells a
+        # face's normal, and so the angles between faces, in absolute tolerances, and a level of
+        # 1e-9 had none. The face normals a level was made with (unit vectors) are kept.
+        k = unit_exponent(mesh.vertices)
+        given = mesh.face_normals if "face_normals" in mesh._cache else None
+        unit = trimesh.Trimesh(np.ldexp(np.asarray(mesh.vertices, dtype=np.float64), k), mesh.faces,
+                               face_normals=given, process=False)
+        shaded = unit.smooth_shaded if len(mesh.faces) > 1 else unit
+        return cls(np.ldexp(np.asarray(shaded.vertices), -k), np.asarray(shaded.faces),
+                   np.asarray(shaded.vertex_normals), np.eye(4), material or Material(), name)
 
     # -- GPU ------------------------------------------------------------------
     @functools.cached_property
@@ -175,7 +185,7 @@ class Mesh:
         name = f.string("name", "")
         f.finish()
         try:
-            loaded = trimesh.load(path, force="mesh", process=True)
+            loaded = load_mesh_file(path)
         except Exception as exc:  # trimesh raises many types for unreadable files
             raise f.error("file", f"trimesh cannot load {path}: {exc}") from None
         if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
@@ -184,3 +194,53 @@ class Mesh:
             return cls.from_trimesh(loaded, transform, material, name)
         except InputError as exc:
             raise exc.located(file=f.file, where=f.where) from None
+
+
+def vertex_normals(mesh) -> np.ndarray:
+    """``mesh.vertex_normals``, trimesh's own where the mesh carries them, else computed on the
+    mesh scaled by a power of two to about unit size: trimesh gives no normal to a face whose
+    cross product is under an absolute 1e-13, so every face of a mesh of 1e-9 had none. The
+    normals are weighted by the faces' angles, which a power-of-two scale leaves bit for bit."""
+    import trimesh
+
+    if "vertex_normals" in mesh._cache:     # given with the mesh (trimesh keeps no other record)
+        return np.asarray(mesh.vertex_normals)
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    given = mesh.face_normals if "face_normals" in mesh._cache else None
+    unit = trimesh.Trimesh(np.ldexp(v, unit_exponent(v)), mesh.faces, face_normals=given, process=False)
+    return np.asarray(unit.vertex_normals)
+
+
+def unit_exponent(vertices) -> int:
+    """The power of two that brings the vertices' extent nearest 1 (0 for none, or none finite)."""
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    v = v[np.isfinite(v).all(axis=1)]
+    extent = float(np.ptp(v, axis=0).max()) if len(v) else 0.0
+    return -int(np.round(np.log2(extent))) if extent > 0.0 else 0
+
+
+def load_mesh_file(path):
+    """``trimesh.load(path, force="mesh", process=True)``, its coincident vertices merged at the
+    file's own scale (:func:`~gpuobjects.primitives.meshing.merge_digits`, as the kinds' mesh
+    levels are): trimesh's own merge rounds to ``tol.merge`` (1e-8) whatever the size, which
+    collapses a mesh modelled at 1e-9. A file of unit size and larger loads exactly as trimesh
+    loads it; a smaller one is read again with ``tol.merge`` at its scale, so that its vertex
+    normals and texture coordinates still split vertices as trimesh's loader has them."""
+    import trimesh
+
+    from .meshing import merge_digits
+
+    loaded = trimesh.load(path, force="mesh", process=True)
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.vertices) and np.ptp(loaded.vertices, axis=0).max() >= 1.0:
+        return loaded
+    # smaller than unit size, or collapsed by the merge: its scale as the file has it
+    unit = trimesh.util.decimal_to_digits(trimesh.tol.merge)
+    digits = merge_digits(trimesh.load(path, force="mesh", process=False).vertices)
+    if digits == unit:
+        return loaded
+    saved = trimesh.tol.merge
+    trimesh.tol.merge = 10.0 ** -digits
+    try:
+        return trimesh.load(path, force="mesh", process=True)
+    finally:
+        trimesh.tol.merge = saved
