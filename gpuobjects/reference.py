@@ -103,14 +103,14 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0), ray
 
 
 SHADOW_RAY_START = 1e-4
-"""A shadow ray starts this far along, times 1 + the point's distance from the eye (the GPU's
+"""A shadow ray starts this far along, times the point's distance from the eye (the GPU's
 lighting/shadows.glsl alike): past the rounding of the point it leaves, and short of any
 occluder but one in contact."""
 
 
 def shadow_ray_start(points, eye) -> np.ndarray:
     """(R,) where each point's shadow ray starts (:data:`SHADOW_RAY_START`)."""
-    return SHADOW_RAY_START * (1.0 + np.linalg.norm(points - np.asarray(eye, dtype=np.float64), axis=-1))
+    return SHADOW_RAY_START * np.linalg.norm(points - np.asarray(eye, dtype=np.float64), axis=-1)
 
 
 def light_visibility(scene, points, eye, lights=None) -> list:

@@ -467,3 +467,77 @@ def test_a_caster_beyond_the_maps_reach_does_not_refuse_the_frame(renderer):
     assert not np.any(a.object_id == i + 1)
     np.testing.assert_array_equal(ids, b.object_id)
     np.testing.assert_array_equal(a.depth, b.depth)
+
+
+def lit_scene_text(s: float) -> str:
+    """Every kind of light and shadow over a mesh floor, a sphere, a cylinder and a set of spheres,
+    the whole scene (camera, lights, sizes) ``s`` times its unit size."""
+    from gpuobjects.resources import scene_dir
+
+    def v(*xs):
+        return "[" + ", ".join(repr(x * s) for x in xs) + "]"
+
+    return f"""
+[camera]
+eye = {v(0.0, 3.0, 6.0)}
+target = {v(0.0, 0.0, 0.0)}
+near = {0.1 * s!r}
+far = {100.0 * s!r}
+resolution = [96, 64]
+[[light]]
+type = "ambient"
+intensity = 0.15
+[[light]]
+type = "directional"
+direction = [-0.3, -1.0, -0.2]
+intensity = 0.5
+shadow = "exact"
+[[light]]
+type = "directional"
+direction = [0.6, -1.0, -0.1]
+intensity = 0.3
+shadow = "map"
+shadow_resolution = 256
+[[light]]
+type = "point"
+position = {v(1.0, 3.0, 2.0)}
+intensity = 0.4
+shadow = "map"
+shadow_resolution = 128
+[ambient_occlusion]
+radius = {0.35 * s!r}
+samples = 8
+[[object]]
+type = "mesh"
+file = "{scene_dir() / 'meshes' / 'plane.obj'}"
+transform = [{v(5, 0, 0, 0)}, {v(0, 1, 0, 0)}, {v(0, 0, 5, 0)}, [0, 0, 0, 1]]
+[[object]]
+type = "sphere"
+center = {v(0.0, 1.0, 0.0)}
+radius = {0.5 * s!r}
+[[object]]
+type = "cylinder"
+start = {v(-1.8, 0.0, 0.5)}
+end = {v(-1.8, 1.2, 0.5)}
+radius = {0.3 * s!r}
+[[object]]
+type = "spheres"
+centers = [{v(1.5, 0.3, 0.0)}, {v(1.9, 0.25, 0.6)}, {v(1.2, 0.2, 0.9)}]
+radius = {0.25 * s!r}
+"""
+
+
+@pytest.mark.parametrize("path", ["quads", "splat"])
+def test_a_lit_scene_is_one_picture_from_1e_9_to_1e9(renderer, path):
+    """Shadows and occlusion at any size: a shadow ray started 1e-4 (times 1 + the point's
+    distance from the eye) along, so every exact shadow of a scene of 1e-4 was lost; a
+    directional map covered at least a square of 1e-6, so its texels were coarser than a scene
+    of 1e-7; a point light's cube reached 1e-6 beyond it. The scene at 1e-9 to 1e9 of its size
+    must be the same picture."""
+    r = Renderer(renderer.ctx, sphere_path=path)
+    ref = np.asarray(r.render(parse_scene(lit_scene_text(1.0))).color)[..., :3]
+    assert (ref.max(-1) > 0.5).sum() > 500 and (ref.max(-1) < 0.25).sum() > 500     # lit and shadowed
+    for s in (1e-9, 1e-6, 1e-4, 1e4, 1e9):
+        got = np.asarray(r.render(parse_scene(lit_scene_text(s))).color)[..., :3]
+        off = np.abs(got - ref).max(-1)
+        assert off.max() < 1.0 / 255.0, (s, int((off >= 1.0 / 255.0).sum()))

@@ -68,7 +68,7 @@ def _up_for(direction) -> np.ndarray:
 def directional_camera(light, lo, hi, resolution: int) -> Camera:
     """The orthographic camera of a directional light's map over the box [lo, hi]."""
     center = 0.5 * (lo + hi)
-    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6 * max(1.0, float(np.abs(center).max())))
+    radius = _map_radius(lo, hi, center)
     d = np.asarray(light.vector, dtype=np.float64)
     near = 0.05 * radius
     eye = center - d * (radius + 2.0 * near)
@@ -77,12 +77,22 @@ def directional_camera(light, lo, hi, resolution: int) -> Camera:
                   resolution=(resolution, resolution))
 
 
+def _map_radius(lo, hi, *points) -> float:
+    """Half the diagonal of the box a map covers, at least 1e-6 of the largest coordinate of the
+    points it is placed about (which float64 can tell apart there), 1 for a point at the origin.
+    Relative bounds only: an absolute floor of 1e-6 had made every map of a scene smaller than
+    that cover a square of 1e-6, its texels far coarser than the scene."""
+    half = 0.5 * float(np.linalg.norm(np.asarray(hi) - np.asarray(lo)))
+    reach = max(float(np.abs(np.asarray(q, dtype=np.float64)).max()) for q in points)
+    return max(half, 1e-6 * reach) or 1.0
+
+
 def cube_cameras(light, lo, hi, resolution: int) -> list[Camera]:
     """The six 90-degree cameras of a point light's cube (:data:`CUBE_FACES`)."""
     p = np.asarray(light.vector, dtype=np.float64)
     center = 0.5 * (lo + hi)
-    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-6)
-    far = (float(np.linalg.norm(center - p)) + radius) * 1.01 + 1e-6
+    radius = _map_radius(lo, hi, center, p)
+    far = (float(np.linalg.norm(center - p)) + radius) * 1.01
     near = min(1e-3 * radius, 0.5 * far)
     return [Camera(eye=p, target=p + np.asarray(f), up=np.asarray(u), fov_y=90.0, near=near, far=far,
                    resolution=(resolution, resolution)) for f, u in CUBE_FACES]

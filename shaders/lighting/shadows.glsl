@@ -6,7 +6,7 @@
 #include <lighting/blinn_phong.glsl>
 #include <common/uniforms.glsl>
 
-// A shadow ray starts this far along, times 1 + the point's distance from the eye
+// A shadow ray starts this far along, times the point's distance from the eye
 // (= SHADOW_RAY_START in gpuobjects/reference.py).
 const float SHADOW_RAY_START = 1.0e-4;
 // The receiver's point is moved this many map texels along its normal before the lookup
@@ -170,7 +170,7 @@ float exact_visibility(vec3 p, vec3 n, vec4 lv) {
     }
     if (dot(n, dir) <= 0.0) return 1.0;     // facing away: unlit by Blinn-Phong already
     RRay r = RRay(real3(p), real3(dir));
-    real2 range = real2(SHADOW_RAY_START * (1.0 + length(p)), t_max);
+    real2 range = real2(SHADOW_RAY_START * length(p), t_max);
     OCC_FOR_EACH_TYPE(OCC_TEST)
     return 1.0;
 }
