@@ -541,3 +541,47 @@ def test_a_lit_scene_is_one_picture_from_1e_9_to_1e9(renderer, path):
         got = np.asarray(r.render(parse_scene(lit_scene_text(s))).color)[..., :3]
         off = np.abs(got - ref).max(-1)
         assert off.max() < 1.0 / 255.0, (s, int((off >= 1.0 / 255.0).sum()))
+
+
+def every_kind_lit(label, scale):
+    """The catalogue's ``label`` above a mesh floor, lit by an exact-shadow key, a point light's
+    cube map and ambient occlusion, the whole scene ``scale`` times its unit size."""
+    from scipy.spatial.transform import Rotation
+
+    from gpuobjects import Mesh
+    from gpuobjects.primitives import catalogue
+    from support.scenes import RED
+
+    kind, variant = next((k, v) for name, k, v in catalogue() if name == label)
+    s = scale
+    rotation = Rotation.from_euler("xyz", [20.0, 30.0, 10.0], degrees=True).as_matrix()
+    obj = kind.example(variant, scale=s, offset=(0.0, 1.4 * s, 0.0), rotation=rotation, material=RED)
+    corners = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], dtype=np.float64) * 4.0 * s
+    floor = Mesh(corners, [[0, 2, 1], [0, 3, 2]], np.tile([0.0, 1.0, 0.0], (4, 1)), np.eye(4), GREY, "floor")
+    camera = Camera(eye=np.array([0.0, 3.0, 6.5]) * s, target=np.array([0.0, 0.8, 0.0]) * s, fov_y=40.0,
+                    near=0.1 * s, far=100.0 * s, resolution=(96, 64))
+    lights = (Light("ambient", intensity=0.15),
+              Light("directional", vector=(-0.4, -1.0, -0.3), intensity=0.5, shadow="exact"),
+              Light("point", vector=tuple(np.array([1.5, 4.0, 2.0]) * s), intensity=0.4, shadow="map",
+                    shadow_resolution=128))
+    return Scene(camera, (floor, obj), lights, ambient_occlusion=AmbientOcclusion(radius=0.35 * s, samples=8))
+
+
+def _labels():
+    from gpuobjects.primitives import catalogue
+
+    return [name for name, _, _ in catalogue()]
+
+
+@pytest.mark.parametrize("label", _labels())
+def test_every_kind_is_one_lit_picture_at_1e_9_and_1e9(renderer, label):
+    """Every kind of the catalogue as occluder and receiver of exact shadows, in a point light's
+    cube map and under ambient occlusion: the scene at 1e-9 and 1e9 of its size is its unit-size
+    picture within 1/255 away from the silhouettes (which float32 places to its rounding)."""
+    ref = renderer.render(every_kind_lit(label, 1.0))
+    assert (ref.object_id == 2).sum() > 50, "the object is in view"
+    inside = interior(ref.object_id, 1)
+    for s in (1e-9, 1e9):
+        got = renderer.render(every_kind_lit(label, s))
+        off = np.abs(np.asarray(got.color)[..., :3] - np.asarray(ref.color)[..., :3]).max(-1)
+        assert off[inside].max() < 1.0 / 255.0, (s, int((off[inside] >= 1.0 / 255.0).sum()))
