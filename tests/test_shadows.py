@@ -543,9 +543,10 @@ def test_a_lit_scene_is_one_picture_from_1e_9_to_1e9(renderer, path):
         assert off.max() < 1.0 / 255.0, (s, int((off >= 1.0 / 255.0).sum()))
 
 
-def every_kind_lit(label, scale):
-    """The catalogue's ``label`` above a mesh floor, lit by an exact-shadow key, a point light's
-    cube map and ambient occlusion, the whole scene ``scale`` times its unit size."""
+def every_kind_lit(label, scale, offset=(0.0, 0.0, 0.0), key="exact"):
+    """The catalogue's ``label`` above a mesh floor, lit by a key light (``key``: exact shadows or
+    a map), a point light's cube map and ambient occlusion, the whole scene ``scale`` times its
+    unit size and moved by ``offset``."""
     from scipy.spatial.transform import Rotation
 
     from gpuobjects import Mesh
@@ -553,16 +554,18 @@ def every_kind_lit(label, scale):
     from support.scenes import RED
 
     kind, variant = next((k, v) for name, k, v in catalogue() if name == label)
-    s = scale
+    s, o = scale, np.asarray(offset, dtype=np.float64)
     rotation = Rotation.from_euler("xyz", [20.0, 30.0, 10.0], degrees=True).as_matrix()
-    obj = kind.example(variant, scale=s, offset=(0.0, 1.4 * s, 0.0), rotation=rotation, material=RED)
+    obj = kind.example(variant, scale=s, offset=tuple(o + [0.0, 1.4 * s, 0.0]), rotation=rotation, material=RED)
     corners = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], dtype=np.float64) * 4.0 * s
-    floor = Mesh(corners, [[0, 2, 1], [0, 3, 2]], np.tile([0.0, 1.0, 0.0], (4, 1)), np.eye(4), GREY, "floor")
-    camera = Camera(eye=np.array([0.0, 3.0, 6.5]) * s, target=np.array([0.0, 0.8, 0.0]) * s, fov_y=40.0,
+    moved = np.eye(4)
+    moved[:3, 3] = o
+    floor = Mesh(corners, [[0, 2, 1], [0, 3, 2]], np.tile([0.0, 1.0, 0.0], (4, 1)), moved, GREY, "floor")
+    camera = Camera(eye=o + np.array([0.0, 3.0, 6.5]) * s, target=o + np.array([0.0, 0.8, 0.0]) * s, fov_y=40.0,
                     near=0.1 * s, far=100.0 * s, resolution=(96, 64))
     lights = (Light("ambient", intensity=0.15),
-              Light("directional", vector=(-0.4, -1.0, -0.3), intensity=0.5, shadow="exact"),
-              Light("point", vector=tuple(np.array([1.5, 4.0, 2.0]) * s), intensity=0.4, shadow="map",
+              Light("directional", vector=(-0.4, -1.0, -0.3), intensity=0.5, shadow=key),
+              Light("point", vector=tuple(o + np.array([1.5, 4.0, 2.0]) * s), intensity=0.4, shadow="map",
                     shadow_resolution=128))
     return Scene(camera, (floor, obj), lights, ambient_occlusion=AmbientOcclusion(radius=0.35 * s, samples=8))
 
@@ -585,3 +588,19 @@ def test_every_kind_is_one_lit_picture_at_1e_9_and_1e9(renderer, label):
         got = renderer.render(every_kind_lit(label, s))
         off = np.abs(np.asarray(got.color)[..., :3] - np.asarray(ref.color)[..., :3]).max(-1)
         assert off[inside].max() < 1.0 / 255.0, (s, int((off[inside] >= 1.0 / 255.0).sum()))
+
+
+@pytest.mark.parametrize("label", _labels())
+@pytest.mark.parametrize("key", ["exact", "map"])
+def test_every_kind_is_one_lit_picture_1e7_and_3e8_from_the_origin(renderer, label, key):
+    """The same scene moved 1e7 and 3e8 from the origin, its key light's shadow exact or a map:
+    a directional map covered at least 1e-6 of the box's distance from the origin, a square of 300
+    for this unit scene at 3e8, its texels far coarser than the scene's (the kinds that cast
+    through a map, meshes, sets, CSG and implicit surfaces, with an exact key too). The picture must
+    be the one at the origin within 1/255 away from the silhouettes."""
+    ref = renderer.render(every_kind_lit(label, 1.0, key=key))
+    inside = interior(ref.object_id, 1)
+    for offset in ((1e7, 0.0, 0.0), (-3e8, 1e8, 2e8)):
+        got = renderer.render(every_kind_lit(label, 1.0, offset, key))
+        off = np.abs(np.asarray(got.color)[..., :3] - np.asarray(ref.color)[..., :3]).max(-1)
+        assert off[inside].max() < 1.0 / 255.0, (offset, int((off[inside] >= 1.0 / 255.0).sum()))

@@ -78,13 +78,15 @@ def directional_camera(light, lo, hi, resolution: int) -> Camera:
 
 
 def _map_radius(lo, hi, *points) -> float:
-    """Half the diagonal of the box a map covers, at least 1e-6 of the largest coordinate of the
-    points it is placed about (which float64 can tell apart there), 1 for a point at the origin.
-    Relative bounds only: an absolute floor of 1e-6 had made every map of a scene smaller than
-    that cover a square of 1e-6, its texels far coarser than the scene."""
+    """Half the diagonal of the box a map covers, at least 1e-9 of the largest coordinate of the
+    points it is placed about (a texel of a 2048 map then spans thousands of float64 ulps there),
+    1 for a point at the origin. Relative bounds only: an absolute floor of 1e-6 had made every
+    map of a scene smaller than that cover a square of 1e-6, and a floor of 1e-6 of the coordinates
+    the map of a unit scene 3e8 from the origin a square of 300, its texels far coarser than the
+    scene's."""
     half = 0.5 * float(np.linalg.norm(np.asarray(hi) - np.asarray(lo)))
     reach = max(float(np.abs(np.asarray(q, dtype=np.float64)).max()) for q in points)
-    return max(half, 1e-6 * reach) or 1.0
+    return max(half, 1e-9 * reach) or 1.0
 
 
 def cube_cameras(light, lo, hi, resolution: int) -> list[Camera]:
