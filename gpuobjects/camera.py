@@ -216,8 +216,11 @@ class Camera:
         with np.errstate(divide="ignore", invalid="ignore"):
             if self.depth_mapping == "opengl":
                 return np.where(z < 1.0, self.near / (1.0 - z / self.depth_scale), np.inf)
-            d = self.near / z
-        return np.where(z > 0.0, d, np.inf)
+            # in place, one float64 array and a mask: a frame's read-back is its largest use
+            cleared = ~(z > 0.0)
+            d = np.divide(self.near, z, out=z if z is not window_depth else None)
+        d[cleared] = np.inf
+        return d
 
     @property
     def depth_clear(self) -> float:

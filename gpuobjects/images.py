@@ -77,12 +77,27 @@ def _srgb8_tables() -> tuple[np.ndarray, np.ndarray]:
     return base, edge
 
 
+SRGB8_CHUNK = 1 << 20
+"""Pixels :func:`to_srgb8` converts at a time: its temporaries (about 60 bytes a pixel) stay
+that size whatever the frame's (a 16384 x 16384 frame had needed 16 GB for them)."""
+
+
 def to_srgb8(color: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8 sRGB of linear RGB(A), as PNG and JPEG files are written:
+    """(..., 3) uint8 sRGB of linear RGB(A) (..., 3 or 4), as PNG and JPEG files are written:
     :func:`srgb8_reference` exactly (NaN as 0), from two table lookups per
-    value on its float32 bits instead of a power (1.7x faster at 512 x 512)."""
+    value on its float32 bits instead of a power (1.7x faster at 512 x 512),
+    :data:`SRGB8_CHUNK` pixels at a time."""
+    color = np.asarray(color)
+    flat = color.reshape(-1, color.shape[-1])
+    out = np.empty((len(flat), 3), dtype=np.uint8)
+    for start in range(0, len(flat), SRGB8_CHUNK):
+        out[start:start + SRGB8_CHUNK] = _srgb8_rows(flat[start:start + SRGB8_CHUNK, :3])
+    return out.reshape(*color.shape[:-1], 3)
+
+
+def _srgb8_rows(rgb: np.ndarray) -> np.ndarray:
     base, edge = _srgb8_tables()
-    c = np.clip(np.asarray(color)[..., :3], 0.0, 1.0, dtype=np.float32)
+    c = np.clip(rgb, 0.0, 1.0, dtype=np.float32)
     bits = c.view(np.uint32)
     bits &= 0x7FFFFFFF                                  # -0.0 is 0
     bits[bits > _ONE_BITS] = 0                          # NaN is 0

@@ -73,3 +73,19 @@ def test_png_round_trip(tmp_path):
     codes = rng.integers(0, 256, (9, 11, 3), dtype=np.uint8)
     again = np.round(read_image(write_srgb8(tmp_path / "c.png", codes))[0] * 255).astype(np.uint8)
     assert np.array_equal(again, codes)
+
+
+def test_a_frame_converted_in_chunks_is_the_frame_converted_whole(monkeypatch):
+    """to_srgb8 converts SRGB8_CHUNK pixels at a time (its temporaries had needed 60 bytes a pixel
+    of the whole frame): chunks that split rows, and a last one shorter, give the definition's
+    codes, in the frame's shape, from a frame that is a view of another."""
+    from gpuobjects import images
+
+    rng = np.random.default_rng(5)
+    rgba = rng.normal(0.5, 0.6, (37, 23, 4)).astype(np.float32)
+    rgba[3, 4, 1], rgba[30, 2, 0] = np.nan, -np.inf
+    view = rgba[::-1, ::2]                              # not contiguous
+    monkeypatch.setattr(images, "SRGB8_CHUNK", 50)
+    got = to_srgb8(view)
+    assert got.shape == (37, 12, 3) and got.dtype == np.uint8
+    assert np.array_equal(got, srgb8_reference(view[..., :3]))

@@ -211,3 +211,36 @@ def test_a_frame_leaves_gl_state_as_other_code_expects(renderer, samples):
     prog.release()
     assert (drawn == 255).all()
     np.testing.assert_allclose(depth, 0.25, atol=1e-6)       # z = -0.5 at GL's default depth range
+
+
+@pytest.mark.parametrize("samples", [1, 4])
+def test_a_frame_the_context_cannot_make_is_refused_naming_the_file(renderer, monkeypatch, tmp_path, samples):
+    """A frame under the context's size limit whose attachments it still cannot allocate (llvmpipe
+    here makes no texture over 1.5 GiB: an 11000 x 11000 frame) was a traceback from moderngl,
+    "the framebuffer is not complete"; it is refused before any upload, naming the scene's file,
+    the camera's resolution, the frame and what to do."""
+    import moderngl
+
+    from gpuobjects import InputError, load_scene
+    from support.scenes import CAMERA, SPHERE
+
+    path = tmp_path / "scene.toml"
+    path.write_text(CAMERA.replace("[64, 48]", "[64, 48]\nsamples = %d" % samples) + SPHERE)
+    sc = load_scene(path)
+    r = Renderer(renderer.ctx)
+    real = r.ctx.framebuffer
+
+    def refuse(color_attachments=(), depth_attachment=None):
+        if depth_attachment is not None and depth_attachment.samples == (samples if samples > 1 else 0):
+            raise moderngl.Error("the framebuffer is not complete (INCOMPLETE_ATTACHMENT)")
+        return real(color_attachments=color_attachments, depth_attachment=depth_attachment)
+
+    monkeypatch.setattr(r.ctx, "framebuffer", refuse)
+    with pytest.raises(InputError) as refused:
+        r.check_limits(sc)
+    assert str(refused.value.file) == str(path) and refused.value.where == "camera" and refused.value.key == "resolution"
+    said = str(refused.value)
+    assert "cannot hold a 64 x 48 frame" in said and "not complete" in said
+    assert ("of 4 samples per pixel" in said and "fewer samples" in said) if samples > 1 else "samples" not in said
+    monkeypatch.undo()
+    assert r.render(sc).coverage.sum() > 0          # the context itself is unharmed

@@ -9,6 +9,7 @@ import moderngl
 import numpy as np
 
 from ..camera import Camera
+from ..errors import InputError
 from .context import RawGL
 
 
@@ -59,7 +60,8 @@ class RenderTarget:
         self.depth = ctx.depth_texture(self.size)
         raw.make_depth_float32(self.depth)
         attachments = [self.color, self.object_id] + ([self.normal] if normals else [])
-        self.fbo = ctx.framebuffer(color_attachments=attachments, depth_attachment=self.depth)
+        self.fbo = attached(ctx, attachments, self.depth, f"a {width} x {height} frame",
+                            width * height * (16 + 4 + 4 + (16 if normals else 0)))
         self._color_only = None
 
     @property
@@ -90,14 +92,14 @@ class RenderTarget:
 
     def read(self, camera: Camera) -> Frame:
         w, h = self.size
-        color = np.frombuffer(self.color.read(), dtype=np.float32).reshape(h, w, 4)[::-1].copy()
-        ids = np.frombuffer(self.object_id.read(), dtype=np.int32).reshape(h, w)[::-1].copy()
-        window = np.frombuffer(self.depth.read(), dtype=np.float32).reshape(h, w)[::-1].copy()
+        color = _read_rows(self.color, (h, w, 4), np.float32)
+        ids = _read_rows(self.object_id, (h, w), np.int32)
+        window = _read_rows(self.depth, (h, w), np.float32)
         depth = camera.view_depth(window)
         depth[ids == 0] = np.inf
         normal = None
         if self.normal is not None:
-            normal = np.frombuffer(self.normal.read(), dtype=np.float32).reshape(h, w, 4)[::-1, :, :3].copy()
+            normal = _read_rows(self.normal, (h, w, 4), np.float32)[:, :, :3]
             normal[ids == 0] = np.nan
         return Frame(color, depth, ids, normal, window, camera)
 
@@ -107,3 +109,38 @@ class RenderTarget:
             self._color_only.release()
         for texture in self.textures:
             texture.release()
+
+
+def attached(ctx, colors, depth, what: str, bytes_: int, remedy: str = "render it smaller") -> moderngl.Framebuffer:
+    """The framebuffer of ``colors`` and ``depth``; where the context cannot make it (llvmpipe on
+    the 24 GB development machine makes no texture over 1.5 GiB, a square RGBA32F colour of 10,032
+    pixels a side, under its size limit of 16,384), the textures are released and an
+    :class:`InputError` on the camera's resolution names the frame and its bytes, in place of
+    GL's "framebuffer is not complete"."""
+    try:
+        return ctx.framebuffer(color_attachments=colors, depth_attachment=depth)
+    except moderngl.Error as exc:
+        for texture in (*colors, depth):
+            texture.release()
+        from .sphere_pass import _size
+
+        raise InputError(f"this GL context ({ctx.info.get('GL_RENDERER', 'unknown')}) cannot hold {what}: "
+                         f"its attachments ({_size(bytes_)}) make no complete framebuffer ({exc}); "
+                         + remedy, where="camera", key="resolution") from None
+
+
+def _read_rows(texture, shape, dtype) -> np.ndarray:
+    """The texture's texels, top row first: read into the array itself and its rows swapped in
+    place, so that a frame's read-back holds each attachment once (a copy from the bytes GL gives
+    and a flipped copy had held it three times over, 3 GB for the colour of a 16384 x 16384
+    frame)."""
+    out = np.empty(shape, dtype=dtype)
+    texture.read_into(out)
+    row = np.empty_like(out[0])
+    top, bottom = 0, len(out) - 1
+    while top < bottom:
+        row[...] = out[top]
+        out[top] = out[bottom]
+        out[bottom] = row
+        top, bottom = top + 1, bottom - 1
+    return out

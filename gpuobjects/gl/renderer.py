@@ -195,6 +195,13 @@ class Renderer:
             raise InputError(f"the frame and the scene's buffers need {_size(need)} of GPU memory; "
                              f"{_size(available[0])} is available ({available[1]})", file=scene.path,
                              where=largest[0] if largest else "camera", key=None if largest else "resolution")
+        try:        # the frame's own framebuffers, made now (and kept) so that one the context
+            # cannot make is refused with the scene's file, before any upload
+            self.target(camera.width, camera.height, self.needs_normals(scene))
+            if camera.samples > 1:
+                self.multisample_target(camera.width, camera.height, camera.samples)
+        except InputError as exc:
+            raise exc.located(file=scene.path) from None
 
     @property
     def gl_renderer(self) -> str:

@@ -97,7 +97,11 @@ class MultisampleTarget:
         self.color = ctx.texture(self.size, 4, dtype="f4", samples=samples)
         self.depth = ctx.depth_texture(self.size, samples=samples)
         raw.make_depth_float32_multisample(self.depth, samples)
-        self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
+        from .frame import attached
+
+        self.fbo = attached(ctx, [self.color], self.depth, f"a {width} x {height} frame of {samples} samples "
+                            "per pixel", width * height * samples * (16 + 4),
+                            "render it smaller or with fewer samples")
         self.fbo.use()
         count = raw.framebuffer_samples()
         if count != samples:
