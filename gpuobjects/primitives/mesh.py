@@ -233,9 +233,11 @@ def load_mesh_file(path):
     loaded = trimesh.load(path, force="mesh", process=True)
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.vertices) and np.ptp(loaded.vertices, axis=0).max() >= 1.0:
         return loaded
-    # smaller than unit size, or collapsed by the merge: its scale as the file has it
+    # smaller than unit size: its scale from the merged vertices where the merge kept it (an
+    # extent a thousand times the merge's step), else as the file has it
     unit = trimesh.util.decimal_to_digits(trimesh.tol.merge)
-    digits = merge_digits(trimesh.load(path, force="mesh", process=False).vertices)
+    kept = len(loaded.vertices) > 1 and np.ptp(loaded.vertices, axis=0).max() >= 1e3 * trimesh.tol.merge
+    digits = merge_digits((loaded if kept else trimesh.load(path, force="mesh", process=False)).vertices)
     if digits == unit:
         return loaded
     saved = trimesh.tol.merge
