@@ -131,9 +131,8 @@ def attached(ctx, colors, depth, what: str, bytes_: int, remedy: str = "render i
 
 def _read_rows(texture, shape, dtype) -> np.ndarray:
     """The texture's texels, top row first: read into the array itself and its rows swapped in
-    place, so that a frame's read-back holds each attachment once (a copy from the bytes GL gives
-    and a flipped copy had held it three times over, 3 GB for the colour of a 16384 x 16384
-    frame)."""
+    place, so that a frame's read-back holds each attachment once (the bytes GL gave and their
+    flipped copy had held it twice, 8 GiB for the colour of a 16384 x 16384 frame)."""
     out = np.empty(shape, dtype=dtype)
     texture.read_into(out)
     row = np.empty_like(out[0])
