@@ -15,7 +15,9 @@ and the local cluster on the way out. Docs: docs/cluster.md.
 from __future__ import annotations
 
 import logging
+import signal
 import sys
+import threading
 import uuid
 import warnings
 from collections import defaultdict
@@ -64,8 +66,10 @@ class Session:
         self.spec = spec
         self.cluster = None
         self.client = None
+        self.interrupts = Interrupts()
 
     def __enter__(self) -> "Session":
+        self.interrupts.install()
         try:
             import dask
             import distributed
@@ -117,6 +121,9 @@ class Session:
         finally:
             for name, level in getattr(self, "_levels", {}).items():
                 logging.getLogger(name).setLevel(level)
+            self.interrupts.remove()
+        if exc and exc[0] is None:
+            self.interrupts.check()     # one that a finalizer swallowed after the last result
 
     # -- what runs where ------------------------------------------------------------------
     def workers(self) -> dict[str, str]:
@@ -149,7 +156,7 @@ class Session:
                                   allow_other_workers=worker is not None, retries=RETRIES, pure=False)
 
     def gather(self) -> "Gather":
-        return Gather()
+        return Gather(self.interrupts)
 
     def forget(self, token: str) -> None:
         """Workers drop what they kept for the sweep ``token`` (after a sweep that failed or was
@@ -165,11 +172,12 @@ class Gather:
     :class:`InputError`; a task that failed for good raises its exception; one the scheduler
     cancelled (a client that lost the scheduler, say) a :class:`GpuObjectsError` naming it."""
 
-    def __init__(self):
+    def __init__(self, interrupts: "Interrupts | None" = None):
         from distributed import as_completed
 
         self._done = as_completed(with_results=True)
         self._tags = {}
+        self._interrupts = interrupts or Interrupts()
 
     def add(self, future, tag) -> None:
         self._tags[future.key] = tag
@@ -179,6 +187,7 @@ class Gather:
         from concurrent.futures import CancelledError      # what distributed's derive from
 
         for future, result in self._done:
+            self._interrupts.check()
             tag = self._tags.pop(future.key)
             if isinstance(result, Failed):
                 raise InputError(result.message)
@@ -186,6 +195,41 @@ class Gather:
                 raise GpuObjectsError(f"the Dask scheduler cancelled task {future.key} "
                                       f"({getattr(result, 'reason', 'no reason given')}): the sweep cannot finish")
             yield tag, result
+
+
+class Interrupts:
+    """Ctrl-C during a sweep, never lost. An exception raised in a finalizer is printed and
+    dropped ("Exception ignored in", with a traceback), and a Dask future's ``__del__`` runs on the
+    main thread as results come in: a Ctrl-C that landed there was lost and the sweep ran on (seen
+    once in the suite). SIGINT is counted, and raises KeyboardInterrupt as Python's own handler
+    does except inside a ``__del__``; :meth:`check`, after each result and as the session closes,
+    raises the one held back."""
+
+    def __init__(self):
+        self.count = 0
+        self._previous = None
+
+    def install(self) -> None:
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+
+    def remove(self) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+    def _handler(self, signum, frame):
+        self.count += 1
+        while frame is not None:
+            if frame.f_code.co_name == "__del__":
+                return                      # a finalizer would drop it: raised at the next result
+            frame = frame.f_back
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        if self.count:
+            raise KeyboardInterrupt
 
 
 def value(result):

@@ -304,3 +304,32 @@ def test_a_task_the_scheduler_cancels_fails_the_sweep_naming_it():
         session.client.cancel([slow])
         with pytest.raises(GpuObjectsError, match="cancelled task slow-cell"):
             list(gather)
+
+
+def test_a_ctrl_c_a_finalizer_swallowed_still_ends_the_sweep(monkeypatch):
+    """A SIGINT that lands while a finalizer runs (a Dask future's ``__del__``, on the main thread
+    as results come in) raised its KeyboardInterrupt there, where Python prints it with a traceback
+    and drops it, and the sweep ran on (seen once: test_sigint_exits_130..., "Exception ignored in:
+    Future.__del__"). The session's handler holds it back there, and the gather raises it at the
+    next result: nothing dropped, nothing printed."""
+    from gpuobjects.compare.cluster import ClusterSpec, Session
+
+    class Finalized:
+        def __del__(self):
+            signal.raise_signal(signal.SIGINT)      # the Ctrl-C arrives in here
+
+    swallowed = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda u: swallowed.append(u.exc_type))
+    with pytest.raises(KeyboardInterrupt):
+        with Session(ClusterSpec(workers=1)) as session:
+            gather = session.gather()
+            first, second = session.submit(len, "ab", key="first"), session.submit(len, "abc", key="second")
+            gather.add(first, "first")
+            gather.add(second, "second")
+            seen = []
+            for tag, result in gather:
+                seen.append(tag)
+                Finalized()                         # dropped at once: its interrupt is swallowed
+            pytest.fail(f"the sweep ran on to the end: {seen}")
+    assert swallowed == [] and len(seen) == 1
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler     # the session put it back
