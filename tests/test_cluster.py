@@ -318,7 +318,7 @@ def test_a_ctrl_c_a_finalizer_swallowed_still_ends_the_sweep(monkeypatch):
         def __del__(self):
             signal.raise_signal(signal.SIGINT)      # the Ctrl-C arrives in here
 
-    swallowed = []
+    swallowed, before = [], signal.getsignal(signal.SIGINT)
     monkeypatch.setattr(sys, "unraisablehook", lambda u: swallowed.append(u.exc_type))
     with pytest.raises(KeyboardInterrupt):
         with Session(ClusterSpec(workers=1)) as session:
@@ -332,4 +332,4 @@ def test_a_ctrl_c_a_finalizer_swallowed_still_ends_the_sweep(monkeypatch):
                 Finalized()                         # dropped at once: its interrupt is swallowed
             pytest.fail(f"the sweep ran on to the end: {seen}")
     assert swallowed == [] and len(seen) == 1
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler     # the session put it back
+    assert signal.getsignal(signal.SIGINT) is before         # the session put the handler back
