@@ -69,12 +69,12 @@ class Session:
         self.interrupts = Interrupts()
 
     def __enter__(self) -> "Session":
-        self.interrupts.install()
         try:
             import dask
             import distributed
         except ImportError:
             raise InputError(f"--workers and --scheduler need Dask's distributed scheduler: {EXTRA}") from None
+        self.interrupts.install()       # removed by __exit__, which every way out of here runs
         # this process's scheduler and client log nothing: what they say as a cluster closes (a
         # comm closed while the scheduler still writes to it, most under load and on Ctrl-C) is
         # noise with a traceback, and a task's failure reaches the command as its exception
