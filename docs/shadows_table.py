@@ -3,7 +3,7 @@
     python docs/shadows_table.py    # writes docs/shadows_zoom/ and docs/tables/shadows.md
 
 1. The shadow edge against the twin: what `gpuobjects zoom scenes/shadows.toml --at 165,228
-   --zooms 1,10,100,1000 -o docs/shadows_zoom` runs (`gpuobjects.compare.zoom_shadow.run`):
+   --zooms 1,10,100,1000,1e5,1e7 -o docs/shadows_zoom` runs (`gpuobjects.compare.zoom_shadow.run`):
    the key light's shadow edge by `exact` and by maps of 2048 and 512 texels.
 2. The cost of a shadowed light per kind: one object over a mesh floor, 512 x 512, lit by one
    directional light with `shadow` none, `map` (2048) and `exact`; frames timed in one
@@ -30,7 +30,7 @@ from gpuobjects.reference import ambient_occlusion
 from gpuobjects.resources import scene_dir
 from gpuobjects.scene import Scene, parse_scene
 
-ZOOMS = (1.0, 10.0, 100.0, 1000.0)
+ZOOMS = (1.0, 10.0, 100.0, 1000.0, 1e5, 1e7)
 AT = (165.0, 228.0)
 FRAMES = 8
 GREY = Material("grey", (0.5, 0.5, 0.55), 0.1, 8.0)
@@ -108,8 +108,9 @@ def edge_section(renderer) -> str:
     out = io.StringIO()
     out.write("Mean shadow edge error in pixels against the float64 twin (wrong-side pixels over the edge's "
               f"length), zooming into the key light's shadow edge of `scenes/shadows.toml` at pixel "
-              f"({AT[0]:g}, {AT[1]:g}); cells of 192 x 192. At 1000x the map's error is the cell's own size: "
-              "nothing of its edge is left in the view. Pictures and CSV in "
+              f"({AT[0]:g}, {AT[1]:g}); cells of 192 x 192. From 1000x the map's error is the cell's own size: "
+              "nothing of its edge is left in the view. Past a few hundred times the exact shadow's rays are cast "
+              "in double (docs/shadows.md). Pictures and CSV in "
               "[`docs/shadows_zoom/`](../shadows_zoom/).\n\n")
     paths = list(dict.fromkeys(r["path"] for r in rows))
     out.write("| shadow | " + " | ".join(f"{z:g}x" for z in ZOOMS) + " |\n|---|" + "---|" * len(ZOOMS) + "\n")

@@ -86,6 +86,26 @@ def rounding_depth(camera, view_from_world, lo, hi, curvature: float | None, pre
     return moved / (depth * cos)
 
 
+def shadow_rounding_px(camera, view_from_world, lo, hi, precision: str = FLOAT32) -> float:
+    """The estimated error, in pixels, of an exact shadow's edge on the points a frame shows of
+    the world box [lo, hi] (the scene's), its shadow rays cast in ``precision``. A ray leaves
+    from the shaded point towards the light, both in view space, and the occluders are there
+    too, so each carries ``eps`` of its distance from the eye *whatever its direction*: unlike
+    a silhouette (:func:`rounding_px`), which its rounding along the rays leaves in place, a
+    shadow's edge moves by the whole of it. Perspective: ``eps |p| / pixel at p's depth``, at
+    most ``eps H / (2 tan(fov_y / 2))`` times the secant of the view's corner, at any depth;
+    orthographic: ``eps`` of the box's farthest corner from the eye over the pixel. In float32
+    it passes 0.01 px past a zoom of a few hundred times (docs/shadows.md)."""
+    if camera.orthographic:
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        v = corners @ view_from_world[:3, :3].T + view_from_world[:3, 3]
+        reach = float(np.linalg.norm(v, axis=1).max())
+        return EPS[precision] * AMPLIFICATION * reach / pixel_size(camera, 0.0)
+    hx, hy = camera.half_extent
+    return EPS[precision] * AMPLIFICATION * float(np.sqrt(1.0 + hx * hx + hy * hy)) / pixel_size(camera, 1.0)
+
+
 def out_of_view(camera, view_from_world, lo, hi) -> bool:
     """Whether the box [lo, hi] lies wholly outside one plane of the camera's view (a side, the
     near or the far plane), farther than float32's rounding of it could move it: no pixel can
@@ -140,4 +160,4 @@ def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, d
 
 
 __all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "TWIN", "TWO_FLOAT", "choose", "holds",
-           "out_of_view", "pixel_size", "rounding_px"]
+           "out_of_view", "pixel_size", "rounding_px", "shadow_rounding_px"]

@@ -15,7 +15,7 @@ from gpuobjects.gl.renderer import Renderer
 from gpuobjects.gl.shadows import directional_camera, scene_box
 from gpuobjects.lighting import AmbientOcclusion, Light
 from gpuobjects.primitives.kinds import MAX_EXACT_OCCLUDERS
-from gpuobjects.reference import ambient_occlusion, render_reference, trace, visibility_frame
+from gpuobjects.reference import ambient_occlusion, light_visibility, render_reference, trace, visibility_frame
 from gpuobjects.scene import Scene, parse_scene
 
 from support.catalogue import CLOSED, make
@@ -604,3 +604,131 @@ def test_every_kind_is_one_lit_picture_1e7_and_3e8_from_the_origin(renderer, lab
         got = renderer.render(every_kind_lit(label, 1.0, offset, key))
         off = np.abs(np.asarray(got.color)[..., :3] - np.asarray(ref.color)[..., :3]).max(-1)
         assert off[inside].max() < 1.0 / 255.0, (offset, int((off[inside] >= 1.0 / 255.0).sum()))
+
+
+# -- exact shadows at any zoom ---------------------------------------------------------
+
+ZOOM_LIGHTS = {"straight down": Light("directional", vector=(0.0, -1.0, 0.0), shadow="exact"),
+               "slanted": Light("directional", vector=(-0.3, -1.0, 0.2), shadow="exact"),
+               "point": Light("point", vector=(0.7, 3.0, 0.4), shadow="exact")}
+
+
+def zoom_floor(kind):
+    """A floor at y = 0 drawn by ``kind``'s pass: a mesh, an analytic parallelogram, a sphere of
+    radius 1000 (its top), a sphere set's member of that size, a CSG box less a sphere."""
+    from gpuobjects.primitives import Parallelogram
+    if kind == "mesh":
+        return plane_mesh(2.0)
+    if kind == "parallelogram":
+        return Parallelogram([-2.0, 0.0, 2.0], [4.0, 0.0, 0.0], [0.0, 0.0, -4.0], GREY)
+    if kind == "sphere":
+        return sphere([0.0, -1000.0, 0.0], 1000.0, GREY)
+    if kind == "sphere set":
+        return SphereSet(np.array([[0.0, -1000.0, 0.0], [3.0, 0.5, 3.0]]), np.array([1000.0, 0.2]), GREY)
+    return parse_scene(CAMERA + """
+[[material]]
+name = "grey"
+color = [0.5, 0.5, 0.5]
+[[object]]
+type = "csg"
+tree = "difference(slab, hole)"
+[object.shapes.slab]
+type = "box"
+center = [0.0, -0.5, 0.0]
+half_extents = [2.0, 0.5, 2.0]
+material = "grey"
+[object.shapes.hole]
+type = "sphere"
+center = [-1.5, 0.0, -1.5]
+radius = 0.2
+material = "grey"
+""").objects[0]
+
+
+def zoomed_onto_the_edge(light, floor, zoom, size=64):
+    """The sphere of :func:`grounded` over ``floor`` under ``light``, the camera zoomed ``zoom``
+    times onto a point of its shadow's edge on the floor (found by bisection on the twin)."""
+    base = Camera(eye=[0.3, 3.0, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(size, size))
+    lights = (Light("ambient", intensity=AMBIENT), light)
+    objects = (floor, sphere([0.0, HEIGHT, 0.0], RADIUS))
+
+    def on_floor(x):            # the floor's point below (x, 0, 0)
+        t, _, _ = floor.first_hit(np.array([[x, 10.0, 0.0]]), np.array([[0.0, -1.0, 0.0]]), np.zeros(1),
+                                  np.full(1, np.inf))
+        return np.array([x, 10.0 - t[0], 0.0])
+
+    lo, hi = 0.0, 1.9           # x along the floor from under the sphere's centre: shadowed to lit
+    for _ in range(80):
+        x = 0.5 * (lo + hi)
+        lit = light_visibility(Scene(base, objects, lights), on_floor(x)[None], base.eye, [light])[0][0]
+        lo, hi = (lo, x) if lit > 0.5 else (x, hi)
+    edge = on_floor(lo)
+    cam = Camera(eye=edge + (np.asarray(base.eye) - base.target), target=edge, fov_y=40.0 / zoom, near=0.1,
+                 resolution=(size, size))
+    return Scene(cam, objects, lights)
+
+
+@pytest.mark.parametrize("floor", ["mesh", "parallelogram", "sphere", "sphere set", "csg"])
+@pytest.mark.parametrize("light", list(ZOOM_LIGHTS))
+def test_an_exact_shadows_edge_is_the_twins_at_1e5_and_1e7_zoom(renderer, light, floor):
+    """Zoomed 1e5 and 1e7 times onto a shadow's edge, the exact shadow is the twin's off a 1-px
+    band, on every pass's floor and under every kind of light. The shadow ray used to leave from
+    the shaded point in float32 and aim at the light's float32 vector against float32 occluders:
+    each rounding, 2^-24 of the distance from the eye, is 50 to 300 pixels of a 1e7 zoom, and
+    the edge wandered off by as many (755 to 1,294 of 4,096 pixels wrong on the mesh floor)."""
+    for zoom in (1e5, 1e7):
+        sc = zoomed_onto_the_edge(ZOOM_LIGHTS[light], zoom_floor(floor), zoom)
+        frame = renderer.render(sc)
+        t, k, *_ = trace(sc)
+        on_floor = (k == 0).reshape(frame.object_id.shape) & (frame.object_id == 1)
+        expected = on_floor & (visibility_frame(sc, light=1) < 0.5)
+        assert on_floor.mean() > 0.9 and 0.2 < expected.sum() / on_floor.sum() < 0.8, (zoom, on_floor.mean())
+        green = frame.color[..., 1]
+        shadowed = on_floor & (green < 0.5 * (green[on_floor].min() + green[on_floor].max()))
+        wrong = (shadowed != expected) & on_floor & ~band(expected, 1)
+        assert not wrong.any(), f"{wrong.sum()} pixels off the twin's shadow at {zoom:g}x"
+
+
+def test_a_zoomed_multisampled_frame_keeps_the_exact_edge(renderer):
+    """At 4 samples each sample's shadow ray leaves from its own point in double: the resolved
+    frame's shadow is the twin's off a 1-px band at 1e7x."""
+    sc = zoomed_onto_the_edge(ZOOM_LIGHTS["slanted"], zoom_floor("mesh"), 1e7)
+    sc = replace(sc, camera=replace(sc.camera, samples=4))
+    frame = renderer.render(sc)
+    expected = visibility_frame(replace(sc, camera=replace(sc.camera, samples=1)), light=1) < 0.5
+    green = frame.color[..., 1]
+    shadowed = green < 0.5 * (green.min() + green.max())
+    assert 0.2 < expected.mean() < 0.8
+    wrong = (shadowed != expected) & ~band(expected, 1)
+    assert not wrong.any(), f"{wrong.sum()} pixels off the twin's shadow"
+
+
+def test_exact_shadow_rays_go_double_only_where_float32_would_move_the_edge(renderer):
+    """Unzoomed, no program holds SHADOW_PRECISE (every frame is what it was, bit for bit:
+    tests/test_frame_hashes.py); zoomed 1e5 times, every shading program does, and by the
+    estimate the switch lies between a zoom of 100 and 10,000 at 64 pixels."""
+    from gpuobjects import precision
+
+    for zoom, precise in ((1.0, False), (1e5, True)):
+        r = Renderer(renderer.ctx)
+        sc = zoomed_onto_the_edge(ZOOM_LIGHTS["point"], zoom_floor("mesh"), zoom)
+        try:
+            r.render(sc)
+            shading = [p for p in r.programs if "lighting_at" in p.source and "DEPTH_ONLY" not in p.defines]
+        finally:
+            r.release()
+        assert len(shading) == 2 and all(("SHADOW_PRECISE" in p.defines) == precise for p in shading), zoom
+        estimate = precision.shadow_rounding_px(sc.camera, sc.camera.view_from_world(), *scene_box(sc.objects, sc.camera))
+        assert (estimate > precision.BUDGET_PX) == precise
+    base = zoomed_onto_the_edge(ZOOM_LIGHTS["point"], zoom_floor("mesh"), 1.0).camera
+    for zoom, over in ((100.0, False), (1e4, True)):
+        cam = replace(base, fov_y=base.fov_y / zoom)
+        assert (precision.shadow_rounding_px(cam, cam.view_from_world(), -np.ones(3), np.ones(3))
+                > precision.BUDGET_PX) == over
+
+
+def test_without_doubles_a_zoomed_exact_shadow_stays_float32_and_says_so(renderer):
+    sc = zoomed_onto_the_edge(ZOOM_LIGHTS["slanted"], zoom_floor("parallelogram"), 1e5)
+    with pytest.warns(UserWarning, match=r"exact shadows are cast in float32 .*no doubles"):
+        frame = renderer.with_limits(fp64=False).render(sc)
+    assert (frame.object_id == 1).mean() > 0.9

@@ -177,7 +177,7 @@ class InstancePass(Pass):
         if colors is not None:
             buffers.append(self.ctx.buffer(np.ascontiguousarray(colors[keep]).tobytes()))
         defines, uniforms = self._material(view)
-        variant = {"PRECISE": None, "TWO_FLOAT": None} if two else {"PRECISE": None}
+        variant = {"PRECISE": None, "TWO_FLOAT": None} if two else {"PRECISE": None, **view.precise_defines}
         program = self.programs.get(*self.obj.PROGRAM, {**view.defines, **defines, **extra_defines, **variant},
                                     version=GLSL_VERSION if two else PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,

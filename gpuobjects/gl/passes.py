@@ -20,7 +20,7 @@ from ..primitives.base import ViewTransform
 from ..primitives.layout import PRIM_VEC4S
 from . import two_float
 from .device import Device, VertexArrays
-from .shaders import GLSL_VERSION, PRECISE_VERSION, gl_matrix
+from .shaders import GLSL_VERSION, PRECISE_VERSION, gl_matrix, gl_matrix64
 from .instance_pass import InstancePass
 from .sphere_pass import SpherePass
 from .view import ENV_UNIT, Pass, View, material_setup, translate
@@ -34,6 +34,7 @@ class MeshPass(Pass):
 
     VERTEX = "passes/mesh.vert"
     FRAGMENT = "passes/mesh.frag"
+    PLANES_BINDING = 0                  # the faces' planes' storage binding (SHADOW_PRECISE)
 
     def __init__(self, device: Device, obj: Mesh, object_id):
         super().__init__(device, obj, object_id)
@@ -42,6 +43,9 @@ class MeshPass(Pass):
         self.ibo = self.buffer(indices)
         self.world_from_object = obj.world_from_object @ translate(obj.anchor)
         self.normal_world_from_object = obj.normal_world_from_object
+        self.planes = None
+        """Its faces' float64 planes (``Mesh.face_planes``), made on the first frame whose exact
+        shadow rays are cast in double."""
 
     @classmethod
     def memory_need(cls, device, obj: Mesh, camera, where) -> int:
@@ -49,10 +53,23 @@ class MeshPass(Pass):
 
     def draw(self, view: View) -> None:
         defines, uniforms = material_setup(view, self.obj.material)
-        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.mesh_defines, **defines})
+        view_from_object = view.view_from(self.world_from_object)
+        if view.shadow_precise and "DEPTH_ONLY" not in view.defines:
+            # exact shadow rays in double from the faces' float64 planes (passes/mesh.frag)
+            if self.planes is None:
+                self.planes = self.buffer(self.obj.face_planes())
+            self.planes.bind_to_storage_buffer(self.PLANES_BINDING)
+            program = self.programs.get(self.VERTEX, self.FRAGMENT,
+                                        {**view.mesh_defines, **defines, **view.precise_defines},
+                                        version=PRECISE_VERSION,
+                                        fragment_defines={**PRECISE, "MESH_PLANES_BINDING": self.PLANES_BINDING})
+            uniforms = {**uniforms, **view.precise_uniforms,
+                        "u_plane_view_from_object_d": gl_matrix64(np.linalg.inv(view_from_object).T)}
+        else:
+            program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.mesh_defines, **defines})
         normal_view = view.view_from_world[:3, :3] @ self.normal_world_from_object
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
-                    u_view_from_object=gl_matrix(view.view_from(self.world_from_object)),
+                    u_view_from_object=gl_matrix(view_from_object),
                     u_normal_view_from_object=gl_matrix(normal_view))
         # Unlit (only ambient light), the compiler drops the normal: skip its bytes
         content = (self.vbo, "3f 3f", "a_position", "a_normal") if "a_normal" in program.members else \
@@ -139,7 +156,8 @@ class PrimitivePass(Pass):
         if self.precision in (DOUBLE, TWO_FLOAT):
             version, fragment_defines = precise_variant(self.precision)
             program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.prim_defines, **defines,
-                                                                     **extra_defines, **BOUND_VIEWPORT},
+                                                                     **extra_defines, **BOUND_VIEWPORT,
+                                                                     **view.precise_defines},
                                         self.chunks, version=version, fragment_defines=fragment_defines)
             program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,
                         u_prim_d=params, **cast_uniforms(transform, precise=True))
@@ -196,7 +214,8 @@ class CsgPass(Pass):
         if precise:
             version, fragment_defines = precise_variant(self.precision)
             program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **self.defines, **defines,
-                                                                     **extra_defines, **BOUND_VIEWPORT},
+                                                                     **extra_defines, **BOUND_VIEWPORT,
+                                                                     **view.precise_defines},
                                         self.chunks, version=version, fragment_defines=fragment_defines)
             rows = self.obj.leaf_rows(transform)
             if self.precision == TWO_FLOAT:

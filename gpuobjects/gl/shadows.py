@@ -20,14 +20,17 @@ A frame without a shadowed light makes none of this: no define, no uniform, no t
 
 from __future__ import annotations
 
+import warnings
 import weakref
 
 import moderngl
 import numpy as np
 
+from .. import precision
 from ..camera import Camera, look_at
 from ..primitives.base import ViewTransform
 from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders
+from ..primitives.layout import PRIM_VEC4S
 from .shaders import gl_matrix
 
 UNIT0 = 8
@@ -134,6 +137,10 @@ class FrameShadows:
         self.uniforms: dict = {}
         self.maps: list[tuple[int, ShadowMap]] = []
         self.map_seconds = 0.0
+        self.precise = False
+        """Whether this frame's exact shadow rays are cast in double (:meth:`Shadows.precise`):
+        every pass casts in double then, and adds ``SHADOW_PRECISE`` to its double variant
+        (:attr:`~gpuobjects.gl.view.View.precise_defines`)."""
 
     def bind(self) -> None:
         for unit, m in self.maps:
@@ -151,6 +158,7 @@ class Shadows:
         self.renderer = renderer
         self._maps: dict[tuple, ShadowMap] = {}
         self._drawn: dict[tuple, tuple] = {}     # map key -> (the scene drawn, what was drawn)
+        self._warned: set = set()
         self.maps_drawn = 0
         """How many maps (a cube's six faces count one) were drawn, not kept: tests and the benchmark."""
         self.gather = renderer.limits.version >= 400
@@ -255,7 +263,36 @@ class Shadows:
                     start += n
             out.uniforms["u_occluders"] = np.concatenate([o.gpu_params(transform) for o in ordered]).astype(
                 np.float64)
+            out.precise = self.precise(camera, view_from_world, lo, hi, len(ordered))
         return out
+
+    def precise(self, camera: Camera, view_from_world, lo, hi, occluders: int) -> bool:
+        """Whether a frame of exact shadows over the box [lo, hi] casts its shadow rays in double:
+        where float32's rounding of the shaded points, the occluders and the lights' vectors
+        would move the shadow's edge past :data:`~gpuobjects.precision.BUDGET_PX`
+        (:func:`~gpuobjects.precision.shadow_rounding_px`: zoomed a few hundred times), unless the
+        renderer's precision is fixed at float32. It needs doubles and, for the meshes' faces,
+        fragment storage buffers (GL 4.3); a context without them keeps float32, and says so."""
+        r = self.renderer
+        if r.device.options.precision == precision.FLOAT32:
+            return False
+        error = precision.shadow_rounding_px(camera, view_from_world, lo, hi)
+        if error <= precision.BUDGET_PX:
+            return False
+        vectors = 2 * occluders * PRIM_VEC4S + 256          # the occluders' dvec4 rows, and room for the rest
+        limit = int(r.ctx.info.get("GL_MAX_FRAGMENT_UNIFORM_VECTORS", 0) or 0)
+        if not (r.limits.fp64 and r.limits.version >= 430):
+            why = "it has no doubles or no fragment storage buffers (GL 4.3)"
+        elif vectors > limit:
+            why = f"its {limit} fragment uniform vectors cannot hold {occluders} occluders in double"
+        else:
+            return True
+        if why not in self._warned:         # once a renderer
+            self._warned.add(why)
+            warnings.warn(f"exact shadows are cast in float32 on this context ({r.gl_renderer}): {why}; at this "
+                          f"zoom float32 may move their edges by up to about {error:.2g} px (docs/shadows.md)",
+                          stacklevel=3)
+        return False
 
     def _face(self, size) -> ShadowMap:
         """The depth-only framebuffer a cube's faces are drawn into, one at a time."""

@@ -227,7 +227,7 @@ class SpherePass(Pass):
             self.instances_double = (self.buffer(data), layout, names)
         buffer, layout, names = self.instances_double
         defines, uniforms = self._material(view)
-        variant = {"PRECISE": None, "TWO_FLOAT": None} if two else {"PRECISE": None}
+        variant = {"PRECISE": None, "TWO_FLOAT": None} if two else {"PRECISE": None, **view.precise_defines}
         program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.defines, **defines, **extra_defines, **variant},
                                     version=GLSL_VERSION if two else PRECISE_VERSION)
         program.set(**view.uniforms, **view.precise_uniforms, **uniforms, u_object_id=self.object_id,

@@ -83,6 +83,10 @@ class View:
                 self.defines["SAMPLES"] = sampling.count
         self.shadows = shadows
         """The frame's shadows (:class:`~gpuobjects.gl.shadows.FrameShadows`), or None."""
+        self.shadow_precise = shadows is not None and shadows.precise and fp64
+        """Whether its exact shadow rays are cast in double (``SHADOW_PRECISE``): every object
+        is then cast in double (:meth:`precision`), so that each shaded point is."""
+        self._light_vectors = np.array(vectors, dtype=np.float64).reshape(-1, 4)
         if shadows is not None:
             self.defines.update(shadows.defines)
         if depth_only:
@@ -152,13 +156,24 @@ class View:
             return precision.FLOAT32
         if self.precision_policy == precision.DOUBLE:
             return precision.DOUBLE if self.fp64 else precision.TWO_FLOAT if two_float else precision.TWIN
-        return precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
-                                double_available=self.fp64, two_float_available=two_float, where=where)
+        chosen = precision.choose(self.camera, self.view_from_world, lo, hi, curvature=curvature,
+                                  double_available=self.fp64, two_float_available=two_float, where=where)
+        return precision.DOUBLE if self.shadow_precise else chosen
+
+    @property
+    def precise_defines(self) -> dict:
+        """What the double variant adds to its defines (both stages: its uniforms are declared in
+        each) in this frame: ``SHADOW_PRECISE`` where its exact shadow rays are cast in double."""
+        return {"SHADOW_PRECISE": None} if self.shadow_precise else {}
 
     @property
     def precise_uniforms(self) -> dict:
-        """What the double variant adds to the camera's uniforms: its half extents in float64."""
-        return {"u_half_extent_d": np.asarray(self.camera.half_extent, dtype=np.float64)}
+        """What the double variant adds to the camera's uniforms: its half extents in float64,
+        and under ``SHADOW_PRECISE`` the lights' vectors in float64."""
+        out = {"u_half_extent_d": np.asarray(self.camera.half_extent, dtype=np.float64)}
+        if self.shadow_precise and len(self._light_vectors):
+            out["u_light_vector_d"] = self._light_vectors
+        return out
 
     def view_from(self, world_from_object) -> np.ndarray:
         """Camera-relative ``view_from_object`` in float64 (cast once, at upload to GL)."""

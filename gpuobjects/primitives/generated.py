@@ -80,7 +80,10 @@ def shadow_uniforms_glsl() -> str:
              "// map in OpenGL's depth mapping under SHADOW_PERSPECTIVE_<k>), gpuobjects/gl/shadows.py.",
              "#include <generated/constants.glsl>",
              "#ifdef SHADOW_CUBES", "uniform mat3 u_cube_rotation[6];", "#endif",
-             "#ifdef SHADOW_EXACT", "uniform vec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "#endif"]
+             "#ifdef SHADOW_EXACT", "#ifdef SHADOW_PRECISE",
+             "// a frame zoomed past float32's rounding: the occluders and the lights' vectors in double",
+             "uniform dvec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "uniform dvec4 u_light_vector_d[NUM_LIGHTS];",
+             "#else", "uniform vec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "#endif", "#endif"]
     for k in range(MAX_SHADOWED_LIGHTS):
         lines += [f"#ifdef SHADOW_MAP_{k}", f"uniform sampler2D u_shadow_map_{k};",
                   f"uniform mat4 u_shadow_from_view_{k};", f"uniform vec4 u_shadow_proj_{k};", "#endif"]
@@ -89,18 +92,18 @@ def shadow_uniforms_glsl() -> str:
 
 def shadow_apply_glsl() -> str:
     lines = [f"// Generated for MAX_SHADOWED_LIGHTS = {MAX_SHADOWED_LIGHTS} (gpuobjects/lighting.py): do not edit.",
-             "// Each shadowed light's share of its light at p (view space), n facing the eye."]
+             "// Each shadowed light's share of its light at p (view space; dvec3 under SHADOW_PRECISE),",
+             "// n facing the eye."]
     for k in range(MAX_SHADOWED_LIGHTS):
-        lines += [f"#ifdef SHADOW_{k}", f"float shadow_visibility_{k}(vec3 p, vec3 n, vec4 lv) {{",
+        maps = f"u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, float_point(p), n, lv"
+        lines += [f"#ifdef SHADOW_{k}", f"float shadow_visibility_{k}(shadow_point p, vec3 n, vec4 lv) {{",
                   "    float v = 1.0;", f"#ifdef SHADOW_MAP_{k}", f"#ifdef SHADOW_CUBE_{k}",
-                  f"    v = cube_visibility(u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, p, n, lv);",
-                  "#else", f"#ifdef SHADOW_PERSPECTIVE_{k}",
-                  f"    v = spot_visibility(u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, p, n, lv);",
-                  "#else",
-                  f"    v = map_visibility(u_shadow_map_{k}, u_shadow_from_view_{k}, u_shadow_proj_{k}, p, n, lv);",
-                  "#endif", "#endif", "#endif", f"#ifdef SHADOW_EXACT_{k}", "    if (v > 0.0) v *= exact_visibility(p, n, lv);",
+                  f"    v = cube_visibility({maps});", "#else", f"#ifdef SHADOW_PERSPECTIVE_{k}",
+                  f"    v = spot_visibility({maps});", "#else", f"    v = map_visibility({maps});",
+                  "#endif", "#endif", "#endif", f"#ifdef SHADOW_EXACT_{k}",
+                  f"    if (v > 0.0) v *= exact_visibility(p, n, exact_light(SHADOW_{k}, lv));",
                   "#endif", "    return v;", "}", "#endif"]
-    lines += ["", "void apply_shadows(inout Lighting lights, vec3 p, vec3 n) {"]
+    lines += ["", "void apply_shadows(inout Lighting lights, shadow_point p, vec3 n) {"]
     for k in range(MAX_SHADOWED_LIGHTS):
         lines += [f"#ifdef SHADOW_{k}",
                   f"    lights.color[SHADOW_{k}].rgb *= shadow_visibility_{k}(p, n, lights.vector[SHADOW_{k}]);",

@@ -99,6 +99,18 @@ class Mesh:
         data[:, 3:] = self.normals
         return data, self.faces.astype(np.uint32)
 
+    def face_planes(self) -> np.ndarray:
+        """(F, 4) float64: each face's plane (n, -n . v0) in the object's space less the
+        :attr:`anchor`, as :meth:`pack` places the vertices (n unit, zero for a degenerate
+        face): where a frame zoomed past float32 finds its shaded points in double
+        (``SHADOW_PRECISE`` in passes/mesh.frag)."""
+        v = self.vertices - self.anchor
+        p0, p1, p2 = (v[self.faces[:, k]] for k in range(3))
+        n = np.cross(p1 - p0, p2 - p0)
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.divide(n, length, out=np.zeros_like(n), where=length > 0.0)
+        return np.ascontiguousarray(np.concatenate([n, -np.einsum("fk,fk->f", n, p0)[:, None]], axis=1))
+
     @property
     def normal_world_from_object(self) -> np.ndarray:
         return np.linalg.inv(self.world_from_object[:3, :3]).T

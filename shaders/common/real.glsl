@@ -3,7 +3,8 @@
 // gpuobjects/precision.py decides per object and frame, docs/precision.md).
 // Hit code is written once in these types; without PRECISE they are the
 // float types themselves, so a float program's source is what it always was.
-// Shading, bounds and outputs stay float (GLSL has no double pow, exp, sin).
+// Shading, bounds and outputs stay float (GLSL has no double pow, exp, sin), but for exact
+// shadow rays in a frame zoomed past float32's rounding (SHADOW_PRECISE, lighting/shadows.glsl).
 #ifdef PRECISE
 #define real double
 #define real2 dvec2

@@ -145,7 +145,7 @@ float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, 
 
 #ifdef SHADOW_EXACT
 // The scene's analytic GPU Objects: u_occluders, PRIM_VEC4S vec4 each in view space, ordered
-// by kind (generated/shadow_uniforms.glsl).
+// by kind (generated/shadow_uniforms.glsl); dvec4 under SHADOW_PRECISE, formed in float64.
 #include <common/primitive.glsl>
 #include <generated/occluders.glsl>
 
@@ -159,21 +159,44 @@ float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, 
         if (INTERSECT(r, UNPACK(q), range, h)) return 0.0; \
     }
 
+// Under SHADOW_PRECISE (a frame zoomed past float32's rounding of the shaded points: a program
+// that casts in double, PRECISE, gpuobjects/gl/shadows.py) the ray leaves from the point in
+// double towards the light's vector in double (u_light_vector_d), against the occluders'
+// float64 rows: each rounding would otherwise move the shadow's edge by pixels.
+#ifdef SHADOW_PRECISE
+#define shadow_real double
+#define shadow_real3 dvec3
+#define shadow_light_vector dvec4
+#define exact_light(index, lv) u_light_vector_d[index]
+#else
+#define shadow_real float
+#define shadow_real3 vec3
+#define shadow_light_vector vec4
+#define exact_light(index, lv) (lv)
+#endif
+
 // 0 where the segment from p towards the light meets an occluder, else 1: the exact shadow.
-float exact_visibility(vec3 p, vec3 n, vec4 lv) {
-    vec3 dir = lv.xyz;
-    float t_max = 3.0e38;
+float exact_visibility(shadow_point p, vec3 n, shadow_light_vector lv) {
+    shadow_real3 dir = lv.xyz;
+    shadow_real t_max = 3.0e38;
     if (lv.w != 0.0) {
-        vec3 to = lv.xyz - p;
+        shadow_real3 to = lv.xyz - p;
         t_max = length(to);
         dir = to / t_max;
     }
-    if (dot(n, dir) <= 0.0) return 1.0;     // facing away: unlit by Blinn-Phong already
+    if (dot(n, vec3(dir)) <= 0.0) return 1.0;     // facing away: unlit by Blinn-Phong already
     RRay r = RRay(real3(p), real3(dir));
     real2 range = real2(SHADOW_RAY_START * length(p), t_max);
     OCC_FOR_EACH_TYPE(OCC_TEST)
     return 1.0;
 }
+#endif
+
+// The point as the maps take it (float: a map's texels are far coarser than its rounding).
+#ifdef SHADOW_PRECISE
+#define float_point(p) vec3(p)
+#else
+#define float_point(p) (p)
 #endif
 
 #include <generated/shadow_apply.glsl>

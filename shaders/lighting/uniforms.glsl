@@ -39,13 +39,25 @@ Material object_material() {
     return m;
 }
 
+// The type of the point shadows are found at: vec3, or under SHADOW_PRECISE (only in a
+// program that casts in double, PRECISE) dvec3, so that exact shadow rays leave from the
+// point in double (lighting/shadows.glsl).
+#ifdef SHADOW_PRECISE
+#ifndef PRECISE
+#error SHADOW_PRECISE needs PRECISE (gpuobjects/gl/view.py adds it with the double variant)
+#endif
+#define shadow_point dvec3
+#else
+#define shadow_point vec3
+#endif
+
 #ifdef USE_SHADOWS
 #include <lighting/shadows.glsl>
 #endif
 
 // The lights as they reach point p (view space) of normal `facing` (turned to the eye):
 // under USE_SHADOWS each shadowed light scaled by its visibility there.
-Lighting lighting_at(vec3 p, vec3 facing) {
+Lighting lighting_at(shadow_point p, vec3 facing) {
     Lighting lights = scene_lighting();
 #ifdef USE_SHADOWS
     apply_shadows(lights, p, facing);

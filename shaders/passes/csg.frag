@@ -41,6 +41,6 @@ void main() {
 #else
     vec3 transmitted = vec3(0.0);
 #endif
-    shade_material_and_write(cam, float_ray(ray), float_hit(hit), m, transmitted);
+    shade_material_and_write(cam, ray, hit, m, transmitted);
 #endif
 }

@@ -45,9 +45,9 @@ void main() {
 #ifdef SET_COLOR_HALVES
     if (dot(ray.origin + hit.t * ray.dir - c.mid, c.axis) >= 0.0) albedo = v_color_end;
 #endif
-    shade_material_and_write(cam, float_ray(ray), float_hit(hit), set_material(albedo), transmitted);
+    shade_material_and_write(cam, ray, hit, set_material(albedo), transmitted);
 #else
-    shade_and_write(cam, float_ray(ray), float_hit(hit), transmitted);
+    shade_and_write(cam, ray, hit, transmitted);
 #endif
 #endif
 }

@@ -40,9 +40,9 @@ void main() {
     vec3 transmitted = vec3(0.0);
 #endif
 #ifdef SET_COLORS
-    shade_material_and_write(cam, float_ray(ray), float_hit(hit), set_material(v_color), transmitted);
+    shade_material_and_write(cam, ray, hit, set_material(v_color), transmitted);
 #else
-    shade_and_write(cam, float_ray(ray), float_hit(hit), transmitted);
+    shade_and_write(cam, ray, hit, transmitted);
 #endif
 #endif
 }

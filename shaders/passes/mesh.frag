@@ -6,6 +6,23 @@
 in vec3 v_position;
 in vec3 v_normal;
 
+#ifdef SHADOW_PRECISE
+// A frame zoomed past float32's rounding of its points (gpuobjects/gl/shadows.py): exact
+// shadow rays leave from where the pixel's ray, in double, meets the face's float64 plane
+// (Mesh.face_planes, in the object's space less its anchor), not from v_position, whose
+// rounding would move the shadow's edge by pixels.
+layout(std430, binding = MESH_PLANES_BINDING) readonly buffer MeshPlanes { dvec4 mesh_planes[]; };
+uniform dmat4 u_plane_view_from_object_d;       // the inverse transpose of view_from_object
+
+dvec3 shadow_point_of_face(Camera cam) {
+    dvec4 plane = u_plane_view_from_object_d * mesh_planes[gl_PrimitiveID];
+    RRay r = camera_ray_real(cam, fragment_position());
+    double across = dot(plane.xyz, r.dir);
+    if (across == 0.0) return dvec3(v_position);    // a degenerate face, or one seen edge on
+    return r.origin + (-(dot(plane.xyz, r.origin) + plane.w) / across) * r.dir;
+}
+#endif
+
 void main() {
     Camera cam = scene_camera();
 #ifdef MESH_WRITES_DEPTH
@@ -26,7 +43,12 @@ void main() {
 #ifdef DEPTH_ONLY
     vec3 color = vec3(0.0);         // a light's shadow map: the depth alone matters
 #else
-    vec3 color = shade(Surface(v_position, facing, -ray.dir), m, lighting_at(v_position, facing), gl_FrontFacing,
+#ifdef SHADOW_PRECISE
+    shadow_point lit_at = shadow_point_of_face(cam);
+#else
+    shadow_point lit_at = v_position;
+#endif
+    vec3 color = shade(Surface(v_position, facing, -ray.dir), m, lighting_at(lit_at, facing), gl_FrontFacing,
                        transmitted);
 #endif
     write_outputs(color, n);

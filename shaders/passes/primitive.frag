@@ -51,7 +51,7 @@ void main() {
 #else
     vec3 transmitted = vec3(0.0);
 #endif
-    shade_and_write(cam, float_ray(ray), float_hit(hit), transmitted);
+    shade_and_write(cam, ray, hit, transmitted);
 #endif
 #endif
 }
