@@ -87,7 +87,7 @@ def edge_point(scene, light: int, at, camera=None, steps: int = 60) -> np.ndarra
         if k[0] < 0:
             return None, None
         p = o[0] + t[0] * d[0]
-        return bool(light_visibility(scene, p[None], camera.eye, lights=shine)[0][0] < 0.5), p
+        return bool(light_visibility(scene, p[None], camera.eye, lights=shine, receivers=k[0])[0][0] < 0.5), p
 
     here, point = side(x)
     if here is None:

@@ -41,7 +41,7 @@ def shadow_light_at(scene, camera, at) -> int | None:
 
     p = (o[0] + t[0] * d[0])[None]
     for i, light in enumerate(scene.lights):
-        if light.casts_shadows and light_visibility(scene, p, camera.eye, lights=[light])[0][0] < 0.5:
+        if light.casts_shadows and light_visibility(scene, p, camera.eye, lights=[light], receivers=k[0])[0][0] < 0.5:
             return i
     return None
 

@@ -90,7 +90,7 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0), ray
         transmitted = None
         if material.uses_refraction:
             transmitted = _transmitted(obj, origins[rows], p, d, n, entering, material.ior, camera)
-        visibility = light_visibility(scene, p, camera.eye)
+        visibility = light_visibility(scene, p, camera.eye, receivers=k[rows])
         color[rows, :3] = shade(p, n, d, material, scene.lights, scene.environment_radiance, transmitted, entering,
                                 visibility)
         color[rows, 3] = 1.0
@@ -103,23 +103,32 @@ def render_reference(scene, camera: Camera | None = None, offset=(0.0, 0.0), ray
 
 
 SHADOW_RAY_START = 1e-4
-"""A shadow ray starts this far along, times the point's distance from the eye (the GPU's
-lighting/shadows.glsl alike): past the rounding of the point it leaves, and short of any
-occluder but one in contact."""
+"""A shadow ray starts this far along, times the point's distance from the eye, against the
+object it leaves (the GPU's lighting/shadows.glsl alike): past the rounding of the point, so
+that a surface does not shadow itself where it does not."""
+
+SHADOW_RAY_START_OTHER = 2.0 ** -40
+"""The same against every other object: a few hundred of float64's steps, so that an open
+occluder (a disc, a wall) lying closer to its receiver than :data:`SHADOW_RAY_START` still
+shadows it (the GPU: 2^-18 in float32, 2^-40 where its shadow rays are cast in double)."""
 
 
 def shadow_ray_start(points, eye) -> np.ndarray:
-    """(R,) where each point's shadow ray starts (:data:`SHADOW_RAY_START`)."""
+    """(R,) where each point's shadow ray starts against the object it leaves
+    (:data:`SHADOW_RAY_START`)."""
     return SHADOW_RAY_START * np.linalg.norm(points - np.asarray(eye, dtype=np.float64), axis=-1)
 
 
-def light_visibility(scene, points, eye, lights=None) -> list:
+def light_visibility(scene, points, eye, lights=None, receivers=None) -> list:
     """Per light of ``scene`` (or ``lights``): None where it casts no shadow, else (R,) 1.0 where
     the segment from each world point towards it meets no object and 0.0 where it does
     (the exact shadow; every object casts, meshes and sets too). ``eye``: the camera's, which
-    sets where each ray starts (:func:`shadow_ray_start`)."""
+    sets where each ray starts: :func:`shadow_ray_start` against the point's own object
+    (``receivers``: (R,) or one index into ``scene.objects``), :data:`SHADOW_RAY_START_OTHER`
+    of that against the others (every object at the first where ``receivers`` is None)."""
     lights = scene.lights if lights is None else lights
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    own = None if receivers is None else np.broadcast_to(np.asarray(receivers), (len(points),))
     out = []
     start = None
     for light in lights:
@@ -128,6 +137,7 @@ def light_visibility(scene, points, eye, lights=None) -> list:
             continue
         if start is None:
             start = shadow_ray_start(points, eye)
+            other = start if own is None else start * (SHADOW_RAY_START_OTHER / SHADOW_RAY_START)
         if light.type == "directional":
             dirs = np.broadcast_to(-np.asarray(light.vector, dtype=np.float64), points.shape).copy()
             t_max = np.full(len(points), np.inf)
@@ -136,11 +146,12 @@ def light_visibility(scene, points, eye, lights=None) -> list:
             t_max = np.linalg.norm(to, axis=-1)
             dirs = to / t_max[:, None]
         blocked = np.zeros(len(points), dtype=bool)
-        for obj in scene.objects:
+        for index, obj in enumerate(scene.objects):
             rows = np.flatnonzero(~blocked)
             if len(rows) == 0:
                 break
-            t, _, _ = obj.first_hit(points[rows], dirs[rows], start[rows], t_max[rows])
+            t_min = start[rows] if own is None else np.where(own[rows] == index, start[rows], other[rows])
+            t, _, _ = obj.first_hit(points[rows], dirs[rows], t_min, t_max[rows])
             blocked[rows[np.isfinite(t)]] = True
         out.append(np.where(blocked, 0.0, 1.0))
     return out
@@ -157,7 +168,7 @@ def visibility_frame(scene, camera: Camera | None = None, light: int = 0, offset
     out = np.full(len(t), np.nan)
     hit = k >= 0
     points = origins[hit] + t[hit, None] * dirs[hit]
-    out[hit] = light_visibility(scene, points, camera.eye, lights=[scene.lights[light]])[0]
+    out[hit] = light_visibility(scene, points, camera.eye, lights=[scene.lights[light]], receivers=k[hit])[0]
     return out.reshape(camera.height, camera.width)
 
 

@@ -732,3 +732,33 @@ def test_without_doubles_a_zoomed_exact_shadow_stays_float32_and_says_so(rendere
     with pytest.warns(UserWarning, match=r"exact shadows are cast in float32 .*no doubles"):
         frame = renderer.with_limits(fp64=False).render(sc)
     assert (frame.object_id == 1).mean() > 0.9
+
+
+@pytest.mark.parametrize("floor", ["mesh", "parallelogram"])
+@pytest.mark.parametrize("zoom", [1e3, 1e6])
+def test_a_wall_on_the_floor_lets_no_light_under_it(renderer, floor, zoom):
+    """An open wall standing on the floor, lit from its far side at 45 degrees, shadows the
+    floor behind it out to its height (the analytic shadow), right up to its foot. The shadow
+    ray used to start 1e-4 of its distance from the eye along against every occluder, so the
+    wall missed the floor points closer to it than that: a lit band along its foot, 9 pixels
+    wide at 1000x (light leaking under walls). It starts there against the object it leaves
+    only, and a few hundred steps of its precision along against the others."""
+    from gpuobjects.primitives import Parallelogram
+
+    wall = Parallelogram([0.0, 0.0, -1.0], [0.0, 0.0, 2.0], [0.0, 1.0, 0.0], GREY)
+    light = Light("directional", vector=(-1.0, -1.0, 0.0), shadow="exact")
+    # seen from above its foot, the wall edge on: the floor both sides of it
+    cam = Camera(eye=[0.0, 3.0, 0.5], target=[0.0, 0.0, 0.0], fov_y=40.0 / zoom, near=0.1, resolution=(64, 64))
+    sc = Scene(cam, (zoom_floor(floor), wall), (Light("ambient", intensity=AMBIENT), light))
+    frame = renderer.render(sc)
+    t, k, _, _, o, d, _ = trace(sc)
+    p = (o + t[:, None] * d).reshape(64, 64, 3)
+    on_floor = (k == 0).reshape(64, 64) & (frame.object_id == 1)
+    behind = on_floor & (p[..., 0] < 0.0) & (p[..., 0] > -1.0)
+    assert behind.sum() > 1000 and (on_floor & ~behind).sum() > 1000, (behind.sum(), on_floor.sum())
+    green = frame.color[..., 1]
+    shadowed = green < 0.5 * (green[on_floor].min() + green[on_floor].max())
+    wrong = (shadowed != behind) & on_floor & ~band(behind, 1)
+    twin = (visibility_frame(sc, light=1) < 0.5) != behind
+    assert not (twin | wrong)[on_floor & ~band(behind, 1)].any(), (
+        f"floor pixels off the wall's shadow: the twin's {twin[on_floor & ~band(behind, 1)].sum()}, GL's {wrong.sum()}")

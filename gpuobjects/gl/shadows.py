@@ -208,7 +208,7 @@ class Shadows:
         lo, hi = scene_box(scene.objects, camera)
         passes = gpu_scene.passes
         fallback = exact_fallback(scene.objects)
-        occluders = [p.obj for p in passes if is_occluder(p.obj)]
+        occluders = [p for p in passes if is_occluder(p.obj)]
         for k, index, light in shadowed:
             out.defines[f"SHADOW_{k}"] = index
             exact = light.shadow == "exact" and not fallback
@@ -249,7 +249,8 @@ class Shadows:
             out.uniforms[f"u_shadow_map_{k}"] = UNIT0 + k
             out.maps.append((UNIT0 + k, m))
         if "SHADOW_EXACT" in out.defines:
-            ordered = sorted(occluders, key=lambda o: PRIMITIVES.index(type(o)))
+            ranked = sorted(occluders, key=lambda p: PRIMITIVES.index(type(p.obj)))
+            ordered, ids = [p.obj for p in ranked], [p.object_id for p in ranked]
             transform = ViewTransform(view_from_world)
             out.defines["OCC_COUNT"] = len(ordered)
             start = 0
@@ -263,6 +264,7 @@ class Shadows:
                     start += n
             out.uniforms["u_occluders"] = np.concatenate([o.gpu_params(transform) for o in ordered]).astype(
                 np.float64)
+            out.uniforms["u_occluder_ids"] = np.array(ids, dtype=np.int32)
             out.precise = self.precise(camera, view_from_world, lo, hi, len(ordered))
         return out
 

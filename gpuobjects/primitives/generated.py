@@ -83,7 +83,8 @@ def shadow_uniforms_glsl() -> str:
              "#ifdef SHADOW_EXACT", "#ifdef SHADOW_PRECISE",
              "// a frame zoomed past float32's rounding: the occluders and the lights' vectors in double",
              "uniform dvec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "uniform dvec4 u_light_vector_d[NUM_LIGHTS];",
-             "#else", "uniform vec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "#endif", "#endif"]
+             "#else", "uniform vec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "#endif",
+             "uniform int u_occluder_ids[OCC_COUNT];      // each occluder's object id", "#endif"]
     for k in range(MAX_SHADOWED_LIGHTS):
         lines += [f"#ifdef SHADOW_MAP_{k}", f"uniform sampler2D u_shadow_map_{k};",
                   f"uniform mat4 u_shadow_from_view_{k};", f"uniform vec4 u_shadow_proj_{k};", "#endif"]

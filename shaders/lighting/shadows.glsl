@@ -6,8 +6,10 @@
 #include <lighting/blinn_phong.glsl>
 #include <common/uniforms.glsl>
 
-// A shadow ray starts this far along, times the point's distance from the eye
-// (= SHADOW_RAY_START in gpuobjects/reference.py).
+// A shadow ray starts this far along, times the point's distance from the eye, against the
+// object it leaves (= SHADOW_RAY_START in gpuobjects/reference.py): past the rounding of its
+// point. Against every other occluder it starts SHADOW_RAY_START_OTHER along (below), so an
+// open occluder closer to its receiver than that (a disc, a wall) still casts.
 const float SHADOW_RAY_START = 1.0e-4;
 // The receiver's point is moved this many map texels along its normal before the lookup
 // (normal offset), and compared with a bias of (1 + tan of the light's angle) texels
@@ -151,11 +153,14 @@ float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, 
 
 // (only the ROWS rows its layout uses are read: a copy of all PRIM_VEC4S rows per point and
 // occluder cost a tenth of the default scene's frame on llvmpipe, docs/performance.md)
+// (u_occluder_ids[k]: the occluder's object id, u_object_id the receiver's: the ray starts
+// own_start along against the object it leaves, other_start against the others)
 #define OCC_TEST(BEGIN, END, INTERSECT, UNPACK, ROWS) \
     for (int k = BEGIN; k < END; ++k) { \
         real4 q[PRIM_VEC4S]; \
         for (int i = 0; i < ROWS; ++i) q[i] = real4(u_occluders[k * PRIM_VEC4S + i]); \
         RHit h; \
+        real2 range = real2(u_occluder_ids[k] == u_object_id ? own_start : other_start, t_max); \
         if (INTERSECT(r, UNPACK(q), range, h)) return 0.0; \
     }
 
@@ -163,16 +168,20 @@ float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, 
 // that casts in double, PRECISE, gpuobjects/gl/shadows.py) the ray leaves from the point in
 // double towards the light's vector in double (u_light_vector_d), against the occluders'
 // float64 rows: each rounding would otherwise move the shadow's edge by pixels.
+// Against the others a ray starts a few hundred of its precision's steps along
+// (SHADOW_RAY_START_OTHER in gpuobjects/reference.py: the twin takes double's).
 #ifdef SHADOW_PRECISE
 #define shadow_real double
 #define shadow_real3 dvec3
 #define shadow_light_vector dvec4
 #define exact_light(index, lv) u_light_vector_d[index]
+const double SHADOW_RAY_START_OTHER = 9.094947017729282e-13LF;     // 2^-40
 #else
 #define shadow_real float
 #define shadow_real3 vec3
 #define shadow_light_vector vec4
 #define exact_light(index, lv) (lv)
+const float SHADOW_RAY_START_OTHER = 3.814697265625e-06;           // 2^-18
 #endif
 
 // 0 where the segment from p towards the light meets an occluder, else 1: the exact shadow.
@@ -186,7 +195,8 @@ float exact_visibility(shadow_point p, vec3 n, shadow_light_vector lv) {
     }
     if (dot(n, vec3(dir)) <= 0.0) return 1.0;     // facing away: unlit by Blinn-Phong already
     RRay r = RRay(real3(p), real3(dir));
-    real2 range = real2(SHADOW_RAY_START * length(p), t_max);
+    real own_start = SHADOW_RAY_START * length(p);
+    real other_start = SHADOW_RAY_START_OTHER * length(p);
     OCC_FOR_EACH_TYPE(OCC_TEST)
     return 1.0;
 }
