@@ -148,6 +148,36 @@ def _write(path: Path, pixels: np.ndarray, spec: oiio.ImageSpec) -> None:
         out.close()
 
 
+def _write_exr_frame(path: Path, color: np.ndarray, depth: np.ndarray) -> None:
+    """RGBA + Z as float32 EXR, written in strips of about :data:`SRGB8_CHUNK` pixels, so that the
+    file's interleaved pixels never exist whole (they had added 20 bytes a pixel to the peak:
+    2 GB at 10000 x 10000). The strips are whole multiples of zip's 16-scanline blocks: the file
+    is byte for byte the one a single ``write_image`` writes, but for its ``DateTime``."""
+    h, w = depth.shape
+    spec = oiio.ImageSpec(w, h, 5, oiio.FLOAT)
+    spec.channelnames = ("R", "G", "B", "A", "Z")
+    spec.alpha_channel = 3
+    spec.z_channel = 4
+    spec.attribute("compression", "zip")
+    out = oiio.ImageOutput.create(str(path))
+    if out is None:
+        raise OSError(f"OpenImageIO cannot write {path.suffix}: {oiio.geterror()}")
+    rows = max(16, SRGB8_CHUNK // max(w, 1) // 16 * 16)
+    try:
+        if not out.open(str(path), spec):
+            raise OSError(f"OpenImageIO failed writing {path}: {out.geterror()}")
+        strip = np.empty((min(rows, h), w, 5), dtype=np.float32)
+        for y0 in range(0, h, rows):
+            y1 = min(y0 + rows, h)
+            part = strip[:y1 - y0]
+            part[..., :4] = color[y0:y1]
+            part[..., 4] = depth[y0:y1]
+            if not out.write_scanlines(y0, y1, 0, part):
+                raise OSError(f"OpenImageIO failed writing {path}: {out.geterror()}")
+    finally:
+        out.close()
+
+
 def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
     """Write a frame: EXR with RGBA + Z, or sRGB 8-bit PNG/JPEG.
 
@@ -160,18 +190,9 @@ def write_frame(path, color: np.ndarray, depth: np.ndarray) -> Path:
     h, w = depth.shape
     with atomic_path(path) as tmp:
         if path.suffix.lower() == ".exr":
-            pixels = np.empty((h, w, 5), dtype=np.float32)
-            pixels[..., :4] = color
-            pixels[..., 4] = depth
-            spec = oiio.ImageSpec(w, h, 5, oiio.FLOAT)
-            spec.channelnames = ("R", "G", "B", "A", "Z")
-            spec.alpha_channel = 3
-            spec.z_channel = 4
-            spec.attribute("compression", "zip")
+            _write_exr_frame(tmp, color, depth)
         else:
-            pixels = to_srgb8(color)
-            spec = _srgb8_spec(w, h, path)
-        _write(tmp, pixels, spec)
+            _write(tmp, to_srgb8(color), _srgb8_spec(w, h, path))
     return path
 
 

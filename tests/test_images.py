@@ -89,3 +89,31 @@ def test_a_frame_converted_in_chunks_is_the_frame_converted_whole(monkeypatch):
     got = to_srgb8(view)
     assert got.shape == (37, 12, 3) and got.dtype == np.uint8
     assert np.array_equal(got, srgb8_reference(view[..., :3]))
+
+
+def test_an_exr_frame_is_written_in_strips_that_never_hold_the_frame(monkeypatch, tmp_path):
+    """The EXR's interleaved RGBA + Z pixels are made a strip of whole 16-scanline blocks at a
+    time (made whole, they had added 20 bytes a pixel to the peak): numpy never holds a tenth
+    of them at once, and the file reads back as the frame, its last strip shorter."""
+    import tracemalloc
+
+    from gpuobjects import images
+
+    rng = np.random.default_rng(8)
+    h, w = 250, 96
+    color = rng.normal(0.5, 0.6, (h, w, 4)).astype(np.float32)
+    depth = rng.uniform(0.1, 50.0, (h, w))
+    depth[7, 3] = np.inf
+    monkeypatch.setattr(images, "SRGB8_CHUNK", 16 * w)
+    tracemalloc.start()
+    try:
+        tracemalloc.reset_peak()
+        path = write_frame(tmp_path / "f.exr", color, depth)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 0.1 * (h * w * 5 * 4), peak
+    pixels, names = read_image(path)
+    assert names == ("R", "G", "B", "A", "Z")
+    assert np.array_equal(pixels[..., :4], color)
+    assert np.array_equal(pixels[..., 4], depth.astype(np.float32))
