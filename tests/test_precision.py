@@ -16,7 +16,7 @@ from gpuobjects.compare.sweep import silhouette_point, zoomed
 from gpuobjects.precision import BUDGET_DEPTH, BUDGET_PX, DOUBLE, FLOAT32, TWIN, TWO_FLOAT
 from gpuobjects.primitives import KINDS
 from support.frames import drawn_with_pass, interior
-from support.scenes import scene
+from support.scenes import scene, sphere
 
 pytestmark = pytest.mark.gl
 
@@ -54,6 +54,29 @@ def test_every_kind_stays_exact_zoomed_1e5_to_1e7_times(renderer, kind, projecti
         assert chosen == DOUBLE, (zoom, chosen)
         assert compared > 500, (zoom, compared)
         assert sil <= BUDGET_PX and depth <= BUDGET_DEPTH, (kind.TYPE, projection, zoom, sil, depth)
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("drawn", ["sphere", "set"])
+def test_a_sphere_a_hundred_million_views_wide_covers_every_pixel(renderer, drawn, projection):
+    """Zoomed 1e5 and 1e7 times onto a point inside a sphere of radius 1000 (its bounding square
+    1e8 and 1e10 views wide), every pixel the twin sees the sphere in shows it. Orthographic,
+    the double variant's square went to the rasteriser as it was, and llvmpipe left three
+    quarters of the frame empty; it is clamped to just beyond the viewport now, as the
+    perspective square was already (shaders/primitives/sphere.glsl)."""
+    from gpuobjects import SphereSet
+
+    radius = 1000.0
+    obj = sphere([0.0, 0.0, 0.0], radius) if drawn == "sphere" else SphereSet(np.zeros((1, 3)), np.array([radius]))
+    inside = radius * np.array([0.3, np.sqrt(0.91), 0.0])
+    for zoom in (1e5, 1e7):
+        cam = Camera(inside + [0.5, 3.0, 2.0], inside, projection=projection, fov_y=40.0 / zoom,
+                     view_height=2.0 / zoom, near=0.1, far=1e4, resolution=(64, 64))
+        sc = scene(cam, obj)
+        frame = renderer.render(sc)
+        seen = render_reference(sc).object_id == 1
+        assert seen.all(), (zoom, seen.mean())
+        assert (frame.object_id == 1).all(), (zoom, (frame.object_id == 1).mean())
 
 
 def test_an_unzoomed_object_runs_the_float_program_and_a_zoomed_one_the_double(renderer):

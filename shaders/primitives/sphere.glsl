@@ -97,6 +97,14 @@ real4 sphere_bound_corner(Sphere s, Camera cam, mat4 clip_from_view, int corner,
     real grow = s.radius + SPHERE_BOUND_MARGIN * half_pixel_at(cam, 0.0);
     real4 clip = clip_from_view * real4(s.center.xy + xy * grow, s.center.z, 1.0);
     clip.z = 0.5 * clip.w;      // any depth inside the clip volume: the fragment writes its own
+#ifdef PRECISE
+    // A square far wider than the viewport (a view narrowed 1e5 times and more): rasterised from
+    // float corners a million viewports away, llvmpipe left three quarters of a covered frame
+    // empty. The axis-aligned square clamped, in double, to just beyond the viewport covers the
+    // same pixels (one wholly outside it becomes an edge outside it).
+    real2 beyond = real2(2.0 * clip.w);
+    clip = real4(clamp(clip.xy, -beyond, beyond), clip.z, clip.w);
+#endif
     return clip;
 #else
     real dist = length(s.center);
