@@ -762,3 +762,55 @@ def test_a_wall_on_the_floor_lets_no_light_under_it(renderer, floor, zoom):
     twin = (visibility_frame(sc, light=1) < 0.5) != behind
     assert not (twin | wrong)[on_floor & ~band(behind, 1)].any(), (
         f"floor pixels off the wall's shadow: the twin's {twin[on_floor & ~band(behind, 1)].sum()}, GL's {wrong.sum()}")
+
+
+def _exact_labels():
+    from gpuobjects.primitives.kinds import exact_occluders
+
+    return [label for label in _labels() if exact_occluders([every_kind_lit(label, 1.0).objects[1]])]
+
+
+@pytest.mark.parametrize("label", _exact_labels())
+def test_every_exact_occluders_edge_is_the_twins_at_1e7_zoom(renderer, label):
+    """Every kind that casts exactly, over a floor, zoomed 1e7 times onto a point of its
+    shadow's edge: no pixel off the twin's edge beyond a 1-pixel band (its rows reach the shadow
+    rays in double there, and are unpacked and cast in double by its own routine). The floor is
+    a parallelogram: the mesh floor's two triangles, 1e9 pixels across there, lose pixels in
+    llvmpipe's rasteriser (docs/shadows.md)."""
+    from gpuobjects.primitives import Parallelogram
+
+    base = every_kind_lit(label, 1.0)
+    key = base.lights[1]
+    lights = (Light("ambient", intensity=AMBIENT), key)
+    objects = (Parallelogram([-4.0, 0.0, 4.0], [8.0, 0.0, 0.0], [0.0, 0.0, -8.0], GREY), base.objects[1])
+    eye = base.camera.eye
+
+    def lit(q):
+        return light_visibility(Scene(base.camera, objects, lights), q[None], eye, [key], receivers=0)[0][0] > 0.5
+
+    lo, hi = objects[1].bounds()
+    toward = np.asarray(key.vector) / np.linalg.norm(key.vector)        # where the light goes
+    under = 0.5 * (lo + hi) + toward * (0.5 * (lo[1] + hi[1]) / -toward[1])
+    grid = [under + [x, 0.0, z] for x in np.linspace(-0.6, 0.6, 13) for z in np.linspace(-0.6, 0.6, 13)]
+    inside = next(q for q in grid if not lit(q))                         # a floor point in the shadow
+    a, b = 0.0, 6.0                                                      # along +x out of it: to a lit one
+    for _ in range(70):
+        m = 0.5 * (a + b)
+        a, b = (a, m) if lit(inside + [m, 0.0, 0.0]) else (m, b)
+    edge = inside + [a, 0.0, 0.0]
+    for offset in ([0.0, 0.8, 4.0], [4.0, 0.8, 0.0], [0.0, 0.8, -4.0], [-4.0, 0.8, 0.0]):
+        sc = Scene(Camera(eye=edge + offset, target=edge, fov_y=40.0 / 1e7, near=0.1, resolution=(48, 48)),
+                   objects, lights)
+        t, k, *_ = trace(sc)
+        if (k == 0).all():                                               # the floor fills the view
+            break
+    else:
+        raise AssertionError("no view of the edge shows the floor alone")
+    frame = renderer.render(sc)
+    on_floor = frame.object_id == 1
+    expected = on_floor & (visibility_frame(sc, light=1) < 0.5)
+    assert on_floor.mean() > 0.9 and 0.2 < expected.sum() / on_floor.sum() < 0.8
+    green = frame.color[..., 1]
+    shadowed = green < 0.5 * (green[on_floor].min() + green[on_floor].max())
+    wrong = (shadowed != expected) & on_floor & ~band(expected, 1)
+    assert not wrong.any(), f"{wrong.sum()} pixels off the twin's shadow"
