@@ -53,6 +53,13 @@ def pixel_size(camera, depth: float) -> float:
     return 2.0 * depth * np.tan(np.radians(camera.fov_y) / 2.0) / camera.height
 
 
+def nearest_depth(view_from_world, lo, hi) -> float:
+    """The least view depth of the world box [lo, hi]'s corners (negative behind the eye)."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    return float(-(corners @ view_from_world[2, :3] + view_from_world[2, 3]).max())
+
+
 def _geometry(camera, view_from_world, lo, hi):
     lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
     center = 0.5 * (lo + hi)
@@ -160,4 +167,4 @@ def choose(camera, view_from_world, lo, hi, *, curvature: float | None = None, d
 
 
 __all__ = ["AMPLIFICATION", "BUDGET_PX", "DOUBLE", "EPS", "FLOAT32", "TWIN", "TWO_FLOAT", "choose", "holds",
-           "out_of_view", "pixel_size", "rounding_px", "shadow_rounding_px"]
+           "nearest_depth", "out_of_view", "pixel_size", "rounding_px", "shadow_rounding_px"]

@@ -93,7 +93,8 @@ def test_an_unzoomed_object_runs_the_float_program_and_a_zoomed_one_the_double(r
     def code(source):                    # the source without its comments
         return re.sub(r"//[^\n]*", "", source)
 
-    float_sources = [code(p.source) for p in renderer.programs if "PRECISE" not in p.defines]
+    double = ("PRECISE", "MESH_CLIP")      # (a mesh's triangles clipped in double: passes/mesh_clip.geom)
+    float_sources = [code(p.source) for p in renderer.programs if not any(d in p.defines for d in double)]
     double_sources = [code(p.source) for p in renderer.programs if "PRECISE" in p.defines]
     assert float_sources and not any(re.search(r"\bdouble\b|\bdvec\d|\bdmat\d", s) for s in float_sources)
     assert double_sources and all(re.search(r"\bdvec3\b", s) for s in double_sources)
@@ -242,3 +243,49 @@ def test_an_object_no_pixel_can_show_is_not_refused_however_far(renderer):
     assert out_of_view(cam, v, *box([0.0, edge + 0.8, 0.0], 0.5))      # its far side 0.02 above it
     assert not out_of_view(cam, v, np.full(3, -np.inf), np.full(3, np.inf))
     assert choose(cam, v, *box([1.2e13, 0.0, 4.0], 0.6)) == FLOAT32
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_a_mesh_floor_a_billion_pixels_wide_covers_every_pixel(renderer, projection):
+    """Zoomed 1e5 and 1e7 times onto a point of an 80-unit mesh floor, its two triangles 1e8 to
+    1e10 pixels across: every pixel shows the floor, as the twin's do. Rasterised whole,
+    llvmpipe left 6 % of the view empty at 1e5x and half of it at 1e7x; such triangles are
+    clipped in double to just beyond the view first (MESH_CLIP, passes/mesh_clip.geom)."""
+    from gpuobjects import Mesh
+    from support.scenes import GREY
+
+    corners = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], dtype=np.float64) * 40.0
+    floor = Mesh(corners, [[0, 2, 1], [0, 3, 2]], np.tile([0.0, 1.0, 0.0], (4, 1)), np.eye(4), GREY, "floor")
+    target = np.array([0.37, 0.0, -0.21])
+    for zoom in (1e5, 1e7):
+        cam = Camera(target + [0.0, 0.8, 4.0], target, projection=projection, fov_y=40.0 / zoom,
+                     view_height=2.0 / zoom, near=0.1, resolution=(48, 48))
+        sc = scene(cam, floor)
+        assert (render_reference(sc).object_id == 1).all()
+        frame = renderer.render(sc)
+        assert (frame.object_id == 1).all(), (zoom, (frame.object_id == 1).mean())
+
+
+def test_clipped_triangles_draw_what_unclipped_ones_do(renderer, monkeypatch):
+    """The clipping stage draws the frame the rasteriser draws from whole triangles where both
+    can: every mesh of the default scene (shadows, a cube map, depth against the GPU Objects)
+    through it at every frame, against the same frame without it: the same objects at every
+    pixel but a few on edges, the same colour within 1/255 off them."""
+    from gpuobjects.gl import passes
+    from gpuobjects.gl.renderer import Renderer
+    from gpuobjects.resources import default_scene_path
+    from gpuobjects.scene import load_scene
+
+    sc = load_scene(default_scene_path())
+    whole = renderer.render(sc)
+    monkeypatch.setattr(passes, "MESH_CLIP_PX", 0.0)
+    r = Renderer(renderer.ctx)
+    try:
+        clipped = r.render(sc)
+        assert any("MESH_CLIP" in p.defines for p in r.programs)
+    finally:
+        r.release()
+    other = clipped.object_id != whole.object_id
+    assert other.sum() <= 8, int(other.sum())
+    off = np.abs(clipped.color[..., :3] - whole.color[..., :3]).max(-1)[interior(whole.object_id, 1)]
+    assert off.max() <= 1.0 / 255.0, float(off.max()) * 255

@@ -774,9 +774,8 @@ def _exact_labels():
 def test_every_exact_occluders_edge_is_the_twins_at_1e7_zoom(renderer, label):
     """Every kind that casts exactly, over a floor, zoomed 1e7 times onto a point of its
     shadow's edge: no pixel off the twin's edge beyond a 1-pixel band (its rows reach the shadow
-    rays in double there, and are unpacked and cast in double by its own routine). The floor is
-    a parallelogram: the mesh floor's two triangles, 1e9 pixels across there, lose pixels in
-    llvmpipe's rasteriser (docs/shadows.md)."""
+    rays in double there, and are unpacked and cast in double by its own routine), over an
+    analytic floor (the mesh floor's, tests/test_precision.py)."""
     from gpuobjects.primitives import Parallelogram
 
     base = every_kind_lit(label, 1.0)

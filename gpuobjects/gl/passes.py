@@ -14,6 +14,7 @@ import moderngl
 import numpy as np
 
 from ..lighting import Material
+from .. import precision
 from ..precision import DOUBLE, FLOAT32, TWIN, TWO_FLOAT
 from ..primitives import Csg, Mesh, Primitive
 from ..primitives.base import ViewTransform
@@ -29,11 +30,18 @@ __all__ = ["PASSES", "CsgPass", "InstancePass", "PartsPass", "EnvironmentPass", 
            "material_setup", "translate"]
 
 
+MESH_CLIP_PX = 1e6
+"""Beyond this many pixels a mesh's longest edge may span, its triangles are clipped in double
+before the rasteriser (``MeshPass.clips``): llvmpipe lost pixels of triangles 1e7 to 1e9 pixels
+across (docs/precision.md); unzoomed frames stay under 1e5."""
+
+
 class MeshPass(Pass):
     """An indexed triangle mesh, interleaved position + normal (24 bytes per vertex)."""
 
     VERTEX = "passes/mesh.vert"
     FRAGMENT = "passes/mesh.frag"
+    GEOMETRY = "passes/mesh_clip.geom"  # MESH_CLIP: triangles far wider than the view, clipped in double
     PLANES_BINDING = 0                  # the faces' planes' storage binding (SHADOW_PRECISE)
 
     def __init__(self, device: Device, obj: Mesh, object_id):
@@ -43,6 +51,7 @@ class MeshPass(Pass):
         self.ibo = self.buffer(indices)
         self.world_from_object = obj.world_from_object @ translate(obj.anchor)
         self.normal_world_from_object = obj.normal_world_from_object
+        self.box = obj.bounds()
         self.planes = None
         """Its faces' float64 planes (``Mesh.face_planes``), made on the first frame whose exact
         shadow rays are cast in double."""
@@ -51,22 +60,37 @@ class MeshPass(Pass):
     def memory_need(cls, device, obj: Mesh, camera, where) -> int:
         return 24 * len(obj.vertices) + 12 * len(obj.faces)
 
+    def clips(self, view: View) -> bool:
+        """Whether this frame draws the mesh's triangles through ``passes/mesh_clip.geom``
+        (``MESH_CLIP``): where its longest edge may span more than :data:`MESH_CLIP_PX` pixels
+        (at its nearest depth), and the context has doubles."""
+        if not view.fp64:
+            return False
+        cam = view.camera
+        lo, hi = self.box
+        nearest = 0.0 if cam.orthographic else max(cam.near, precision.nearest_depth(view.view_from_world, lo, hi))
+        return self.obj.longest_edge / precision.pixel_size(cam, nearest) > MESH_CLIP_PX
+
     def draw(self, view: View) -> None:
         defines, uniforms = material_setup(view, self.obj.material)
         view_from_object = view.view_from(self.world_from_object)
+        stages = {"version": GLSL_VERSION, "fragment_defines": {}, "geometry": None}
         if view.shadow_precise and "DEPTH_ONLY" not in view.defines:
             # exact shadow rays in double from the faces' float64 planes (passes/mesh.frag)
             if self.planes is None:
                 self.planes = self.buffer(self.obj.face_planes())
             self.planes.bind_to_storage_buffer(self.PLANES_BINDING)
-            program = self.programs.get(self.VERTEX, self.FRAGMENT,
-                                        {**view.mesh_defines, **defines, **view.precise_defines},
-                                        version=PRECISE_VERSION,
-                                        fragment_defines={**PRECISE, "MESH_PLANES_BINDING": self.PLANES_BINDING})
+            defines = {**defines, **view.precise_defines}
+            stages.update(version=PRECISE_VERSION,
+                          fragment_defines={**PRECISE, "MESH_PLANES_BINDING": self.PLANES_BINDING})
             uniforms = {**uniforms, **view.precise_uniforms,
                         "u_plane_view_from_object_d": gl_matrix64(np.linalg.inv(view_from_object).T)}
-        else:
-            program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.mesh_defines, **defines})
+        if self.clips(view):
+            defines = {**defines, "MESH_CLIP": None}
+            stages.update(version=PRECISE_VERSION, geometry=self.GEOMETRY)
+            uniforms = {**uniforms,
+                        "u_clip_from_object_d": gl_matrix64(view.camera.clip_from_view() @ view_from_object)}
+        program = self.programs.get(self.VERTEX, self.FRAGMENT, {**view.mesh_defines, **defines}, **stages)
         normal_view = view.view_from_world[:3, :3] @ self.normal_world_from_object
         program.set(**view.uniforms, **uniforms, u_object_id=self.object_id,
                     u_view_from_object=gl_matrix(view_from_object),

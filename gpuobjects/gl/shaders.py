@@ -302,10 +302,10 @@ class ProgramCache:
 
     def get(self, vertex: str, fragment: str, defines: dict | None = None,
             chunks: tuple[str, ...] = (), version: str = GLSL_VERSION,
-            fragment_defines: dict | None = None) -> "Program":
+            fragment_defines: dict | None = None, geometry: str | None = None) -> "Program":
         """The program of these entry points, leading chunks and defines; ``fragment_defines``
         are added to the fragment stage's only (``PRECISE`` for a pass whose vertex stage
-        stays float)."""
+        stays float); ``geometry``: a geometry stage between them, with ``defines``."""
         defines = dict(defines or {})
         extra = dict(fragment_defines or {})
         if "TWO_FLOAT" in defines or "TWO_FLOAT" in extra:
@@ -316,10 +316,11 @@ class ProgramCache:
         else:
             version = version_for(version, {**defines, **extra})
         key = (vertex, fragment, tuple(chunks), tuple(sorted((k, str(v)) for k, v in defines.items())), version,
-               tuple(sorted((k, str(v)) for k, v in extra.items())))
+               tuple(sorted((k, str(v)) for k, v in extra.items())), geometry)
         program = self._programs.get(key)
         if program is None:
-            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks), version, extra)
+            program = self._programs[key] = self._build(vertex, fragment, defines, tuple(chunks), version, extra,
+                                                        geometry)
         return program
 
     def compute(self, entry: str, defines: dict | None = None, chunks: tuple[str, ...] = ()) -> "Program":
@@ -338,9 +339,11 @@ class ProgramCache:
             program = self._programs[key] = Program(shader, source.text, key_defines=defines)
         return program
 
-    def _build(self, vertex, fragment, defines, chunks=(), version=GLSL_VERSION, fragment_defines=None) -> "Program":
+    def _build(self, vertex, fragment, defines, chunks=(), version=GLSL_VERSION, fragment_defines=None,
+               geometry=None) -> "Program":
         vs = self.library.assemble(vertex, defines, chunks, version)
         fs = self.library.assemble(fragment, {**defines, **(fragment_defines or {})}, chunks, version)
+        gs = None if geometry is None else self.library.assemble(geometry, defines, chunks, version)
         # A stage of the two-float variant is the double variant's, translated
         # (gpuobjects/gl/two_float.py); its compile errors name the translated lines.
         if "TWO_FLOAT" in defines:
@@ -348,15 +351,21 @@ class ProgramCache:
         if "TWO_FLOAT" in defines or "TWO_FLOAT" in (fragment_defines or {}):
             fs = self._two_float(fs, version)
         try:
-            prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text)
+            prog = self.ctx.program(vertex_shader=vs.text, fragment_shader=fs.text,
+                                    geometry_shader=None if gs is None else gs.text)
         except moderngl.Error as exc:
             log = str(exc)
-            stage, source = (vertex, vs) if "vertex_shader" in log.split("=====")[0] else (fragment, fs)
+            head = log.split("=====")[0]
+            stage, source = (vertex, vs) if "vertex_shader" in head else \
+                (geometry, gs) if "geometry_shader" in head else (fragment, fs)
             raise ShaderError(f"shader {stage} failed to compile:\n{source.explain(log)}") from None
         if validating():
             validate(vs, "vert", vertex)
+            if gs is not None:
+                validate(gs, "geom", geometry)
             validate(fs, "frag", fragment)
-        return Program(prog, vs.text + fs.text, key_defines={**defines, **(fragment_defines or {})})
+        return Program(prog, vs.text + (gs.text if gs is not None else "") + fs.text,
+                       key_defines={**defines, **(fragment_defines or {})})
 
     def _two_float(self, source: Source, version: str) -> Source:
         library = "\n".join(line for _, line in _logical_lines(self.library.text("common/two_float.glsl")))

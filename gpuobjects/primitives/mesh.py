@@ -99,6 +99,15 @@ class Mesh:
         data[:, 3:] = self.normals
         return data, self.faces.astype(np.uint32)
 
+    @functools.cached_property
+    def longest_edge(self) -> float:
+        """The longest edge of its faces in world space (0 without faces): how wide a triangle
+        can be on screen (``MeshPass.clips``)."""
+        if len(self.faces) == 0:
+            return 0.0
+        tri = self.world_triangles()
+        return float(np.sqrt(max(float((np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(-1).max()), 0.0)))
+
     def face_planes(self) -> np.ndarray:
         """(F, 4) float64: each face's plane (n, -n . v0) in the object's space less the
         :attr:`anchor`, as :meth:`pack` places the vertices (n unit, zero for a degenerate
