@@ -53,11 +53,15 @@ def pixel_size(camera, depth: float) -> float:
     return 2.0 * depth * np.tan(np.radians(camera.fov_y) / 2.0) / camera.height
 
 
+def _corners(lo, hi) -> np.ndarray:
+    """(8, 3) float64: the corners of the box [lo, hi]."""
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
 def nearest_depth(view_from_world, lo, hi) -> float:
     """The least view depth of the world box [lo, hi]'s corners (negative behind the eye)."""
-    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    return float(-(corners @ view_from_world[2, :3] + view_from_world[2, 3]).max())
+    return float(-(_corners(lo, hi) @ view_from_world[2, :3] + view_from_world[2, 3]).max())
 
 
 def _geometry(camera, view_from_world, lo, hi):
@@ -104,9 +108,7 @@ def shadow_rounding_px(camera, view_from_world, lo, hi, precision: str = FLOAT32
     orthographic: ``eps`` of the box's farthest corner from the eye over the pixel. In float32
     it passes 0.01 px past a zoom of a few hundred times (docs/shadows.md)."""
     if camera.orthographic:
-        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        v = corners @ view_from_world[:3, :3].T + view_from_world[:3, 3]
+        v = _corners(lo, hi) @ view_from_world[:3, :3].T + view_from_world[:3, 3]
         reach = float(np.linalg.norm(v, axis=1).max())
         return EPS[precision] * AMPLIFICATION * reach / pixel_size(camera, 0.0)
     hx, hy = camera.half_extent
@@ -120,8 +122,7 @@ def out_of_view(camera, view_from_world, lo, hi) -> bool:
     lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
         return False
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    v = corners @ view_from_world[:3, :3].T + view_from_world[:3, 3]
+    v = _corners(lo, hi) @ view_from_world[:3, :3].T + view_from_world[:3, 3]
     margin = EPS[FLOAT32] * AMPLIFICATION * 4.0 * float(np.abs(v).max())     # any coordinate's rounding, twice
     hx, hy = camera.half_extent
     x, y, depth = v[:, 0], v[:, 1], -v[:, 2]

@@ -106,7 +106,7 @@ class Mesh:
         if len(self.faces) == 0:
             return 0.0
         tri = self.world_triangles()
-        return float(np.sqrt(max(float((np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(-1).max()), 0.0)))
+        return float(np.sqrt((np.diff(tri[:, [0, 1, 2, 0]], axis=1) ** 2).sum(-1).max()))
 
     def face_planes(self) -> np.ndarray:
         """(F, 4) float64: each face's plane (n, -n . v0) in the object's space less the
