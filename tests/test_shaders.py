@@ -171,3 +171,20 @@ def test_the_shipped_programs_are_valid_glsl_by_the_reference_compiler(renderer,
         assert len(shaders._VALIDATED) >= len(fresh.programs)     # each stage text once
     finally:
         fresh.release()
+
+
+def test_every_shader_file_is_in_the_wheel():
+    """Every file of shaders/ but its Python is named by the wheel's package data (pyproject.toml):
+    a new kind of stage (a geometry stage's .geom) had been left out of the installed package,
+    and every frame that needed it failed in a clean install alone."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    patterns = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"][
+        "gpuobjects.shaders"]
+    files = [p.relative_to(root / "shaders") for p in (root / "shaders").rglob("*")
+             if p.is_file() and p.suffix not in (".py", ".pyc")]
+    assert any(f.suffix == ".geom" for f in files)
+    left_out = [str(f) for f in files if not any(f.match(pattern.replace("**/", "")) for pattern in patterns)]
+    assert not left_out, left_out

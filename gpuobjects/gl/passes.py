@@ -33,7 +33,9 @@ __all__ = ["PASSES", "CsgPass", "InstancePass", "PartsPass", "EnvironmentPass", 
 MESH_CLIP_PX = 1e6
 """Beyond this many pixels a mesh's longest edge may span, its triangles are clipped in double
 before the rasteriser (``MeshPass.clips``): llvmpipe lost pixels of triangles 1e7 to 1e9 pixels
-across (docs/precision.md); unzoomed frames stay under 1e5."""
+across (docs/precision.md). The example scenes' unzoomed frames stay under 1e5; a mesh whose
+longest edge is 1e6 times a pixel at the near plane (a 100-unit floor under a camera with near
+0.01) is clipped unzoomed too, which draws the same frame (tests/test_precision.py)."""
 
 
 class MeshPass(Pass):
