@@ -192,7 +192,9 @@ def test_genus_2_surface_and_csg_of_an_implicit_and_a_box_match_the_twin(rendere
     box = Box([0.5, 0.5, 0.5], [0.5, 0.5, 0.5], np.eye(3), RED)
     csg = Csg((blob, box, Implicit.make("x^2 + y^2 - 0.1", [[-0.5, -0.5, -1.3], [0.5, 0.5, 1.3]])),
               ("blob", "bite", "bore"), parse_tree("difference(blob, bite, bore)"))
-    assert sorted(leaf.which for leaf in csg.leaves if leaf.TYPE == "implicit") == [0, 1]
+    ids = {leaf.which for leaf in csg.leaves if leaf.TYPE == "implicit"}
+    chunk = ix.CHUNKS[next(c for c in csg.shader_chunks if c.startswith(ix.PREFIX))]
+    assert len(ids) == 2 and all(f"real implicit_value_{i}(real3 p)" in chunk for i in ids), (ids, chunk)
     cam = Camera(eye=[2.0, 1.6, 2.6], target=[0.0, 0.0, 0.0], fov_y=45.0, resolution=(96, 80))
     check_against_twin(renderer, scene(cam, csg), min_pixels=500)
 
@@ -206,8 +208,35 @@ def test_objects_with_one_expression_share_one_program():
     from gpuobjects.primitives import generated
 
     text = generated.chunk(a.shader_chunk)
-    assert "implicit_value_0" in text and "#include <primitives/implicit.glsl>" in text
+    assert a.which == b.which != c.which
+    assert f"real implicit_value_{a.which}(real3 p)" in text and "#include <primitives/implicit.glsl>" in text
 
+
+
+def test_a_frames_implicit_set_stands_for_every_implicit_chunk_of_a_program():
+    """Under IMPLICIT_SET (a frame whose exact shadows test implicit surfaces) the assembler
+    reads the set's chunk wherever a program names an implicit chunk, its own or the occluders':
+    each expression's functions and the caster once, and an object's ``which`` answered by the
+    set's dispatch as by its own chunk's."""
+    from gpuobjects.errors import ShaderError
+    from gpuobjects.gl.shaders import ShaderLibrary
+
+    a = Implicit.make("x^2 + y^2 + z^2 - 1", [[-1.1] * 3, [1.1] * 3])
+    b = Implicit.make("x^4 + y^4 + z^4 - 1", [[-1.1] * 3, [1.1] * 3])
+    union = ix.register([a.tree, b.tree], [a.f, b.f])
+    assert union == ix.register([b.tree, a.tree, b.tree], [b.f, a.f, b.f])
+    defines = {"NUM_LIGHTS": 1, ix.SET_DEFINE: ix.set_define(union)}
+    lib = ShaderLibrary()
+    for own in (a, b):
+        text = lib.assemble("passes/primitive.frag", defines, (own.shader_chunk, ix.SET_CHUNK)).text
+        for obj in (a, b):
+            assert text.count(f"real implicit_value_{obj.which}(real3 p)") == 1
+        assert text.count("Hits implicit_crossings(") == 1
+        assert f"if (which == {max(a.which, b.which)}) return implicit_value_" in text
+    plain = lib.assemble("passes/primitive.frag", {"NUM_LIGHTS": 1}, (a.shader_chunk,)).text
+    assert f"implicit_value_{b.which}" not in plain
+    with pytest.raises(ShaderError, match="set.glsl"):
+        lib.assemble("passes/primitive.frag", {"NUM_LIGHTS": 1}, (ix.SET_CHUNK,))
 
 @pytest.mark.gl
 @pytest.mark.slow

@@ -194,6 +194,61 @@ def test_objects_shadow_each_other(renderer, shadow):
         assert np.sum((ref.object_id == receiver) & (vis == 0.0)) > 5
 
 
+def test_implicit_surfaces_cast_exactly_onto_the_floor_each_other_and_themselves(renderer):
+    """Implicit surfaces of three expressions are exact occluders: a genus-2 surface over the
+    floor (light through its holes), a metaball pair over a third surface (implicit on implicit,
+    each program holding every expression of the scene) and its upper ball over its lower (on
+    itself), a CSG object with an implicit leaf beside them (which casts through the map, its own
+    chunk one with the occluders'). Every pixel off a 1-pixel band of the twin's shadow edges,
+    and off the map's band about the CSG object's shadow, is the twin's colour. Before, implicit surfaces cast through the map (of 128 texels here), whose edge lay
+    pixels off the twin's."""
+    from gpuobjects.primitives import Box, Csg, Implicit
+    from gpuobjects.primitives.csg_tree import parse_tree
+    from support.scenes import RED
+
+    def moved(x, y, z, s=1.0, flat=False):
+        m = np.diag([s, s, s, 1.0])
+        if flat:                                # its y axis along the world's z: lying on its side
+            m[1:3, 1:3] = [[0.0, -s], [s, 0.0]]
+        m[:3, 3] = (x, y, z)
+        return m
+
+    genus2 = Implicit.make("((x^2 + y^2)^2 - x^2 + y^2)^2 + z^2 - 0.04", [[-1.15, -0.55, -0.21], [1.15, 0.55, 0.21]],
+                           moved(-0.9, 1.0, 0.3, 0.8, flat=True), RED, "genus 2")
+    balls = Implicit.make("0.5 - exp(-4 * (x^2 + (y - 0.55)^2 + z^2)) - exp(-4 * (x^2 + (y + 0.55)^2 + z^2))",
+                          [[-0.5, -1.05, -0.5], [0.5, 1.05, 0.5]], moved(0.9, 1.5, 0.2, 0.7), RED, "balls")
+    below = Implicit.make("x^2 + y^2 / 0.1 + z^2 - 1", [[-1.05, -0.33, -1.05], [1.05, 0.33, 1.05]],
+                          moved(0.9, 0.45, 0.2, 0.7), GREY, "lens")
+    bitten = Csg((Implicit.make("x^2 + y^2 + z^2 - 0.16", [[-0.45] * 3, [0.45] * 3], moved(0.0, 0.5, -1.3)),
+                  Box([0.2, 0.7, -1.1], [0.2, 0.2, 0.2], np.eye(3), RED)), ("ball", "bite"),
+                 parse_tree("difference(ball, bite)"), name="bitten")
+    light = Light("directional", vector=tuple(np.array([0.6, -1.0, 0.2]) / np.linalg.norm([0.6, -1.0, 0.2])),
+                  shadow="exact", shadow_resolution=128)
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(128, 96))
+    objects = (plane_mesh(2.5), genus2, balls, below, bitten)
+    sc = Scene(cam, objects, (Light("ambient", intensity=AMBIENT), light))
+    frame = renderer.render(sc)
+    ref = render_reference(sc)
+    vis = visibility_frame(sc, light=1)
+    shadow = np.nan_to_num(vis, nan=1.0) < 0.5
+    t, k, _, _, o, d, _ = trace(sc)
+    seen = np.isfinite(t)
+    by_csg = np.zeros(seen.shape, dtype=bool)
+    by_csg[seen] = light_visibility(Scene(cam, (bitten,), sc.lights), o[seen] + t[seen, None] * d[seen], cam.eye,
+                                    [light])[0] < 0.5
+    by_csg = by_csg.reshape(shadow.shape)
+    compared = interior(ref.object_id, 1) & (ref.object_id > 0) & ~band(shadow, 1.0) & \
+        ~band(by_csg, texels_in_pixels(sc)) & ~by_csg
+    err = np.abs(frame.color[..., :3] - ref.color[..., :3]).max(axis=-1)
+    assert err[compared].max() <= COLOR_TOL, (
+        f"colour off by {err[compared].max() * 255:.1f}/255 at {np.argwhere(compared & (err > COLOR_TOL))[:4].tolist()}")
+    facing = ref.normal @ -np.asarray(light.vector) > 0.0      # shadowed, not merely turned away
+    for receiver, what in ((1, "the floor under the implicit surfaces"), (4, "the lens under the balls"),
+                           (3, "the lower ball under the upper (a surface on itself)")):
+        n = (compared & shadow & facing & (ref.object_id == receiver)).sum()
+        assert n >= 5, f"only {n} shadowed pixels of {what} compared"
+
+
 @pytest.mark.parametrize("shadow", ["exact", "map"])
 def test_csg_hole_lets_light_through(renderer, shadow):
     """A plate with a hole (CSG difference) over the floor: light through the hole, the

@@ -34,7 +34,7 @@ import moderngl
 import numpy as np
 
 from ..errors import ShaderError
-from ..primitives import generated
+from ..primitives import generated, implicit_expr
 from . import two_float
 from ..resources import shader_dir
 
@@ -157,11 +157,16 @@ class ShaderLibrary:
         body: list[str] = []
         seen: set[str] = set()
         defined = set(defines)
+        # one chunk for every implicit one (implicit_expr.SET_DEFINE: a frame whose exact shadows
+        # test implicit surfaces), else each its own
+        implicit_set = defines.get(implicit_expr.SET_DEFINE)
+        redirect = (lambda name: name) if implicit_set is None else (
+            lambda name: implicit_expr.set_chunk(implicit_set) if name.startswith(implicit_expr.PREFIX) else name)
         for name in (*chunks, entry):
-            self._expand(name, body, origins, seen=seen, stack=(), defined=defined)
+            self._expand(redirect(name), body, origins, seen=seen, stack=(), defined=defined, redirect=redirect)
         return Source("\n".join(prefix + body) + "\n", tuple(origins))
 
-    def _expand(self, name, out, origins, seen, stack, defined):
+    def _expand(self, name, out, origins, seen, stack, defined, redirect):
         if name in stack:
             raise ShaderError(f"include cycle: {' -> '.join(stack + (name,))}")
         if name in seen:
@@ -208,7 +213,7 @@ class ShaderLibrary:
                 continue
             m = _INCLUDE.match(line)
             if m:
-                self._expand(m.group(1), out, origins, seen, stack + (name,), defined)
+                self._expand(redirect(m.group(1)), out, origins, seen, stack + (name,), defined, redirect)
             else:
                 out.append(line)
                 origins.append((name, lineno))

@@ -10,9 +10,9 @@ and the chunks generated for it (gpuobjects/primitives/generated.py). Twin:
 * A **point** light's map is a cube of six 90-degree faces (:data:`CUBE_FACES`), each
   ``shadow_resolution`` a side, side by side in one 3 x 2 atlas texture.
 * ``shadow = "exact"``: the analytic kinds (:data:`gpuobjects.primitives.kinds.PRIMITIVES`,
-  the single sphere included) are tested by a shadow ray per shaded point, at most
-  :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDERS` of them; meshes, CSG objects and sphere sets still cast
-  through a map of them alone. Beyond the limit the light falls back to a map of every
+  the single sphere and the implicit surface included) are tested by a shadow ray per shaded
+  point, at most :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDERS` of them; meshes, CSG
+  objects and sphere sets still cast through a map of them alone. Beyond the limit the light falls back to a map of every
   object, and the scene says so (:func:`gpuobjects.primitives.kinds.exact_fallback`).
 
 A frame without a shadowed light makes none of this: no define, no uniform, no texture.
@@ -29,6 +29,8 @@ import numpy as np
 from .. import precision
 from ..camera import Camera, look_at
 from ..primitives.base import ViewTransform
+from ..primitives import implicit_expr
+from ..primitives.implicit import scene_implicit_chunk
 from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders
 from ..primitives.layout import PRIM_VEC4S
 from .shaders import gl_matrix
@@ -262,6 +264,11 @@ class Shadows:
                     out.defines[f"OCC_{t}_BEGIN"] = start
                     out.defines[f"OCC_{t}_END"] = start + n
                     start += n
+            if "OCC_HAS_IMPLICIT" in out.defines:
+                # the implicit occluders' functions and every implicit receiver's (or CSG leaf's) are
+                # one chunk in every program of the frame: each object's `which` is its expression's
+                # number in any chunk that holds it (gpuobjects/primitives/implicit_expr.py)
+                out.defines[implicit_expr.SET_DEFINE] = implicit_expr.set_define(scene_implicit_chunk(scene.objects))
             out.uniforms["u_occluders"] = np.concatenate([o.gpu_params(transform) for o in ordered]).astype(
                 np.float64)
             out.uniforms["u_occluder_ids"] = np.array(ids, dtype=np.int32)

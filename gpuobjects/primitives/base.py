@@ -279,9 +279,10 @@ class GpuObject:
     """A CSG leaf kind's chunk writes its own ``intersect_<name>``, a first hit that costs less
     than sorting every crossing (the sphere's), instead of the generated one over ``hits_<name>``.
     A kind that is no CSG leaf (the flat ones) always writes it."""
-    EXACT_OCCLUDER = True
-    """Exact shadow rays may test it themselves (an analytic kind whose chunk is its own,
-    gpuobjects/gl/shadows.py); else it casts through a shadow map."""
+    OWN_SHADOW_TEST = False
+    """Exact shadow rays test it by its chunk's ``occludes_<name>`` (same signature as
+    ``intersect_<name>``, any crossing in range will do), not by ``intersect_<name>``
+    (generated/occluders.glsl)."""
     EXAMPLES: tuple[str, ...] = ("",)
     """The variants :meth:`example` builds, the first the default."""
     DEGENERATE: str | None = None
@@ -456,11 +457,6 @@ class Primitive(GpuObject):
         """The chunk a CSG program includes for its ``leaves`` of this kind (the kind's own; a
         kind whose chunk is generated per object, the implicit surface, names its leaves')."""
         return f"primitives/{cls.LAYOUT.name}.glsl"
-
-    @classmethod
-    def csg_numbered(cls, leaves) -> list:
-        """A CSG object's leaves of this kind as its program sees them (by default themselves)."""
-        return list(leaves)
 
     # -- scene files --------------------------------------------------------------
     @classmethod

@@ -116,12 +116,6 @@ class Csg(GpuObject):
         order = sorted(range(len(self.leaves)), key=lambda i: LEAF_TYPES.get(self.leaves[i].TYPE, 0))
         object.__setattr__(self, "leaves", tuple(self.leaves[i] for i in order))
         object.__setattr__(self, "names", tuple(self.names[i] for i in order))
-        leaves = list(self.leaves)
-        for kind in {leaf.TYPE for leaf in leaves}:     # a kind may number its leaves (the implicit's `which`)
-            at = [i for i, leaf in enumerate(leaves) if leaf.TYPE == kind]
-            for i, leaf in zip(at, _LEAF_KINDS[kind].csg_numbered([leaves[i] for i in at])):
-                leaves[i] = leaf
-        object.__setattr__(self, "leaves", tuple(leaves))
         used = tree_names(self.tree)
         index = {n: i for i, n in enumerate(self.names)}
         missing = sorted(used - set(index))

@@ -53,21 +53,19 @@ def csg_leaves_glsl() -> str:
     return "\n".join(lines) + "\n"
 
 
-OCCLUDER_KINDS = tuple(kind for kind in PRIMITIVES if kind.EXACT_OCCLUDER)
-"""The kinds exact shadow rays test themselves (the implicit surface, whose chunk is made per
-expression, casts through a map like meshes)."""
-
-
 def occluders_glsl() -> str:
     lines = ["// Generated from PRIMITIVES (gpuobjects/primitives/kinds.py): do not edit.",
              "// Exact shadows' occluders are ordered by kind: OCC_<TYPE>_BEGIN <= k < OCC_<TYPE>_END; one",
              "// loop per kind present (gpuobjects/gl/shadows.py), as CSG's leaves (generated/csg_leaves.glsl),",
-             "// with the rows of its layout (ROWS).",
-             "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in OCCLUDER_KINDS)]
-    for kind in OCCLUDER_KINDS:
+             "// with the rows of its layout (ROWS). The implicit surface's chunk is the frame's, of every",
+             f"// expression of the scene ({implicit_expr.SET_CHUNK}: the one {implicit_expr.SET_DEFINE} names).",
+             "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in PRIMITIVES)]
+    for kind in PRIMITIVES:
         t, name = kind.TYPE.upper(), kind.LAYOUT.name
-        lines += [f"#ifdef OCC_HAS_{t}", f"#include <primitives/{name}.glsl>",
-                  f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, intersect_{name}, unpack_{name}, "
+        chunk = implicit_expr.SET_CHUNK if name == "implicit" else f"primitives/{name}.glsl"
+        lines += [f"#ifdef OCC_HAS_{t}", f"#include <{chunk}>",
+                  f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, "
+                  f"{'occludes' if kind.OWN_SHADOW_TEST else 'intersect'}_{name}, unpack_{name}, "
                   f"{kind.LAYOUT.rows})",
                   "#else", f"#define OCC_RUN_{t}(RUN)", "#endif"]
     return "\n".join(lines) + "\n"

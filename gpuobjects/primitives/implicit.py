@@ -56,8 +56,9 @@ class Implicit(Primitive):
 
     TYPE = "implicit"
     CSG_LEAF = True
-    EXACT_OCCLUDER = False
-    """Its chunk is made per expression: exact shadows see it through a map (docs/implicit.md)."""
+    OWN_SHADOW_TEST = True
+    """A shadow ray's search starts where the ray does, not where it enters the box, and ends at
+    its first crossing (shaders/primitives/implicit.glsl)."""
     closed = True
     EXAMPLES = ("sphere",)
     DEGENERATE = None
@@ -76,8 +77,6 @@ class Implicit(Primitive):
     transform: np.ndarray | None = None
     material: Material = field(default_factory=Material)
     name: str = ""
-    which: int = 0
-    """The expression's place in its program's generated chunk (0 alone; CSG numbers its leaves')."""
 
     def __post_init__(self):
         object.__setattr__(self, "tree", ix.parse(self.f, "f"))
@@ -144,13 +143,12 @@ class Implicit(Primitive):
         trees, texts = distinct(leaves)
         return ix.register(trees, texts)
 
-    @classmethod
-    def csg_numbered(cls, leaves) -> list:
-        """Each leaf with ``which`` its expression's place among the leaves' distinct ones."""
-        from dataclasses import replace
-
-        keys = [ix.canonical(t) for t in distinct(leaves)[0]]
-        return [replace(leaf, which=keys.index(ix.canonical(leaf.tree))) for leaf in leaves]
+    @property
+    def which(self) -> int:
+        """Its expression's number (:func:`~gpuobjects.primitives.implicit_expr.tree_id`), which the
+        dispatch of every generated chunk holding it answers to: its own, a CSG object's, a frame's
+        of all the scene's expressions (exact shadows: docs/shadows.md)."""
+        return ix.tree_id(self.tree)
 
     def gpu_params(self, view: ViewTransform):
         lo, hi = self.bounds_box
@@ -267,7 +265,7 @@ class Implicit(Primitive):
         m = self.transform.copy()
         m[:3, :3] *= 1.0 + ulp * rng.choice([-1.0, 1.0], (3, 3))
         m[:3, 3] += ulp * np.abs(m[:3, 3] - eye) * rng.choice([-1.0, 1.0], 3)
-        return Implicit(self.f, self.bounds_box, m, self.material, self.name, self.which)
+        return Implicit(self.f, self.bounds_box, m, self.material, self.name)
 
     def textbook_crossings(self, o, d, A):
         """The march a first implementation writes: world rays moved to object space, ``MARCH_STEPS``
@@ -375,6 +373,15 @@ def eval_in(t, p, A):
     if k == "-":
         return a - b
     return a * b if k == "*" else a / b
+
+
+def scene_implicit_chunk(objects) -> str:
+    """The chunk of every implicit expression among ``objects``, standalone or CSG leaves: a frame
+    whose exact shadows test implicit surfaces gives it to all its programs
+    (:data:`~gpuobjects.primitives.implicit_expr.SET_DEFINE`, gpuobjects/gl/shadows.py)."""
+    found = [o for o in objects if isinstance(o, Implicit)]
+    found += [leaf for o in objects for leaf in getattr(o, "leaves", ()) if isinstance(leaf, Implicit)]
+    return ix.register([o.tree for o in found], [o.f for o in found])
 
 
 def distinct(leaves):

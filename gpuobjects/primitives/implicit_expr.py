@@ -536,18 +536,20 @@ def glsl_functions(tree, index: int) -> str:
 
 def glsl_chunk(trees, texts) -> str:
     """The generated chunk of a set of expressions: each one's functions, the dispatch on the
-    object's ``which``, then the shipped ray caster ``primitives/implicit.glsl``."""
+    object's ``which`` (the expression's :func:`tree_id`), then the shipped ray caster
+    ``primitives/implicit.glsl``."""
+    ids = [tree_id(t) for t in trees]
     lines = ["// Generated from the implicit expressions below (gpuobjects/primitives/implicit_expr.py): do not edit.",
-             *(f"//   f{i} = {t}" for i, t in enumerate(texts)),
+             *(f"//   f{i} = {t}" for i, t in zip(ids, texts)),
              "#include <primitives/implicit_ops.glsl>"]
-    for i, tree in enumerate(trees):
+    for i, tree in zip(ids, trees):
         lines.append(glsl_functions(tree, i))
     for name, sig, call, ret in (("value", "real3 p", "p", "real"), ("dual", "real3 p, out real3 grad", "p, grad", "real"),
                                  ("range", "real3 lo, real3 hi, real3 d", "lo, hi, d", "real4")):
         lines.append(f"{ret} implicit_{name}(int which, {sig}) {{")
-        for i in range(1, len(trees)):
+        for i in ids[1:]:
             lines.append(f"    if (which == {i}) return implicit_{name}_{i}({call});")
-        lines.append(f"    return implicit_{name}_0({call});")
+        lines.append(f"    return implicit_{name}_{ids[0]}({call});")
         lines.append("}")
     lines.append("#include <primitives/implicit.glsl>")
     return "\n".join(lines) + "\n"
@@ -557,15 +559,50 @@ CHUNKS: dict[str, str] = {}
 """Generated chunks by include name (``generated/implicit/<key>.glsl``), registered by
 :func:`register` as objects are made; served by :func:`gpuobjects.primitives.generated.chunk`."""
 PREFIX = "generated/implicit/"
+SET_DEFINE = "IMPLICIT_SET"
+"""The define naming, by its :func:`register` key, the chunk that stands for every implicit
+chunk of a program: a frame whose exact shadow rays test implicit surfaces gives every program
+the chunk of all the scene's expressions (gpuobjects/gl/shadows.py), so that an implicit
+receiver's or a CSG object's own chunk and the occluders' are one (the assembler,
+gpuobjects/gl/shaders.py). Its value is ``k`` and the key (a GLSL identifier)."""
+SET_CHUNK = f"{PREFIX}set.glsl"
+"""The include name the occluders' loop (``<generated/occluders.glsl>``) gives the implicit
+kind's chunk: the one :data:`SET_DEFINE` names."""
+_IDS: dict[str, int] = {}
+
+
+def tree_id(tree) -> int:
+    """The expression's number in this process, an implicit object's ``which``: the same in
+    every chunk that holds it, so a chunk of more expressions serves an object as well as its
+    own (numbered as first seen; below 2^24, exact in the float32 row it is packed in)."""
+    key = canonical(tree)
+    if key not in _IDS and len(_IDS) >= 1 << 24:
+        raise RuntimeError("more than 2^24 distinct implicit expressions in one process")
+    return _IDS.setdefault(key, len(_IDS))
 
 
 def register(trees, texts) -> str:
-    """The include name of the chunk of these expressions (made once per set)."""
-    name = f"{PREFIX}{key_of(trees)}.glsl"
+    """The include name of the chunk of these expressions (made once per set; the order and
+    repeats of ``trees`` do not matter)."""
+    seen = {}
+    for tree, text in zip(trees, texts):
+        seen.setdefault(canonical(tree), (tree, text))
+    pairs = [seen[c] for c in sorted(seen)]
+    name = f"{PREFIX}{key_of([t for t, _ in pairs])}.glsl"
     if name not in CHUNKS:
-        CHUNKS[name] = glsl_chunk(trees, texts)
+        CHUNKS[name] = glsl_chunk([t for t, _ in pairs], [x for _, x in pairs])
     return name
 
 
-__all__ = ["CHUNKS", "FUNCTIONS", "PREFIX", "canonical", "dual", "glsl_chunk", "interval", "key_of", "parse",
-           "register", "value"]
+def set_define(name: str) -> str:
+    """The value of :data:`SET_DEFINE` for the chunk registered as ``name``."""
+    return "k" + name[len(PREFIX):-len(".glsl")]
+
+
+def set_chunk(value: str) -> str:
+    """The include name :data:`SET_DEFINE`'s ``value`` names."""
+    return f"{PREFIX}{value[1:]}.glsl"
+
+
+__all__ = ["CHUNKS", "FUNCTIONS", "PREFIX", "SET_CHUNK", "SET_DEFINE", "canonical", "dual", "glsl_chunk", "interval",
+           "key_of", "parse", "register", "set_chunk", "set_define", "tree_id", "value"]

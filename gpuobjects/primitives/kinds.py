@@ -42,10 +42,9 @@ beyond it the light's shadows are cast by a map of every object, with a warning
 
 def exact_occluders(objects) -> list:
     """The objects exact shadow rays test themselves: instances of the analytic kinds
-    (:data:`PRIMITIVES`, the single sphere among them) whose chunk is the shipped
-    ``primitives/<name>.glsl`` (gpuobjects/gl/shadows.py); the others (meshes, CSG, sets)
-    cast through a map."""
-    return [o for o in objects if type(o) in PRIMITIVES and o.shader_chunk == f"primitives/{o.LAYOUT.name}.glsl"]
+    (:data:`PRIMITIVES`, the single sphere and the implicit surface among them:
+    gpuobjects/gl/shadows.py); the others (meshes, CSG, sets) cast through a map."""
+    return [o for o in objects if type(o) in PRIMITIVES]
 
 
 def exact_fallback(objects) -> bool:

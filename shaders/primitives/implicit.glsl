@@ -33,7 +33,10 @@ real3 implicit_normal(Implicit s, real3 g) {
     return normalize(g.x * s.m[0] + g.y * s.m[1] + g.z * s.m[2]);
 }
 
-Hits hits_implicit(RRay r, Implicit s) {
+// Every crossing in increasing t (at most MAX_HITS); for a shadow ray (`first`), the first
+// in `keep` alone, searched from keep.x, not from where the ray enters the box
+// (occludes_implicit).
+Hits implicit_crossings(RRay r, Implicit s, real2 keep, bool first) {
     Hits hs = no_hits();
     real3 o = implicit_local(s, r.origin);
     real3 d = implicit_local_dir(s, r.dir);
@@ -59,9 +62,13 @@ Hits hits_implicit(RRay r, Implicit s) {
             n1 = -na;
         }
     }
+    if (first && keep.x > t0) t0 = keep.x;     // (a start inside the solid blocks: n0 is not read)
     if (!(t0 < t1)) return hs;
     real f0 = implicit_value(s.which, o + t0 * d);
-    if (f0 <= 0.0) hits_add(hs, t0, implicit_normal(s, n0));
+    if (f0 <= 0.0 && (!first || (t0 >= keep.x && t0 <= keep.y))) {
+        hits_add(hs, t0, implicit_normal(s, n0));
+        if (first) return hs;
+    }
     real eps = (t1 - t0) * exp2(-float(IMPLICIT_DEPTH));
     // depth-first over halves: the stack holds the pieces' far ends
     real stack[IMPLICIT_DEPTH + 2];
@@ -70,6 +77,7 @@ Hits hits_implicit(RRay r, Implicit s) {
     real a = t0;
     real c = t1;
     for (int step = 0; step < IMPLICIT_STEPS && hs.count < MAX_HITS; ++step) {
+        if (first && a > keep.y) return hs;     // every crossing left lies beyond
         real3 pa = o + a * d;
         real3 pc = o + c * d;
         real4 range = implicit_range(s.which, min(pa, pc), max(pa, pc), d);
@@ -93,9 +101,12 @@ Hits hits_implicit(RRay r, Implicit s) {
                     if ((implicit_value(s.which, o + mid * d) > 0.0) == lo_out) lo = mid; else hi = mid;
                 }
                 real t = 0.5 * (lo + hi);
-                real3 g;
-                implicit_dual(s.which, o + t * d, g);
-                hits_add(hs, t, implicit_normal(s, g));
+                if (!first || (t >= keep.x && t <= keep.y)) {
+                    real3 g;
+                    implicit_dual(s.which, o + t * d, g);
+                    hits_add(hs, t, implicit_normal(s, g));
+                    if (first) return hs;
+                }
             }
         }
         // the piece is done: the next is the one from its far end to the far end below it
@@ -106,8 +117,21 @@ Hits hits_implicit(RRay r, Implicit s) {
         // (stack[top] is the far end of the piece that began at the one just done)
     }
     real f1 = implicit_value(s.which, o + t1 * d);
-    if (f1 <= 0.0) hits_add(hs, t1, implicit_normal(s, n1));
+    if (f1 <= 0.0 && (!first || (t1 >= keep.x && t1 <= keep.y))) hits_add(hs, t1, implicit_normal(s, n1));
     return hs;
+}
+
+Hits hits_implicit(RRay r, Implicit s) {
+    return implicit_crossings(r, s, real2(-T_INF, T_INF), false);
+}
+
+// An exact shadow ray's test (generated/occluders.glsl, OWN_SHADOW_TEST): whether the segment
+// t_range meets the solid. The search starts at t_range.x: a ray leaving the object's own
+// surface would otherwise cut the pieces about its start, where f is 0, to the full depth
+// (the genus-2 surface's shadow on itself cost 15 us a ray on llvmpipe, docs/performance.md).
+// A start inside the solid blocks, as its way out of it would.
+bool occludes_implicit(RRay r, Implicit s, real2 t_range, out RHit h) {
+    return hits_first(implicit_crossings(r, s, t_range, true), t_range, h);
 }
 
 // intersect_implicit and spans_implicit over hits_implicit (generated from CSG_LEAF):
