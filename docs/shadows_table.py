@@ -25,6 +25,7 @@ import measured
 from gpuobjects import Camera, Material, Mesh, Renderer, Sphere, SphereSet, load_scene
 from gpuobjects.compare.zoom_shadow import run as zoom_run
 from gpuobjects.lighting import AmbientOcclusion, Light
+from gpuobjects.primitives import Implicit, Torus
 from gpuobjects.outputs import staged_folder
 from gpuobjects.reference import ambient_occlusion
 from gpuobjects.resources import scene_dir
@@ -72,9 +73,11 @@ radius = 0.75
     centers = rng.uniform([-1.0, 0.3, -1.0], [1.0, 1.5, 1.0], (10_000, 3))
     torus = load_scene(scene_dir() / "mixed_occlusion.toml").objects[2]
     torus = replace(torus, world_from_object=np.array([[1, 0, 0, 0], [0, 1, 0, 0.8], [0, 0, 1, 0], [0, 0, 0, 1.0]]))
+    lifted = {"scale": 0.6, "offset": (0.0, 0.8, 0.0), "material": RED}
     return [("sphere", Sphere.make([0.0, 0.7, 0.0], 0.6, RED)), ("box", one[0]), ("cylinder", one[1]),
             ("csg (box minus sphere)", one[2]), ("sphere set (10,000)", SphereSet(centers, np.full(10_000, 0.04), RED)),
-            ("mesh torus", torus)]
+            ("mesh torus", torus), ("torus", Torus.example(**lifted)),
+            ("implicit (genus 2)", Implicit.example("genus 2", **lifted))]
 
 
 CAMERA = Camera(eye=[0.0, 3.0, 4.5], target=[0.0, 0.4, 0.0], fov_y=45.0, resolution=(512, 512))
