@@ -20,7 +20,8 @@ from .errors import InputError
 from .fields import Fields
 from .lighting import DEFAULT_MATERIAL, MAX_SHADOWED_LIGHTS, AmbientOcclusion, Light, Material, default_lights
 from .primitives import OBJECT_TYPES
-from .primitives.kinds import MAX_EXACT_OCCLUDERS, exact_fallback, exact_occluders
+from .primitives.kinds import MAX_EXACT_OCCLUDER_ROWS, MAX_EXACT_OCCLUDERS, exact_fallback, exact_occluders, \
+    occluder_rows
 
 TOP_LEVEL_KEYS = ("camera", "light", "material", "object", "environment", "ambient_occlusion")
 DEFAULT_BACKGROUND = (0.02, 0.02, 0.025)
@@ -195,9 +196,10 @@ def _shadow_warnings(lights, objects) -> tuple[str, ...]:
     """What an exact light beyond its occluder limit does instead (gpuobjects/gl/shadows.py)."""
     if not any(light.shadow == "exact" for light in lights) or not exact_fallback(objects):
         return ()
-    count = len(exact_occluders(objects))
-    return tuple(f"light[{i}]: exact shadows test at most {MAX_EXACT_OCCLUDERS} analytic GPU Objects and the "
-                 f"scene has {count}; this light's shadows are cast by a map of every object"
+    count, rows = len(exact_occluders(objects)), occluder_rows(objects)
+    return tuple(f"light[{i}]: exact shadows test at most {MAX_EXACT_OCCLUDERS} analytic GPU Objects "
+                 f"({MAX_EXACT_OCCLUDER_ROWS} rows, a CSG object 13 a leaf) and the scene's {count} take {rows}; "
+                 "this light's shadows are cast by a map of every object"
                  for i, light in enumerate(lights) if light.shadow == "exact")
 
 

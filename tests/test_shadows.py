@@ -198,10 +198,11 @@ def test_implicit_surfaces_cast_exactly_onto_the_floor_each_other_and_themselves
     """Implicit surfaces of three expressions are exact occluders: a genus-2 surface over the
     floor (light through its holes), a metaball pair over a third surface (implicit on implicit,
     each program holding every expression of the scene) and its upper ball over its lower (on
-    itself), a CSG object with an implicit leaf beside them (which casts through the map, its own
-    chunk one with the occluders'). Every pixel off a 1-pixel band of the twin's shadow edges,
-    and off the map's band about the CSG object's shadow, is the twin's colour. Before, implicit surfaces cast through the map (of 128 texels here), whose edge lay
-    pixels off the twin's."""
+    itself), a CSG object with an implicit leaf beside them (which casts through the map, its
+    program's chunk one with the occluders'). Every pixel off a 1-pixel band of the twin's shadow
+    edges, and off the map's band about the CSG object's shadow, is the twin's colour. Before,
+    implicit surfaces cast through the map (of 128 texels here), whose edge lay pixels off the
+    twin's."""
     from gpuobjects.primitives import Box, Csg, Implicit
     from gpuobjects.primitives.csg_tree import parse_tree
     from support.scenes import RED
@@ -252,7 +253,8 @@ def test_implicit_surfaces_cast_exactly_onto_the_floor_each_other_and_themselves
 @pytest.mark.parametrize("shadow", ["exact", "map"])
 def test_csg_hole_lets_light_through(renderer, shadow):
     """A plate with a hole (CSG difference) over the floor: light through the hole, the
-    plate's shadow about it (the CSG casts through the map in both modes)."""
+    plate's shadow about it, off a 1-pixel band of the twin's edge for `exact` (its shadow rays
+    walk the tree, shaders/csg/occluder.glsl), off the map's texels for `map`."""
     sc = parse_scene("""
 [camera]
 eye = [0.0, 3.0, 3.5]
@@ -284,12 +286,78 @@ start = [0.0, 0.8, 0.0]
 end = [0.0, 1.2, 0.0]
 radius = 0.4
 """ % shadow)
-    compare_shadowed(renderer, sc, band_px=texels_in_pixels(sc))
+    compare_shadowed(renderer, sc, band_px=1.0 if shadow == "exact" else texels_in_pixels(sc))
     vis = visibility_frame(sc, light=1)
     points, floor = floor_points(sc)
     r = np.hypot(points[..., 0], points[..., 2])
     assert np.all(vis[floor & (r < 0.35)] == 1.0) and np.all(vis[floor & (r > 0.45) & (np.abs(points[..., 0]) < 0.75)
                                                                    & (np.abs(points[..., 2]) < 0.75)] == 0.0)
+
+
+def test_csg_objects_cast_exactly_on_the_floor_on_others_and_on_themselves(renderer):
+    """Under an exact light a CSG object's shadow rays walk its tree (shaders/csg/occluder.glsl):
+    the classic (a cube and a ball, three bores) over the floor, a sphere over it, a second CSG
+    object (a box minus a ball) beside it. Every pixel off a 1-pixel band of the twin's shadow
+    edges is the twin's colour, among them the floor under both, the classic under the sphere
+    and in its own bores, the box under the classic. Before, CSG objects cast through the map,
+    texels off the twin's edge."""
+    from gpuobjects.primitives import Box, Csg, Sphere as Ball
+    from gpuobjects.primitives.csg_tree import parse_tree
+
+    rng = np.random.default_rng(7)
+    classic = make("csg classic", rng, scale=0.6, offset=(-0.3, 1.0, 0.0))
+    teal = Material("teal", (0.1, 0.6, 0.6), 0.3, 20.0)
+    bitten = Csg((Box([0.9, 0.35, 0.3], [0.35, 0.35, 0.35], np.eye(3), teal), Ball.make([1.15, 0.65, 0.55], 0.3, teal)),
+                 ("cube", "ball"), parse_tree("difference(cube, ball)"), name="bitten")
+    light = Light("directional", vector=tuple(np.array([0.5, -1.0, 0.2]) / np.linalg.norm([0.5, -1.0, 0.2])),
+                  shadow="exact", shadow_resolution=128)
+    cam = Camera(eye=[0.0, 3.5, 3.2], target=[0.0, 0.6, 0.0], fov_y=50.0, resolution=(128, 96))
+    sc = Scene(cam, (plane_mesh(2.5), classic, sphere([-0.6, 2.1, 0.1], 0.25), bitten),
+               (Light("ambient", intensity=AMBIENT), light))
+    compare_shadowed(renderer, sc, band_px=1.0, min_shadowed=30)
+    ref = render_reference(sc)
+    vis = visibility_frame(sc, light=1)
+    shadowed = (np.nan_to_num(vis, nan=1.0) < 0.5) & (ref.normal @ -np.asarray(light.vector) > 0.0)
+    for receiver, what in ((1, "the floor"), (2, "the classic"), (4, "the bitten box")):
+        n = (shadowed & interior(ref.object_id, 1) & (ref.object_id == receiver)).sum()
+        assert n >= 5, f"only {n} shadowed pixels of {what} facing the light"
+    # CSG occluders alone (no analytic one: the frame declares no array of them)
+    compare_shadowed(renderer, Scene(cam, (plane_mesh(2.5), classic), sc.lights), band_px=1.0, min_shadowed=30)
+
+
+def test_exact_occluders_share_a_budget_of_rows():
+    """A CSG object takes 5 + 13 rows a leaf + its codes of the exact occluders' 768 (64
+    primitives'); beyond them the light falls back to a map, saying so; a CSG object with an
+    implicit leaf casts through the map (an implicit leaf's caster inlined beside the implicit
+    occluders' took llvmpipe minutes to compile) and takes none."""
+    from gpuobjects.primitives import Csg, Implicit
+    from gpuobjects.primitives.csg_tree import parse_tree
+    from gpuobjects.primitives.kinds import MAX_EXACT_OCCLUDER_ROWS, exact_fallback, exact_occluders, occluder_rows
+
+    balls = [sphere([0.1 * i, 0.0, 0.0], 0.2) for i in range(24)]
+    names = tuple(f"b{i}" for i in range(24))
+    big = Csg(tuple(balls), names, parse_tree(f"union({', '.join(names)})"))
+    assert big.occluder_row_count() == 5 + 13 * 24 + -(-len(big.codes) // 4)
+    fits = [big] + [sphere([0.0, 1.0 + i, 0.0], 0.1) for i in range(30)]
+    assert occluder_rows(fits) == big.occluder_row_count() + 30 * 12 <= MAX_EXACT_OCCLUDER_ROWS
+    assert not exact_fallback(fits)
+    beyond = fits + [sphere([0.0, -1.0 - i, 0.0], 0.1) for i in range(8)]
+    assert occluder_rows(beyond) > MAX_EXACT_OCCLUDER_ROWS and exact_fallback(beyond)
+    union = "".join(f'[object.shapes.b{i}]\ntype = "sphere"\ncenter = [{0.1 * i}, 0.0, 0.0]\nradius = 0.2\n'
+                    for i in range(24))
+
+    def text(spheres):
+        return (CAMERA + '[[light]]\ntype = "directional"\ndirection = [0, -1, 0]\nshadow = "exact"\n' +
+                "".join(f'[[object]]\ntype = "sphere"\ncenter = [0.0, {1.0 + i}, 0.0]\nradius = 0.1\n'
+                        for i in range(spheres)) +
+                f'[[object]]\ntype = "csg"\ntree = "union({", ".join(names)})"\n' + union)
+
+    assert any("light[0]" in w and f"take {occluder_rows(beyond)}" in w and "map" in w
+               for w in parse_scene(text(38)).warnings)
+    assert parse_scene(text(30)).warnings == ()
+    implicit = Csg((Implicit.make("x^2 + y^2 + z^2 - 1", [[-1.1] * 3, [1.1] * 3]), balls[0]), ("f", "b"),
+                   parse_tree("union(f, b)"))
+    assert exact_occluders([implicit, big]) == [big]
 
 
 def test_sphere_sets_cast_the_same_shadow_by_every_path(renderer):

@@ -10,10 +10,12 @@ and the chunks generated for it (gpuobjects/primitives/generated.py). Twin:
 * A **point** light's map is a cube of six 90-degree faces (:data:`CUBE_FACES`), each
   ``shadow_resolution`` a side, side by side in one 3 x 2 atlas texture.
 * ``shadow = "exact"``: the analytic kinds (:data:`gpuobjects.primitives.kinds.PRIMITIVES`,
-  the single sphere and the implicit surface included) are tested by a shadow ray per shaded
-  point, at most :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDERS` of them; meshes, CSG
-  objects and sphere sets still cast through a map of them alone. Beyond the limit the light falls back to a map of every
-  object, and the scene says so (:func:`gpuobjects.primitives.kinds.exact_fallback`).
+  the single sphere and the implicit surface included) and CSG objects (by a walk of their
+  trees, shaders/csg/occluder.glsl) are tested by a shadow ray per shaded point, within
+  :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDER_ROWS` rows of them; meshes, sets and CSG
+  objects with an implicit leaf still cast through a map of them alone. Beyond the limit the
+  light falls back to a map of every object, and the scene says so
+  (:func:`gpuobjects.primitives.kinds.exact_fallback`).
 
 A frame without a shadowed light makes none of this: no define, no uniform, no texture.
 """
@@ -31,8 +33,8 @@ from ..camera import Camera, look_at
 from ..primitives.base import ViewTransform
 from ..primitives import implicit_expr
 from ..primitives.implicit import scene_implicit_chunk
-from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders
-from ..primitives.layout import PRIM_VEC4S
+from ..primitives.csg import OCCLUDER_HEAD_ROWS, OCCLUDER_LEAF_ROWS
+from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders, occluder_rows
 from .shaders import gl_matrix
 
 UNIT0 = 8
@@ -251,10 +253,15 @@ class Shadows:
             out.uniforms[f"u_shadow_map_{k}"] = UNIT0 + k
             out.maps.append((UNIT0 + k, m))
         if "SHADOW_EXACT" in out.defines:
-            ranked = sorted(occluders, key=lambda p: PRIMITIVES.index(type(p.obj)))
-            ordered, ids = [p.obj for p in ranked], [p.object_id for p in ranked]
             transform = ViewTransform(view_from_world)
-            out.defines["OCC_COUNT"] = len(ordered)
+            ranked = sorted((p for p in occluders if type(p.obj) in PRIMITIVES),
+                            key=lambda p: PRIMITIVES.index(type(p.obj)))
+            ordered, ids = [p.obj for p in ranked], [p.object_id for p in ranked]
+            if ordered:
+                out.defines["OCC_COUNT"] = len(ordered)
+                out.uniforms["u_occluders"] = np.concatenate([o.gpu_params(transform) for o in ordered]).astype(
+                    np.float64)
+                out.uniforms["u_occluder_ids"] = np.array(ids, dtype=np.int32)
             start = 0
             for kind in PRIMITIVES:
                 n = sum(1 for o in ordered if type(o) is kind)
@@ -264,19 +271,31 @@ class Shadows:
                     out.defines[f"OCC_{t}_BEGIN"] = start
                     out.defines[f"OCC_{t}_END"] = start + n
                     start += n
-            if "OCC_HAS_IMPLICIT" in out.defines:
+            csgs = [p for p in occluders if type(p.obj) not in PRIMITIVES]
+            if csgs:
+                # CSG objects: their rows one after another (shaders/csg/occluder.glsl)
+                blocks = [p.obj.occluder_rows(transform) for p in csgs]
+                out.defines["OCC_CSG_COUNT"] = len(csgs)
+                out.defines["OCC_CSG_VEC4S"] = sum(len(b) for b in blocks)
+                out.defines["OCC_CSG_MAX_LEAVES"] = max(len(p.obj.leaves) for p in csgs)
+                out.defines["OCC_CSG_HEAD_ROWS"] = OCCLUDER_HEAD_ROWS
+                out.defines["OCC_CSG_LEAF_ROWS"] = OCCLUDER_LEAF_ROWS
+                for kind in sorted({leaf.TYPE for p in csgs for leaf in p.obj.leaves}):
+                    out.defines[f"OCC_CSG_HAS_{kind.upper()}"] = None
+                out.uniforms["u_occluder_csg"] = np.concatenate(blocks)
+                out.uniforms["u_occluder_csg_at"] = np.cumsum([0] + [len(b) for b in blocks[:-1]]).astype(np.int32)
+                out.uniforms["u_occluder_csg_ids"] = np.array([p.object_id for p in csgs], dtype=np.int32)
+            if "OCC_HAS_IMPLICIT" in out.defines or "OCC_CSG_HAS_IMPLICIT" in out.defines:
                 # the implicit occluders' functions and every implicit receiver's (or CSG leaf's) are
                 # one chunk in every program of the frame: each object's `which` is its expression's
                 # number in any chunk that holds it (gpuobjects/primitives/implicit_expr.py)
                 out.defines[implicit_expr.SET_DEFINE] = implicit_expr.set_define(scene_implicit_chunk(scene.objects))
-            out.uniforms["u_occluders"] = np.concatenate([o.gpu_params(transform) for o in ordered]).astype(
-                np.float64)
-            out.uniforms["u_occluder_ids"] = np.array(ids, dtype=np.int32)
-            out.precise = self.precise(camera, view_from_world, lo, hi, len(ordered))
+            out.precise = self.precise(camera, view_from_world, lo, hi, occluder_rows(p.obj for p in occluders))
         return out
 
-    def precise(self, camera: Camera, view_from_world, lo, hi, occluders: int) -> bool:
-        """Whether a frame of exact shadows over the box [lo, hi] casts its shadow rays in double:
+    def precise(self, camera: Camera, view_from_world, lo, hi, rows: int) -> bool:
+        """Whether a frame of exact shadows over the box [lo, hi], its occluders taking ``rows``
+        vec4 (:func:`~gpuobjects.primitives.kinds.occluder_rows`), casts its shadow rays in double:
         where float32's rounding of the shaded points, the occluders and the lights' vectors
         would move the shadow's edge past :data:`~gpuobjects.precision.BUDGET_PX`
         (:func:`~gpuobjects.precision.shadow_rounding_px`: zoomed a few hundred times), unless the
@@ -288,12 +307,12 @@ class Shadows:
         error = precision.shadow_rounding_px(camera, view_from_world, lo, hi)
         if error <= precision.BUDGET_PX:
             return False
-        vectors = 2 * occluders * PRIM_VEC4S + 256          # the occluders' dvec4 rows, and room for the rest
+        vectors = 2 * rows + 256          # the occluders' dvec4 rows, and room for the rest
         limit = int(r.ctx.info.get("GL_MAX_FRAGMENT_UNIFORM_VECTORS", 0) or 0)
         if not (r.limits.fp64 and r.limits.version >= 430):
             why = "it has no doubles or no fragment storage buffers (GL 4.3)"
         elif vectors > limit:
-            why = f"its {limit} fragment uniform vectors cannot hold {occluders} occluders in double"
+            why = f"its {limit} fragment uniform vectors cannot hold the occluders' {rows} rows in double"
         else:
             return True
         if why not in self._warned:         # once a renderer

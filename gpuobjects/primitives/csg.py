@@ -72,6 +72,11 @@ LEAF_TYPES = {kind.TYPE: i + 1 for i, kind in enumerate(CSG_KINDS)}
 _LEAF_KINDS = {kind.TYPE: kind for kind in CSG_KINDS}
 
 CODES_PER_ROW = 4 * CSG_ROW
+OCCLUDER_HEAD_ROWS = 5
+"""The header's rows in an exact shadow's occluder block (:meth:`Csg.occluder_rows`)."""
+OCCLUDER_LEAF_ROWS = 1 + PRIM_VEC4S
+"""A leaf's rows in an exact shadow's occluder block (:meth:`Csg.occluder_rows`): its type id,
+its parameters."""
 MAX_MASK_NODES = 32
 """Operations in a mask program: one bit each in the shader's 32-bit results word."""
 
@@ -276,6 +281,34 @@ class Csg(GpuObject):
         for i, leaf in enumerate(self.leaves):
             out[i, CSG_PARAMS_AT:CSG_PARAMS_AT + PRIM_VEC4S] = leaf.gpu_params(view)
         return out
+
+    def occluder_rows(self, view: ViewTransform) -> np.ndarray:
+        """(:meth:`occluder_row_count`, 4) float64: the object as an exact shadow's occluder
+        (shaders/csg/occluder.glsl): a header (leaves, codes, :attr:`merge_window`; its box's
+        centre and axes in view space, each with its half extent, -1 for an empty box), per
+        leaf its type id and its view-space parameters (1 + PRIM_VEC4S rows), then the postfix
+        program, four codes a row."""
+        n = len(self.leaves)
+        out = np.zeros((self.occluder_row_count(), 4), dtype=np.float64)
+        out[0] = (n, len(self.codes), self.merge_window, 0.0)
+        lo, hi = self.box
+        out[1, :3] = view.point(0.5 * (lo + hi))
+        for i in range(3):                      # the box's axes in view space, each with its half extent
+            out[2 + i, :3] = view.vector(np.eye(3)[i])
+            out[2 + i, 3] = 0.5 * (hi[i] - lo[i]) if np.all(lo <= hi) else -1.0
+        for i, leaf in enumerate(self.leaves):
+            at = OCCLUDER_HEAD_ROWS + i * OCCLUDER_LEAF_ROWS
+            out[at, 0] = LEAF_TYPES[leaf.TYPE]
+            out[at + 1:at + OCCLUDER_LEAF_ROWS] = leaf.gpu_params(view)
+        codes = np.zeros(4 * -(-len(self.codes) // 4))
+        codes[:len(self.codes)] = self.codes
+        out[OCCLUDER_HEAD_ROWS + n * OCCLUDER_LEAF_ROWS:] = codes.reshape(-1, 4)
+        return out
+
+    def occluder_row_count(self) -> int:
+        """The vec4 rows :meth:`occluder_rows` takes of an exact light's occluder budget
+        (:data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDER_ROWS`)."""
+        return OCCLUDER_HEAD_ROWS + len(self.leaves) * OCCLUDER_LEAF_ROWS + -(-len(self.codes) // 4)
 
     def bound_box(self):
         """The tree's AABB as a :class:`Box` (its back faces are the bounding area)."""

@@ -68,6 +68,20 @@ def occluders_glsl() -> str:
                   f"{'occludes' if kind.OWN_SHADOW_TEST else 'intersect'}_{name}, unpack_{name}, "
                   f"{kind.LAYOUT.rows})",
                   "#else", f"#define OCC_RUN_{t}(RUN)", "#endif"]
+    lines += ["// CSG objects (shaders/csg/occluder.glsl): their leaves' kinds, dispatched on the leaf's type id",
+              "// (gpuobjects/primitives/csg.py: LEAF_TYPES), each kind present with its chunk.",
+              "#ifdef OCC_CSG_COUNT",
+              "#define OCC_CSG_FOR_EACH_KIND(RUN) " + " ".join(f"OCC_CSG_RUN_{k.TYPE.upper()}(RUN)" for k in CSG_KINDS)]
+    from .csg import LEAF_TYPES
+
+    for kind in CSG_KINDS:
+        t, name = kind.TYPE.upper(), kind.LAYOUT.name
+        chunk = implicit_expr.SET_CHUNK if name == "implicit" else f"primitives/{name}.glsl"
+        lines += [f"#ifdef OCC_CSG_HAS_{t}", f"#include <{chunk}>",
+                  f"#define OCC_CSG_RUN_{t}(RUN) RUN({LEAF_TYPES[kind.TYPE]}, hits_{name}, unpack_{name}, "
+                  f"{kind.LAYOUT.rows})",
+                  "#else", f"#define OCC_CSG_RUN_{t}(RUN)", "#endif"]
+    lines += ["#include <csg/occluder.glsl>", "#endif"]
     return "\n".join(lines) + "\n"
 
 
@@ -80,9 +94,16 @@ def shadow_uniforms_glsl() -> str:
              "#ifdef SHADOW_CUBES", "uniform mat3 u_cube_rotation[6];", "#endif",
              "#ifdef SHADOW_EXACT", "#ifdef SHADOW_PRECISE",
              "// a frame zoomed past float32's rounding: the occluders and the lights' vectors in double",
-             "uniform dvec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "uniform dvec4 u_light_vector_d[NUM_LIGHTS];",
+             "uniform dvec4 u_light_vector_d[NUM_LIGHTS];", "#endif",
+             "#ifdef OCC_COUNT", "#ifdef SHADOW_PRECISE", "uniform dvec4 u_occluders[OCC_COUNT * PRIM_VEC4S];",
              "#else", "uniform vec4 u_occluders[OCC_COUNT * PRIM_VEC4S];", "#endif",
-             "uniform int u_occluder_ids[OCC_COUNT];      // each occluder's object id", "#endif"]
+             "uniform int u_occluder_ids[OCC_COUNT];      // each occluder's object id", "#endif",
+             "#ifdef OCC_CSG_COUNT",
+             "// CSG occluders' rows (gpuobjects/primitives/csg.py: Csg.occluder_rows), where each begins, its id",
+             "#ifdef SHADOW_PRECISE", "uniform dvec4 u_occluder_csg[OCC_CSG_VEC4S];",
+             "#else", "uniform vec4 u_occluder_csg[OCC_CSG_VEC4S];", "#endif",
+             "uniform int u_occluder_csg_at[OCC_CSG_COUNT];",
+             "uniform int u_occluder_csg_ids[OCC_CSG_COUNT];", "#endif", "#endif"]
     for k in range(MAX_SHADOWED_LIGHTS):
         lines += [f"#ifdef SHADOW_MAP_{k}", f"uniform sampler2D u_shadow_map_{k};",
                   f"uniform mat4 u_shadow_from_view_{k};", f"uniform vec4 u_shadow_proj_{k};", "#endif"]

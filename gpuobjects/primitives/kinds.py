@@ -25,6 +25,7 @@ from .tetrahedron import Tetrahedron
 from .torus import Torus
 from .implicit import Implicit
 from .triangle import Triangle
+from .layout import PRIM_VEC4S
 
 PRIMITIVES = (Sphere, Quadric, Cylinder, Cone, Box, Parallelepiped, Tetrahedron, Circle, Conic, Triangle,
               Parallelogram, Capsule, Torus, Implicit, Superquadric)
@@ -38,17 +39,40 @@ MAX_EXACT_OCCLUDERS = 64
 ``PRIM_VEC4S`` vec4 in the fragment stage: 768 of the 1024 vectors GL 4.x guarantees);
 beyond it the light's shadows are cast by a map of every object, with a warning
 (docs/shadows.md)."""
+MAX_EXACT_OCCLUDER_ROWS = MAX_EXACT_OCCLUDERS * PRIM_VEC4S
+"""The vec4 rows of fragment uniforms a light's exact occluders may take together: a primitive
+``PRIM_VEC4S``, a CSG object its :meth:`~gpuobjects.primitives.csg.Csg.occluder_row_count`
+(1 + 13 a leaf + its codes / 4)."""
+
+
+def _is_csg(o) -> bool:
+    return getattr(type(o), "TYPE", None) == "csg"
+
+
+def _exact_csg(o) -> bool:
+    """A CSG object without implicit leaves: an implicit leaf's caster, inlined into every
+    program's shadow rays beside the implicit occluders' own, took llvmpipe minutes to compile
+    (docs/shadows.md)."""
+    return _is_csg(o) and all(leaf.TYPE != "implicit" for leaf in o.leaves)
 
 
 def exact_occluders(objects) -> list:
     """The objects exact shadow rays test themselves: instances of the analytic kinds
-    (:data:`PRIMITIVES`, the single sphere and the implicit surface among them:
-    gpuobjects/gl/shadows.py); the others (meshes, CSG, sets) cast through a map."""
-    return [o for o in objects if type(o) in PRIMITIVES]
+    (:data:`PRIMITIVES`, the single sphere and the implicit surface among them) and CSG objects
+    without implicit leaves (gpuobjects/gl/shadows.py); the others (meshes, sets, CSG objects
+    with an implicit leaf) cast through a map."""
+    return [o for o in objects if type(o) in PRIMITIVES or _exact_csg(o)]
+
+
+def occluder_rows(objects) -> int:
+    """The rows ``objects``' exact occluders take (:data:`MAX_EXACT_OCCLUDER_ROWS`)."""
+    return sum(o.occluder_row_count() if _is_csg(o) else PRIM_VEC4S for o in exact_occluders(objects))
 
 
 def exact_fallback(objects) -> bool:
-    """Whether an exact light falls back to a map of everything (too many occluders)."""
-    return len(exact_occluders(objects)) > MAX_EXACT_OCCLUDERS
+    """Whether an exact light falls back to a map of everything (its occluders' rows beyond
+    :data:`MAX_EXACT_OCCLUDER_ROWS`)."""
+    return occluder_rows(objects) > MAX_EXACT_OCCLUDER_ROWS
 
-__all__ = ["CSG_KINDS", "MAX_EXACT_OCCLUDERS", "PRIMITIVES", "exact_fallback", "exact_occluders"]
+__all__ = ["CSG_KINDS", "MAX_EXACT_OCCLUDERS", "MAX_EXACT_OCCLUDER_ROWS", "PRIMITIVES", "exact_fallback",
+           "exact_occluders", "occluder_rows"]

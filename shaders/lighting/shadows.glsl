@@ -198,6 +198,12 @@ float exact_visibility(shadow_point p, vec3 n, shadow_light_vector lv) {
     real own_start = SHADOW_RAY_START * length(p);
     real other_start = SHADOW_RAY_START_OTHER * length(p);
     OCC_FOR_EACH_TYPE(OCC_TEST)
+#ifdef OCC_CSG_COUNT
+    for (int j = 0; j < OCC_CSG_COUNT; ++j) {
+        real2 range = real2(u_occluder_csg_ids[j] == u_object_id ? own_start : other_start, t_max);
+        if (occluder_csg_blocks(j, r, range)) return 0.0;
+    }
+#endif
     return 1.0;
 }
 #endif
