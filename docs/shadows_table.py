@@ -128,7 +128,7 @@ def cost_section(renderer) -> str:
     out.write(f"\n## Cost of a shadowed light\n\nMedian ms per frame at {CAMERA.width} x {CAMERA.height} "
               f"({FRAMES} frames per variant and order, interleaved), one object over a mesh floor, one "
               "directional light; the map is 2048 x 2048 and redrawn every frame. `exact` draws a map of the "
-              "meshes, CSG objects and sets alone, and casts a shadow ray against each analytic object.\n\n")
+              "meshes and sets alone, and casts a shadow ray against each analytic and CSG object.\n\n")
     out.write("| object | no shadow | map | exact | map / none | exact / none |\n|---|---|---|---|---|---|\n")
     for label, obj in kinds():
         print(f"timing {label}", file=sys.stderr)
