@@ -17,6 +17,7 @@
 // 8 KB) measured as fast as a texture here.
 #include <common/primitive.glsl>
 #include <lighting/surface.glsl>
+#include <csg/postfix.glsl>
 
 #define CSG_CROSSINGS (MAX_HITS * CSG_LEAVES)
 uniform float u_csg_merge;          // Csg.merge_window: crossings this close are one event
@@ -118,18 +119,7 @@ bool csg_tree(Csg c, uint state) {
     return ((results >> uint(CSG_MASKS - 1)) & 1u) != 0u;
 #else
     uint stack = 0u;
-    for (int j = 0; j < CSG_NODES; ++j) {
-        int code = c.codes[j];
-        if (code < 32) {
-            stack = (stack << 1) | ((state >> uint(code)) & 1u);
-        } else {
-            uint a = stack & 1u;
-            uint b = (stack >> 1) & 1u;
-            stack >>= 2;
-            uint v = code == 32 ? (a | b) : code == 33 ? (a & b) : (b & (a ^ 1u));
-            stack = (stack << 1) | v;
-        }
-    }
+    for (int j = 0; j < CSG_NODES; ++j) stack = csg_postfix_step(stack, c.codes[j], state);
     return (stack & 1u) != 0u;
 #endif
 }

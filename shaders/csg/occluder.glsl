@@ -11,24 +11,15 @@
 // first) in the segment. Twin: Csg.first_hit from the segment's start
 // (gpuobjects/reference.py:light_visibility).
 #include <common/primitive.glsl>
+#include <csg/postfix.glsl>
 
 #define OCC_CSG_CROSSINGS (MAX_HITS * OCC_CSG_MAX_LEAVES)
 
-// The tree's inside state for the leaves' inside bits: the postfix program on a stack of bits.
+// The tree's inside state for the leaves' inside bits: its postfix program (csg/postfix.glsl).
 bool occluder_csg_inside(int codes_at, int codes, uint state) {
     uint stack = 0u;
-    for (int j = 0; j < codes; ++j) {
-        int code = int(u_occluder_csg[codes_at + j / 4][j % 4]);
-        if (code < 32) {
-            stack = (stack << 1) | ((state >> uint(code)) & 1u);
-        } else {
-            uint a = stack & 1u;
-            uint b = (stack >> 1) & 1u;
-            stack >>= 2;
-            uint v = code == 32 ? (a | b) : code == 33 ? (a & b) : (b & (a ^ 1u));
-            stack = (stack << 1) | v;
-        }
-    }
+    for (int j = 0; j < codes; ++j)
+        stack = csg_postfix_step(stack, int(u_occluder_csg[codes_at + j / 4][j % 4]), state);
     return (stack & 1u) != 0u;
 }
 
