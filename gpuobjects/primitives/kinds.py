@@ -42,7 +42,7 @@ beyond it the light's shadows are cast by a map of every object, with a warning
 MAX_EXACT_OCCLUDER_ROWS = MAX_EXACT_OCCLUDERS * PRIM_VEC4S
 """The vec4 rows of fragment uniforms a light's exact occluders may take together: a primitive
 ``PRIM_VEC4S``, a CSG object its :meth:`~gpuobjects.primitives.csg.Csg.occluder_row_count`
-(1 + 13 a leaf + its codes / 4)."""
+(5 + 13 a leaf + its codes / 4)."""
 
 
 def _is_csg(o) -> bool:
@@ -51,8 +51,8 @@ def _is_csg(o) -> bool:
 
 def _exact_csg(o) -> bool:
     """A CSG object without implicit leaves: an implicit leaf's caster, inlined into every
-    program's shadow rays beside the implicit occluders' own, took llvmpipe minutes to compile
-    (docs/shadows.md)."""
+    program's shadow rays beside the implicit occluders' own, took llvmpipe over two minutes to
+    compile a test's first frame (docs/shadows.md)."""
     return _is_csg(o) and all(leaf.TYPE != "implicit" for leaf in o.leaves)
 
 
