@@ -53,7 +53,19 @@ def csg_leaves_glsl() -> str:
     return "\n".join(lines) + "\n"
 
 
+def _occluder_kind(prefix: str, kind, args: str) -> list[str]:
+    """One kind's block of ``<generated/occluders.glsl>``: under ``<prefix>_HAS_<TYPE>`` its chunk
+    (the implicit surface's, the frame's of every expression) and ``<prefix>_RUN_<TYPE>(RUN)``
+    calling RUN with ``args``; else an empty RUN."""
+    t, name = kind.TYPE.upper(), kind.LAYOUT.name
+    chunk = implicit_expr.SET_CHUNK if name == "implicit" else f"primitives/{name}.glsl"
+    return [f"#ifdef {prefix}_HAS_{t}", f"#include <{chunk}>", f"#define {prefix}_RUN_{t}(RUN) RUN({args})",
+            "#else", f"#define {prefix}_RUN_{t}(RUN)", "#endif"]
+
+
 def occluders_glsl() -> str:
+    from .csg import LEAF_TYPES
+
     lines = ["// Generated from PRIMITIVES (gpuobjects/primitives/kinds.py): do not edit.",
              "// Exact shadows' occluders are ordered by kind: OCC_<TYPE>_BEGIN <= k < OCC_<TYPE>_END; one",
              "// loop per kind present (gpuobjects/gl/shadows.py), as CSG's leaves (generated/csg_leaves.glsl),",
@@ -62,25 +74,17 @@ def occluders_glsl() -> str:
              "#define OCC_FOR_EACH_TYPE(RUN) " + " ".join(f"OCC_RUN_{k.TYPE.upper()}(RUN)" for k in PRIMITIVES)]
     for kind in PRIMITIVES:
         t, name = kind.TYPE.upper(), kind.LAYOUT.name
-        chunk = implicit_expr.SET_CHUNK if name == "implicit" else f"primitives/{name}.glsl"
-        lines += [f"#ifdef OCC_HAS_{t}", f"#include <{chunk}>",
-                  f"#define OCC_RUN_{t}(RUN) RUN(OCC_{t}_BEGIN, OCC_{t}_END, "
-                  f"{'occludes' if kind.OWN_SHADOW_TEST else 'intersect'}_{name}, unpack_{name}, "
-                  f"{kind.LAYOUT.rows})",
-                  "#else", f"#define OCC_RUN_{t}(RUN)", "#endif"]
+        test = "occludes" if kind.OWN_SHADOW_TEST else "intersect"
+        lines += _occluder_kind("OCC", kind, f"OCC_{t}_BEGIN, OCC_{t}_END, {test}_{name}, unpack_{name}, "
+                                             f"{kind.LAYOUT.rows}")
     lines += ["// CSG objects (shaders/csg/occluder.glsl): their leaves' kinds, dispatched on the leaf's type id",
               "// (gpuobjects/primitives/csg.py: LEAF_TYPES), each kind present with its chunk.",
               "#ifdef OCC_CSG_COUNT",
               "#define OCC_CSG_FOR_EACH_KIND(RUN) " + " ".join(f"OCC_CSG_RUN_{k.TYPE.upper()}(RUN)" for k in CSG_KINDS)]
-    from .csg import LEAF_TYPES
-
     for kind in CSG_KINDS:
-        t, name = kind.TYPE.upper(), kind.LAYOUT.name
-        chunk = implicit_expr.SET_CHUNK if name == "implicit" else f"primitives/{name}.glsl"
-        lines += [f"#ifdef OCC_CSG_HAS_{t}", f"#include <{chunk}>",
-                  f"#define OCC_CSG_RUN_{t}(RUN) RUN({LEAF_TYPES[kind.TYPE]}, hits_{name}, unpack_{name}, "
-                  f"{kind.LAYOUT.rows})",
-                  "#else", f"#define OCC_CSG_RUN_{t}(RUN)", "#endif"]
+        name = kind.LAYOUT.name
+        lines += _occluder_kind("OCC_CSG", kind, f"{LEAF_TYPES[kind.TYPE]}, hits_{name}, unpack_{name}, "
+                                                 f"{kind.LAYOUT.rows}")
     lines += ["#include <csg/occluder.glsl>", "#endif"]
     return "\n".join(lines) + "\n"
 
