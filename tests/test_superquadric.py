@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from support.catalogue import tilted_plane
@@ -34,13 +34,19 @@ def _unit_sphere(rng, n):
 # -- the twin ------------------------------------------------------------------------------
 @settings(max_examples=80, deadline=None)
 @given(e1=exponents, e2=exponents, seed=st.integers(0, 2 ** 31))
+@example(e1=1.97265625, e2=1.9688142672538032, seed=3802)
 def test_gauge_is_one_on_barrs_parametric_surface(e1, e2, seed):
     """Barr's signed-power form at random latitudes and longitudes gives h = 1 to rounding, and
-    scaling the point by s gives h = s (h is the solid's gauge: degree 1)."""
+    scaling the point by s gives h = s (h is the solid's gauge: degree 1). The rounding: a dozen
+    operations between the sphere's point and h (the point's signed powers and products, the two
+    p-norms), each within half an ulp, the powers' errors scaled by their exponents (up to
+    E_MAX = 2); 8 million random points of 400 exponent pairs reached 8 half-ulps of 1, so 16
+    (2^-49). At 7.2 half-ulps (8e-16) a fresh clone's run failed (e1 = 1.97265625,
+    e2 = 1.9688142672538032, seed 3802: 8)."""
     rng = np.random.default_rng(seed)
     x = barr_points(_unit_sphere(rng, 256), e1, e2)
     h, g = gauge(x, 2.0 / e1, 2.0 / e2)
-    assert np.all(np.abs(h - 1.0) <= 8e-16)
+    assert np.all(np.abs(h - 1.0) <= 2.0 ** -49)
     s = 10.0 ** rng.uniform(-3, 3)
     assert np.allclose(gauge(s * x, 2.0 / e1, 2.0 / e2)[0], s, rtol=4e-15, atol=0.0)
     assert np.allclose(np.einsum("rk,rk->r", g, x), 1.0, rtol=0.0, atol=1e-12)       # Euler: grad h . x = h
