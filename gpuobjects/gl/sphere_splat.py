@@ -12,9 +12,10 @@ A frame, in order (:meth:`SplatPath.draw`):
 3. the ties (:meth:`SplatPath._settle_ties`);
 4. the resolve, which shades each pixel once and marks the pixels a lost race
    left wrong, then the repair of those (:meth:`SplatPath._resolve`); for a
-   sparse set, over the tiles that hold a splat only;
-5. the spheres this frame showed, listed for the next (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`);
-6. the wide spheres, by an indirect instanced-quad draw (:meth:`SplatPath._draw_wide`).
+   sparse set, over the tiles that hold a splat only; for a dense one, both
+   list the spheres they shade, for the next frame
+   (:class:`~gpuobjects.gl.sphere_seen.ShownSpheres`);
+5. the wide spheres, by an indirect instanced-quad draw (:meth:`SplatPath._draw_wide`).
 """
 
 from __future__ import annotations
@@ -173,9 +174,11 @@ class SplatPath:
         frame = self._begin(view)
         seen = self._cast(frame)
         self._settle_ties(frame)
-        self._resolve(frame)
         if seen is not None:                # the spheres this frame shows, for the next
-            self.shown.record(view, seen, frame.rect)
+            self.shown.begin(seen)
+        self._resolve(frame, record=seen is not None)
+        if seen is not None:
+            self.shown.end(seen)
         return self._draw_wide(frame)
 
     def _begin(self, view: View) -> _Frame:
@@ -367,11 +370,13 @@ class SplatPath:
             ties.prog.run_indirect(self._ties)
         self.ctx.memory_barrier()
 
-    def _resolve(self, frame: _Frame) -> None:
+    def _resolve(self, frame: _Frame, record: bool = False) -> None:
         """The resolve, window by window, then the repair and its draw: no work unless the
-        resolve marked a pixel."""
+        resolve marked a pixel. ``record``: both list the spheres they shade (``SEEN_RECORD``)."""
         view, windows, opt = frame.view, frame.windows, self.options
         defines, uniforms = frame.material
+        if record:
+            defines = {**defines, "SEEN_RECORD": None}
         shared = dict(**view.uniforms, **uniforms, u_object_id=self.spheres.object_id,
                       u_view_from_object=frame.view_from_object, u_tiles_x=frame.tiles[0], u_windows=len(windows))
         self.ctx.scissor = frame.rect

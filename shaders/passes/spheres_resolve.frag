@@ -47,6 +47,32 @@ layout(std430, binding = 10) readonly buffer Ties {     // only the count is rea
 layout(std430, binding = 16) readonly buffer SetColors { uint set_colors[]; };
 #endif
 
+#ifdef SEEN_RECORD
+// The spheres this frame shows, each once, for the next frame of this size
+// (gpuobjects/gl/sphere_seen.py): a DispatchIndirectCommand of one group per
+// 64 entries, the count, the entries; and a bit per sphere. Recorded at each
+// pixel shaded, with its settled index (here or, for a marked pixel, in the
+// repaired draw).
+layout(std430, binding = 11) buffer Seen {
+    uint seen_groups;
+    uint seen_groups_y;
+    uint seen_groups_z;
+    uint seen_count;
+    uint seen[];
+};
+layout(std430, binding = 12) buffer SeenBits { uint seen_bits[]; };
+
+void record_seen(uint i) {
+    uint bit = 1u << (i & 31u);
+    if ((seen_bits[i >> 5] & bit) != 0u) return;                // listed already: a read, no atomic
+    if ((atomicOr(seen_bits[i >> 5], bit) & bit) == 0u) {       // its first pixel: listed once
+        uint slot = atomicAdd(seen_count, 1u);                  // < spheres and < pixels: no overflow
+        seen[slot] = i;
+        if (slot % 64u == 0u) atomicAdd(seen_groups, 1u);
+    }
+}
+#endif
+
 uniform mat4 u_view_from_object;
 uniform uint u_sphere_base;     // this draw resolves the pixels won by spheres
 uniform uint u_sphere_owned;    // u_sphere_base .. u_sphere_base + u_sphere_owned - 1
@@ -90,6 +116,9 @@ void main() {
         for (int w = 0; w < u_windows; ++w) commands[5 * u_windows + 3 * w + 1] = 1u;
         discard;
     }
+#endif
+#ifdef SEEN_RECORD
+    record_seen(id - 1u);
 #endif
     // The hit from the splat's depth (the repaired pixels' too: the repair
     // matched these bits exactly).

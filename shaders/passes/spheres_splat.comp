@@ -24,7 +24,8 @@
 //                 each hold a whole SIMD batch of lanes through its box.
 //                 SPLAT_LISTED: the spheres of a list, unculled: the
 //                 survivors, or those the last frame of this size showed
-//                 (passes/spheres_seen.comp), cast first as the occluders;
+//                 (listed by passes/spheres_resolve.frag, SEEN_RECORD), cast first
+//                 as the occluders;
 //                 SPLAT_SKIP_LISTED: the cells' groups after those, skipping
 //                 them, so each sphere is cast once.
 //                 SPLAT_MARK_TILES: a sphere that made a pixel nearer also
@@ -94,7 +95,8 @@ uniform uint u_tie_capacity;
 #endif
 #ifdef SPLAT_LISTED
 // A list of spheres and their count: the survivors of a cull (SPLAT_COMPACT),
-// or the spheres the last frame of this size showed (passes/spheres_seen.comp).
+// or the spheres the last frame of this size showed (its resolve listed them:
+// SEEN_RECORD, passes/spheres_resolve.frag).
 layout(std430, binding = 11) readonly buffer Listed {
     uint listed_groups;
     uint listed_groups_y;
