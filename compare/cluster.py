@@ -88,6 +88,10 @@ class Session:
                 self.cluster = distributed.LocalCluster(
                     n_workers=self.spec.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                     dashboard_address=None, memory_limit=0, silence_logs=logging.CRITICAL,
+                    # the scheduler serves its HTTP routes (health, metrics) even with no dashboard,
+                    # by default on port 8787: beside a Dask dashboard already running it warned
+                    # "Port 8787 is already in use" as the sweep's first line; any free port instead
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                     preload=["gpuobjects.compare.cluster_worker"], env={LOCAL_ENV: "1"})
                 self.client = distributed.Client(self.cluster)
             else:

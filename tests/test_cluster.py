@@ -243,6 +243,26 @@ def test_a_session_silences_its_schedulers_and_clients_logs_until_it_closes(capf
     assert {name: logging.getLogger(name).level for name in QUIET} == before
 
 
+def test_a_local_cluster_beside_a_dask_dashboard_on_its_default_port_warns_nothing(recwarn):
+    """The scheduler serves HTTP routes even without a dashboard, by default on Dask's dashboard
+    port: beside a dashboard already on 8787 it warned "Port 8787 is already in use" as the
+    sweep's first stderr line (seen when two test runs shared the machine)."""
+    from gpuobjects.compare.cluster import ClusterSpec, Session
+
+    held = socket.socket()
+    try:
+        held.bind(("0.0.0.0", 8787))
+        held.listen()
+    except OSError:
+        pass                                        # something holds it already, as it should
+    try:
+        with Session(ClusterSpec(workers=1)) as session:
+            assert session.submit(len, "abc", key="len").result() == 3
+    finally:
+        held.close()
+    assert not [w for w in recwarn if "already in use" in str(w.message)], [str(w.message) for w in recwarn]
+
+
 # -- a scheduler and workers started here ----------------------------------------------------------
 @pytest.mark.gl
 def test_compare_on_a_scheduler_and_with_a_worker_killed_mid_sweep(tmp_path, scene_file, serial, renderer):
