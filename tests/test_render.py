@@ -244,3 +244,39 @@ def test_a_frame_the_context_cannot_make_is_refused_naming_the_file(renderer, mo
     assert ("of 4 samples per pixel" in said and "fewer samples" in said) if samples > 1 else "samples" not in said
     monkeypatch.undo()
     assert r.render(sc).coverage.sum() > 0          # the context itself is unharmed
+
+
+@pytest.mark.parametrize("name", ["mixed_occlusion.toml", "gallery.toml"])
+def test_meshes_drawn_after_the_ray_cast_passes_give_the_scene_orders_frame(renderer, name):
+    """``mesh_order="last"`` (``auto`` on llvmpipe, whose depth-writing ray-cast fragments are
+    tested late: meshes after them are rejected before they are shaded) draws every ray-cast
+    pass first and every mesh after, each group in the scene's order; the example scenes'
+    frames (colour, depth, ids) are the scene order's bit for bit, at one sample and at four."""
+    from dataclasses import replace
+
+    from gpuobjects.resources import scene_dir
+    from gpuobjects.scene import load_scene
+
+    sc = load_scene(scene_dir() / name)
+    scene_order, last = (Renderer(renderer.ctx, mesh_order=order) for order in ("scene", "last"))
+    try:
+        gpu = last.prepare(sc)
+        kinds = [p.RAY_CAST for p in gpu.drawn]
+        assert kinds == sorted(kinds, reverse=True) and False in kinds and True in kinds
+        assert sorted(map(id, gpu.drawn)) == sorted(map(id, gpu.passes))
+        assert [p for p in gpu.drawn if not p.RAY_CAST] == [p for p in gpu.passes if not p.RAY_CAST]
+        auto = renderer.prepare(sc)
+        ids = [p.object_id for p in auto.drawn]
+        auto.release()
+        assert ids == [p.object_id for p in (gpu.drawn if renderer.limits.late_depth_test else gpu.passes)]
+        gpu.release()
+        for samples in (1, 4):
+            cam = replace(sc.camera, samples=samples)
+            a, b = scene_order.render(sc, cam), last.render(sc, cam)
+            assert (a.object_id != 0).any() and np.isin(a.object_id, [p.object_id for p in gpu.passes
+                                                                       if not p.RAY_CAST]).any()
+            for x, y in ((a.color, b.color), (a.object_id, b.object_id), (a.window_depth, b.window_depth)):
+                assert np.array_equal(x, y), (name, samples, int((x != y).sum()))
+    finally:
+        scene_order.release()
+        last.release()

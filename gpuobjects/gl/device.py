@@ -22,6 +22,8 @@ SET_PATHS = ("auto", "quads", "splat")
 """How cylinder and ellipsoid sets are drawn (:class:`PassOptions`, ``set_path``)."""
 PRECISIONS = ("auto", "float32", "double")
 SAMPLE_MODES = ("auto", "shade", "mask")
+MESH_ORDERS = ("auto", "scene", "last")
+"""When a frame draws its meshes (:class:`PassOptions`, ``mesh_order``)."""
 
 
 SPLAT_STORAGE = (18, 3, 8, 12)
@@ -87,6 +89,13 @@ class Limits:
                                                     "GL_ARB_vertex_attrib_64bit" in ctx.extensions),
                    sample_counts=raw.sample_counts(int(info["GL_MAX_SAMPLES"])),
                    sample_shading=raw.has_sample_shading)
+
+    @property
+    def late_depth_test(self) -> bool:
+        """A software rasteriser (llvmpipe, softpipe): a fragment shader that writes its depth
+        is depth-tested after it runs, whatever depth layout it declares, and one that does not
+        before (docs/performance.md)."""
+        return "llvmpipe" in self.renderer or "softpipe" in self.renderer
 
     @property
     def has_compute(self) -> bool:
@@ -250,6 +259,18 @@ class PassOptions:
     """How a frame of N samples casts each sample (gpuobjects/gl/samples.py): ``shade``, one
     draw shaded per sample (GL 4.0); ``mask``, one draw per sample; ``auto``, shade where the
     context can. The frame is the same (tests/test_samples.py)."""
+    mesh_order: str = "auto"
+    """When a frame draws its meshes: ``scene``, every pass in the scene's order; ``last``, the
+    ray-cast passes first (in the scene's order) and the meshes after them, so that a mesh's
+    fragments behind a ray-cast surface fail the depth test before they are shaded; ``auto``,
+    ``last`` where the context tests depth-writing shaders late (:attr:`Limits.late_depth_test`:
+    there a ray-cast fragment is shaded whatever was drawn before it, so meshes first save
+    nothing), the scene's order elsewhere (a GPU can reject a ``depth_less`` ray-cast fragment
+    early behind a mesh drawn before it; not measured on one). On llvmpipe the default scene
+    took 0.91 to 0.94 times its time in the scene's order, the gallery 0.94 to 0.98
+    (docs/performance.md). The first drawn wins a depth tie, so only where a mesh and a
+    ray-cast surface have exactly equal depth can the frame differ; the example scenes' do not
+    (tests/test_render.py, tests/test_frame_hashes.py)."""
 
     def __post_init__(self):
         if self.sample_mode not in SAMPLE_MODES:
@@ -258,6 +279,8 @@ class PassOptions:
             raise ValueError(f"sphere_path must be one of {SPHERE_PATHS}, got {self.sphere_path!r}")
         if self.set_path not in SET_PATHS:
             raise ValueError(f"set_path must be one of {SET_PATHS}, got {self.set_path!r}")
+        if self.mesh_order not in MESH_ORDERS:
+            raise ValueError(f"mesh_order must be one of {MESH_ORDERS}, got {self.mesh_order!r}")
         if self.precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {PRECISIONS}, got {self.precision!r}")
 

@@ -25,12 +25,15 @@ DEPTH_MODES = ("auto", "clip_control", "frag_depth")
 
 
 class GpuScene:
-    """A scene's objects uploaded to the GPU: one pass per object, file order."""
+    """A scene's objects uploaded to the GPU: one pass per object, file order (``passes``), and
+    the order a frame draws them in (``drawn``: :attr:`PassOptions.mesh_order`; file order by
+    default)."""
 
     def __init__(self, scene, passes, environment: EnvironmentPass | None = None, fp64: bool = False,
-                 precision: str = "auto", two_float: bool = True):
+                 precision: str = "auto", two_float: bool = True, drawn=None):
         self.scene = scene
         self.passes = passes
+        self.drawn = list(passes) if drawn is None else drawn
         self.environment = environment
         self.fp64 = fp64
         self.two_float = two_float
@@ -89,6 +92,9 @@ class Renderer:
         in double where not (:mod:`gpuobjects.precision`); the others fix it (measurements).
     sample_mode : {"auto", "shade", "mask"}
         How a frame of ``camera.samples`` > 1 casts each sample (:mod:`gpuobjects.gl.samples`).
+    mesh_order : {"auto", "scene", "last"}
+        When a frame draws its meshes (:attr:`PassOptions.mesh_order`; ``auto``: after the
+        ray-cast passes where the context tests depth-writing shaders late, llvmpipe).
     limits : Limits, optional
         This context's limits, as read from it by default; a stand-in (``dataclasses.replace``
         of :meth:`Limits.read`) shows what another machine's limits would do.
@@ -100,7 +106,7 @@ class Renderer:
     def __init__(self, ctx: moderngl.Context | None = None, *, depth_mode: str = "auto", shader_root=None,
                  sphere_path: str = "auto", splat: SplatOptions = SplatOptions(),
                  points: PointsOptions = PointsOptions(), limits: Limits | None = None, precision: str = "auto",
-                 sample_mode: str = "auto", set_path: str = "auto"):
+                 sample_mode: str = "auto", set_path: str = "auto", mesh_order: str = "auto"):
         if sphere_path not in self.SPHERE_PATHS:
             raise ValueError(f"sphere_path must be one of {self.SPHERE_PATHS}, got {sphere_path!r}")
         if set_path not in self.SET_PATHS:
@@ -122,7 +128,7 @@ class Renderer:
             raise RuntimeError("sample_mode='shade' needs GL 4.0 or ARB_sample_shading")
         self.device = Device(self.ctx, self.raw, self.programs, limits,
                              PassOptions(sphere_path=sphere_path, splat=splat, points=points, precision=precision,
-                                         sample_mode=sample_mode, set_path=set_path))
+                                         sample_mode=sample_mode, set_path=set_path, mesh_order=mesh_order))
         self._targets: dict[tuple, RenderTarget] = {}
         self._multisample: dict[tuple, MultisampleTarget] = {}
         self._resolve_vaos = VertexArrays(self.ctx)
@@ -220,7 +226,16 @@ class Renderer:
             environment = EnvironmentPass(self.device, scene.environment)
         passes = [PASSES[obj.DRAWN_BY](self.device, obj, i + 1) for i, obj in enumerate(scene.objects)]
         return GpuScene(scene, passes, environment, fp64=self.limits.fp64, precision=self.device.options.precision,
-                        two_float=self.limits.two_float)
+                        two_float=self.limits.two_float, drawn=self.draw_order(passes))
+
+    def draw_order(self, passes) -> list:
+        """``passes`` in the order a frame draws them (:attr:`PassOptions.mesh_order`)."""
+        order = self.device.options.mesh_order
+        if order == "auto":
+            order = "last" if self.limits.late_depth_test else "scene"
+        if order == "scene":
+            return list(passes)
+        return [p for p in passes if p.RAY_CAST] + [p for p in passes if not p.RAY_CAST]
 
     def max_resolution(self) -> int:
         """The largest frame side this context can render (texture and viewport limits)."""
@@ -267,7 +282,7 @@ class Renderer:
                 self.ctx.disable(moderngl.DEPTH_TEST)
                 env.draw_background(view)
                 self.ctx.enable(moderngl.DEPTH_TEST)
-            for p in gpu_scene.passes:
+            for p in gpu_scene.drawn:
                 if p.RAY_CAST:
                     p.draw(view, **extra_defines)
                 else:
@@ -327,7 +342,7 @@ class Renderer:
             self.ctx.disable(moderngl.DEPTH_TEST)
             gpu_scene.environment.draw_background(view)
             self.ctx.enable(moderngl.DEPTH_TEST)
-        self.draw_sampled(gpu_scene.passes, view)
+        self.draw_sampled(gpu_scene.drawn, view)
         self.ctx.disable_direct(GL_CLIP_DISTANCE0)
         target.color_fbo.use()
         self.ctx.viewport = (0, 0, *target.size)
@@ -389,9 +404,9 @@ class Renderer:
         try:
             if sampling is not None:
                 # another renderer's multisampled framebuffer: every sample its own ray
-                self.draw_sampled(gpu_scene.passes, view)
+                self.draw_sampled(gpu_scene.drawn, view)
             else:
-                for p in gpu_scene.passes:
+                for p in gpu_scene.drawn:
                     p.draw(view)
         finally:
             self._restore()
