@@ -238,6 +238,58 @@ def test_a_frames_implicit_set_stands_for_every_implicit_chunk_of_a_program():
     with pytest.raises(ShaderError, match="set.glsl"):
         lib.assemble("passes/primitive.frag", {"NUM_LIGHTS": 1}, (ix.SET_CHUNK,))
 
+def test_a_program_holds_the_occluders_expressions_and_its_own_and_no_other():
+    """IMPLICIT_SET names the chunk of the frame's implicit occluders; a program with an implicit
+    chunk of its own gets one chunk of both, and a program without one (a mesh, a torus) the
+    occluders' alone. Every program of the frame used to hold every expression of the scene:
+    scenes/implicit.toml with its key light exact took 44 to 50 s to compile its first frame on
+    llvmpipe, then 21 to 29 (docs/performance.md)."""
+    from gpuobjects.gl.shaders import ShaderLibrary
+
+    occluder = Implicit.make("x^2 + y^2 + z^2 - 1", [[-1.1] * 3, [1.1] * 3])
+    leaf = Implicit.make("x^4 + y^4 + z^4 - 1", [[-1.1] * 3, [1.1] * 3])
+    defines = {"NUM_LIGHTS": 1, ix.SET_DEFINE: ix.set_define(ix.register([occluder.tree], [occluder.f]))}
+    lib = ShaderLibrary()
+    own = lib.assemble("passes/primitive.frag", defines, (leaf.shader_chunk, ix.SET_CHUNK)).text
+    for obj in (occluder, leaf):
+        assert own.count(f"real implicit_value_{obj.which}(real3 p)") == 1
+    assert own.count("Hits implicit_crossings(") == 1
+    alone = lib.assemble("passes/primitive.frag", defines, (ix.SET_CHUNK,)).text
+    assert f"real implicit_value_{occluder.which}(real3 p)" in alone
+    assert f"implicit_value_{leaf.which}" not in alone
+
+
+@pytest.mark.gl
+def test_a_frames_programs_leave_out_a_map_casting_csg_leafs_expression(renderer):
+    """In a frame whose exact light tests an implicit occluder, a CSG object with an implicit leaf
+    (which casts through the map) puts its leaf's expression into its own program only."""
+    from gpuobjects.gl.renderer import Renderer
+    from gpuobjects.lighting import Light
+    from gpuobjects.scene import Scene
+    from support.scenes import plane_mesh
+
+    occluder = Implicit.make("x^2 + y^2 + z^2 - 0.25", [[-0.6] * 3, [0.6] * 3])
+    moved = np.eye(4)
+    moved[0, 3] = 1.4
+    leaf = Implicit.make("x^4 + y^4 + z^4 - 0.1", [[-0.7] * 3, [0.7] * 3], transform=moved)
+    bite = Sphere.make([1.4, 0.4, 0.4], 0.3)
+    csg = Csg((leaf, bite), ("f", "b"), parse_tree("difference(f, b)"))
+    light = np.array([-0.3, -1.0, -0.4])
+    lights = (Light("ambient", intensity=0.2), Light("directional", vector=tuple(light / np.linalg.norm(light)),
+                                                     shadow="exact"))
+    cam = Camera(eye=[0.5, 2.0, 4.0], target=[0.5, 0.0, 0.0], fov_y=40.0, resolution=(96, 64))
+    r = Renderer(renderer.ctx)
+    try:
+        frame = r.render(Scene(cam, (plane_mesh(3.0, height=-0.7), occluder, csg), lights))
+        assert {1, 2, 3} <= set(np.unique(frame.object_id))
+        shading = [p.source for p in r.programs if "lighting_at" in p.source and "DEPTH_ONLY" not in p.defines]
+        holding = [text for text in shading if f"real implicit_value_{leaf.which}(real3 p)" in text]
+        assert len(shading) >= 3 and len(holding) == 1
+        assert all(f"real implicit_value_{occluder.which}(real3 p)" in text for text in shading)
+    finally:
+        r.release()
+
+
 @pytest.mark.gl
 @pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])

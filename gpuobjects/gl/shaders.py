@@ -157,11 +157,16 @@ class ShaderLibrary:
         body: list[str] = []
         seen: set[str] = set()
         defined = set(defines)
-        # one chunk for every implicit one (implicit_expr.SET_DEFINE: a frame whose exact shadows
-        # test implicit surfaces), else each its own
+        # one chunk for every implicit one where a frame's exact shadows test implicit surfaces
+        # (implicit_expr.SET_DEFINE): the occluders' expressions and the program's own, else each its own
         implicit_set = defines.get(implicit_expr.SET_DEFINE)
-        redirect = (lambda name: name) if implicit_set is None else (
-            lambda name: implicit_expr.set_chunk(implicit_set) if name.startswith(implicit_expr.PREFIX) else name)
+        redirect = lambda name: name  # noqa: E731
+        if implicit_set is not None:
+            merged = implicit_expr.set_chunk(implicit_set)
+            own = [c for c in chunks if c.startswith(implicit_expr.PREFIX) and c != implicit_expr.SET_CHUNK]
+            if own:
+                merged = implicit_expr.union([merged, *own])
+            redirect = lambda name: merged if name.startswith(implicit_expr.PREFIX) else name  # noqa: E731
         for name in (*chunks, entry):
             self._expand(redirect(name), body, origins, seen=seen, stack=(), defined=defined, redirect=redirect)
         return Source("\n".join(prefix + body) + "\n", tuple(origins))

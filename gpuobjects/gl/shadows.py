@@ -286,10 +286,11 @@ class Shadows:
                 out.uniforms["u_occluder_csg_at"] = np.cumsum([0] + [len(b) for b in blocks[:-1]]).astype(np.int32)
                 out.uniforms["u_occluder_csg_ids"] = np.array([p.object_id for p in csgs], dtype=np.int32)
             if "OCC_HAS_IMPLICIT" in out.defines or "OCC_CSG_HAS_IMPLICIT" in out.defines:
-                # the implicit occluders' functions and every implicit receiver's (or CSG leaf's) are
-                # one chunk in every program of the frame: each object's `which` is its expression's
-                # number in any chunk that holds it (gpuobjects/primitives/implicit_expr.py)
-                out.defines[implicit_expr.SET_DEFINE] = implicit_expr.set_define(scene_implicit_chunk(scene.objects))
+                # the implicit occluders' functions are one chunk in every program of the frame, with a
+                # program's own implicit expressions added (the assembler): each object's `which` is its
+                # expression's number in any chunk that holds it (gpuobjects/primitives/implicit_expr.py)
+                out.defines[implicit_expr.SET_DEFINE] = implicit_expr.set_define(
+                    scene_implicit_chunk([p.obj for p in occluders]))
             out.precise = self.precise(camera, view_from_world, lo, hi, occluder_rows(p.obj for p in occluders))
         return out
 

@@ -377,7 +377,7 @@ def eval_in(t, p, A):
 
 def scene_implicit_chunk(objects) -> str:
     """The chunk of every implicit expression among ``objects``, standalone or CSG leaves: a frame
-    whose exact shadows test implicit surfaces gives it to all its programs
+    whose exact shadows test implicit surfaces gives its exact occluders' to all its programs
     (:data:`~gpuobjects.primitives.implicit_expr.SET_DEFINE`, gpuobjects/gl/shadows.py)."""
     found = [o for o in objects if isinstance(o, Implicit)]
     found += [leaf for o in objects for leaf in getattr(o, "leaves", ()) if isinstance(leaf, Implicit)]

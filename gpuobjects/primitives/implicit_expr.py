@@ -560,15 +560,18 @@ CHUNKS: dict[str, str] = {}
 :func:`register` as objects are made; served by :func:`gpuobjects.primitives.generated.chunk`."""
 PREFIX = "generated/implicit/"
 SET_DEFINE = "IMPLICIT_SET"
-"""The define naming, by its :func:`register` key, the chunk that stands for every implicit
-chunk of a program: a frame whose exact shadow rays test implicit surfaces gives every program
-the chunk of all the scene's expressions (gpuobjects/gl/shadows.py), so that an implicit
-receiver's or a CSG object's own chunk and the occluders' are one (the assembler,
-gpuobjects/gl/shaders.py). Its value is ``k`` and the key (a GLSL identifier)."""
+"""The define naming, by its :func:`register` key, the chunk of a frame's implicit occluders: a
+frame whose exact shadow rays test implicit surfaces gives it to every program
+(gpuobjects/gl/shadows.py), and a program with implicit chunks of its own (an implicit
+receiver's, a CSG object's) gets one chunk of both (:func:`union`; the assembler,
+gpuobjects/gl/shaders.py), since a program holds one. Its value is ``k`` and the key (a GLSL
+identifier)."""
 SET_CHUNK = f"{PREFIX}set.glsl"
 """The include name the occluders' loop (``<generated/occluders.glsl>``) gives the implicit
 kind's chunk: the one :data:`SET_DEFINE` names."""
 _IDS: dict[str, int] = {}
+_EXPRESSIONS: dict[str, list] = {}
+"""Each registered chunk's (tree, text) pairs, for :func:`union`."""
 
 
 def tree_id(tree) -> int:
@@ -591,7 +594,14 @@ def register(trees, texts) -> str:
     name = f"{PREFIX}{key_of([t for t, _ in pairs])}.glsl"
     if name not in CHUNKS:
         CHUNKS[name] = glsl_chunk([t for t, _ in pairs], [x for _, x in pairs])
+        _EXPRESSIONS[name] = pairs
     return name
+
+
+def union(names) -> str:
+    """The include name of the chunk of every expression of the registered chunks ``names``."""
+    pairs = [pair for name in names for pair in _EXPRESSIONS[name]]
+    return register([t for t, _ in pairs], [x for _, x in pairs])
 
 
 def set_define(name: str) -> str:
@@ -605,4 +615,4 @@ def set_chunk(value: str) -> str:
 
 
 __all__ = ["CHUNKS", "FUNCTIONS", "PREFIX", "SET_CHUNK", "SET_DEFINE", "canonical", "dual", "glsl_chunk", "interval",
-           "key_of", "parse", "register", "set_chunk", "set_define", "tree_id", "value"]
+           "key_of", "parse", "register", "set_chunk", "set_define", "tree_id", "union", "value"]
