@@ -32,10 +32,10 @@ class ShownSpheres:
                                 "bits": [self.store.reserve(4 * words) for _ in range(2)], "last": None}
         return self.sizes[size]
 
-    def begin(self, seen: dict) -> None:
+    def begin(self, seen: dict) -> int:
         """Clear and bind (at 11 and 12) the pair the last frame did not write, for the resolve to
-        record this frame's spheres into (``SEEN_RECORD``, ``passes/spheres_resolve.frag``); then
-        :meth:`end`."""
+        record this frame's spheres into (``SEEN_RECORD``, ``passes/spheres_resolve.frag``);
+        returns it, for :meth:`end`."""
         write = 0 if seen["last"] is None else 1 - seen["last"]
         lst, bits = seen["lists"][write], seen["bits"][write]
         lst.write(EMPTY_LIST)
@@ -43,8 +43,9 @@ class ShownSpheres:
         lst.bind_to_storage_buffer(11)
         bits.bind_to_storage_buffer(12)
         self.device.ctx.memory_barrier()
+        return write
 
     @staticmethod
-    def end(seen: dict) -> None:
-        """The pair :meth:`begin` bound is now the last frame's."""
-        seen["last"] = 0 if seen["last"] is None else 1 - seen["last"]
+    def end(seen: dict, written: int) -> None:
+        """The pair :meth:`begin` bound (``written``) is now the last frame's."""
+        seen["last"] = written

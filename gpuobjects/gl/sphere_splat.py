@@ -175,10 +175,10 @@ class SplatPath:
         seen = self._cast(frame)
         self._settle_ties(frame)
         if seen is not None:                # the spheres this frame shows, for the next
-            self.shown.begin(seen)
+            written = self.shown.begin(seen)
         self._resolve(frame, record=seen is not None)
         if seen is not None:
-            self.shown.end(seen)
+            self.shown.end(seen, written)
         return self._draw_wide(frame)
 
     def _begin(self, view: View) -> _Frame:
