@@ -39,6 +39,8 @@ HEAD = '[camera]\neye = [0, 0, 5]\ntarget = [0, 0, 0]\n[[object]]\ntype = "impli
     ("sin(x, y)", 1, "takes 1 argument"),
     ("x^2 + 'a'", 7, "is not a number"),
     ("x^2 + y^2 + sqrt", 13, "is a function"),
+    ("x^2 + y^2 - 1 +", 16, "the expression ends too soon"),
+    ("(x)*", 5, "the expression ends too soon"),
 ])
 def test_every_parser_error_names_file_object_key_and_column(f, column, words):
     err = error_of(HEAD + f"f = \"{f}\"\n")

@@ -71,8 +71,10 @@ def parse(text: str, key: str = "f"):
             warnings.simplefilter("error", DeprecationWarning)
             tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
-        offset = (exc.offset or 1) - 1
-        raise _error(f"syntax error ({exc.msg})", text, col_of(offset), key) from None
+        if not exc.offset:              # Python's offset 0: the text ended where more was due
+            raise _error(f"syntax error ({exc.msg}: the expression ends too soon)", text, len(text) + 1,
+                         key) from None
+        raise _error(f"syntax error ({exc.msg})", text, col_of(exc.offset - 1), key) from None
     except (ValueError, RecursionError, MemoryError) as exc:
         raise _error(f"cannot read the expression ({type(exc).__name__})", text, 1, key) from None
     count = [0]
