@@ -404,7 +404,13 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="gpuobjects", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="gpuobjects", formatter_class=argparse.RawDescriptionHelpFormatter,
+                     description="Ray-cast GPU Objects (quadrics, planar shapes, CSG, tori, superquadrics, implicit "
+                                 "surfaces, sets of millions)\nper pixel with their exact depth beside polygon meshes, "
+                                 "and measure them against their tessellations.",
+                     epilog="Exit status: 0 success, 2 bad input (one line on stderr), 1 internal failure (GL "
+                            "context, shader),\n130 interrupted. The scene format: docs/scene-format.md; every "
+                            "command: docs/cli.md.")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def cluster_args(p, timing=False):
