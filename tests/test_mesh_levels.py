@@ -288,3 +288,92 @@ def test_a_level_is_drawn_with_the_same_normals_from_1e_9_to_1e9():
                     assert got.normals.shape == ref.normals.shape, where
                     np.testing.assert_allclose(got.normals, ref.normals, atol=1e-9, err_msg=str(where))
                     np.testing.assert_allclose(got.vertices / scale, ref.vertices, rtol=1e-12, atol=1e-12)
+
+
+def _corner_angles(drawn) -> np.ndarray:
+    """(F, 3) degrees between each corner's drawn normal and its face's normal."""
+    tri = drawn.vertices[drawn.faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    at = drawn.normals[drawn.faces]
+    at = at / np.linalg.norm(at, axis=2, keepdims=True)
+    return np.degrees(np.arccos(np.clip(np.einsum("fk,fck->fc", n, at), -1.0, 1.0)))
+
+
+def test_a_polytope_s_first_level_is_drawn_flat_at_every_corner():
+    """trimesh's smooth shading keeps a mesh whole, its normals averaged over every crease, where
+    no two faces meet at less than its angle (a tetrahedron's faces meet at 70.5 degrees): the
+    tetrahedron's first level was drawn as if rounded, 65 degrees off at its silhouette. Its
+    creases are parted (``smooth_shaded``, gpuobjects/primitives/mesh.py)."""
+    from gpuobjects.primitives import Tetrahedron
+    from gpuobjects.primitives.mesh import Mesh
+
+    name, level = Tetrahedron.example().mesh_levels()[0]
+    drawn = Mesh.from_level(level)
+    assert name == "subdiv 0" and len(drawn.faces) == 4 and len(drawn.vertices) == 12
+    assert _corner_angles(drawn).max() < 1e-6
+
+
+def test_a_cone_s_apex_gets_each_face_s_normal_and_trimesh_s_right_shading_is_kept():
+    """At a cone's apex every side face meets the next smoothly, so trimesh averages their normals
+    into the axis, 71 degrees off each face's at the gallery's cone: it tilted the shading of
+    every side face at any number of sections. Each face keeps its own normal at the apex; a
+    mesh trimesh shades right (a sphere's icosphere, a capped cylinder) is drawn as before."""
+    from gpuobjects.primitives import Cone, Cylinder
+    from gpuobjects.primitives.mesh import Mesh
+
+    cone = Cone.example("apex")
+    for sections in (64, 1024):
+        level = cone.tessellate(sections)
+        drawn = Mesh.from_level(level)
+        apex = np.linalg.norm(drawn.vertices - cone.end, axis=1) < 1e-12
+        assert apex.sum() == sections, sections                 # one apex a side face
+        assert np.all(np.isin(drawn.faces, np.nonzero(apex)[0]).sum(axis=1) <= 1)
+        assert _corner_angles(drawn).max() < 45.0
+        # away from the apex the side is smooth: at the rim the drawn normal is the surface's
+        rim = np.isclose(np.linalg.norm(np.cross(drawn.vertices - cone.start, cone.end - cone.start), axis=1)
+                         / np.linalg.norm(cone.end - cone.start), cone.start_radius, rtol=1e-9)
+        axis = (cone.end - cone.start) / np.linalg.norm(cone.end - cone.start)
+        side = rim & (np.abs(drawn.normals @ axis) < 0.99)             # not the base's own rim
+        true = cone_normals(cone, drawn.vertices[side])
+        assert np.degrees(np.arccos(np.clip(np.einsum("vk,vk->v", drawn.normals[side], true), -1, 1))).max() \
+            < 360.0 / sections
+    for level in (trimesh.creation.icosphere(3), Cylinder.example().tessellate(64)):
+        unit = trimesh.Trimesh(level.vertices, level.faces, process=False)
+        shaded = unit.smooth_shaded
+        drawn = Mesh.from_level(unit)
+        assert np.array_equal(drawn.vertices, shaded.vertices) and np.array_equal(drawn.faces, shaded.faces)
+        assert np.array_equal(drawn.normals, shaded.vertex_normals)
+
+
+def cone_normals(cone, points) -> np.ndarray:
+    """The side's outward unit normals at ``points`` on it (the twin's surface)."""
+    axis = (cone.end - cone.start) / np.linalg.norm(cone.end - cone.start)
+    length = np.linalg.norm(cone.end - cone.start)
+    q = points - cone.start
+    radial = q - np.outer(q @ axis, axis)
+    radial /= np.linalg.norm(radial, axis=1, keepdims=True)
+    slope = (cone.start_radius - cone.end_radius) / length     # the radius falls this much a unit along
+    n = radial + slope * axis
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+@pytest.mark.gl
+def test_the_cone_s_and_the_tetrahedron_s_levels_are_shaded_as_the_twin_shades_them(renderer):
+    """Drawn by the mesh pass against the float64 twin, the compare sweep's normal error (a pixel
+    away from silhouettes and creases): before, the gallery's cone read 56 degrees at every level
+    from 64 to 65,536 sections and the tetrahedron's first level 65 degrees."""
+    from gpuobjects.compare.sweep import ObjectSweep, Settings
+
+    scene = load_scene(scene_dir() / "compare_gallery.toml")
+    settings = Settings(resolution=(256, 144), zooms=(1.0,), frames=1, warmup=0, decimation=False,
+                        max_triangles=3000, pyrender=False)
+    errors = {}
+    for name in ("cone", "tetrahedron"):
+        obj = next(o for o in scene.objects if o.name == name)
+        sweep = ObjectSweep(scene, obj, settings, renderer=renderer)
+        for i, (_, level, _) in enumerate(sweep.levels()):
+            errors[name, level] = sweep.row(renderer, 1.0, i)["normal_err_deg_max"]
+    cone = [errors["cone", f"{n} sections"] for n in (64, 256, 1024)]
+    assert cone[-1] < 1.0 and cone[0] > cone[1] > cone[2], cone
+    assert errors["tetrahedron", "subdiv 0"] < 0.05, errors

@@ -71,9 +71,9 @@ class Mesh:
 
     @classmethod
     def from_level(cls, mesh, material=None, name="") -> "Mesh":
-        """A mesh level as the mesh path draws it: smooth vertex normals, split where
-        faces meet at more than 30 degrees (trimesh's smooth shading), so a
-        cylinder's rim or a box's edges are not rounded by averaged normals."""
+        """A mesh level as the mesh path draws it: smooth vertex normals, split where faces
+        meet at :data:`CREASE` or more, so a cylinder's rim or a box's edges are not rounded by
+        averaged normals, and none at a cone's apex (:func:`smooth_shaded`)."""
         import trimesh
 
         # shaded at about unit size, scaled by a power of two (exact both ways): trimesh tells a
@@ -83,9 +83,8 @@ class Mesh:
         given = mesh.face_normals if "face_normals" in mesh._cache else None
         unit = trimesh.Trimesh(np.ldexp(np.asarray(mesh.vertices, dtype=np.float64), k), mesh.faces,
                                face_normals=given, process=False)
-        shaded = unit.smooth_shaded if len(mesh.faces) > 1 else unit
-        return cls(np.ldexp(np.asarray(shaded.vertices), -k), np.asarray(shaded.faces),
-                   np.asarray(shaded.vertex_normals), np.eye(4), material or Material(), name)
+        vertices, faces, normals = smooth_shaded(unit)
+        return cls(np.ldexp(vertices, -k), faces, normals, np.eye(4), material or Material(), name)
 
     # -- GPU ------------------------------------------------------------------
     @functools.cached_property
@@ -230,6 +229,56 @@ def vertex_normals(mesh) -> np.ndarray:
     given = mesh.face_normals if "face_normals" in mesh._cache else None
     unit = trimesh.Trimesh(np.ldexp(v, unit_exponent(v)), mesh.faces, face_normals=given, process=False)
     return np.asarray(unit.vertex_normals)
+
+
+CREASE = np.radians(20.0)
+"""Faces meeting at this angle or more are shaded apart (trimesh's smooth shading's default)."""
+CONE_POINT = np.radians(45.0)
+"""A vertex where a face's normal lies this far or more from the vertex's smoothed normal has
+none (a cone's apex): each face meeting there keeps its own normal at it."""
+
+
+def smooth_shaded(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices, faces, vertex normals) of ``mesh`` (a trimesh) smooth shaded: trimesh's
+    ``smooth_shaded``, its faces parted into groups of faces that meet at less than
+    :data:`CREASE`, each group with its own vertices, then two mendings.
+
+    * Where no two faces meet smoothly (a tetrahedron, an icosahedron), trimesh keeps the mesh
+      whole and its normals averaged over the creases; the creases it left are parted here, each
+      face a group of its own where it has no smooth neighbour.
+    * At a point no normal belongs to, faces about it meet smoothly each with the next, but turn
+      about it (a cone's apex): the averaged normal there is the axis, far from every face's, and
+      it tilts the shading of every face that meets there, at any number of sections. Where a
+      face's normal lies :data:`CONE_POINT` or more from its vertex's, that vertex is given one
+      copy per face meeting there, with the face's normal.
+
+    A mesh shaded right by trimesh comes back as trimesh shades it."""
+    import trimesh
+
+    shaded = mesh.smooth_shaded if len(mesh.faces) > 1 else mesh
+    if len(shaded.face_adjacency) and (shaded.face_adjacency_angles >= CREASE).any():
+        smooth = shaded.face_adjacency[shaded.face_adjacency_angles < CREASE]
+        groups = trimesh.graph.connected_components(smooth, nodes=np.arange(len(shaded.faces)), min_len=1)
+        shaded = shaded.submesh(groups, only_watertight=False, append=True)
+    vertices, faces = np.asarray(shaded.vertices, dtype=np.float64), np.asarray(shaded.faces, dtype=np.int64)
+    normals = np.asarray(shaded.vertex_normals, dtype=np.float64)
+    face_normals = np.asarray(shaded.face_normals, dtype=np.float64)
+    real = np.linalg.norm(face_normals, axis=1) > 0.5          # a degenerate face's normal is zero
+    cosines = np.einsum("fk,fck->fc", face_normals, normals[faces])
+    apart = np.zeros(len(vertices), dtype=bool)
+    apart[faces[real][cosines[real] <= np.cos(CONE_POINT)]] = True
+    if not apart.any():
+        return vertices, faces, normals
+    corners = apart[faces]
+    which, _ = np.nonzero(corners)
+    faces = faces.copy()
+    faces[corners] = len(vertices) + np.arange(len(which))
+    vertices = np.concatenate([vertices, vertices[np.asarray(shaded.faces)[corners]]])
+    normals = np.concatenate([normals, face_normals[which]])
+    used = np.zeros(len(vertices), dtype=bool)                 # the parted vertices' originals go
+    used[faces] = True
+    index = np.cumsum(used) - 1
+    return vertices[used], index[faces], normals[used]
 
 
 def unit_exponent(vertices) -> int:
