@@ -303,8 +303,9 @@ def _corner_angles(drawn) -> np.ndarray:
 def test_a_polytope_s_first_level_is_drawn_flat_at_every_corner():
     """trimesh's smooth shading keeps a mesh whole, its normals averaged over every crease, where
     no two faces meet at less than its angle (a tetrahedron's faces meet at 70.5 degrees): the
-    tetrahedron's first level was drawn as if rounded, 65 degrees off at its silhouette. Its
-    creases are parted (``smooth_shaded``, gpuobjects/primitives/mesh.py)."""
+    tetrahedron's first level was drawn as if rounded, 65 degrees off at its silhouette. A
+    corner no normal belongs to gets each face's (``smooth_shaded``, gpuobjects/primitives/mesh.py);
+    the 20-face icosphere trimesh keeps whole too stays smooth, its normals the sphere's."""
     from gpuobjects.primitives import Tetrahedron
     from gpuobjects.primitives.mesh import Mesh
 
@@ -312,6 +313,10 @@ def test_a_polytope_s_first_level_is_drawn_flat_at_every_corner():
     drawn = Mesh.from_level(level)
     assert name == "subdiv 0" and len(drawn.faces) == 4 and len(drawn.vertices) == 12
     assert _corner_angles(drawn).max() < 1e-6
+    ball = Mesh.from_level(trimesh.creation.icosphere(0))
+    assert len(ball.vertices) == 12
+    np.testing.assert_allclose(ball.normals, ball.vertices / np.linalg.norm(ball.vertices, axis=1, keepdims=True),
+                               atol=1e-12)
 
 
 def test_a_cone_s_apex_gets_each_face_s_normal_and_trimesh_s_right_shading_is_kept():

@@ -73,7 +73,7 @@ class Mesh:
     def from_level(cls, mesh, material=None, name="") -> "Mesh":
         """A mesh level as the mesh path draws it: smooth vertex normals, split where faces
         meet at :data:`CREASE` or more, so a cylinder's rim or a box's edges are not rounded by
-        averaged normals, and none at a cone's apex (:func:`smooth_shaded`)."""
+        averaged normals, and none at a cone's apex or a polytope's corner (:func:`smooth_shaded`)."""
         import trimesh
 
         # shaded at about unit size, scaled by a power of two (exact both ways): trimesh tells a
@@ -235,31 +235,27 @@ CREASE = np.radians(20.0)
 """Faces meeting at this angle or more are shaded apart (trimesh's smooth shading's default)."""
 CONE_POINT = np.radians(45.0)
 """A vertex where a face's normal lies this far or more from the vertex's smoothed normal has
-none (a cone's apex): each face meeting there keeps its own normal at it."""
+none (a cone's apex, a polytope's corner): each face meeting there keeps its own normal at it."""
 
 
 def smooth_shaded(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(vertices, faces, vertex normals) of ``mesh`` (a trimesh) smooth shaded: trimesh's
-    ``smooth_shaded``, its faces parted into groups of faces that meet at less than
-    :data:`CREASE`, each group with its own vertices, then two mendings.
+    ``smooth_shade`` (faces that meet at less than :data:`CREASE` share their vertices and an
+    averaged normal; faces meeting at more are parted), then one mending.
 
-    * Where no two faces meet smoothly (a tetrahedron, an icosahedron), trimesh keeps the mesh
-      whole and its normals averaged over the creases; the creases it left are parted here, each
-      face a group of its own where it has no smooth neighbour.
-    * At a point no normal belongs to, faces about it meet smoothly each with the next, but turn
-      about it (a cone's apex): the averaged normal there is the axis, far from every face's, and
-      it tilts the shading of every face that meets there, at any number of sections. Where a
-      face's normal lies :data:`CONE_POINT` or more from its vertex's, that vertex is given one
-      copy per face meeting there, with the face's normal.
+    At a point no normal belongs to, the normal trimesh averages there is far from every face's
+    that meets at it, and it tilts their shading whatever the mesh's resolution: at a cone's apex
+    the side faces meet smoothly each with the next and turn about it, so the average is the
+    axis; at a polytope's corner, where trimesh keeps a mesh whole when no two of its faces meet
+    smoothly (a tetrahedron), the average is the corner's diagonal. Where a face's normal lies
+    :data:`CONE_POINT` or more from its vertex's, that vertex is given one copy per face meeting
+    there, with the face's normal. An icosphere of 20 faces, which trimesh keeps whole too, is
+    left smooth: its vertices' normals are the sphere's, 37 degrees from its faces'.
 
-    A mesh shaded right by trimesh comes back as trimesh shades it."""
+    A mesh with no such vertex comes back as trimesh shades it."""
     import trimesh
 
-    shaded = mesh.smooth_shaded if len(mesh.faces) > 1 else mesh
-    if len(shaded.face_adjacency) and (shaded.face_adjacency_angles >= CREASE).any():
-        smooth = shaded.face_adjacency[shaded.face_adjacency_angles < CREASE]
-        groups = trimesh.graph.connected_components(smooth, nodes=np.arange(len(shaded.faces)), min_len=1)
-        shaded = shaded.submesh(groups, only_watertight=False, append=True)
+    shaded = trimesh.graph.smooth_shade(mesh, angle=CREASE) if len(mesh.faces) > 1 else mesh
     vertices, faces = np.asarray(shaded.vertices, dtype=np.float64), np.asarray(shaded.faces, dtype=np.int64)
     normals = np.asarray(shaded.vertex_normals, dtype=np.float64)
     face_normals = np.asarray(shaded.face_normals, dtype=np.float64)
