@@ -265,12 +265,12 @@ def smooth_shaded(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     apart[faces[real][cosines[real] <= np.cos(CONE_POINT)]] = True
     if not apart.any():
         return vertices, faces, normals
-    corners = apart[faces]
-    which, _ = np.nonzero(corners)
+    corners = apart[faces]                                      # (F, 3): the corners to copy
+    copied = faces[corners]
     faces = faces.copy()
-    faces[corners] = len(vertices) + np.arange(len(which))
-    vertices = np.concatenate([vertices, vertices[np.asarray(shaded.faces)[corners]]])
-    normals = np.concatenate([normals, face_normals[which]])
+    faces[corners] = len(vertices) + np.arange(len(copied))
+    vertices = np.concatenate([vertices, vertices[copied]])
+    normals = np.concatenate([normals, face_normals[np.nonzero(corners)[0]]])
     used = np.zeros(len(vertices), dtype=bool)                 # the parted vertices' originals go
     used[faces] = True
     index = np.cumsum(used) - 1
