@@ -240,3 +240,45 @@ def test_a_multisampled_splat_frame_comes_out_the_same_every_time(paths):
     differing = [k for k, f in enumerate(frames) if not np.array_equal(f, first)]
     assert differing == []
     assert np.abs(first - paths["quads"].render(sampled).color).max() <= 2.0 / 255
+
+
+def coloured_sets():
+    """One coloured set of each kind, and a molecule (coloured by element)."""
+    from gpuobjects import CylinderSet
+    from gpuobjects.primitives.ellipsoids import EllipsoidSet
+    from gpuobjects.primitives.molecule import Molecule
+
+    rng = np.random.default_rng(8)
+    starts = rng.uniform(-1.0, 1.0, (40, 3)) * [1.0, 0.6, 0.3]
+    colours = rng.uniform(0.05, 1.0, (40, 2, 3))
+    carbon = [[-1.17, 0.0, 0.0], [0.35, 0.0, 0.0], [0.85, 1.33, 0.0], [-1.54, -1.03, 0.0]]
+    return {"spheres": coloured_blob(200),
+            "cylinders": CylinderSet(starts, starts + rng.normal(size=(40, 3)) * 0.3, 0.12, True, MATTE,
+                                     colors=colours),
+            "ellipsoids": EllipsoidSet(starts, rng.uniform(0.05, 0.2, (40, 3)), material=MATTE, colors=colours[:, 0]),
+            "molecule": Molecule(np.array(carbon) * 0.6, ("C", "C", "O", "H"), [(0, 1), (0, 3), (1, 2)],
+                                 "ball_and_stick")}
+
+
+@pytest.mark.parametrize("kind", ["spheres", "cylinders", "ellipsoids", "molecule"])
+def test_coloured_sets_compile_and_shade_under_an_exact_light(paths, kind):
+    """A coloured set beside an analytic sphere, under a light from behind the eye whose shadows
+    are exact: every stage that decodes the colours compiles (its vertex and compute stages
+    used to include the lighting, and with it the exact shadows' loop over occluders, which
+    reads the fragment stage's object id: no program compiled), and the frame is the twin's."""
+    cam = Camera(eye=[0.4, 0.3, 4.0], target=[0, 0, 0], fov_y=40, near=0.1, far=20, resolution=(80, 64))
+    lights = (Light("ambient", intensity=0.3),
+              Light("directional", vector=(-0.1, -0.075, -1.0), intensity=0.7, shadow="exact"))
+    occluder = Material("grey", (0.5, 0.5, 0.5), 0.0, 1.0)
+    from gpuobjects import Sphere
+
+    sc = scene(cam, coloured_sets()[kind], Sphere.make([2.2, -1.4, -1.0], 0.3, occluder), lights=lights)
+    ref = render_reference(sc)
+    keep = interior(surface_ids(sc, ref), 1) & (ref.object_id == 1)
+    assert keep.sum() > 100
+    for name, r in paths.items():
+        f = r.render(sc)
+        err = np.abs(f.color[keep, :3] - ref.color[keep, :3]).max()
+        assert err <= 2.0 / 255, (name, err * 255)
+        if kind != "spheres":
+            break                                   # the sphere paths draw the others alike

@@ -14,7 +14,7 @@
 #include <lighting/refraction.glsl>
 #endif
 #ifdef SET_COLORS
-#include <common/set_color.glsl>
+#include <lighting/set_material.glsl>
 flat in vec3 v_color;                           // the cylinder's albedo, or its start half's
 #ifdef SET_COLOR_HALVES
 flat in vec3 v_color_end;                       // its end half's

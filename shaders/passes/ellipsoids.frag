@@ -11,7 +11,7 @@
 #include <lighting/refraction.glsl>
 #endif
 #ifdef SET_COLORS
-#include <common/set_color.glsl>
+#include <lighting/set_material.glsl>
 flat in vec3 v_color;
 #endif
 

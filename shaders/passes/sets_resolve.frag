@@ -7,6 +7,9 @@
 #include <common/camera.glsl>
 #include <common/uniforms.glsl>
 #include <lighting/shade_hit.glsl>
+#ifdef SET_COLORS
+#include <lighting/set_material.glsl>
+#endif
 
 layout(std430, binding = 1) buffer Depth { uint depth_bits[]; };
 layout(std430, binding = 2) buffer Index { uint member_index[]; };

@@ -11,7 +11,7 @@
 
 flat in real4 v_sphere;                         // (double under PRECISE: spheres.vert)
 #ifdef SET_COLORS
-#include <common/set_color.glsl>
+#include <lighting/set_material.glsl>
 flat in vec3 v_color;                           // the sphere's albedo (spheres.vert)
 #endif
 

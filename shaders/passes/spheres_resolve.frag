@@ -43,7 +43,7 @@ layout(std430, binding = 10) readonly buffer Ties {     // only the count is rea
 
 #ifdef SET_COLORS
 // Per-sphere colour (common/set_color.glsl), bound window by window as the spheres are.
-#include <common/set_color.glsl>
+#include <lighting/set_material.glsl>
 layout(std430, binding = 16) readonly buffer SetColors { uint set_colors[]; };
 #endif
 
