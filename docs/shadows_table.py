@@ -1,6 +1,6 @@
 """Shadows and ambient occlusion, measured (docs/shadows.md).
 
-    python docs/shadows_table.py    # writes docs/shadows_zoom/ and docs/tables/shadows.md
+    python docs/shadows_table.py    # writes docs/shadows_zoom/, docs/set_shadows.png and docs/tables/shadows.md
 
 1. The shadow edge against the twin: what `gpuobjects zoom scenes/shadows.toml --at 165,228
    --zooms 1,10,100,1000,1e5,1e7 -o docs/shadows_zoom` runs (`gpuobjects.compare.zoom_shadow.run`):
@@ -8,7 +8,10 @@
 2. The cost of a shadowed light per kind: one object over a mesh floor, 512 x 512, lit by one
    directional light with `shadow` none, `map` (2048) and `exact`; frames timed in one
    process, the three variants interleaved and run in both orders.
-3. Ambient occlusion against the ray-traced twin (256 rays a pixel) on a sphere resting on a
+3. Whole scenes of sets under their key light's `shadow` none, `map` and `exact` (the sets
+   cast through their grid), timed the same way; and `docs/set_shadows.png`, the ball and
+   stick molecule by each.
+4. Ambient occlusion against the ray-traced twin (256 rays a pixel) on a sphere resting on a
    mesh floor, and its cost per frame.
 """
 
@@ -22,8 +25,9 @@ from dataclasses import replace
 import numpy as np
 
 import measured
-from gpuobjects import Camera, Material, Mesh, Renderer, Sphere, SphereSet, load_scene
+from gpuobjects import Camera, CylinderSet, Material, Mesh, Renderer, Sphere, SphereSet, load_scene
 from gpuobjects.compare.zoom_shadow import run as zoom_run
+from gpuobjects.images import to_srgb8, write_srgb8
 from gpuobjects.lighting import AmbientOcclusion, Light
 from gpuobjects.primitives import Implicit, Torus
 from gpuobjects.outputs import staged_folder
@@ -71,11 +75,16 @@ radius = 0.75
 """).objects
     rng = np.random.default_rng(3)
     centers = rng.uniform([-1.0, 0.3, -1.0], [1.0, 1.5, 1.0], (10_000, 3))
+    dense = rng.uniform([-1.0, 0.3, -1.0], [1.0, 1.5, 1.0], (100_000, 3))
+    starts = rng.uniform([-1.0, 0.3, -1.0], [1.0, 1.5, 1.0], (10_000, 3))
+    sticks = CylinderSet(starts, starts + rng.normal(size=(10_000, 3)) * 0.05, 0.015, True, RED)
     torus = load_scene(scene_dir() / "mixed_occlusion.toml").objects[2]
     torus = replace(torus, world_from_object=np.array([[1, 0, 0, 0], [0, 1, 0, 0.8], [0, 0, 1, 0], [0, 0, 0, 1.0]]))
     lifted = {"scale": 0.6, "offset": (0.0, 0.8, 0.0), "material": RED}
     return [("sphere", Sphere.make([0.0, 0.7, 0.0], 0.6, RED)), ("box", one[0]), ("cylinder", one[1]),
             ("csg (box minus sphere)", one[2]), ("sphere set (10,000)", SphereSet(centers, np.full(10_000, 0.04), RED)),
+            ("sphere set (100,000)", SphereSet(dense, np.full(100_000, 0.02), RED)),
+            ("cylinder set (10,000)", sticks),
             ("mesh torus", torus), ("torus", Torus.example(**lifted)),
             ("implicit (genus 2)", Implicit.example("genus 2", **lifted))]
 
@@ -89,15 +98,15 @@ def variant(obj, shadow: str) -> Scene:
     return Scene(CAMERA, (floor(), obj), (Light("ambient", intensity=0.15), light))
 
 
-def timed(renderer, scenes: dict) -> dict:
-    """Median ms per frame of each scene, interleaved, in both orders."""
+def timed(renderer, scenes: dict, camera: Camera = CAMERA) -> dict:
+    """Median ms per frame of each scene seen by ``camera``, interleaved, in both orders."""
     prepared = {k: renderer.prepare(s) for k, s in scenes.items()}
-    target = renderer.target(CAMERA.width, CAMERA.height, True)
+    target = renderer.target(camera.width, camera.height, True)
     times = {k: [] for k in scenes}
     try:
         for order in (list(scenes), list(scenes)[::-1]):
             for k in order:
-                times[k] += renderer.time_frames(prepared[k], CAMERA, target, FRAMES, warmup=2)
+                times[k] += renderer.time_frames(prepared[k], camera, target, FRAMES, warmup=2)
     finally:
         for g in prepared.values():
             g.release()
@@ -127,14 +136,63 @@ def cost_section(renderer) -> str:
     out = io.StringIO()
     out.write(f"\n## Cost of a shadowed light\n\nMedian ms per frame at {CAMERA.width} x {CAMERA.height} "
               f"({FRAMES} frames per variant and order, interleaved), one object over a mesh floor, one "
-              "directional light; the map is 2048 x 2048 and redrawn every frame. `exact` draws a map of the "
-              "meshes and sets alone, and casts a shadow ray against each analytic and CSG object.\n\n")
+              "directional light; the map is 2048 x 2048, drawn on the first frame and kept (the light and the "
+              "scene are still). `exact` draws a map of the meshes alone (the floor), casts a shadow ray against "
+              "each analytic and CSG object and walks the sets' grid of their members (docs/shadows.md); a set takes "
+              "the splat path under it (`auto`: the cylinder set takes the quads otherwise).\n\n")
     out.write("| object | no shadow | map | exact | map / none | exact / none |\n|---|---|---|---|---|---|\n")
     for label, obj in kinds():
         print(f"timing {label}", file=sys.stderr)
         t = timed(renderer, {s: variant(obj, s) for s in ("none", "map", "exact")})
         out.write(f"| {label} | {t['none']:.1f} | {t['map']:.1f} | {t['exact']:.1f} | {t['map'] / t['none']:.2f} | "
                   f"{t['exact'] / t['none']:.2f} |\n")
+    return out.getvalue()
+
+
+SCENES = ("molecule_ball_and_stick.toml", "molecule.toml", "bunny_spheres.toml", "ribosome_size.toml",
+          "million_spheres.toml")
+
+
+def keyed(scene, shadow: str) -> Scene:
+    """``scene`` with its first directional light's shadow ``shadow`` (2048 texels for a map)."""
+    lights = list(scene.lights)
+    k = next(i for i, light in enumerate(lights) if light.type == "directional")
+    lights[k] = replace(lights[k], shadow=shadow, shadow_resolution=2048)
+    return replace(scene, lights=tuple(lights))
+
+
+def scenes_section(renderer) -> str:
+    out = io.StringIO()
+    out.write("\n## Sets under an exact light\n\nWhole scenes of `scenes/`, their first directional light's "
+              "`shadow` none, `map` (2048) and `exact`, median ms per frame at each scene's size (8 frames per "
+              "variant and order, interleaved, the map kept between frames); `exact` walks the grid of the sets' "
+              "members (docs/shadows.md), whose size and build time on the CPU (once per uploaded scene) are the "
+              "last columns. Under `exact` every set takes the splat path (`auto`, docs/shadows.md); under none "
+              "and `map` the path `auto` takes for its size. [`docs/set_shadows.png`](../set_shadows.png): the ball and stick molecule by each.\n\n")
+    out.write("| scene | members | no shadow | map | exact | exact / none | exact / map | grid MB | grid built, s |\n"
+              "|---|---|---|---|---|---|---|---|---|\n")
+    from gpuobjects.gl.set_occluders import OccluderGrid
+    from gpuobjects.primitives.kinds import set_occluders
+    import time
+
+    for name in SCENES:
+        print(f"timing {name}", file=sys.stderr)
+        scene = load_scene(scene_dir() / name)
+        sets = set_occluders(scene.objects)
+        start = time.perf_counter()
+        grid = OccluderGrid.of(sets)
+        built = time.perf_counter() - start
+        members = sum(len(p) for s in sets for p in getattr(s, "parts", (s,)))
+        cam = scene.camera
+        t = timed(renderer, {v: keyed(scene, v) for v in ("none", "map", "exact")}, cam)
+        out.write(f"| `{name}` | {members:,} | {t['none']:.1f} | {t['map']:.1f} | {t['exact']:.1f} | "
+                  f"{t['exact'] / t['none']:.2f} | {t['exact'] / t['map']:.2f} | {grid.bytes() / 1e6:.1f} | "
+                  f"{built:.2f} |\n")
+    scene = load_scene(scene_dir() / SCENES[0])
+    cam = replace(scene.camera, fov_y=10.0, resolution=(320, 320))        # into the middle, 4 times
+    frames = [to_srgb8(renderer.render(keyed(scene, v), cam).color) for v in ("none", "map", "exact")]
+    gap = np.full((320, 6, 3), 255, np.uint8)
+    write_srgb8(measured.DOCS / "set_shadows.png", np.concatenate([frames[0], gap, frames[1], gap, frames[2]], axis=1))
     return out.getvalue()
 
 
@@ -170,7 +228,7 @@ def ao_section(renderer) -> str:
 
 def main() -> None:
     renderer = Renderer()
-    body = edge_section(renderer) + cost_section(renderer) + ao_section(renderer)
+    body = edge_section(renderer) + cost_section(renderer) + scenes_section(renderer) + ao_section(renderer)
     measured.write("shadows", "Shadows and ambient occlusion", renderer.gl_renderer, body, timed=True)
 
 

@@ -83,7 +83,8 @@ LIGHT_TYPES = ("directional", "point", "ambient")
 
 SHADOWS = ("none", "map", "exact")
 """A light's shadows (docs/shadows.md): none; a depth map every pass renders into; or
-analytic shadow rays against the scene's GPU Objects (meshes, CSG and sets through a map)."""
+analytic shadow rays against the scene's GPU Objects, CSG trees, sets and molecules (meshes,
+and CSG trees with an implicit leaf, through a map)."""
 DEFAULT_SHADOW_RESOLUTION = 2048
 MAX_SHADOWED_LIGHTS = 8
 """Lights that cast shadows, at most: each is one texture unit and one block of generated

@@ -376,6 +376,118 @@ def test_sphere_sets_cast_the_same_shadow_by_every_path(renderer):
     assert np.abs(frames["quads"].color - frames["points"].color).max() <= 1.0 / 255
 
 
+def cloud(rng, kind="spheres", n=300):
+    """``n`` members of ``kind`` (a set's, or a molecule's atoms bonded in a chain) of sizes 0.05
+    to 0.15 in a slab over the floor, some touching or overlapping."""
+    from gpuobjects import CylinderSet
+    from gpuobjects.primitives.ellipsoids import EllipsoidSet
+    from gpuobjects.primitives.molecule import Molecule
+
+    red = Material("red", (0.9, 0.2, 0.15), 0.5, 40.0)
+    centers = rng.uniform([-1.0, 0.6, -1.0], [1.0, 1.4, 1.0], (n, 3))
+    sizes = rng.uniform(0.05, 0.15, n)
+    if kind == "cylinders":
+        return CylinderSet(centers, centers + rng.normal(size=(n, 3)) * 0.15, sizes * 0.5, bool(n % 2), red)
+    if kind == "ellipsoids":
+        q = rng.normal(size=(n, 4))
+        return EllipsoidSet(centers, sizes[:, None] * rng.uniform(0.4, 1.0, (n, 3)),
+                            q / np.linalg.norm(q, axis=1, keepdims=True), red)
+    if kind == "molecule":      # ball and stick: atoms of 0.25 of carbon's 1.7 A, scaled to 0.1
+        walk = np.cumsum(rng.normal(size=(n, 3)) * 0.12, axis=0) * [1.0, 0.4, 1.0] + [0.0, 1.0, 0.0]
+        return Molecule(walk, ["C"] * n, [(i, i + 1) for i in range(n - 1)], "ball_and_stick",
+                        angstrom=0.235)
+    return SphereSet(centers, sizes, red)
+
+
+SET_PATHS = [("spheres", "quads"), ("spheres", "points"), ("spheres", "splat"), ("cylinders", "quads"),
+             ("cylinders", "splat"), ("ellipsoids", "quads"), ("ellipsoids", "splat"), ("molecule", "quads")]
+
+
+@pytest.mark.parametrize("kind, path", SET_PATHS)
+def test_sets_cast_exactly_on_the_floor_on_others_and_on_themselves(renderer, kind, path):
+    """A cloud of 300 members of a set (sphere, open cylinder, ellipsoid; a molecule's 100 atoms
+    and their bonds) over an analytic floor, beside a box, under an exact slanted light: every
+    path's frame is the twin's off the objects' edges and a 1-pixel band of the shadows' (by
+    the walk of the sets' grid: no map is drawn at all), and the set shadows the floor, the box
+    and its own members."""
+    from gpuobjects.primitives import Parallelogram
+
+    rng = np.random.default_rng(7)
+    box = make("box", rng, scale=0.35, offset=(0.9, 0.35, 0.9))
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    light = Light("directional", vector=tuple(np.array([0.4, -1.0, 0.3]) / np.linalg.norm([0.4, -1.0, 0.3])),
+                  shadow="exact")
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(128, 96))
+    sc = Scene(cam, (floor, cloud(rng, kind, 100 if kind == "molecule" else 300), box),
+               (Light("ambient", intensity=AMBIENT), light))
+    r = Renderer(renderer.ctx, sphere_path=path if kind == "spheres" else "auto",
+                 set_path=path if kind in ("cylinders", "ellipsoids") else "auto")
+    try:
+        least = {"spheres": 300, "cylinders": 150, "ellipsoids": 100, "molecule": 25}[kind]
+        frame, ref = compare_shadowed(r, sc, band_px=1.0, min_shadowed=least)
+        assert r.shadows.maps_drawn == 0
+    finally:
+        r.release()
+    vis = visibility_frame(sc, light=1)
+    for receiver, least in ((1, 200), (2, 30), (3, 20)):      # the floor, the set itself, the box
+        assert np.sum((ref.object_id == receiver) & (vis == 0.0)) > least, receiver
+
+
+def test_auto_draws_sets_by_the_splat_path_under_an_exact_light(renderer):
+    """Under an exact light every set takes the splat path where its path is ``auto`` (it shades
+    each pixel once; the quads shade each fragment, the walk included), under a map light the
+    paths ``auto`` takes for sets this small, and an explicit path is kept; the frames agree
+    within the paths' 1/255."""
+    from gpuobjects.primitives import Parallelogram
+
+    rng = np.random.default_rng(4)
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(96, 72))
+    objects = (floor, cloud(rng, "spheres", 200), cloud(rng, "cylinders", 200))
+    paths = {}
+    for shadow, options in (("exact", {}), ("map", {}), ("exact", {"sphere_path": "quads", "set_path": "quads"})):
+        sc = Scene(cam, objects, (Light("ambient", intensity=AMBIENT), Light("directional", vector=(0.3, -1.0, 0.2),
+                                                                              shadow=shadow)))
+        r = Renderer(renderer.ctx, **options)
+        g = r.prepare(sc)
+        try:
+            target = r.target(cam.width, cam.height)
+            before = g.memory_bytes()
+            r.draw(g, cam, target)
+            paths[shadow, bool(options)] = ([p.frame_path for p in g.passes[1:]], target.read(cam))
+            # the exact light's grid is the scene's: 16 bytes a row (a sphere 1, a cylinder 2)
+            assert (g.memory_bytes() - before >= 16 * 600) == (shadow == "exact")
+        finally:
+            g.release()
+            r.release()
+    assert paths["exact", False][0] == ["splat", "splat"]
+    assert paths["map", False][0] == ["quads", "quads"]
+    assert paths["exact", True][0] == ["quads", "quads"]
+    assert np.abs(paths["exact", False][1].color - paths["exact", True][1].color).max() <= 1.0 / 255
+
+
+def test_a_set_too_big_for_the_storage_blocks_casts_through_the_map(renderer):
+    """Where the grid's buffers exceed the context's storage block size the sets cast through
+    the map instead, and the renderer says so once."""
+    from gpuobjects.primitives import Parallelogram
+
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(96, 72))
+    centers = np.array([[x, 1.0, z] for x in (-0.8, 0.0, 0.8) for z in (-0.8, 0.0, 0.8)])
+    sc = Scene(cam, (floor, SphereSet(centers, np.full(9, 0.3), GREY)), down("exact", 1024))
+    for limits, band_px in (({"storage_block": 64}, texels_in_pixels(sc)), ({}, 1.0)):
+        r = renderer.with_limits(**limits)
+        try:
+            if limits:
+                with pytest.warns(UserWarning, match=r"sets cast through the map .*storage block size"):
+                    compare_shadowed(r, sc, band_px=band_px, min_shadowed=10)
+            else:
+                compare_shadowed(r, sc, band_px=band_px, min_shadowed=10)
+            assert r.shadows.maps_drawn == (1 if limits else 0)
+        finally:
+            r.release()
+
+
 def test_point_light_cube(renderer):
     """A point light above the sphere: its shadow on the floor is the disk's central projection."""
     for shadow in ("exact", "map"):
@@ -768,12 +880,13 @@ material = "grey"
 """).objects[0]
 
 
-def zoomed_onto_the_edge(light, floor, zoom, size=64):
-    """The sphere of :func:`grounded` over ``floor`` under ``light``, the camera zoomed ``zoom``
-    times onto a point of its shadow's edge on the floor (found by bisection on the twin)."""
+def zoomed_onto_the_edge(light, floor, zoom, size=64, caster=None):
+    """The sphere of :func:`grounded` (or ``caster``) over ``floor`` under ``light``, the camera
+    zoomed ``zoom`` times onto a point of its shadow's edge on the floor (found by bisection on
+    the twin, outwards along x from under the origin)."""
     base = Camera(eye=[0.3, 3.0, 4.0], target=[0.0, 0.0, 0.0], fov_y=40.0, resolution=(size, size))
     lights = (Light("ambient", intensity=AMBIENT), light)
-    objects = (floor, sphere([0.0, HEIGHT, 0.0], RADIUS))
+    objects = (floor, caster or sphere([0.0, HEIGHT, 0.0], RADIUS))
 
     def on_floor(x):            # the floor's point below (x, 0, 0)
         t, _, _ = floor.first_hit(np.array([[x, 10.0, 0.0]]), np.array([[0.0, -1.0, 0.0]]), np.zeros(1),
@@ -791,6 +904,17 @@ def zoomed_onto_the_edge(light, floor, zoom, size=64):
     return Scene(cam, objects, lights)
 
 
+def assert_the_twins_edge(frame, sc, on_floor, zoom):
+    """The floor's shadowed pixels (green below the middle of its range), between a fifth and
+    four fifths of it, are the twin's off a 1-pixel band of its edge."""
+    expected = on_floor & (visibility_frame(sc, light=1) < 0.5)
+    assert on_floor.mean() > 0.9 and 0.2 < expected.sum() / on_floor.sum() < 0.8, (zoom, on_floor.mean())
+    green = frame.color[..., 1]
+    shadowed = on_floor & (green < 0.5 * (green[on_floor].min() + green[on_floor].max()))
+    wrong = (shadowed != expected) & on_floor & ~band(expected, 1)
+    assert not wrong.any(), f"{wrong.sum()} pixels off the twin's shadow at {zoom:g}x"
+
+
 @pytest.mark.parametrize("floor", ["mesh", "parallelogram", "sphere", "sphere set", "csg"])
 @pytest.mark.parametrize("light", list(ZOOM_LIGHTS))
 def test_an_exact_shadows_edge_is_the_twins_at_1e5_and_1e7_zoom(renderer, light, floor):
@@ -804,12 +928,40 @@ def test_an_exact_shadows_edge_is_the_twins_at_1e5_and_1e7_zoom(renderer, light,
         frame = renderer.render(sc)
         t, k, *_ = trace(sc)
         on_floor = (k == 0).reshape(frame.object_id.shape) & (frame.object_id == 1)
-        expected = on_floor & (visibility_frame(sc, light=1) < 0.5)
-        assert on_floor.mean() > 0.9 and 0.2 < expected.sum() / on_floor.sum() < 0.8, (zoom, on_floor.mean())
-        green = frame.color[..., 1]
-        shadowed = on_floor & (green < 0.5 * (green[on_floor].min() + green[on_floor].max()))
-        wrong = (shadowed != expected) & on_floor & ~band(expected, 1)
-        assert not wrong.any(), f"{wrong.sum()} pixels off the twin's shadow at {zoom:g}x"
+        assert_the_twins_edge(frame, sc, on_floor, zoom)
+
+
+def zoom_caster(kind):
+    """A set of ``kind`` over the origin, its values not float32's (each rounding, 2^-24 of a
+    unit, is some 10 pixels of a 1e7 zoom), the member over the origin casting the edge."""
+    from gpuobjects import CylinderSet
+    from gpuobjects.primitives.ellipsoids import EllipsoidSet
+
+    centers = np.array([[0.01234567891, HEIGHT + 0.00987654321, -0.0111111111], [1.3, 1.2, -1.4], [-1.5, 0.9, 1.2],
+                        [0.2345678912, HEIGHT + 0.5432198765, 0.1987654321]])
+    sizes = np.array([RADIUS, 0.2, 0.3, 0.1234567891])
+    if kind == "cylinders":
+        tilt = np.array([0.1234567, 0.0765432, 0.6543219]) * sizes[:, None]
+        mids = centers + np.array([[4.8e-8, 0.0, 0.0]] + [[0.0, 0.0, 0.0]] * 3)   # float32 rounds its x by 6e-8
+        return CylinderSet(mids - tilt, mids + tilt, sizes * 0.7654321, True, GREY)
+    if kind == "ellipsoids":
+        q = np.array([[0.9876543, 0.1234567, 0.0456789, 0.0987654]] * 4)
+        return EllipsoidSet(centers, sizes[:, None] * [1.0, 0.6543211, 0.8765433],
+                            q / np.linalg.norm(q, axis=1, keepdims=True), GREY)
+    return SphereSet(centers, sizes, GREY)
+
+
+@pytest.mark.parametrize("light", list(ZOOM_LIGHTS))
+@pytest.mark.parametrize("kind", ["spheres", "cylinders", "ellipsoids"])
+def test_a_sets_exact_shadow_is_the_twins_at_1e5_and_1e7_zoom(renderer, kind, light):
+    """A set's shadow walks its grid in double there, against its members' rows to 48 bits
+    (float32 and its residual)."""
+    caster = zoom_caster(kind)
+    for zoom in (1e5, 1e7):
+        sc = zoomed_onto_the_edge(ZOOM_LIGHTS[light], zoom_floor("parallelogram"), zoom, caster=caster)
+        frame = renderer.render(sc)
+        on_floor = frame.object_id == 1
+        assert_the_twins_edge(frame, sc, on_floor, zoom)
 
 
 def test_a_zoomed_multisampled_frame_keeps_the_exact_edge(renderer):

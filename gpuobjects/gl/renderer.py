@@ -11,6 +11,7 @@ import numpy as np
 from .. import precision
 from ..camera import Camera
 from ..errors import InputError
+from ..primitives.kinds import exact_fallback, set_occluders
 from .context import GL_CLIP_DISTANCE0, RawGL, get_context
 from .device import SET_PATHS, SPHERE_PATHS, Device, Limits, PassOptions, PointsOptions, SplatOptions, VertexArrays
 from .frame import Frame, RenderTarget
@@ -38,12 +39,17 @@ class GpuScene:
         self.fp64 = fp64
         self.two_float = two_float
         self.precision = precision
+        self.occluder_grid = None
+        """The sets' grid of exact shadows, made by the first frame under an exact light
+        (:meth:`gpuobjects.gl.shadows.Shadows.set_grid`): (its passes' ids, (passes, grid,
+        buffers) or None where the context cannot hold it); released with the scene."""
 
     def _all(self):
         return [*self.passes, *([self.environment] if self.environment else [])]
 
     def memory_bytes(self) -> int:
-        return sum(p.memory_bytes() for p in self._all())
+        held = self.occluder_grid[1] if self.occluder_grid else None
+        return sum(p.memory_bytes() for p in self._all()) + (sum(b.size for b in held[2]) if held else 0)
 
     def upload_bytes(self) -> int:
         return sum(p.upload_bytes for p in self._all())
@@ -62,6 +68,10 @@ class GpuScene:
     def release(self) -> None:
         for p in self._all():
             p.release()
+        if self.occluder_grid and self.occluder_grid[1]:
+            for buf in self.occluder_grid[1][2]:
+                buf.release()
+        self.occluder_grid = None
 
 
 class Renderer:
@@ -184,10 +194,11 @@ class Renderer:
             need += pixels * camera.samples * (16 + 4)      # the multisampled colour and depth
         largest = None
         view_from_world = camera.view_from_world()
+        device = self.device_for(scene)
         for i, obj in enumerate(scene.objects):
             where = f"object[{i}] ({obj.TYPE})"
             try:
-                bytes_ = PASSES[obj.DRAWN_BY].memory_need(self.device, obj, camera, where)
+                bytes_ = PASSES[obj.DRAWN_BY].memory_need(device, obj, camera, where)
                 if obj.GPU_OBJECT and self.device.options.precision == "auto":
                     precision.choose(camera, view_from_world, *obj.bounds(), curvature=obj.curvature_radius(),
                                      double_available=self.limits.fp64, where=where)
@@ -214,6 +225,27 @@ class Renderer:
         return self.ctx.info.get("GL_RENDERER", "unknown")
 
     # -- resources --------------------------------------------------------------
+    def device_for(self, scene) -> Device:
+        """The device ``scene``'s passes are made with: the renderer's, but where an exact light's
+        shadow rays walk the grid of the scene's sets (:mod:`gpuobjects.gl.set_occluders`), every
+        set whose path is ``auto`` takes the splat path (where the context runs it), which shades
+        each pixel once: the quads and points shade every fragment a member covers, and a set's
+        overdraw then multiplies the walk (10,000 cylinders under an exact light on llvmpipe: 392
+        ms a frame by the quads, 107 by the splat path; 10,000 spheres 275 and 46: docs/shadows.md).
+        An explicit path is kept."""
+        options = self.device.options
+        exact = any(light.casts_shadows and light.shadow == "exact" for light in scene.lights)
+        if not exact or not set_occluders(scene.objects) or exact_fallback(scene.objects):
+            return self.device
+        changes = {}
+        if options.sphere_path == "auto":
+            changes.update(splat_min_spheres=1, splat_small_spheres=0, splat_wide_fraction=float("inf"))
+        if options.set_path == "auto":
+            changes.update(set_splat_min=1, set_splat_density=(0.0, 0.0))
+        if not changes:
+            return self.device
+        return Device(self.ctx, self.raw, self.programs, self.limits, replace(options, **changes))
+
     def prepare(self, scene) -> GpuScene:
         """Upload every object of ``scene``; returns the passes to draw."""
         environment = None
@@ -224,7 +256,8 @@ class Renderer:
                 raise InputError(f"environment image {w} x {h} exceeds this GL context's texture limit "
                                  f"of {limit} ({self.gl_renderer})", file=scene.environment.path, key="file")
             environment = EnvironmentPass(self.device, scene.environment)
-        passes = [PASSES[obj.DRAWN_BY](self.device, obj, i + 1) for i, obj in enumerate(scene.objects)]
+        device = self.device_for(scene)
+        passes = [PASSES[obj.DRAWN_BY](device, obj, i + 1) for i, obj in enumerate(scene.objects)]
         return GpuScene(scene, passes, environment, fp64=self.limits.fp64, precision=self.device.options.precision,
                         two_float=self.limits.two_float, drawn=self.draw_order(passes))
 

@@ -278,9 +278,10 @@ def validate(source: Source, stage: str, name: str) -> None:
         pass
 
 
-VERSION_NEEDS = {"SAMPLES": 400, "SHADOW_GATHER": 400, "PRECISE": 410, "SHADOW_PRECISE": 430}
+VERSION_NEEDS = {"SAMPLES": 400, "SHADOW_GATHER": 400, "PRECISE": 410, "SHADOW_PRECISE": 430, "OCC_SETS": 430}
 """The GLSL version a define's code needs: gl_SamplePosition and textureGather (GLSL 4.00),
-double vertex attributes (4.10), a mesh's faces in a fragment storage buffer (4.30)."""
+double vertex attributes (4.10), a mesh's faces and the sphere sets' occluder grid in fragment
+storage buffers (4.30)."""
 
 
 def version_for(version: str, defines: dict) -> str:

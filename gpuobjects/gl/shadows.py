@@ -12,8 +12,10 @@ and the chunks generated for it (gpuobjects/primitives/generated.py). Twin:
 * ``shadow = "exact"``: the analytic kinds (:data:`gpuobjects.primitives.kinds.PRIMITIVES`,
   the single sphere and the implicit surface included) and CSG objects (by a walk of their
   trees, shaders/csg/occluder.glsl) are tested by a shadow ray per shaded point, within
-  :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDER_ROWS` rows of them; meshes, sets and CSG
-  objects with an implicit leaf still cast through a map of them alone. Beyond the limit the
+  :data:`gpuobjects.primitives.kinds.MAX_EXACT_OCCLUDER_ROWS` rows of them, and sets and
+  molecules by a walk of one grid of their members (:mod:`gpuobjects.gl.set_occluders`);
+  meshes and CSG objects with an implicit leaf still cast through a map of them alone. Beyond
+  the limit the
   light falls back to a map of every object, and the scene says so
   (:func:`gpuobjects.primitives.kinds.exact_fallback`).
 
@@ -34,8 +36,9 @@ from ..primitives.base import ViewTransform
 from ..primitives import implicit_expr
 from ..primitives.implicit import scene_implicit_chunk
 from ..primitives.csg import OCCLUDER_HEAD_ROWS, OCCLUDER_LEAF_ROWS
-from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders, occluder_rows
-from .shaders import gl_matrix
+from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders, occluder_rows, set_occluders
+from .set_occluders import BINDINGS, DOUBLE_BINDING, OccluderGrid, grid_from_world
+from .shaders import gl_matrix, gl_matrix64
 
 UNIT0 = 8
 """Light ``k``'s map is bound to texture unit ``UNIT0 + k`` (units below are the passes')."""
@@ -140,6 +143,8 @@ class FrameShadows:
         self.defines: dict = {}
         self.uniforms: dict = {}
         self.maps: list[tuple[int, ShadowMap]] = []
+        self.storage: list[tuple[int, moderngl.Buffer]] = []
+        """Storage buffers the programs read, by binding: the sets' grid (OCC_SETS)."""
         self.map_seconds = 0.0
         self.precise = False
         """Whether this frame's exact shadow rays are cast in double (:meth:`Shadows.precise`):
@@ -149,6 +154,8 @@ class FrameShadows:
     def bind(self) -> None:
         for unit, m in self.maps:
             m.texture.use(unit)
+        for binding, buf in self.storage:
+            buf.bind_to_storage_buffer(binding)
 
 
 class Shadows:
@@ -213,11 +220,15 @@ class Shadows:
         passes = gpu_scene.passes
         fallback = exact_fallback(scene.objects)
         occluders = [p for p in passes if is_occluder(p.obj)]
+        grid = None
+        if not fallback and any(light.shadow == "exact" for _, _, light in shadowed):
+            grid = self.set_grid(gpu_scene, [p for p in passes if set_occluders([p.obj])])
+        gridded = set() if grid is None else {id(p) for p in grid[0]}
         for k, index, light in shadowed:
             out.defines[f"SHADOW_{k}"] = index
             exact = light.shadow == "exact" and not fallback
-            casters = [p for p in passes if not (exact and is_occluder(p.obj))]
-            if exact and occluders:
+            casters = [p for p in passes if not (exact and (is_occluder(p.obj) or id(p) in gridded))]
+            if exact and (occluders or gridded):
                 out.defines[f"SHADOW_EXACT_{k}"] = None
                 out.defines["SHADOW_EXACT"] = None
             if not casters:
@@ -291,8 +302,59 @@ class Shadows:
                 # expression's number in any chunk that holds it (gpuobjects/primitives/implicit_expr.py)
                 out.defines[implicit_expr.SET_DEFINE] = implicit_expr.set_define(
                     scene_implicit_chunk([p.obj for p in occluders]))
+            if grid is not None:
+                sets, g, buffers = grid
+                out.defines["OCC_SETS"] = len(sets)
+                for kind in g.kinds:
+                    out.defines[f"OCC_SETS_HAS_{kind.upper()}"] = None
+                out.uniforms["u_occ_set_dims"] = g.dims.astype(np.int32)
+                out.uniforms["u_occ_set_cell"] = tuple(map(float, g.cell))
+                out.uniforms["u_occ_set_ids"] = np.array([p.object_id for p in sets], dtype=np.int32)
+                out.uniforms["u_occ_set_firsts"] = g.firsts.astype(np.int32)
+                out.uniforms["u_occ_set_from_view"] = gl_matrix64(grid_from_world(g) @ world_from_view)
             out.precise = self.precise(camera, view_from_world, lo, hi, occluder_rows(p.obj for p in occluders))
+            if grid is not None:
+                if out.precise:
+                    if len(buffers) == 3:     # the rows' residuals, made on the first precise frame
+                        buffers.append(self.renderer.ctx.buffer(np.ascontiguousarray(g.residuals).tobytes()))
+                    out.storage.append((DOUBLE_BINDING, buffers[3]))
+                out.storage += list(zip(BINDINGS, buffers))
         return out
+
+    def set_grid(self, gpu_scene, sets):
+        """(the passes, :class:`~gpuobjects.gl.set_occluders.OccluderGrid`, its buffers) of the
+        sets and molecules ``sets`` (passes) of ``gpu_scene`` cast exactly, made on the first frame
+        that needs them and kept on the scene (``GpuScene.occluder_grid``, released with it);
+        None without sets, or where the context cannot hold the grid (no fragment storage
+        buffers, or a buffer beyond its storage block size: the sets then cast through the map,
+        and the renderer says so once)."""
+        if not sets:
+            return None
+        key = tuple(id(p) for p in sets)
+        held = gpu_scene.occluder_grid
+        if held is not None and held[0] == key:
+            return held[1]
+        for buf in (held[1][2] if held and held[1] else ()):
+            buf.release()
+        r = self.renderer
+        g = OccluderGrid.of([p.obj for p in sets])
+        limit = r.limits.storage_block
+        largest = max(g.rows.nbytes, g.cells.nbytes, g.entries.nbytes)
+        why = None
+        if r.limits.version < 430 or not limit:
+            why = "it has no fragment storage buffers (GL 4.3)"
+        elif largest > limit:
+            why = f"their grid's largest buffer ({largest} bytes) is beyond its storage block size ({limit} bytes)"
+        made = None
+        if why is None:
+            buffers = [r.ctx.buffer(np.ascontiguousarray(a).tobytes()) for a in (g.rows, g.cells, g.entries)]
+            made = (sets, g, buffers)
+        elif why not in self._warned:
+            self._warned.add(why)
+            warnings.warn(f"sets cast through the map under an exact light on this context "
+                          f"({r.gl_renderer}): {why} (docs/shadows.md)", stacklevel=3)
+        gpu_scene.occluder_grid = (key, made)
+        return made
 
     def precise(self, camera: Camera, view_from_world, lo, hi, rows: int) -> bool:
         """Whether a frame of exact shadows over the box [lo, hi], its occluders taking ``rows``

@@ -136,6 +136,15 @@ class CylinderSet(IndexedLines, GpuObject):
         out[:, 4:7] = 0.5 * (self.ends[keep] - self.starts[keep])
         return out
 
+    def occluder_rows(self, origin) -> np.ndarray:
+        """(N, 8) float64, a cylinder's rows in the exact shadows' grid (gpuobjects/gl/set_occluders.py,
+        shaders/lighting/set_occluders.glsl): those of :meth:`pack` from ``origin``, the spare float
+        1 where capped."""
+        out = self.pack_rows(slice(None))
+        out[:, :3] += self.anchor - origin
+        out[:, 7] = float(self.capped)
+        return out
+
     def bytes_per_instance(self) -> int:
         return 32 + (0 if self.colors is None else 8 if self.per_half else 4)
 

@@ -137,6 +137,13 @@ class EllipsoidSet(IndexedLines, GpuObject):
         out[:, :, 3] = c
         return out.reshape(len(m), 12)
 
+    def occluder_rows(self, origin) -> np.ndarray:
+        """(N, 12) float64, an ellipsoid's rows in the exact shadows' grid (gpuobjects/gl/set_occluders.py,
+        shaders/lighting/set_occluders.glsl): those of :meth:`pack_rows`, its centre from ``origin``."""
+        out = self.pack_rows(slice(None)).reshape(len(self), 3, 4)
+        out[:, :, 3] = self.centers - origin
+        return out.reshape(len(self), 12)
+
     def pack(self) -> np.ndarray:
         """(N, 12) float32, 48 bytes an ellipsoid (:meth:`pack_rows`)."""
         return self.pack_rows(slice(None), np.float32)

@@ -20,6 +20,10 @@ from .parallelepiped import Parallelepiped
 from .parallelogram import Parallelogram
 from .quadric import Quadric
 from .sphere import Sphere
+from .spheres import SphereSet
+from .cylinders import CylinderSet
+from .ellipsoids import EllipsoidSet
+from .molecule import Molecule
 from .superquadric import Superquadric
 from .tetrahedron import Tetrahedron
 from .torus import Torus
@@ -56,12 +60,25 @@ def _exact_csg(o) -> bool:
     return _is_csg(o) and all(leaf.TYPE != "implicit" for leaf in o.leaves)
 
 
+SETS = (SphereSet, CylinderSet, EllipsoidSet, Molecule)
+"""The kinds exact shadows test through the sets' grid (:func:`set_occluders`)."""
+
+
 def exact_occluders(objects) -> list:
-    """The objects exact shadow rays test themselves: instances of the analytic kinds
-    (:data:`PRIMITIVES`, the single sphere and the implicit surface among them) and CSG objects
-    without implicit leaves (gpuobjects/gl/shadows.py); the others (meshes, sets, CSG objects
-    with an implicit leaf) cast through a map."""
+    """The objects exact shadow rays test themselves, each in rows of uniforms: instances of the
+    analytic kinds (:data:`PRIMITIVES`, the single sphere and the implicit surface among them)
+    and CSG objects without implicit leaves (gpuobjects/gl/shadows.py). Sets and molecules are
+    tested through a grid of their members instead (:func:`set_occluders`); the others (meshes,
+    CSG objects with an implicit leaf) cast through a map."""
     return [o for o in objects if type(o) in PRIMITIVES or _exact_csg(o)]
+
+
+def set_occluders(objects) -> list:
+    """The sets (of spheres, cylinders, ellipsoids) and molecules exact shadow rays test
+    themselves, member by member, through one grid of their members in storage buffers
+    (gpuobjects/gl/set_occluders.py): no rows of uniforms, no limit but the context's storage
+    blocks."""
+    return [o for o in objects if type(o) in SETS]
 
 
 def occluder_rows(objects) -> int:
@@ -75,4 +92,4 @@ def exact_fallback(objects) -> bool:
     return occluder_rows(objects) > MAX_EXACT_OCCLUDER_ROWS
 
 __all__ = ["CSG_KINDS", "MAX_EXACT_OCCLUDERS", "MAX_EXACT_OCCLUDER_ROWS", "PRIMITIVES", "exact_fallback",
-           "exact_occluders", "occluder_rows"]
+           "exact_occluders", "occluder_rows", "SETS", "set_occluders"]

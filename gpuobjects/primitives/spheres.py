@@ -229,6 +229,14 @@ class SphereSet(GpuObject):
         out[:, 3] = self.radii
         return out
 
+    def occluder_rows(self, origin) -> np.ndarray:
+        """(N, 4) float64, a sphere's row in the exact shadows' grid (gpuobjects/gl/set_occluders.py,
+        shaders/lighting/set_occluders.glsl): centre - ``origin``, radius."""
+        out = np.empty((len(self), 4))
+        out[:, :3] = self.centers - origin
+        out[:, 3] = self.radii
+        return out
+
     def pack_colors(self) -> np.ndarray | None:
         """(N,) uint32: each sphere's albedo as sRGB8 (:func:`gpuobjects.colors.pack`), 4 bytes
         per sphere; None for a set without colours."""

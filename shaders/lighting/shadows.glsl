@@ -148,8 +148,12 @@ float cube_visibility(sampler2D map, mat4 from_view, vec4 proj, vec3 p, vec3 n, 
 #ifdef SHADOW_EXACT
 // The scene's analytic GPU Objects: u_occluders, PRIM_VEC4S vec4 each in view space, ordered
 // by kind (generated/shadow_uniforms.glsl); dvec4 under SHADOW_PRECISE, formed in float64.
+// Its sphere sets under OCC_SETS: a grid of their spheres (lighting/set_occluders.glsl).
 #include <common/primitive.glsl>
 #include <generated/occluders.glsl>
+#ifdef OCC_SETS
+#include <lighting/set_occluders.glsl>
+#endif
 
 // (only the ROWS rows its layout uses are read: a copy of all PRIM_VEC4S rows per point and
 // occluder cost a tenth of the default scene's frame on llvmpipe, docs/performance.md)
@@ -203,6 +207,9 @@ float exact_visibility(shadow_point p, vec3 n, shadow_light_vector lv) {
         real2 range = real2(u_occluder_csg_ids[j] == u_object_id ? own_start : other_start, t_max);
         if (occluder_csg_blocks(j, r, range)) return 0.0;
     }
+#endif
+#ifdef OCC_SETS
+    if (occ_sets_block(r, own_start, other_start, t_max)) return 0.0;
 #endif
     return 1.0;
 }

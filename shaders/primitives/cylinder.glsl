@@ -40,6 +40,34 @@ Hits hits_cylinder(RRay r, Cylinder s) {
 // intersect_cylinder and spans_cylinder over hits_cylinder (generated from CSG_LEAF):
 #include <generated/casts/cylinder.glsl>
 
+// Whether a crossing of hits_cylinder lies in t_range, the same crossings formed the same way,
+// without the Hits (arrays the compiler keeps in memory) or the normals: what the sets' exact
+// shadow walk asks of each cylinder it meets (lighting/set_occluders.glsl), where
+// intersect_cylinder cost 20 times the walk itself on llvmpipe.
+bool blocks_cylinder(RRay r, Cylinder s, real2 t_range) {
+    real3 a = s.axis;
+    AXIS_FRAME(s.mid, a);
+    real2 p0, p1;
+    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, p0, p1);
+    if (p0.x > p0.y) return false;
+    real2 clip;
+    bool upper;
+    if (!slab(-s.half_length - fa, s.half_length - fa, da, clip, upper)) return false;
+    bool lo_in, hi_in;
+    real2 t;
+    if (s.capped) {
+        t = real2(max(p0.x, clip.x), min(p0.y, clip.y));
+        if (t.x > t.y) return false;
+        lo_in = hi_in = true;
+    } else {
+        t = p0;
+        lo_in = abs(p0.x) < T_INF && p0.x >= clip.x && p0.x <= clip.y;
+        hi_in = abs(p0.y) < T_INF && p0.y >= clip.x && p0.y <= clip.y;
+    }
+    t += tc;
+    return (lo_in && t.x >= t_range.x && t.x <= t_range.y) || (hi_in && t.y >= t_range.x && t.y <= t_range.y);
+}
+
 #ifndef PRECISE
 BoundVertex cylinder_bound_vertex(Cylinder c, Camera cam, mat4 clip_from_view, int vertex) {
     return axial_bound_vertex(Axial(c.mid, c.half_length, c.axis, c.capped, c.radius, c.radius), cam, vertex);
