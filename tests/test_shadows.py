@@ -443,7 +443,7 @@ def test_auto_draws_sets_by_the_splat_path_under_an_exact_light(renderer):
     rng = np.random.default_rng(4)
     floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
     cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(96, 72))
-    objects = (floor, cloud(rng, "spheres", 200), cloud(rng, "cylinders", 200))
+    objects = (floor, cloud(rng, "spheres", 200), cloud(rng, "cylinders", 200), sphere([1.6, 0.3, 1.2], 0.3))
     paths = {}
     for shadow, options in (("exact", {}), ("map", {}), ("exact", {"sphere_path": "quads", "set_path": "quads"})):
         sc = Scene(cam, objects, (Light("ambient", intensity=AMBIENT), Light("directional", vector=(0.3, -1.0, 0.2),
@@ -460,9 +460,9 @@ def test_auto_draws_sets_by_the_splat_path_under_an_exact_light(renderer):
         finally:
             g.release()
             r.release()
-    assert paths["exact", False][0] == ["splat", "splat"]
-    assert paths["map", False][0] == ["quads", "quads"]
-    assert paths["exact", True][0] == ["quads", "quads"]
+    assert paths["exact", False][0] == ["splat", "splat", "quads"]       # a single sphere keeps its quad
+    assert paths["map", False][0] == ["quads", "quads", "quads"]
+    assert paths["exact", True][0] == ["quads", "quads", "quads"]
     assert np.abs(paths["exact", False][1].color - paths["exact", True][1].color).max() <= 1.0 / 255
 
 

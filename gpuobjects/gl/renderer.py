@@ -228,7 +228,7 @@ class Renderer:
     def device_for(self, scene) -> Device:
         """The device ``scene``'s passes are made with: the renderer's, but where an exact light's
         shadow rays walk the grid of the scene's sets (:mod:`gpuobjects.gl.set_occluders`), every
-        set whose path is ``auto`` takes the splat path (where the context runs it), which shades
+        set (of two members or more) whose path is ``auto`` takes the splat path (where the context runs it), which shades
         each pixel once: the quads and points shade every fragment a member covers, and a set's
         overdraw then multiplies the walk (10,000 cylinders under an exact light on llvmpipe: 392
         ms a frame by the quads, 107 by the splat path; 10,000 spheres 275 and 46: docs/shadows.md).
@@ -238,8 +238,8 @@ class Renderer:
         if not exact or not set_occluders(scene.objects) or exact_fallback(scene.objects):
             return self.device
         changes = {}
-        if options.sphere_path == "auto":
-            changes.update(splat_min_spheres=1, splat_small_spheres=0, splat_wide_fraction=float("inf"))
+        if options.sphere_path == "auto":     # (a single sphere, a set of one, stays on its quad)
+            changes.update(splat_min_spheres=2, splat_small_spheres=0, splat_wide_fraction=float("inf"))
         if options.set_path == "auto":
             changes.update(set_splat_min=1, set_splat_density=(0.0, 0.0))
         if not changes:
