@@ -3,8 +3,8 @@
 // in one grid of cells, walked from the shaded point towards the light (Amanatides and Woo
 // 1987), each listed member tested exactly by its kind's own routine (OCC_SETS_HAS_<KIND>: the
 // kinds present; blocks_<kind>: whether a crossing lies in range, no Hits), the walk stopping at
-// the first that the ray meets. Included by
-// lighting/shadows.glsl under SHADOW_EXACT. Twin: gpuobjects/reference.py:light_visibility.
+// the first that the ray meets. Included by lighting/shadows.glsl under SHADOW_EXACT.
+// Twin: gpuobjects/reference.py:light_visibility.
 #ifdef OCC_SETS_HAS_SPHERES
 #include <primitives/sphere.glsl>
 #endif
