@@ -20,6 +20,7 @@ from __future__ import annotations
 import io
 import statistics
 import sys
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -27,9 +28,11 @@ import numpy as np
 import measured
 from gpuobjects import Camera, CylinderSet, Material, Mesh, Renderer, Sphere, SphereSet, load_scene
 from gpuobjects.compare.zoom_shadow import run as zoom_run
+from gpuobjects.gl.set_occluders import OccluderGrid
 from gpuobjects.images import to_srgb8, write_srgb8
 from gpuobjects.lighting import AmbientOcclusion, Light
 from gpuobjects.primitives import Implicit, Torus
+from gpuobjects.primitives.kinds import set_occluders
 from gpuobjects.outputs import staged_folder
 from gpuobjects.reference import ambient_occlusion
 from gpuobjects.resources import scene_dir
@@ -171,10 +174,6 @@ def scenes_section(renderer) -> str:
               "and `map` the path `auto` takes for its size. [`docs/set_shadows.png`](../set_shadows.png): the ball and stick molecule by each.\n\n")
     out.write("| scene | members | no shadow | map | exact | exact / none | exact / map | grid MB | grid built, s |\n"
               "|---|---|---|---|---|---|---|---|---|\n")
-    from gpuobjects.gl.set_occluders import OccluderGrid
-    from gpuobjects.primitives.kinds import set_occluders
-    import time
-
     for name in SCENES:
         print(f"timing {name}", file=sys.stderr)
         scene = load_scene(scene_dir() / name)

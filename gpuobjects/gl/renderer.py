@@ -228,11 +228,11 @@ class Renderer:
     def device_for(self, scene) -> Device:
         """The device ``scene``'s passes are made with: the renderer's, but where an exact light's
         shadow rays walk the grid of the scene's sets (:mod:`gpuobjects.gl.set_occluders`), every
-        set (of two members or more) whose path is ``auto`` takes the splat path (where the context runs it), which shades
-        each pixel once: the quads and points shade every fragment a member covers, and a set's
-        overdraw then multiplies the walk (10,000 cylinders under an exact light on llvmpipe: 392
-        ms a frame by the quads, 107 by the splat path; 10,000 spheres 275 and 46: docs/shadows.md).
-        An explicit path is kept."""
+        set of two members or more whose path is ``auto`` takes the splat path (where the context
+        runs it), which shades each pixel once: the quads and points shade every fragment a
+        member covers, and a set's overdraw then multiplies the walk (10,000 cylinders under an
+        exact light on llvmpipe: 392 ms a frame by the quads, 107 by the splat path; 10,000
+        spheres 275 and 46: docs/shadows.md). An explicit path is kept."""
         options = self.device.options
         exact = any(light.casts_shadows and light.shadow == "exact" for light in scene.lights)
         if not exact or not set_occluders(scene.objects) or exact_fallback(scene.objects):
