@@ -2,70 +2,76 @@
 #include <primitives/axial.glsl>
 #include <layout/cylinder.glsl>
 
-// axial_hits with equal radii, written out: the same closest-approach
-// quadratic (with k = 0 its coefficients are identical), one lateral piece
-// only, and the crossings stored at fixed places instead of inserted. This
-// is the form CSG leans on: three bores cost what one did before.
-Hits hits_cylinder(RRay r, Cylinder s) {
-    Hits hs = no_hits();
+// The cylinder's crossings along a ray before their normals (cylinder_cut): what hits_cylinder
+// adds its normals to and blocks_cylinder asks no more of.
+struct CylinderCut {
+    real2 t;            // the crossings' t along the ray
+    bvec2 exists;       // which of them there are
+    real2 p0;           // the lateral piece, about the frame's point nearest the axis' midpoint
+    real2 clip;         // the caps' slab, the same
+    bool upper;         // the slab is entered through the upper cap
+    real3 fp;           // AXIS_FRAME's offset and direction off the axis
+    real3 dp;
+};
+
+// axial_hits with equal radii, written out: the same closest-approach quadratic (with k = 0
+// its coefficients are identical), one lateral piece only. False where the ray misses.
+bool cylinder_cut(RRay r, Cylinder s, out CylinderCut k) {
     real3 a = s.axis;
     AXIS_FRAME(s.mid, a);
-    real2 p0, p1;
-    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, p0, p1);
-    if (p0.x > p0.y) return hs;                 // a = |dp|^2 >= 0: one piece at most
-    real2 clip;
-    bool upper;
-    if (!slab(-s.half_length - fa, s.half_length - fa, da, clip, upper)) return hs;
-    real3 n_in = upper ? a : -a;
-    real3 n_lo = normalize(fp + p0.x * dp);      // the lateral normal: the offset from the axis
-    real3 n_hi = normalize(fp + p0.y * dp);
+    real2 p1;
+    k.fp = fp;
+    k.dp = dp;
+    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, k.p0, p1);
+    if (k.p0.x > k.p0.y) return false;          // a = |dp|^2 >= 0: one piece at most
+    if (!slab(-s.half_length - fa, s.half_length - fa, da, k.clip, k.upper)) return false;
     if (s.capped) {
-        real t0 = max(p0.x, clip.x);
-        real t1 = min(p0.y, clip.y);
-        if (t0 > t1) return hs;
+        k.t = real2(max(k.p0.x, k.clip.x), min(k.p0.y, k.clip.y));
+        if (k.t.x > k.t.y) return false;
+        k.exists = bvec2(true);
+    } else {
+        k.t = k.p0;
+        k.exists = bvec2(abs(k.p0.x) < T_INF && k.p0.x >= k.clip.x && k.p0.x <= k.clip.y,
+                         abs(k.p0.y) < T_INF && k.p0.y >= k.clip.x && k.p0.y <= k.clip.y);
+    }
+    k.t += tc;
+    return true;
+}
+
+// The crossings with their normals, stored at fixed places instead of inserted where capped.
+// This is the form CSG leans on: three bores cost what one did before.
+Hits hits_cylinder(RRay r, Cylinder s) {
+    Hits hs = no_hits();
+    CylinderCut k;
+    if (!cylinder_cut(r, s, k)) return hs;
+    real3 n_in = k.upper ? s.axis : -s.axis;
+    real3 n_lo = normalize(k.fp + k.p0.x * k.dp);      // the lateral normal: the offset from the axis
+    real3 n_hi = normalize(k.fp + k.p0.y * k.dp);
+    if (s.capped) {
         hs.count = 2;
-        hs.t[0] = t0 + tc;
-        hs.n[0] = p0.x >= clip.x ? n_lo : n_in;
-        hs.t[1] = t1 + tc;
-        hs.n[1] = p0.y <= clip.y ? n_hi : -n_in;
+        hs.t[0] = k.t.x;
+        hs.n[0] = k.p0.x >= k.clip.x ? n_lo : n_in;
+        hs.t[1] = k.t.y;
+        hs.n[1] = k.p0.y <= k.clip.y ? n_hi : -n_in;
         return hs;
     }
-    bool lo_in = abs(p0.x) < T_INF && p0.x >= clip.x && p0.x <= clip.y;
-    bool hi_in = abs(p0.y) < T_INF && p0.y >= clip.x && p0.y <= clip.y;
-    if (lo_in) hits_add(hs, p0.x + tc, n_lo);
-    if (hi_in) hits_add(hs, p0.y + tc, n_hi);
+    if (k.exists.x) hits_add(hs, k.t.x, n_lo);
+    if (k.exists.y) hits_add(hs, k.t.y, n_hi);
     return hs;
 }
 
 // intersect_cylinder and spans_cylinder over hits_cylinder (generated from CSG_LEAF):
 #include <generated/casts/cylinder.glsl>
 
-// Whether a crossing of hits_cylinder lies in t_range, the same crossings formed the same way,
-// without the Hits (arrays the compiler keeps in memory) or the normals: what the sets' exact
-// shadow walk asks of each cylinder it meets (lighting/set_occluders.glsl), where
-// intersect_cylinder cost 20 times the walk itself on llvmpipe.
+// Whether a crossing of hits_cylinder lies in t_range, without the Hits (arrays the compiler
+// keeps in memory) or the normals: what the sets' exact shadow walk asks of each cylinder it
+// meets (lighting/set_occluders.glsl), where intersect_cylinder cost 20 times the walk itself
+// on llvmpipe.
 bool blocks_cylinder(RRay r, Cylinder s, real2 t_range) {
-    real3 a = s.axis;
-    AXIS_FRAME(s.mid, a);
-    real2 p0, p1;
-    quadratic_region(dot(dp, dp), dot(fp, dp), dot(fp, fp) - s.radius * s.radius, p0, p1);
-    if (p0.x > p0.y) return false;
-    real2 clip;
-    bool upper;
-    if (!slab(-s.half_length - fa, s.half_length - fa, da, clip, upper)) return false;
-    bool lo_in, hi_in;
-    real2 t;
-    if (s.capped) {
-        t = real2(max(p0.x, clip.x), min(p0.y, clip.y));
-        if (t.x > t.y) return false;
-        lo_in = hi_in = true;
-    } else {
-        t = p0;
-        lo_in = abs(p0.x) < T_INF && p0.x >= clip.x && p0.x <= clip.y;
-        hi_in = abs(p0.y) < T_INF && p0.y >= clip.x && p0.y <= clip.y;
-    }
-    t += tc;
-    return (lo_in && t.x >= t_range.x && t.x <= t_range.y) || (hi_in && t.y >= t_range.x && t.y <= t_range.y);
+    CylinderCut k;
+    if (!cylinder_cut(r, s, k)) return false;
+    return (k.exists.x && k.t.x >= t_range.x && k.t.x <= t_range.y) ||
+           (k.exists.y && k.t.y >= t_range.x && k.t.y <= t_range.y);
 }
 
 #ifndef PRECISE

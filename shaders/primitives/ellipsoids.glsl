@@ -24,12 +24,9 @@ Quadric ellipsoid_quadric(real3 center, real3 m0, real3 m1, real3 m2) {
 // Whether a crossing of the ellipsoid (hits_quadric's, formed the same way) lies in t_range,
 // without the Hits or the normals: the sets' exact shadow walk (lighting/set_occluders.glsl).
 bool blocks_ellipsoid(RRay r, Quadric s, real2 t_range) {
-    real3 ou = ellipsoid_local(s, r.origin - s.anchor);
-    real3 du = ellipsoid_local(s, r.dir);
-    real scale = length(du);
-    RRay unit_ray = RRay(ou, du / scale);
-    real t0, t1;
-    if (!intersect_sphere_all(unit_ray, Sphere(real3(0.0), 1.0), t0, t1)) return false;
+    RRay unit_ray;
+    real scale, t0, t1;
+    if (!ellipsoid_roots(r, s, unit_ray, scale, t0, t1)) return false;
     real2 t = real2(t0, t1) / scale;
     return (t.x >= t_range.x && t.x <= t_range.y) || (t.y >= t_range.x && t.y <= t_range.y);
 }

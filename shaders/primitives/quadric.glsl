@@ -32,17 +32,25 @@ real3 ellipsoid_gradient(Quadric s, real3 u) {
          + u.z * s.m[2] / dot(s.m[2], s.m[2]);
 }
 
+// An ellipsoid's crossings along r in its unit frame: the unit sphere's roots t0 <= t1 along
+// unit_ray (r in that frame, its direction made unit), r's t = those / scale. False on a miss.
+// hits_quadric adds their normals; blocks_ellipsoid (primitives/ellipsoids.glsl) asks no more.
+bool ellipsoid_roots(RRay r, Quadric s, out RRay unit_ray, out real scale, out real t0, out real t1) {
+    real3 ou = ellipsoid_local(s, r.origin - s.anchor);
+    real3 du = ellipsoid_local(s, r.dir);
+    scale = length(du);
+    unit_ray = RRay(ou, du / scale);
+    return intersect_sphere_all(unit_ray, Sphere(real3(0.0), 1.0), t0, t1);
+}
+
 Hits hits_quadric(RRay r, Quadric s) {
     Hits hs = no_hits();
     if (s.ellipsoid) {
-        real3 ou = ellipsoid_local(s, r.origin - s.anchor);
-        real3 du = ellipsoid_local(s, r.dir);
-        real scale = length(du);
-        RRay unit_ray = RRay(ou, du / scale);
-        real t0, t1;
-        if (intersect_sphere_all(unit_ray, Sphere(real3(0.0), 1.0), t0, t1)) {
-            hits_add(hs, t0 / scale, normalize(ellipsoid_gradient(s, ou + t0 * unit_ray.dir)));
-            hits_add(hs, t1 / scale, normalize(ellipsoid_gradient(s, ou + t1 * unit_ray.dir)));
+        RRay unit_ray;
+        real scale, t0, t1;
+        if (ellipsoid_roots(r, s, unit_ray, scale, t0, t1)) {
+            hits_add(hs, t0 / scale, normalize(ellipsoid_gradient(s, unit_ray.origin + t0 * unit_ray.dir)));
+            hits_add(hs, t1 / scale, normalize(ellipsoid_gradient(s, unit_ray.origin + t1 * unit_ray.dir)));
         }
         return hs;
     }
