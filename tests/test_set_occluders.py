@@ -66,6 +66,13 @@ def test_every_member_is_listed_in_every_cell_it_reaches(seed, n, spread, flat, 
         cells = np.clip(np.floor((points - g.origin) / g.cell), 0, g.dims - 1).astype(int)
         for c in cells:
             assert words[i] in g.listed(c), (i, c.tolist())
+    # where several kinds share the grid, a cell's entries come kind by kind, a count for each
+    present = {KINDS.index(s.TYPE) for obj in objects for s in member_sets(obj)}
+    assert g.cells.shape[1] == (2 if len(present) == 1 else 1 + len(KINDS))
+    if len(present) > 1:
+        for row in g.cells[rng.choice(len(g.cells), size=min(len(g.cells), 200), replace=False)]:
+            kinds_listed = g.entries[row[0]:row[0] + row[1:].sum()] >> KIND_SHIFT
+            assert np.array_equal(kinds_listed, np.repeat(np.arange(len(KINDS)), row[1:])), row
 
 
 def test_the_cells_list_a_few_members_each():

@@ -433,6 +433,32 @@ def test_sets_cast_exactly_on_the_floor_on_others_and_on_themselves(renderer, ki
         assert np.sum((ref.object_id == receiver) & (vis == 0.0)) > least, receiver
 
 
+def test_sets_of_every_kind_in_one_grid_cast_exactly(renderer):
+    """A set of each kind (spheres, cylinders, ellipsoids: 100 members each, their clouds
+    interleaved) over an analytic floor in one grid, each cell's members listed kind by kind
+    (``OCC_SETS_MIXED``): the frame is the twin's off the edges and a 1-pixel band of the
+    shadows', and each set shadows the floor."""
+    from gpuobjects.primitives import Parallelogram
+
+    rng = np.random.default_rng(11)
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    light = Light("directional", vector=tuple(np.array([0.4, -1.0, 0.3]) / np.linalg.norm([0.4, -1.0, 0.3])),
+                  shadow="exact")
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(128, 96))
+    sets = tuple(cloud(rng, kind, 100) for kind in ("spheres", "cylinders", "ellipsoids"))
+    sc = Scene(cam, (floor, *sets), (Light("ambient", intensity=AMBIENT), light))
+    r = Renderer(renderer.ctx)
+    try:
+        compare_shadowed(r, sc, band_px=1.0, min_shadowed=200)
+        assert r.shadows.maps_drawn == 0
+    finally:
+        r.release()
+    alone = [visibility_frame(replace(sc, objects=(floor, s)), light=1) for s in sets]
+    ref = render_reference(sc)
+    for v in alone:         # each set's own shadow falls on the floor where the floor is seen
+        assert np.sum((ref.object_id == 1) & (v == 0.0)) > 100
+
+
 def test_auto_draws_sets_by_the_splat_path_under_an_exact_light(renderer):
     """Under an exact light every set takes the splat path where its path is ``auto`` (it shades
     each pixel once; the quads shade each fragment, the walk included), under a map light the

@@ -69,8 +69,11 @@ class OccluderGrid:
         float64's to 2^-48 of each value
     firsts : (O + 1,) int, the row each object's members begin at (the last: R)
     kinds : tuple of the kinds present (:data:`KINDS`)
-    cells : (C, 2) uint32, per cell (x fastest, then y, then z) its first entry and count
-    entries : (E,) uint32, the members listed per cell in the cells' order: first row | kind << 30
+    cells : (C, 2) uint32, per cell (x fastest, then y, then z) its first entry and count; with
+        more than one kind, (C, 4): its first entry and a count per kind of :data:`KINDS`
+        (``OCC_SETS_MIXED``)
+    entries : (E,) uint32, the members listed per cell in the cells' order, by kind within a cell
+        where there are several: first row | kind << 30
     """
 
     origin: np.ndarray
@@ -120,13 +123,20 @@ class OccluderGrid:
         sx, sy = span[owner, 0], span[owner, 1]
         ijk = first[owner] + np.stack([local % sx, (local // sx) % sy, local // (sx * sy)], axis=1)
         cell_id = (ijk[:, 2] * dims[1] + ijk[:, 1]) * dims[0] + ijk[:, 0]
-        order = np.argsort(cell_id, kind="stable")
-        counts = np.bincount(cell_id, minlength=int(np.prod(dims)))
+        kinds = tuple(k for k in KINDS if any(s.TYPE == k for _, s in parts))
+        n_cells = int(np.prod(dims))
+        if len(kinds) > 1:                     # a cell's members by kind: (first, a count per kind)
+            key = cell_id * len(KINDS) + (words[owner] >> KIND_SHIFT)
+            order = np.argsort(key, kind="stable")
+            per_kind = np.bincount(key, minlength=len(KINDS) * n_cells).reshape(n_cells, len(KINDS))
+        else:
+            order = np.argsort(cell_id, kind="stable")
+            per_kind = np.bincount(cell_id, minlength=n_cells)[:, None]
+        counts = per_kind.sum(axis=1)
         starts = np.cumsum(counts) - counts
         head = rows.astype(np.float32)
-        kinds = tuple(k for k in KINDS if any(s.TYPE == k for _, s in parts))
         return cls(lo, cell, dims, head, (rows - head).astype(np.float32), np.array(firsts), kinds,
-                   np.stack([starts, counts], axis=1).astype(np.uint32), words[owner[order]])
+                   np.concatenate([starts[:, None], per_kind], axis=1).astype(np.uint32), words[owner[order]])
 
     def bytes(self) -> int:
         """What the grid takes on the GPU (the residuals, made for a frame in double, apart)."""
@@ -135,8 +145,8 @@ class OccluderGrid:
     def listed(self, cell_index) -> np.ndarray:
         """The entries listed in cell ``cell_index`` (x, y, z): tests."""
         i, j, k = cell_index
-        start, count = self.cells[(k * self.dims[1] + j) * self.dims[0] + i]
-        return self.entries[int(start):int(start) + int(count)]
+        start, *counts = self.cells[(k * self.dims[1] + j) * self.dims[0] + i]
+        return self.entries[int(start):int(start) + int(sum(counts))]
 
 
 def grid_from_world(grid: OccluderGrid) -> np.ndarray:

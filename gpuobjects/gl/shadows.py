@@ -307,6 +307,8 @@ class Shadows:
                 out.defines["OCC_SETS"] = len(sets)
                 for kind in g.kinds:
                     out.defines[f"OCC_SETS_HAS_{kind.upper()}"] = None
+                if len(g.kinds) > 1:
+                    out.defines["OCC_SETS_MIXED"] = None
                 out.uniforms["u_occ_set_dims"] = g.dims.astype(np.int32)
                 out.uniforms["u_occ_set_cell"] = tuple(map(float, g.cell))
                 out.uniforms["u_occ_set_ids"] = np.array([p.object_id for p in sets], dtype=np.int32)

@@ -17,7 +17,13 @@
 
 // (the same bindings as BINDINGS and DOUBLE_BINDING in gpuobjects/gl/set_occluders.py)
 layout(std430, binding = 18) readonly buffer OccSetRows { vec4 occ_set_rows[]; };        // members' rows, from the grid's corner
+#ifdef OCC_SETS_MIXED
+layout(std430, binding = 19) readonly buffer OccSetCells { uvec4 occ_set_cells[]; };     // first entry, a count per kind
+#define OCC_SET_COUNT(cell, kind) cell[1 + kind]
+#else
 layout(std430, binding = 19) readonly buffer OccSetCells { uvec2 occ_set_cells[]; };     // first entry, count
+#define OCC_SET_COUNT(cell, kind) cell.y
+#endif
 layout(std430, binding = 20) readonly buffer OccSetEntries { uint occ_set_entries[]; };  // first row | kind << 30
 #ifdef SHADOW_PRECISE
 layout(std430, binding = 21) readonly buffer OccSetResiduals { vec4 occ_set_residuals[]; };  // float64 less them
@@ -82,6 +88,14 @@ bool occ_set_member_blocks(RRay g, uint kind, int at, real2 range) {
     return false;
 }
 
+// Whether entry e, of kind `kind`, meets g: from own_start if it is a member of the receiver's
+// own object (rows [own_lo, own_hi)), from other_start if not.
+bool occ_set_entry_blocks(RRay g, uint kind, uint e, int own_lo, int own_hi, real own_start, real other_start,
+                          real t_max) {
+    int at = int(occ_set_entries[e] & 0x3FFFFFFFu);
+    return occ_set_member_blocks(g, kind, at, real2(at >= own_lo && at < own_hi ? own_start : other_start, t_max));
+}
+
 // Whether the ray r (view space) meets a set's member within [start, t_max]: own_start against
 // the members of the receiver's own object (u_object_id), other_start against the others.
 bool occ_sets_block(RRay r, real own_start, real other_start, real t_max) {
@@ -115,13 +129,26 @@ bool occ_sets_block(RRay r, real own_start, real other_start, real t_max) {
     vec3 delta = abs(u_occ_set_cell * inv);
     int steps = u_occ_set_dims.x + u_occ_set_dims.y + u_occ_set_dims.z;
     for (int n = 0; n < steps; ++n) {
+        // a cell's members kind by kind, so that a batch of rays tests one kind at a time (on
+        // llvmpipe a branch whose lanes differ runs both sides: mixed kinds ran every routine)
+#ifdef OCC_SETS_MIXED
+        uvec4 cell = occ_set_cells[(c.z * u_occ_set_dims.y + c.y) * u_occ_set_dims.x + c.x];
+#else
         uvec2 cell = occ_set_cells[(c.z * u_occ_set_dims.y + c.y) * u_occ_set_dims.x + c.x];
-        for (uint e = cell.x; e < cell.x + cell.y; ++e) {
-            uint word = occ_set_entries[e];
-            int at = int(word & 0x3FFFFFFFu);
-            real2 range = real2(at >= own_lo && at < own_hi ? own_start : other_start, t_max);
-            if (occ_set_member_blocks(g, word >> 30, at, range)) return true;
-        }
+#endif
+        uint e = cell.x;
+#ifdef OCC_SETS_HAS_SPHERES
+        for (uint end = e + OCC_SET_COUNT(cell, 0); e < end; ++e)
+            if (occ_set_entry_blocks(g, 0u, e, own_lo, own_hi, own_start, other_start, t_max)) return true;
+#endif
+#ifdef OCC_SETS_HAS_CYLINDERS
+        for (uint end = e + OCC_SET_COUNT(cell, 1); e < end; ++e)
+            if (occ_set_entry_blocks(g, 1u, e, own_lo, own_hi, own_start, other_start, t_max)) return true;
+#endif
+#ifdef OCC_SETS_HAS_ELLIPSOIDS
+        for (uint end = e + OCC_SET_COUNT(cell, 2); e < end; ++e)
+            if (occ_set_entry_blocks(g, 2u, e, own_lo, own_hi, own_start, other_start, t_max)) return true;
+#endif
         float t = min(next.x, min(next.y, next.z));
         if (t > t1) break;
         if (next.x == t) {
