@@ -119,6 +119,13 @@ def shadow_ray_start(points, eye) -> np.ndarray:
     return SHADOW_RAY_START * np.linalg.norm(points - np.asarray(eye, dtype=np.float64), axis=-1)
 
 
+def shadow_caster(obj):
+    """``obj`` as it casts shadows: a one-sided mesh (``double_sided = false``) from both sides,
+    since one-sidedness is what the camera sees (every surface blocks light, as in pbrt and
+    Cycles; the maps draw it so too, ``gpuobjects/gl/passes.py``)."""
+    return replace(obj, double_sided=True) if getattr(obj, "double_sided", True) is False else obj
+
+
 def light_visibility(scene, points, eye, lights=None, receivers=None) -> list:
     """Per light of ``scene`` (or ``lights``): None where it casts no shadow, else (R,) 1.0 where
     the segment from each world point towards it meets no object and 0.0 where it does
@@ -131,6 +138,7 @@ def light_visibility(scene, points, eye, lights=None, receivers=None) -> list:
     own = None if receivers is None else np.broadcast_to(np.asarray(receivers), (len(points),))
     out = []
     start = None
+    casters = [shadow_caster(obj) for obj in scene.objects]
     for light in lights:
         if not light.casts_shadows or light.type == "ambient" or len(points) == 0:
             out.append(None)
@@ -146,7 +154,7 @@ def light_visibility(scene, points, eye, lights=None, receivers=None) -> list:
             t_max = np.linalg.norm(to, axis=-1)
             dirs = to / t_max[:, None]
         blocked = np.zeros(len(points), dtype=bool)
-        for index, obj in enumerate(scene.objects):
+        for index, obj in enumerate(casters):
             rows = np.flatnonzero(~blocked)
             if len(rows) == 0:
                 break

@@ -194,6 +194,33 @@ def test_objects_shadow_each_other(renderer, shadow):
         assert np.sum((ref.object_id == receiver) & (vis == 0.0)) > 5
 
 
+@pytest.mark.parametrize("facing", ["up", "down"])
+@pytest.mark.parametrize("light_type, shadow", [("directional", "map"), ("directional", "exact"), ("point", "map")])
+def test_a_one_sided_open_mesh_casts_from_either_side(renderer, facing, light_type, shadow):
+    """An open one-sided mesh (``double_sided = false``: the camera sees its front only), a
+    square roof over an analytic floor, its front towards the light or away from it: it casts
+    its shadow either way (every surface blocks light, as in pbrt and Cycles; one-sidedness is
+    the camera's), the map's as the twin's."""
+    from gpuobjects import Mesh
+    from gpuobjects.primitives import Parallelogram
+
+    v = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], dtype=np.float64) * 0.6
+    faces, up = ([[0, 2, 1], [0, 3, 2]], 1.0) if facing == "up" else ([[0, 1, 2], [0, 2, 3]], -1.0)
+    at = np.eye(4)
+    at[:3, 3] = [0.0, 1.2, 0.0]
+    roof = Mesh(v, faces, np.tile([0.0, up, 0.0], (4, 1)), at, GREY, "roof", double_sided=False)
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    key = Light("directional", vector=tuple(np.array([1.0, -1.0, 0.2]) / np.linalg.norm([1.0, -1.0, 0.2])),
+                shadow=shadow, shadow_resolution=1024) if light_type == "directional" else \
+        Light("point", vector=(-2.0, 3.0, 0.3), shadow=shadow, shadow_resolution=512)
+    cam = Camera(eye=[0.0, 5.0, 2.5], target=[0.0, 0.0, 0.0], fov_y=50.0, resolution=(96, 72))
+    sc = Scene(cam, (floor, roof), (Light("ambient", intensity=AMBIENT), key))
+    band_px = texels_in_pixels(sc) if light_type == "directional" else 3.0
+    frame, ref = compare_shadowed(renderer, sc, band_px=band_px, min_shadowed=60)
+    vis = visibility_frame(sc, light=1)
+    assert np.sum((ref.object_id == 1) & (vis == 0.0)) > 150        # the roof's shadow on the floor
+
+
 def test_implicit_surfaces_cast_exactly_onto_the_floor_each_other_and_themselves(renderer):
     """Implicit surfaces of three expressions are exact occluders: a genus-2 surface over the
     floor (light through its holes), a metaball pair over a third surface (implicit on implicit,

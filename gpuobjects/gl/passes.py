@@ -101,7 +101,9 @@ class MeshPass(Pass):
         content = (self.vbo, "3f 3f", "a_position", "a_normal") if "a_normal" in program.members else \
             (self.vbo, "3f 12x", "a_position")
         vao = self.vertex_array(program, [content], index_buffer=self.ibo, index_element_size=4)
-        if self.obj.double_sided:
+        if self.obj.double_sided or "DEPTH_ONLY" in view.defines:
+            # a shadow map draws a one-sided mesh's both sides: one-sidedness is what the camera
+            # sees, and every surface blocks light (the twin's reference.shadow_caster)
             vao.render(moderngl.TRIANGLES)
             return
         ctx = self.ctx

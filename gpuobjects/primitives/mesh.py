@@ -31,6 +31,7 @@ class Mesh:
     double_sided : bool
         Both sides drawn (the default); False draws only the faces seen from the side their
         counter-clockwise winding faces (back faces culled, USD's ``doubleSided = false``).
+        Either way the mesh casts shadows from both sides (docs/shadows.md).
     """
 
     TYPE = "mesh"
