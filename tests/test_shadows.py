@@ -520,25 +520,70 @@ def test_auto_draws_sets_by_the_splat_path_under_an_exact_light(renderer):
 
 
 def test_a_set_too_big_for_the_storage_blocks_casts_through_the_map(renderer):
-    """Where the grid's buffers exceed the context's storage block size the sets cast through
-    the map instead, and the renderer says so once."""
+    """Where the grid's buffers exceed the context's storage block size, or the context has
+    fewer binding points or fragment storage blocks than a frame walking the grid binds, the
+    sets cast through the map instead, and the renderer says so once, naming the limit."""
     from gpuobjects.primitives import Parallelogram
 
     floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
     cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(96, 72))
     centers = np.array([[x, 1.0, z] for x in (-0.8, 0.0, 0.8) for z in (-0.8, 0.0, 0.8)])
     sc = Scene(cam, (floor, SphereSet(centers, np.full(9, 0.3), GREY)), down("exact", 1024))
-    for limits, band_px in (({"storage_block": 64}, texels_in_pixels(sc)), ({}, 1.0)):
+    mapped = texels_in_pixels(sc)
+    for limits, band_px, why in (({"storage_block": 64}, mapped, "storage block size"),
+                                 ({"storage": (16, 16, 16, 16)}, mapped, "BUFFER_BINDINGS >= 22; it has 16"),
+                                 ({"storage": (80, 16, 8, 16)}, mapped, "FRAGMENT_SHADER_STORAGE_BLOCKS >= 12; it has 8"),
+                                 ({}, 1.0, None)):
         r = renderer.with_limits(**limits)
         try:
             if limits:
-                with pytest.warns(UserWarning, match=r"sets cast through the map .*storage block size"):
+                with pytest.warns(UserWarning, match=r"sets cast through the map .*" + why):
                     compare_shadowed(r, sc, band_px=band_px, min_shadowed=10)
             else:
                 compare_shadowed(r, sc, band_px=band_px, min_shadowed=10)
             assert r.shadows.maps_drawn == (1 if limits else 0)
         finally:
             r.release()
+
+
+def test_a_frame_walking_the_grid_binds_no_more_storage_than_it_asks_for(renderer):
+    """Every program of frames whose exact light walks the sets' grid (spheres by each path,
+    cylinders and ellipsoids by quads and splat, a molecule; one sample and four; zoomed into
+    double) binds storage within the grid's STORAGE, which a context is asked for before the
+    grid is made: binding points, and blocks in a fragment shader."""
+    import re
+
+    from gpuobjects.gl.set_occluders import STORAGE
+    from gpuobjects.primitives import Parallelogram
+
+    rng = np.random.default_rng(5)
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    light = Light("directional", vector=tuple(np.array([0.4, -1.0, 0.3]) / np.linalg.norm([0.4, -1.0, 0.3])),
+                  shadow="exact")
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.5, 0.0], fov_y=50.0, resolution=(48, 36))
+    bindings, fragment, walked = set(), 0, 0
+    for kind, path in SET_PATHS:
+        sc = Scene(cam, (floor, cloud(rng, kind, 40)), (Light("ambient", intensity=AMBIENT), light))
+        r = Renderer(renderer.ctx, sphere_path=path if kind == "spheres" else "auto",
+                     set_path=path if kind in ("cylinders", "ellipsoids") else "auto")
+        try:
+            for view in (cam, cam.with_samples(4), replace(cam, fov_y=50.0 * 1e-4)):
+                r.render(sc, view)
+            for program in r.programs:
+                if "#define OCC_SETS " not in program.source:
+                    continue
+                walked += 1
+                stages = program.source.split("#version")[1:]
+                for part in stages:
+                    found = {int(b) for b in re.findall(r"binding\s*=\s*(\d+)\s*\)\s*(?:\w+\s+)*buffer\b", part)}
+                    bindings |= found
+                fragment = max(fragment, len({int(b) for b in re.findall(
+                    r"binding\s*=\s*(\d+)\s*\)\s*(?:\w+\s+)*buffer\b", stages[-1])}))
+        finally:
+            r.release()
+    assert walked > 0 and 21 in bindings           # the grid was walked, in double too
+    assert max(bindings) < STORAGE[0], sorted(bindings)
+    assert fragment <= STORAGE[1], fragment
 
 
 def test_point_light_cube(renderer):

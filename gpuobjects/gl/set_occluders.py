@@ -32,6 +32,11 @@ under ``SHADOW_PRECISE``: a frame zoomed past float32's rounding of the members,
 them to 48 bits as the sets themselves are drawn in double then. Two float32 halves, not a
 ``dvec4``: the residuals' buffer is no larger than the rows', so within the same storage block
 size."""
+STORAGE = (DOUBLE_BINDING + 1, 12)
+"""What a frame that walks the grid binds at once: binding points up to 21, and at most 12
+storage blocks in a fragment shader (the splat paths' resolve's 8 and the grid's 4,
+:data:`gpuobjects.gl.device.SPLAT_STORAGE`; tests/test_shadows.py reads the shaders to hold
+this to them). A context with fewer casts the sets through the map (``Shadows.set_grid``)."""
 KINDS = ("spheres", "cylinders", "ellipsoids")
 """The member kinds, by their code in an entry's top two bits (``OCC_SETS_HAS_<KIND>``)."""
 KIND_SHIFT = 30
@@ -156,4 +161,4 @@ def grid_from_world(grid: OccluderGrid) -> np.ndarray:
     return m
 
 
-__all__ = ["BINDINGS", "DOUBLE_BINDING", "KINDS", "OccluderGrid", "grid_from_world", "member_sets"]
+__all__ = ["BINDINGS", "DOUBLE_BINDING", "KINDS", "STORAGE", "OccluderGrid", "grid_from_world", "member_sets"]

@@ -38,6 +38,7 @@ from ..primitives.implicit import scene_implicit_chunk
 from ..primitives.csg import OCCLUDER_HEAD_ROWS, OCCLUDER_LEAF_ROWS
 from ..primitives.kinds import PRIMITIVES, exact_fallback, exact_occluders, occluder_rows, set_occluders
 from .set_occluders import BINDINGS, DOUBLE_BINDING, OccluderGrid, grid_from_world
+from .set_occluders import STORAGE as GRID_STORAGE
 from .shaders import gl_matrix, gl_matrix64
 
 UNIT0 = 8
@@ -328,8 +329,9 @@ class Shadows:
         sets and molecules ``sets`` (passes) of ``gpu_scene`` cast exactly, made on the first frame
         that needs them and kept on the scene (``GpuScene.occluder_grid``, released with it);
         None without sets, or where the context cannot hold the grid (no fragment storage
-        buffers, or a buffer beyond its storage block size: the sets then cast through the map,
-        and the renderer says so once)."""
+        buffers, fewer binding points or fragment storage blocks than the frame would bind
+        (:data:`~gpuobjects.gl.set_occluders.STORAGE`), or a buffer beyond its storage block
+        size: the sets then cast through the map, and the renderer says so once)."""
         if not sets:
             return None
         key = tuple(id(p) for p in sets)
@@ -343,8 +345,13 @@ class Shadows:
         limit = r.limits.storage_block
         largest = max(g.rows.nbytes, g.cells.nbytes, g.entries.nbytes)
         why = None
+        bindings, fragment = r.limits.storage[0], r.limits.storage[2]
         if r.limits.version < 430 or not limit:
             why = "it has no fragment storage buffers (GL 4.3)"
+        elif bindings < GRID_STORAGE[0]:
+            why = f"the grid needs GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS >= {GRID_STORAGE[0]}; it has {bindings}"
+        elif fragment < GRID_STORAGE[1]:
+            why = f"the grid needs GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS >= {GRID_STORAGE[1]}; it has {fragment}"
         elif largest > limit:
             why = f"their grid's largest buffer ({largest} bytes) is beyond its storage block size ({limit} bytes)"
         made = None
