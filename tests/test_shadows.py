@@ -586,6 +586,41 @@ def test_a_frame_walking_the_grid_binds_no_more_storage_than_it_asks_for(rendere
     assert fragment <= STORAGE[1], fragment
 
 
+def test_several_exact_lights_test_the_occluders_at_one_call(renderer):
+    """Three exact lights (two directional, one point) over a floor, a sphere, a box, a torus
+    and a sphere set: one loop over the lights tests the occluders (``SHADOW_EXACT_LOOP``, so the
+    program holds their routines once, not once a light), and the frame is the twin's off the
+    edges and a 1-pixel band of each light's shadows, each light casting."""
+    from gpuobjects.primitives import Parallelogram
+
+    rng = np.random.default_rng(9)
+    floor = Parallelogram([-2.5, 0.0, 2.5], [5.0, 0.0, 0.0], [0.0, 0.0, -5.0], GREY)
+    objects = (floor, sphere([-0.7, 0.9, 0.2], 0.35), make("box", rng, scale=0.35, offset=(0.8, 0.4, -0.3)),
+               make("torus", rng, scale=0.4, offset=(0.0, 0.6, -1.0)),
+               SphereSet(rng.uniform([-1.2, 1.3, -0.6], [1.2, 1.7, 0.6], (60, 3)), 0.08, GREY))
+    lights = (Light("ambient", intensity=AMBIENT),
+              Light("directional", vector=tuple(np.array([0.5, -1.0, 0.2]) / np.linalg.norm([0.5, -1.0, 0.2])),
+                    intensity=0.4, shadow="exact"),
+              Light("point", vector=(-1.5, 3.0, 1.0), intensity=0.4, shadow="exact"),
+              Light("directional", vector=tuple(np.array([-0.6, -1.0, -0.3]) / np.linalg.norm([-0.6, -1.0, -0.3])),
+                    intensity=0.3, shadow="exact"))
+    cam = Camera(eye=[0.0, 4.0, 3.5], target=[0.0, 0.4, 0.0], fov_y=50.0, resolution=(128, 96))
+    sc = Scene(cam, objects, lights)
+    frame = renderer.render(sc)
+    assert any(p.defines.get("SHADOW_EXACT_LOOP") == 3 for p in renderer.programs)
+    ref = render_reference(sc)
+    edges = np.zeros(ref.object_id.shape, dtype=bool)
+    for light in (1, 2, 3):
+        vis = visibility_frame(sc, light=light)
+        shadow = np.nan_to_num(vis, nan=1.0) < 0.5
+        edges |= band(shadow, 1.0)
+        assert np.sum((ref.object_id == 1) & shadow) > 200, light       # each light's shadow on the floor
+    compared = interior(ref.object_id, 1) & (ref.object_id > 0) & ~edges
+    err = np.abs(frame.color[..., :3] - ref.color[..., :3]).max(axis=-1)
+    assert compared.sum() > 3000 and err[compared].max() <= COLOR_TOL, (
+        f"colour off by {err[compared].max() * 255:.1f}/255 at {np.argwhere(compared & (err > COLOR_TOL))[:4].tolist()}")
+
+
 def test_point_light_cube(renderer):
     """A point light above the sphere: its shadow on the floor is the disk's central projection."""
     for shadow in ("exact", "map"):

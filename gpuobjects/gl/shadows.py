@@ -225,6 +225,7 @@ class Shadows:
         if not fallback and any(light.shadow == "exact" for _, _, light in shadowed):
             grid = self.set_grid(gpu_scene, [p for p in passes if set_occluders([p.obj])])
         gridded = set() if grid is None else {id(p) for p in grid[0]}
+        exact_lights = []
         for k, index, light in shadowed:
             out.defines[f"SHADOW_{k}"] = index
             exact = light.shadow == "exact" and not fallback
@@ -232,6 +233,7 @@ class Shadows:
             if exact and (occluders or gridded):
                 out.defines[f"SHADOW_EXACT_{k}"] = None
                 out.defines["SHADOW_EXACT"] = None
+                exact_lights.append(index)
             if not casters:
                 continue
             out.defines[f"SHADOW_MAP_{k}"] = None
@@ -265,6 +267,12 @@ class Shadows:
             out.uniforms[f"u_shadow_map_{k}"] = UNIT0 + k
             out.maps.append((UNIT0 + k, m))
         if "SHADOW_EXACT" in out.defines:
+            if len(exact_lights) > 1:
+                # one call of the occluders' tests for all of them (generated/shadow_apply.glsl): each call
+                # is every occluder's routine inlined, and the first frame's compile grew with each light
+                out.defines["SHADOW_EXACT_LOOP"] = len(exact_lights)
+                out.uniforms["u_shadow_exact_count"] = len(exact_lights)
+                out.uniforms["u_shadow_exact_lights"] = np.array(exact_lights, dtype=np.int32)
             transform = ViewTransform(view_from_world)
             ranked = sorted((p for p in occluders if type(p.obj) in PRIMITIVES),
                             key=lambda p: PRIMITIVES.index(type(p.obj)))

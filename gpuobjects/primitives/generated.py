@@ -107,7 +107,12 @@ def shadow_uniforms_glsl() -> str:
              "#ifdef SHADOW_PRECISE", "uniform dvec4 u_occluder_csg[OCC_CSG_VEC4S];",
              "#else", "uniform vec4 u_occluder_csg[OCC_CSG_VEC4S];", "#endif",
              "uniform int u_occluder_csg_at[OCC_CSG_COUNT];",
-             "uniform int u_occluder_csg_ids[OCC_CSG_COUNT];", "#endif", "#endif"]
+             "uniform int u_occluder_csg_ids[OCC_CSG_COUNT];", "#endif",
+             "#ifdef SHADOW_EXACT_LOOP",
+             "// several exact lights (SHADOW_EXACT_LOOP of them), tested at one call site: their indices among",
+             "// the lights, and their count as a uniform so that the loop is not unrolled",
+             "uniform int u_shadow_exact_count;", "uniform int u_shadow_exact_lights[SHADOW_EXACT_LOOP];", "#endif",
+             "#endif"]
     for k in range(MAX_SHADOWED_LIGHTS):
         lines += [f"#ifdef SHADOW_MAP_{k}", f"uniform sampler2D u_shadow_map_{k};",
                   f"uniform mat4 u_shadow_from_view_{k};", f"uniform vec4 u_shadow_proj_{k};", "#endif"]
@@ -124,7 +129,7 @@ def shadow_apply_glsl() -> str:
                   "    float v = 1.0;", f"#ifdef SHADOW_MAP_{k}", f"#ifdef SHADOW_CUBE_{k}",
                   f"    v = cube_visibility({maps});", "#else", f"#ifdef SHADOW_PERSPECTIVE_{k}",
                   f"    v = spot_visibility({maps});", "#else", f"    v = map_visibility({maps});",
-                  "#endif", "#endif", "#endif", f"#ifdef SHADOW_EXACT_{k}",
+                  "#endif", "#endif", "#endif", f"#if defined(SHADOW_EXACT_{k}) && !defined(SHADOW_EXACT_LOOP)",
                   f"    if (v > 0.0) v *= exact_visibility(p, n, exact_light(SHADOW_{k}, lv));",
                   "#endif", "    return v;", "}", "#endif"]
     lines += ["", "void apply_shadows(inout Lighting lights, shadow_point p, vec3 n) {"]
@@ -132,7 +137,15 @@ def shadow_apply_glsl() -> str:
         lines += [f"#ifdef SHADOW_{k}",
                   f"    lights.color[SHADOW_{k}].rgb *= shadow_visibility_{k}(p, n, lights.vector[SHADOW_{k}]);",
                   "#endif"]
-    lines += ["}"]
+    # every call of exact_visibility inlines every occluder's test: with several exact lights, one
+    # call in a loop over them instead of one a light (the same products: visibility is 0 or 1, and
+    # a light its map left black is skipped, as v > 0 skips it above)
+    lines += ["#ifdef SHADOW_EXACT_LOOP",
+              "    for (int j = 0; j < u_shadow_exact_count; ++j) {",
+              "        int index = u_shadow_exact_lights[j];",
+              "        if (lights.color[index].rgb != vec3(0.0))",
+              "            lights.color[index].rgb *= exact_visibility(p, n, exact_light(index, lights.vector[index]));",
+              "    }", "#endif", "}"]
     return "\n".join(lines) + "\n"
 
 
