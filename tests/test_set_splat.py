@@ -6,7 +6,6 @@ frames, and ``set_path = "auto"``'s choice from the frame's estimate."""
 
 from __future__ import annotations
 
-import re
 from dataclasses import replace
 
 import numpy as np
@@ -15,6 +14,7 @@ import pytest
 import test_cylinders
 import test_precision
 from support.frames import EdgeBand, check_against_twin, drawn_with_pass, interior
+from support.programs import storage_blocks
 from support.scenes import Camera, plane_mesh, scene
 from gpuobjects import CylinderSet, EllipsoidSet, render_reference
 from gpuobjects.compare.stress_checks import surface_ids
@@ -214,12 +214,6 @@ def test_auto_keeps_each_kind_below_its_own_minimum_on_the_quads(renderer):
     assert f["path"] == "quads" and f["overdraw"] is None
 
 
-def _storage_blocks(stage_source):
-    """The distinct storage-buffer binding points a stage's assembled source declares."""
-    code = re.sub(r"//[^\n]*", "", stage_source)
-    return {int(b) for b in re.findall(r"binding\s*=\s*(\d+)\s*\)\s*(?:\w+\s+)*buffer\b", code)}
-
-
 def test_the_splat_paths_bind_no_more_storage_than_they_ask_the_context_for(splat):
     """Every program the splat paths built (spheres, per-sphere colours, cylinders, ellipsoids,
     a multisampled frame) binds storage blocks within SPLAT_STORAGE, the limits a context is
@@ -241,7 +235,7 @@ def test_the_splat_paths_bind_no_more_storage_than_they_ask_the_context_for(spla
         parts = program.source.split("#version")[1:]
         kinds = ["compute"] if len(parts) == 1 else ["vertex", "fragment"]
         for kind, part in zip(kinds, parts):
-            blocks = _storage_blocks(part)
+            blocks = storage_blocks(part)
             bindings |= blocks
             stages[kind] = max(stages[kind], len(blocks))
     assert stages["compute"] > 0 and stages["fragment"] > 0          # the splat paths ran

@@ -20,6 +20,7 @@ from gpuobjects.scene import Scene, parse_scene
 
 from support.catalogue import CLOSED, make
 from support.frames import interior
+from support.programs import storage_blocks
 from support.scenes import CAMERA, GREY, box_mesh, error_of, plane_mesh, sphere
 from support.tolerances import COLOR_TOL
 
@@ -551,8 +552,6 @@ def test_a_frame_walking_the_grid_binds_no_more_storage_than_it_asks_for(rendere
     cylinders and ellipsoids by quads and splat, a molecule; one sample and four; zoomed into
     double) binds storage within the grid's STORAGE, which a context is asked for before the
     grid is made: binding points, and blocks in a fragment shader."""
-    import re
-
     from gpuobjects.gl.set_occluders import STORAGE
     from gpuobjects.primitives import Parallelogram
 
@@ -575,10 +574,8 @@ def test_a_frame_walking_the_grid_binds_no_more_storage_than_it_asks_for(rendere
                 walked += 1
                 stages = program.source.split("#version")[1:]
                 for part in stages:
-                    found = {int(b) for b in re.findall(r"binding\s*=\s*(\d+)\s*\)\s*(?:\w+\s+)*buffer\b", part)}
-                    bindings |= found
-                fragment = max(fragment, len({int(b) for b in re.findall(
-                    r"binding\s*=\s*(\d+)\s*\)\s*(?:\w+\s+)*buffer\b", stages[-1])}))
+                    bindings |= storage_blocks(part)
+                fragment = max(fragment, len(storage_blocks(stages[-1])))
         finally:
             r.release()
     assert walked > 0 and 21 in bindings           # the grid was walked, in double too
